@@ -1,0 +1,44 @@
+"""Shared test helpers: run the CLI in-process and capture what a user sees."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import pytest
+
+from usvplan.cli.main import main
+
+SHARED = Path(__file__).resolve().parents[2] / "shared"
+
+
+@dataclass
+class CliResult:
+    code: int
+    out: str
+    err: str
+
+
+@pytest.fixture
+def run_cli(capsys: pytest.CaptureFixture[str]):
+    """Call ``usvplan ARGS...`` in-process; return exit code, stdout and stderr."""
+
+    def _run(*args: str) -> CliResult:
+        try:
+            code = main([str(a) for a in args])
+        except SystemExit as exc:  # argparse --help / usage errors
+            code = int(exc.code or 0)
+        captured = capsys.readouterr()
+        return CliResult(code, captured.out, captured.err)
+
+    return _run
+
+
+def assert_one_line_error(result: CliResult, *needles: str) -> None:
+    """A bad-input failure: exit 2, exactly one stderr line mentioning every needle."""
+    assert result.code == 2, (result.code, result.err)
+    lines = [ln for ln in result.err.splitlines() if ln.strip()]
+    assert len(lines) == 1, result.err
+    assert "Traceback" not in result.err
+    for needle in needles:
+        assert needle in lines[0], (needle, lines[0])

@@ -1,0 +1,89 @@
+"""The ``usvplan`` command: parse, dispatch to a command module, map errors to exit codes.
+
+Exit codes: 0 success; 2 bad input (one line on stderr, nothing half-written);
+1 internal error or a failed safety check; 130 interrupted by Ctrl-C.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import logging
+import sys
+from collections.abc import Sequence
+from typing import NoReturn
+
+from usvplan import __version__
+from usvplan.errors import SafetyError, UsvplanError
+
+# Each name is a module usvplan.cli.<name> with add_parser(subparsers) and run(args) -> int.
+COMMANDS: tuple[str, ...] = ("ingest", "plan", "fleets", "simulate", "check", "upload", "bench")
+
+EXIT_OK = 0
+EXIT_FAILED = 1
+EXIT_BAD_INPUT = 2
+EXIT_INTERRUPTED = 130
+
+
+class _OneLineParser(argparse.ArgumentParser):
+    """An ArgumentParser whose usage errors are one stderr line and exit 2."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The full ``usvplan`` argument parser with every command."""
+    parser = _OneLineParser(
+        prog="usvplan",
+        description="Plan formation routes for fleets of uncrewed surface vessels on river "
+        "charts (LF-ACO) and export one ground-station mission per vessel.",
+    )
+    parser.add_argument("--version", action="version", version=f"usvplan {__version__}")
+    parser.add_argument(
+        "-v", "--verbose", action="count", default=0, help="more log output (repeat for debug)"
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_OneLineParser)
+    sub.required = True
+    for name in COMMANDS:
+        module = importlib.import_module(f"usvplan.cli.{name}")
+        module.add_parser(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run ``usvplan`` with ``argv`` (default ``sys.argv[1:]``) and return the exit code."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    logging.basicConfig(
+        level=logging.WARNING - 10 * min(args.verbose, 2),
+        format="usvplan: %(message)s",
+        stream=sys.stderr,
+    )
+    try:
+        code: int = args.run(args)
+    except UsvplanError as exc:
+        print(f"usvplan {args.command}: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except SafetyError as exc:
+        print(f"usvplan {args.command}: safety check failed: {exc}", file=sys.stderr)
+        return EXIT_FAILED
+    except KeyboardInterrupt:
+        print(f"usvplan {args.command}: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except BrokenPipeError:
+        return EXIT_FAILED
+    except Exception as exc:  # noqa: BLE001 - the edge: report, never a raw traceback
+        if args.verbose >= 2:
+            raise
+        print(
+            f"usvplan {args.command}: internal error: {type(exc).__name__}: {exc} "
+            "(run with -vv for a traceback)",
+            file=sys.stderr,
+        )
+        return EXIT_FAILED
+    return code
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
