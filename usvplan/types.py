@@ -358,3 +358,68 @@ class IterationRecord:
     def arrival_rate(self) -> float:
         """Share of the iteration's ants that reached the goal."""
         return self.arrived / self.ants if self.ants else 0.0
+
+
+@dataclass(frozen=True, slots=True)
+class FleetMetrics:
+    """Run-level figures of a fleet plan (DESIGN.md ``summary.json`` ``metrics``)."""
+
+    runtime_s: float
+    iterations: int
+    best_iteration: int
+    arrival_rate: float
+    min_separation_m: float | None
+    min_clearance_m: float
+    formation_error_mean_m: float
+    formation_error_max_m: float
+    out_of_formation_share: float
+
+
+@dataclass(frozen=True, slots=True)
+class FleetPlan:
+    """A planned fleet: one :class:`Track` per vessel (leader first) on one clock."""
+
+    formation: Formation
+    tracks: tuple[Track, ...]
+    metrics: FleetMetrics
+    convergence: tuple[IterationRecord, ...]
+    parameters: dict[str, object]
+    seed: int
+    interrupted: bool = False
+
+    def __post_init__(self) -> None:
+        if not self.tracks or self.tracks[0].role != "leader":
+            raise ValueError("a fleet plan needs the leader's track first")
+
+
+@dataclass(frozen=True, slots=True)
+class VesselTrace:
+    """A vessel's simulated motion: ``xy_m`` (n, 2) metres and heading at times ``t_s``."""
+
+    name: str
+    t_s: NDArray[np.float64]
+    xy_m: NDArray[np.float64]
+    heading_rad: NDArray[np.float64]
+    speed_mps: NDArray[np.float64]
+
+
+@dataclass(frozen=True, slots=True)
+class SimulationResult:
+    """The kinematic check of a fleet plan (unicycle model, paper 6.5).
+
+    ``formation_error_m`` is sampled at ``t_s`` (shared by all traces). Every
+    entry of ``violations`` is a sentence naming the vessel, time and place.
+    """
+
+    traces: tuple[VesselTrace, ...]
+    t_s: NDArray[np.float64]
+    formation_error_m: NDArray[np.float64]
+    separation_m: NDArray[np.float64]
+    min_separation_m: float | None
+    min_clearance_m: float
+    violations: tuple[str, ...]
+
+    @property
+    def ok(self) -> bool:
+        """Whether the simulated fleet kept every safety rule."""
+        return not self.violations
