@@ -1,0 +1,167 @@
+"""Moves on the 8-grid, the T^h rule, and exact line of sight (DESIGN.md, LF-ACO).
+
+Directions are numbered 0..7 clockwise from north; even numbers are the
+orthogonal moves and odd numbers the diagonal ones, as in the paper's Fig. 2(b):
+from a formation-coordination cell (T^h) an even (orthogonal) move may enter
+T^h or T^f, an odd (diagonal) move only T^f.
+
+Line of sight treats cells as closed squares: a segment is clear only when it
+touches no obstacle cell, not even at a corner, and stays on the grid.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+# (d_row, d_col) per direction; index parity: even = orthogonal, odd = diagonal.
+DIRECTIONS_RC: NDArray[np.int64] = np.array(
+    [[-1, 0], [-1, 1], [0, 1], [1, 1], [1, 0], [1, -1], [0, -1], [-1, -1]], dtype=np.int64
+)
+DIRECTIONS_RC.setflags(write=False)
+STEP_LENGTH: NDArray[np.float64] = np.array([1.0, math.sqrt(2.0)] * 4)
+STEP_LENGTH.setflags(write=False)
+_EPS = 1e-9
+
+
+@numba.njit(cache=True, nogil=True)
+def _is_obstacle(occupancy: NDArray[np.bool_], row: int, col: int) -> bool:
+    """Off-grid cells count as obstacles."""
+    rows, cols = occupancy.shape
+    if row < 0 or col < 0 or row >= rows or col >= cols:
+        return True
+    return bool(occupancy[row, col])
+
+
+@numba.njit(cache=True, nogil=True)
+def move_allowed(
+    occupancy: NDArray[np.bool_],
+    coordination: NDArray[np.bool_],
+    row: int,
+    col: int,
+    direction: int,
+    use_coordination: bool,
+) -> bool:
+    """Whether the move from ``(row, col)`` in ``direction`` is legal.
+
+    Legal: the target is a free cell on the grid; a diagonal move cuts no corner
+    (both orthogonal neighbours it passes are free); and, when
+    ``use_coordination``, a diagonal move out of a T^h cell enters a T^f cell
+    (free and not T^h).
+    """
+    dr = DIRECTIONS_RC[direction, 0]
+    dc = DIRECTIONS_RC[direction, 1]
+    r2 = row + dr
+    c2 = col + dc
+    if _is_obstacle(occupancy, r2, c2):
+        return False
+    if direction % 2 == 1:
+        if _is_obstacle(occupancy, row + dr, col) or _is_obstacle(occupancy, row, col + dc):
+            return False
+        if use_coordination and coordination[row, col] and coordination[r2, c2]:
+            return False
+    return True
+
+
+@numba.njit(cache=True, nogil=True)
+def segment_clear_f(
+    occupancy: NDArray[np.bool_], c0: float, r0: float, c1: float, r1: float
+) -> bool:
+    """Whether the segment between fractional grid points touches no obstacle cell.
+
+    Points are ``(col_f, row_f)``; cell ``(r, c)`` is the closed square
+    ``[c, c + 1] x [r, r + 1]``. The test is exact up to a 1e-9 cell margin that
+    errs on the side of safety.
+    """
+    xmin = min(c0, c1) - _EPS
+    xmax = max(c0, c1) + _EPS
+    col_lo = int(math.ceil(xmin)) - 1
+    col_hi = int(math.floor(xmax))
+    dx = c1 - c0
+    for col in range(col_lo, col_hi + 1):
+        # the part of the segment whose x lies in this column's closed strip
+        xa = max(float(col), xmin)
+        xb = min(float(col + 1), xmax)
+        if xa > xb:
+            continue
+        if abs(dx) < 1e-15:
+            ya = min(r0, r1)
+            yb = max(r0, r1)
+        else:
+            ta = min(max((xa - c0) / dx, 0.0), 1.0)
+            tb = min(max((xb - c0) / dx, 0.0), 1.0)
+            y_at_a = r0 + ta * (r1 - r0)
+            y_at_b = r0 + tb * (r1 - r0)
+            ya = min(y_at_a, y_at_b)
+            yb = max(y_at_a, y_at_b)
+        row_lo = int(math.ceil(ya - _EPS)) - 1
+        row_hi = int(math.floor(yb + _EPS))
+        for row in range(row_lo, row_hi + 1):
+            if _is_obstacle(occupancy, row, col):
+                return False
+    return True
+
+
+@numba.njit(cache=True, nogil=True)
+def _polyline_clear(occupancy: NDArray[np.bool_], points_cr: NDArray[np.float64]) -> int:
+    """Index of the first blocked segment of a polyline, or -1 when all are clear."""
+    for i in range(points_cr.shape[0] - 1):
+        if not segment_clear_f(
+            occupancy, points_cr[i, 0], points_cr[i, 1], points_cr[i + 1, 0], points_cr[i + 1, 1]
+        ):
+            return i
+    return -1
+
+
+def cells_in_sight(occupancy: NDArray[np.bool_], a_rc: ArrayLike, b_rc: ArrayLike) -> bool:
+    """Line of sight between the centres of two cells (paper eq. 20, G(Ta, Tb)).
+
+    Examples
+    --------
+    >>> occ = np.zeros((3, 3), dtype=bool); occ[1, 1] = True
+    >>> cells_in_sight(occ, (0, 0), (0, 2)), cells_in_sight(occ, (0, 0), (2, 2))
+    (True, False)
+    """
+    a = np.asarray(a_rc, dtype=np.float64)
+    b = np.asarray(b_rc, dtype=np.float64)
+    return bool(segment_clear_f(occupancy, a[1] + 0.5, a[0] + 0.5, b[1] + 0.5, b[0] + 0.5))
+
+
+def first_blocked_segment(occupancy: NDArray[np.bool_], points_cr: ArrayLike) -> int | None:
+    """Index of the first blocked segment of a polyline, or None when all are clear.
+
+    ``points_cr`` is ``(n, 2)`` fractional grid coordinates (col_f, row_f); a
+    segment is blocked when it touches an obstacle cell or leaves the grid.
+    """
+    pts = np.ascontiguousarray(np.asarray(points_cr, dtype=np.float64).reshape(-1, 2))
+    if pts.shape[0] == 1:
+        pts = np.vstack([pts, pts])
+    index = int(_polyline_clear(np.ascontiguousarray(occupancy, dtype=np.bool_), pts))
+    return None if index < 0 else index
+
+
+def path_length_cells(cells_rc: ArrayLike) -> float:
+    """Length of a cell path in cell units (paper eq. 15 with Lgrid = 1)."""
+    rc = np.asarray(cells_rc, dtype=np.float64).reshape(-1, 2)
+    if rc.shape[0] < 2:
+        return 0.0
+    return float(np.hypot(*np.diff(rc, axis=0).T).sum())
+
+
+def count_turns(points: ArrayLike, *, angle_tol_rad: float = 1e-6) -> int:
+    """Number of turning points of a path or polyline (paper eq. 16).
+
+    A vertex is a turning point when the direction of travel changes there by
+    more than ``angle_tol_rad``; repeated points (waiting) are skipped.
+    """
+    pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    steps = np.diff(pts, axis=0)
+    steps = steps[np.hypot(steps[:, 0], steps[:, 1]) > 1e-12]
+    if steps.shape[0] < 2:
+        return 0
+    heading = np.arctan2(steps[:, 1], steps[:, 0])
+    change = np.abs(np.angle(np.exp(1j * np.diff(heading))))
+    return int(np.count_nonzero(change > angle_tol_rad))
