@@ -1,0 +1,1 @@
+"""Benchmarks behind ``usvplan bench``: our planners against baselines and the paper."""
