@@ -1,0 +1,220 @@
+from __future__ import annotations
+
+import math
+import os
+import shutil
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import pytest
+from export_fixtures import channel_tracks, make_grid, make_track
+
+from usvplan.errors import ChartError, InputFileError, OutputError
+from usvplan.export.mission import (
+    MAV_CMD_DO_CHANGE_SPEED,
+    MAV_CMD_NAV_WAYPOINT,
+    mission_items,
+    mission_legs,
+    thin_waypoints,
+)
+from usvplan.export.waypoints import (
+    format_decimal,
+    read_waypoints,
+    verify_waypoints,
+    waypoints_text,
+    write_waypoints,
+)
+
+
+@pytest.fixture
+def grid():
+    return make_grid()
+
+
+@pytest.fixture
+def tracks(grid):
+    return channel_tracks(grid)
+
+
+def test_layout_follows_the_rules(tracks):
+    text = waypoints_text(tracks[0])
+    assert text.endswith("\n") and not text.endswith("\n\n")
+    lines = text[:-1].split("\n")
+    assert lines[0] == "QGC WPL 110"
+    body = text.split("\n", 1)[1]
+    assert " " not in body and "\r" not in text and "\t\t" not in text
+    for k, line in enumerate(lines[1:]):
+        fields = line.split("\t")
+        assert len(fields) == 12, line
+        assert fields[0] == str(k)
+        for f in (*fields[:4], fields[11]):
+            assert f.isdigit(), line  # integers as plain digits
+        for f in fields[4:11]:
+            assert "." in f and len(f.split(".")[1]) == 8, f
+            float(f)
+            assert "nan" not in f.lower() and "inf" not in f.lower()
+    home = lines[1].split("\t")
+    assert home[:8] == ["0", "1", "0", "16", "0.00000000", "0.00000000", "0.00000000",
+                        "0.00000000"]
+    assert home[10:] == ["0.00000000", "1"]
+    wp0 = tracks[0].waypoints[0].latlon
+    assert float(home[8]) == pytest.approx(wp0.lat_deg, abs=1e-8)
+    assert float(home[9]) == pytest.approx(wp0.lon_deg, abs=1e-8)
+    for line in lines[2:]:
+        f = line.split("\t")
+        assert f[1] == "0" and f[2] == "3" and f[10] == "0.00000000" and f[11] == "1"
+
+
+def test_thinning_keeps_first_and_last_and_spacing(tracks):
+    wps = tracks[0].waypoints
+    kept = thin_waypoints(wps, 2.0)
+    assert kept[0] == 0 and kept[-1] == len(wps) - 1
+    for a, b in zip(kept[:-1], kept[1:], strict=True):
+        d = math.hypot(wps[b].xy.x_m - wps[a].xy.x_m, wps[b].xy.y_m - wps[a].xy.y_m)
+        assert d >= 2.0
+    # the five 1 m samples after waypoint 1 become two (at +2 m and +4 m)
+    assert kept == [0, 1, 3, 5, 7, 8]
+
+
+def test_thinning_of_a_tiny_track():
+    grid = make_grid()
+    t = make_track(grid, "x", "leader", [(55.0, 145.0), (55.5, 145.0)], 0.5)
+    assert thin_waypoints(t.waypoints, 2.0) == [0, 1]
+
+
+def test_speed_changes_only_where_the_speed_differs(tracks):
+    items = mission_items(tracks[1])
+    commands = [i.command for i in items]
+    # home, start, speed 1.0, wp, speed 1.25, wp
+    assert commands == [16, 16, 178, 16, 178, 16]
+    speeds = [i.params[1] for i in items if i.command == MAV_CMD_DO_CHANGE_SPEED]
+    assert speeds == [1.0, 1.25]
+    for i in items:
+        if i.command == MAV_CMD_DO_CHANGE_SPEED:
+            assert i.params[0] == 1.0 and i.params[2] in (-1.0, 0.0)
+    leader = mission_items(tracks[0])
+    assert sum(i.command == MAV_CMD_DO_CHANGE_SPEED for i in leader) == 1
+
+
+def test_merged_legs_keep_the_clock(grid):
+    # 0.5 m steps at 1 m/s: every 4 merge into a 2 m leg that must still take 2 s
+    pts = [(55.0 + 0.5 * k, 145.0) for k in range(9)]
+    t = make_track(grid, "x", "leader", pts, [1.0, 1.0, 0.5, 0.5, 1.0, 1.0, 1.0, 1.0])
+    items = mission_items(t)
+    legs = mission_legs(items)
+    total = sum(
+        math.hypot(
+            (leg.end_deg[0] - leg.start_deg[0]) / (1 / 110_850.0),
+            (leg.end_deg[1] - leg.start_deg[1]) * 111_320.0 * math.cos(math.radians(30.5)),
+        ) / leg.speed_mps
+        for leg in legs
+    )
+    assert total == pytest.approx(t.waypoints[-1].t_s, rel=1e-3)
+
+
+def test_round_trip_through_mavwp(tmp_path, tracks):
+    for track in tracks:
+        path = write_waypoints(tmp_path / f"{track.name}.waypoints", track)
+        got = read_waypoints(path)
+        want = mission_items(track)
+        assert len(got) == len(want)
+        for a, b in zip(want, got, strict=True):
+            assert (a.seq, a.frame, a.command, a.current, a.autocontinue) == (
+                b.seq, b.frame, b.command, b.current, b.autocontinue)
+            assert abs(a.lat_deg - b.lat_deg) <= 1e-7 and abs(a.lon_deg - b.lon_deg) <= 1e-7
+            assert a.params == pytest.approx(b.params, abs=1e-7)
+        nav = [i for i in got if i.command == MAV_CMD_NAV_WAYPOINT]
+        assert nav[-1].lat_deg == pytest.approx(track.waypoints[-1].latlon.lat_deg, abs=1e-7)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["f1.waypoints", "leader.waypoints"]
+
+
+def test_verification_catches_a_corrupted_file(tmp_path, tracks):
+    path = write_waypoints(tmp_path / "l.waypoints", tracks[0])
+    items = mission_items(tracks[0])
+    good = path.read_text()
+    for bad in (good.replace("\t", " ", 3), good + "\n", good.replace("\t30.4", "\t30,4", 1),
+                good.replace("QGC WPL 110", "QGC WPL 120"), "\ufeff" + good):
+        path.write_text(bad, encoding="utf-8")
+        with pytest.raises(OutputError):
+            verify_waypoints(path, items)
+    lines = good.splitlines(keepends=True)
+    lines[3] = lines[3].replace(lines[3].split("\t")[8], "30.60000000")
+    path.write_text("".join(lines))
+    with pytest.raises(OutputError, match="lat_deg"):
+        verify_waypoints(path, items)
+
+
+def test_non_finite_values_are_refused():
+    with pytest.raises(ValueError):
+        format_decimal(float("nan"))
+    with pytest.raises(ValueError):
+        format_decimal(float("inf"))
+    assert format_decimal(-0.0) == "0.00000000"
+    assert format_decimal(-1e-12) == "0.00000000"
+    assert format_decimal(114.123456789) == "114.12345679"
+
+
+def test_text_grid_gets_no_mission(tmp_path):
+    grid = make_grid(geo=False)
+    t = make_track(grid, "x", "leader", [(2.5, 14.5), (20.5, 14.5)], 1.0)
+    with pytest.raises(ChartError, match="geo-referenced"):
+        write_waypoints(tmp_path / "x.waypoints", t)
+    assert not (tmp_path / "x.waypoints").exists()
+
+
+def test_read_missing_or_corrupt(tmp_path):
+    with pytest.raises(InputFileError, match="not found"):
+        read_waypoints(tmp_path / "none.waypoints")
+    bad = tmp_path / "bad.waypoints"
+    bad.write_text("QGC WPL 110\n0\t1\t2\n")
+    with pytest.raises(InputFileError, match="bad.waypoints"):
+        read_waypoints(bad)
+
+
+def _comma_locale(tmp_path: Path) -> dict[str, str] | None:
+    """Environment for a subprocess under a comma-decimal locale, built with localedef."""
+    for name in ("de_DE.UTF-8", "de_DE.utf8", "fr_FR.UTF-8"):
+        probe = subprocess.run(["locale", "-a"], capture_output=True, text=True).stdout
+        if name.lower().replace("-", "") in probe.lower().replace("-", ""):
+            return {**os.environ, "LC_ALL": name}
+    if shutil.which("localedef") is None or not Path("/usr/share/i18n/locales/de_DE").exists():
+        return None
+    locpath = tmp_path / "locales"
+    locpath.mkdir()
+    made = subprocess.run(
+        ["localedef", "-i", "de_DE", "-f", "UTF-8", str(locpath / "de_DE.UTF-8")],
+        capture_output=True,
+    )
+    if not (locpath / "de_DE.UTF-8").exists():
+        return None
+    del made
+    return {**os.environ, "LOCPATH": str(locpath), "LC_ALL": "de_DE.UTF-8"}
+
+
+def test_comma_decimal_locale_cannot_leak_into_the_file(tmp_path):
+    env = _comma_locale(tmp_path)
+    if env is None:
+        pytest.skip("no comma-decimal locale available and localedef cannot build one")
+    tests_dir = Path(__file__).parent
+    script = textwrap.dedent(f"""
+        import locale, sys
+        sys.path.insert(0, {str(tests_dir)!r})
+        locale.setlocale(locale.LC_ALL, "")
+        assert locale.localeconv()["decimal_point"] == ",", locale.localeconv()
+        assert locale.format_string("%.2f", 1.5) == "1,50"
+        from export_fixtures import channel_tracks, make_grid
+        from usvplan.export.waypoints import write_waypoints
+        grid = make_grid()
+        for t in channel_tracks(grid):
+            write_waypoints({str(tmp_path)!r} + "/" + t.name + ".waypoints", t)
+        print("ok")
+    """)
+    run = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.strip() == "ok"
+    for name in ("leader", "f1"):
+        text = (tmp_path / f"{name}.waypoints").read_text()
+        assert "," not in text and " " not in text.split("\n", 1)[1]
+        assert "\n\n" not in text
