@@ -143,7 +143,7 @@ def make_plan(tracks: tuple[Track, ...], *, min_separation_m: float = 20.0) -> F
         formation_error_mean_m=1.0, formation_error_max_m=3.0, out_of_formation_share=0.1,
     )
     convergence = tuple(
-        IterationRecord(i, 30.0 - i, 35.0 - i, 29.0, 0, 8, 40, 10) for i in range(3)
+        IterationRecord(i, 30.0 - i, 35.0 - i, 29.0, 1, 8, 2, 10) for i in range(3)
     )
     params = {"ants": 10, "alpha": 1.0, "tau_max": float("inf"), "min_separation_m":
               min_separation_m, "spacing_m": 40.0}
