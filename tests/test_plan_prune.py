@@ -1,0 +1,125 @@
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from usvplan.plan.moves import cells_in_sight, move_allowed, path_length_cells
+from usvplan.plan.prune import timing_keep_mask, tpoa_prune
+
+
+def _random_walk(occ, rng, steps, wait_p=0.0):
+    """A legal 8-connected walk (no corner cutting) from a random free cell, with waits."""
+    free = np.argwhere(~occ)
+    r, c = free[rng.integers(len(free))]
+    coord = np.zeros_like(occ)
+    cells = [(r, c)]
+    dirs = [(-1, 0), (-1, 1), (0, 1), (1, 1), (1, 0), (1, -1), (0, -1), (-1, -1)]
+    for _ in range(steps):
+        if rng.random() < wait_p:
+            cells.append((r, c))
+            continue
+        options = [k for k in range(8) if move_allowed(occ, coord, r, c, k, False)]
+        if not options:
+            break
+        dr, dc = dirs[options[rng.integers(len(options))]]
+        r, c = r + dr, c + dc
+        cells.append((r, c))
+    return np.array(cells, dtype=np.int64)
+
+
+def test_hand_checked_l_around_a_block():
+    occ = np.zeros((3, 3), bool)
+    occ[1, 1] = True
+    path = [[0, 0], [0, 1], [0, 2], [1, 2], [2, 2]]
+    assert tpoa_prune(occ, path).tolist() == [0, 2, 4]
+
+
+def test_straight_open_water_keeps_only_the_ends():
+    occ = np.zeros((5, 5), bool)
+    path = [[0, 0], [1, 1], [2, 2], [2, 3], [3, 4], [4, 4]]
+    assert tpoa_prune(occ, path).tolist() == [0, 5]
+
+
+def test_farthest_point_in_sight_not_first_blocked():
+    # Algorithm 2 scans b from the end: a point seen again after a blocked one is taken
+    occ = np.zeros((4, 7), bool)
+    occ[1, 3] = True
+    path = [[2, 0], [1, 1], [0, 2], [0, 3], [0, 4], [1, 5], [2, 6]]
+    kept = tpoa_prune(occ, path).tolist()
+    assert kept[0] == 0 and kept[-1] == 6
+    assert cells_in_sight(occ, path[0], path[kept[1]])
+    # (2,0) -> (2,6) runs along row 2, below the block at row 1: clear, so one leg
+    assert kept == [0, 6]
+
+
+def test_must_keep_points_survive_and_bound_the_jumps():
+    occ = np.zeros((5, 5), bool)
+    path = np.array([[0, 0], [0, 1], [0, 2], [0, 3], [0, 4]])
+    mk = np.zeros(5, bool)
+    mk[2] = True
+    assert tpoa_prune(occ, path, must_keep=mk).tolist() == [0, 2, 4]
+
+
+def test_waits_kept_with_timing_mask():
+    occ = np.zeros((3, 6), bool)
+    path = np.array([[1, 0], [1, 1], [1, 2], [1, 2], [1, 2], [1, 3], [1, 4], [1, 5]])
+    mk = timing_keep_mask(path)
+    assert mk.tolist() == [True, False, True, False, True, False, False, True]
+    assert tpoa_prune(occ, path, must_keep=mk).tolist() == [0, 2, 4, 7]
+    assert tpoa_prune(occ, path).tolist() == [0, 7]
+
+
+def test_speed_change_mask():
+    path = np.array([[0, 0], [0, 1], [1, 2], [1, 4], [1, 6]])  # steps 1, sqrt2, 2, 2
+    # 1 -> sqrt2 is within the ratio 1.5, sqrt2 -> 2 is not (ratio sqrt2 too): none kept
+    assert timing_keep_mask(path, speed_ratio_tol=1.5).tolist() == [True] + [False] * 3 + [True]
+    path = np.array([[0, 0], [0, 1], [0, 2], [0, 4], [0, 6]])  # steps 1, 1, 2, 2
+    assert timing_keep_mask(path, speed_ratio_tol=1.5).tolist() == [True, False, True, False, True]
+    assert timing_keep_mask(path).tolist() == [True, False, False, False, True]
+
+
+def test_rejects_corner_cutting_and_obstacles():
+    occ = np.zeros((3, 3), bool)
+    occ[0, 1] = True
+    with pytest.raises(ValueError, match="not in sight"):
+        tpoa_prune(occ, [[1, 0], [0, 1 - 1], [1, 1], [0, 2]])
+    with pytest.raises(ValueError, match="obstacle"):
+        tpoa_prune(occ, [[0, 0], [0, 1]])
+    with pytest.raises(ValueError, match="off the"):
+        tpoa_prune(occ, [[0, 0], [0, -1]])
+
+
+def test_single_cell_path():
+    assert tpoa_prune(np.zeros((2, 2), bool), [[1, 1]]).tolist() == [0]
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.floats(0.0, 0.35), st.integers(1, 60), st.floats(0, 0.3))
+def test_pruning_properties(seed, density, steps, wait_p):
+    rng = np.random.default_rng(seed)
+    occ = rng.random((12, 14)) < density
+    if occ.all():
+        return
+    path = _random_walk(occ, rng, steps, wait_p)
+    mk = timing_keep_mask(path) if rng.random() < 0.5 else None
+    kept = tpoa_prune(occ, path, must_keep=mk)
+    assert kept[0] == 0 and kept[-1] == len(path) - 1
+    assert np.all(np.diff(kept) > 0) or len(path) == 1
+    assert path_length_cells(path[kept]) <= path_length_cells(path) + 1e-9
+    for a, b in zip(kept[:-1], kept[1:], strict=True):
+        assert cells_in_sight(occ, path[a], path[b])
+    if mk is not None:
+        assert set(np.flatnonzero(mk)) <= set(kept.tolist())
+
+
+def test_long_path_is_fast():
+    import time
+
+    occ = np.zeros((483, 483), bool)
+    occ[100:380, 240] = True
+    rng = np.random.default_rng(0)
+    path = _random_walk(occ, rng, 3000)
+    tpoa_prune(occ, path[:5])  # JIT warm-up
+    t0 = time.perf_counter()
+    tpoa_prune(occ, path)
+    assert time.perf_counter() - t0 < 2.0
