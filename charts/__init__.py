@@ -1,0 +1,1 @@
+"""The bundled charts and text grids, shipped as package data (importlib.resources)."""

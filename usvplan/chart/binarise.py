@@ -1,0 +1,398 @@
+"""Water versus land from a chart image (paper 6.4, Fig. 15: e-map to binarisation).
+
+Colour charts (atlas style: blue water, green land; ENC style: white deep water,
+pale-blue shallows, buff land) are read through their *dominant colours*: the
+most frequent colours of the image (found on a 5-bit-per-channel histogram)
+are each called water, land or ink by hue, saturation and value, and every
+pixel takes the class of the nearest dominant colour in CIE L*a*b*. Pixels far
+from every dominant colour (anti-aliased blends with text, coast strokes, depth
+contours, graticule lines, scale bars, labels) and ink pixels are *unknown*;
+each takes the class of the nearer of water and land (two Euclidean distance
+transforms), so thin overprint vanishes and a coast stroke splits down its
+middle. Greyscale charts are split by Otsu's threshold, lighter side water, with
+dark overprint treated as ink when the rest of the image holds two grey levels.
+Water structures narrower than a few pixels (label halos, white scale-bar
+segments) are overprint too. Last, specks (connected components of a few
+pixels) are flipped.
+"""
+
+from __future__ import annotations
+
+import logging
+import re
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Literal
+
+import cv2
+import numpy as np
+from numpy.typing import NDArray
+
+from usvplan.errors import ParameterError
+
+log = logging.getLogger(__name__)
+
+RGB = tuple[int, int, int]
+Palette = Literal["colour", "greyscale"]
+
+LAND, WATER, UNKNOWN = 0, 1, 2
+
+_BITS = 5  # histogram bits per channel: 32768 colour bins
+_LEVELS = 1 << _BITS
+
+
+@dataclass(frozen=True, slots=True)
+class Binarisation:
+    """A water mask and how it was found.
+
+    Attributes
+    ----------
+    water : (H, W) bool
+        True where the pixel is water (image frame, row 0 at the top).
+    palette : {"colour", "greyscale"}
+        Which classifier ran.
+    water_colours, land_colours : tuple of RGB
+        The dominant colours (or grey levels as RGB) called water and land.
+    unknown_share : float
+        Share of pixels that were overprint (ink or far from every dominant
+        colour) and were filled from their surroundings.
+    """
+
+    water: NDArray[np.bool_] = field(repr=False)
+    palette: Palette
+    water_colours: tuple[RGB, ...]
+    land_colours: tuple[RGB, ...]
+    unknown_share: float
+
+
+def parse_colour(text: str) -> RGB:
+    """Parse ``"#rrggbb"``, ``"rrggbb"`` or ``"r,g,b"`` (0-255) into an RGB triple.
+
+    Raises
+    ------
+    ParameterError
+        When the text is none of these.
+
+    Examples
+    --------
+    >>> parse_colour("#aad3df")
+    (170, 211, 223)
+    >>> parse_colour("245,222,179")
+    (245, 222, 179)
+    """
+    value = text.strip()
+    match = re.fullmatch(r"#?([0-9a-fA-F]{6})", value)
+    if match:
+        h = match.group(1)
+        return int(h[0:2], 16), int(h[2:4], 16), int(h[4:6], 16)
+    parts = value.split(",")
+    if len(parts) == 3:
+        try:
+            rgb = tuple(int(p) for p in parts)
+        except ValueError:
+            rgb = ()
+        if len(rgb) == 3 and all(0 <= c <= 255 for c in rgb):
+            return rgb[0], rgb[1], rgb[2]
+    raise ParameterError(f"colour {text!r}: give #rrggbb or r,g,b with 0-255 values")
+
+
+def binarise(
+    image: NDArray[np.uint8] | NDArray[np.uint16],
+    *,
+    water_colours: Sequence[RGB] | None = None,
+    land_colours: Sequence[RGB] | None = None,
+    speck_px: int = 8,
+    thin_water_px: int = 3,
+) -> Binarisation:
+    """Classify every pixel of a chart image as water or land.
+
+    Parameters
+    ----------
+    image : (H, W) or (H, W, 3|4) uint8 or uint16
+        Grey, RGB or RGBA pixels (image frame). Transparent pixels (alpha < 50 %)
+        are land: nothing is known there.
+    water_colours, land_colours : sequence of RGB, optional
+        Colours to call water / land, overriding the automatic reading. When
+        both are given, every other colour is overprint.
+    speck_px : int
+        Connected water or land components of at most this many pixels are
+        flipped to the surrounding class (8-connected).
+    thin_water_px : int
+        Water-coloured structures narrower than this many pixels (label halos,
+        white scale-bar segments, hairlines) are overprint: a morphological
+        opening with a square of this size keeps only water that a square fits in.
+        Land is never thinned, so dikes and bridges stay.
+
+    Returns
+    -------
+    Binarisation
+    """
+    rgb, opaque = _to_rgb8(image)
+    named = bool(water_colours) or bool(land_colours)
+    if _is_grey(rgb) and not named:
+        classes, water_c, land_c = _classify_grey(rgb[:, :, 0])
+        palette: Palette = "greyscale"
+    else:
+        classes, water_c, land_c = _classify_colour(rgb, water_colours or (), land_colours or ())
+        palette = "colour"
+    if opaque is not None:
+        classes[~opaque] = LAND
+    if thin_water_px > 0:
+        classes = _drop_thin_water(classes, thin_water_px)
+    unknown = classes == UNKNOWN
+    unknown_share = float(unknown.mean())
+    if unknown.any():
+        classes = _fill_unknown(classes)
+    water = classes == WATER
+    if speck_px > 0:
+        water = _remove_specks(water, speck_px)
+    log.debug(
+        "binarised as %s: water colours %s, land colours %s, %.1f %% overprint",
+        palette, water_c, land_c, 100 * unknown_share,
+    )
+    return Binarisation(water, palette, tuple(water_c), tuple(land_c), unknown_share)
+
+
+# --- preparation --------------------------------------------------------------------------------
+
+
+def _to_rgb8(
+    image: NDArray[np.uint8] | NDArray[np.uint16],
+) -> tuple[NDArray[np.uint8], NDArray[np.bool_] | None]:
+    """8-bit RGB pixels and the opaque mask (None when there is no alpha)."""
+    if image.dtype == np.uint16:
+        image8 = (image >> 8).astype(np.uint8)
+    else:
+        image8 = np.asarray(image, dtype=np.uint8)
+    opaque = None
+    if image8.ndim == 2:
+        rgb = np.repeat(image8[:, :, None], 3, axis=2)
+    elif image8.shape[2] == 4:
+        opaque = image8[:, :, 3] >= 128
+        if opaque.all():
+            opaque = None
+        rgb = np.ascontiguousarray(image8[:, :, :3])
+    else:
+        rgb = image8
+    return rgb, opaque
+
+
+def _is_grey(rgb: NDArray[np.uint8]) -> bool:
+    """Whether (nearly) every pixel has equal channels: fewer than 1 % show colour."""
+    step = max(1, int(np.sqrt(rgb.shape[0] * rgb.shape[1] / 250_000)))
+    sample = rgb[::step, ::step].astype(np.int16)
+    spread = sample.max(axis=2) - sample.min(axis=2)
+    return bool((spread > 16).mean() < 0.01)
+
+
+# --- colour charts ------------------------------------------------------------------------------
+
+
+def _bin_index(rgb: NDArray[np.uint8]) -> NDArray[np.uint16]:
+    """The 15-bit histogram bin of every pixel (5 bits per channel)."""
+    shift = 8 - _BITS
+    r = (rgb[:, :, 0] >> shift).astype(np.uint16)
+    g = (rgb[:, :, 1] >> shift).astype(np.uint16)
+    b = (rgb[:, :, 2] >> shift).astype(np.uint16)
+    return (r << (2 * _BITS)) | (g << _BITS) | b
+
+
+def _bin_colours() -> NDArray[np.uint8]:
+    """(32768, 3) RGB of every bin's centre."""
+    levels = (np.arange(_LEVELS) << (8 - _BITS)) + (1 << (7 - _BITS))
+    r, g, b = np.meshgrid(levels, levels, levels, indexing="ij")
+    return np.stack([r.ravel(), g.ravel(), b.ravel()], axis=1).astype(np.uint8)
+
+
+def _lab(rgb: NDArray[np.uint8]) -> NDArray[np.float32]:
+    """CIE L*a*b* (D65) of ``(n, 3)`` RGB colours."""
+    as_image = (rgb.reshape(1, -1, 3).astype(np.float32)) / 255.0
+    return cv2.cvtColor(as_image, cv2.COLOR_RGB2Lab).reshape(-1, 3)
+
+
+def colour_class(rgb: RGB) -> int:
+    """Call a dominant colour water, land or overprint by hue, saturation and value.
+
+    White and near-white, cyan and blue are water; yellow, buff, brown and green
+    are land; black, grey, red, magenta and purple are overprint (ink).
+
+    Examples
+    --------
+    >>> colour_class((170, 210, 240)) == WATER, colour_class((245, 222, 179)) == LAND
+    (True, True)
+    >>> colour_class((20, 20, 20)) == UNKNOWN
+    True
+    """
+    r, g, b = (c / 255.0 for c in rgb)
+    high, low = max(r, g, b), min(r, g, b)
+    value = high
+    saturation = 0.0 if high == 0 else (high - low) / high
+    if value < 0.45:
+        return UNKNOWN
+    if saturation < 0.10:
+        return WATER if value > 0.88 else UNKNOWN
+    hue = _hue_deg(r, g, b, high, low)
+    if 165.0 <= hue <= 265.0:
+        return WATER
+    if 20.0 <= hue < 165.0:
+        return LAND
+    return UNKNOWN
+
+
+def _hue_deg(r: float, g: float, b: float, high: float, low: float) -> float:
+    """HSV hue in degrees [0, 360)."""
+    span = high - low
+    if span == 0:
+        return 0.0
+    if high == r:
+        hue = ((g - b) / span) % 6.0
+    elif high == g:
+        hue = (b - r) / span + 2.0
+    else:
+        hue = (r - g) / span + 4.0
+    return 60.0 * hue
+
+
+def _dominant_bins(counts: NDArray[np.int64], lab: NDArray[np.float32]) -> list[int]:
+    """Bins that are modes of the colour histogram: frequent and 10 ΔE apart."""
+    total = int(counts.sum())
+    order = np.argsort(counts)[::-1]
+    picked: list[int] = []
+    for index in order[:4096]:
+        if counts[index] < 0.002 * total or len(picked) >= 16:
+            break
+        if picked and np.min(np.linalg.norm(lab[picked] - lab[index], axis=1)) < 10.0:
+            continue
+        picked.append(int(index))
+    return picked
+
+
+def _classify_colour(
+    rgb: NDArray[np.uint8], water_named: Sequence[RGB], land_named: Sequence[RGB]
+) -> tuple[NDArray[np.uint8], list[RGB], list[RGB]]:
+    """Per-pixel class (LAND, WATER, UNKNOWN) of a colour chart, via a per-bin lookup."""
+    index = _bin_index(rgb)
+    counts = np.bincount(index.ravel(), minlength=_LEVELS**3)
+    colours = _bin_colours()
+    lab = _lab(colours)
+    centres: list[RGB] = []
+    classes: list[int] = []
+    for colour in water_named:
+        centres.append(tuple(colour))  # type: ignore[arg-type]
+        classes.append(WATER)
+    for colour in land_named:
+        centres.append(tuple(colour))  # type: ignore[arg-type]
+        classes.append(LAND)
+    both_named = bool(water_named) and bool(land_named)
+    named_lab = _lab(np.array(centres, dtype=np.uint8)) if centres else None
+    for index_bin in _dominant_bins(counts, lab):
+        colour = tuple(int(c) for c in colours[index_bin])
+        if named_lab is not None:
+            if np.min(np.linalg.norm(named_lab - lab[index_bin], axis=1)) < 12.0:
+                continue
+        kind = UNKNOWN if both_named else colour_class(colour)  # type: ignore[arg-type]
+        if kind == WATER and water_named or kind == LAND and land_named:
+            kind = UNKNOWN  # the user named this side's colours; others are overprint
+        centres.append(colour)  # type: ignore[arg-type]
+        classes.append(kind)
+    lut = np.full(_LEVELS**3, UNKNOWN, dtype=np.uint8)
+    if centres:
+        centre_lab = _lab(np.array(centres, dtype=np.uint8))
+        used = np.flatnonzero(counts)
+        dist = np.linalg.norm(lab[used, None, :] - centre_lab[None, :, :], axis=2)
+        nearest = np.argmin(dist, axis=1)
+        near_enough = dist[np.arange(used.size), nearest] <= 20.0
+        lut[used] = np.where(near_enough, np.array(classes, dtype=np.uint8)[nearest], UNKNOWN)
+    water_c = [c for c, k in zip(centres, classes, strict=True) if k == WATER]
+    land_c = [c for c, k in zip(centres, classes, strict=True) if k == LAND]
+    return lut[index], water_c, land_c
+
+
+# --- greyscale charts ---------------------------------------------------------------------------
+
+
+def _otsu(hist: NDArray[np.float64]) -> int:
+    """Otsu's threshold over a 256-bin histogram: levels > t are the light class."""
+    levels = np.arange(hist.size, dtype=np.float64)
+    weight = np.cumsum(hist)
+    mean = np.cumsum(hist * levels)
+    total, total_mean = weight[-1], mean[-1]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        between = (total_mean * weight - mean * total) ** 2 / (weight * (total - weight))
+    between = np.nan_to_num(between, nan=0.0, posinf=0.0)
+    return int(np.argmax(between))
+
+
+def _classify_grey(grey: NDArray[np.uint8]) -> tuple[NDArray[np.uint8], list[RGB], list[RGB]]:
+    """Per-pixel class of a greyscale chart (Otsu; dark overprint as ink when it is)."""
+    hist = np.bincount(grey.ravel(), minlength=256).astype(np.float64)
+    ink_below = 64
+    rest = hist.copy()
+    rest[:ink_below] = 0
+    dark_share = hist[:ink_below].sum() / hist.sum()
+    three_level = False
+    if 0 < dark_share < 0.10 and rest.sum() > 0:
+        t = _otsu(rest)
+        light, mid = rest[t + 1 :], rest[: t + 1]
+        if light.sum() > 0.05 * rest.sum() and mid.sum() > 0.05 * rest.sum():
+            levels = np.arange(256)
+            light_mean = (light * levels[t + 1 :]).sum() / light.sum()
+            mid_mean = (mid * levels[: t + 1]).sum() / mid.sum()
+            three_level = light_mean - mid_mean >= 40
+    if three_level:
+        classes = np.where(grey > t, WATER, LAND).astype(np.uint8)
+        classes[grey < ink_below] = UNKNOWN
+    else:
+        t = _otsu(hist)
+        classes = np.where(grey > t, WATER, LAND).astype(np.uint8)
+    levels = np.arange(256)
+    water_level = int(round((hist[t + 1 :] * levels[t + 1 :]).sum() / max(hist[t + 1 :].sum(), 1)))
+    land_part = hist[ink_below if three_level else 0 : t + 1]
+    land_level = int(
+        round((land_part * levels[ink_below if three_level else 0 : t + 1]).sum()
+              / max(land_part.sum(), 1))
+    )
+    return classes, [(water_level,) * 3], [(land_level,) * 3]  # type: ignore[list-item]
+
+
+# --- clean-up -----------------------------------------------------------------------------------
+
+
+def _drop_thin_water(classes: NDArray[np.uint8], size: int) -> NDArray[np.uint8]:
+    """Turn water pixels that no ``size`` x ``size`` square of water covers into UNKNOWN."""
+    water = (classes == WATER).view(np.uint8)
+    kernel = np.ones((size, size), dtype=np.uint8)
+    kept = cv2.morphologyEx(water, cv2.MORPH_OPEN, kernel, borderType=cv2.BORDER_REPLICATE)
+    out = classes.copy()
+    out[(water == 1) & (kept == 0)] = UNKNOWN
+    return out
+
+
+def _fill_unknown(classes: NDArray[np.uint8]) -> NDArray[np.uint8]:
+    """Give each UNKNOWN pixel the class of the nearer known water or land pixel."""
+    water = classes == WATER
+    land = classes == LAND
+    if not water.any():
+        return np.where(classes == UNKNOWN, LAND, classes).astype(np.uint8)
+    if not land.any():
+        return np.where(classes == UNKNOWN, WATER, classes).astype(np.uint8)
+    to_water = cv2.distanceTransform((~water).view(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+    to_land = cv2.distanceTransform((~land).view(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+    unknown = classes == UNKNOWN
+    out = classes.copy()
+    out[unknown & (to_water < to_land)] = WATER
+    out[unknown & (to_water >= to_land)] = LAND
+    return out
+
+
+def _remove_specks(water: NDArray[np.bool_], speck_px: int) -> NDArray[np.bool_]:
+    """Flip water and land components of at most ``speck_px`` pixels."""
+    out = water.copy()
+    for value in (True, False):
+        part = (out == value).view(np.uint8)
+        count, labels, stats, _ = cv2.connectedComponentsWithStats(part, connectivity=8)
+        small = stats[:, cv2.CC_STAT_AREA] <= speck_px
+        small[0] = False  # background label
+        if count > 1 and small.any():
+            out[small[labels]] = not value
+    return out

@@ -1,0 +1,258 @@
+"""From a pixel land mask to grid cells (paper 2.1): clearance, area shares, the rate rule.
+
+Order of work, all in the image frame (row 0 at the top):
+
+1. clearance: land grows by ``clearance_m`` metres at *pixel* resolution (a
+   water pixel whose centre lies within that distance of a land pixel's centre
+   becomes land), so the margin does not depend on the cell size;
+2. aggregation: every cell's land share is the land area inside the cell over
+   the cell's *in-chart* area, with exact pixel/cell overlaps, so cells that
+   span a non-whole number of pixels and partial edge cells are counted right;
+3. the expansion rate R (paper 2.1): a cell is an obstacle iff its land share
+   is at least R; below R its land is discarded;
+4. T^h, the formation-coordination cells (paper 2.1, Fig. 2): free cells that
+   share an edge with an obstacle. Cells beyond the chart edge are not obstacles.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+from numpy.typing import NDArray
+from scipy import ndimage, sparse
+
+from usvplan.errors import ParameterError
+
+_SNAP = 1e-6  # pixel counts this close to a whole number are taken as whole
+
+
+@dataclass(frozen=True, slots=True)
+class CellLayout:
+    """How cells tile a ``width_px`` x ``height_px`` chart.
+
+    Attributes
+    ----------
+    cell_px_x, cell_px_y : float
+        Pixels per cell along x (columns) and y (rows); may be fractional.
+    rows, cols : int
+        Grid size; the last row/column may reach past the chart edge.
+    """
+
+    cell_px_x: float
+    cell_px_y: float
+    rows: int
+    cols: int
+
+
+@dataclass(frozen=True, slots=True)
+class CellArrays:
+    """The per-cell arrays of a grid (see :class:`usvplan.types.Grid`)."""
+
+    occupancy: NDArray[np.bool_] = field(repr=False)
+    land_fraction: NDArray[np.float32] = field(repr=False)
+    coordination: NDArray[np.bool_] = field(repr=False)
+
+
+@dataclass(frozen=True, slots=True)
+class WaterRegions:
+    """Connected free-cell regions (4-connected: a diagonal move may not cut a corner).
+
+    Attributes
+    ----------
+    count : int
+        Number of regions.
+    largest_share : float
+        Cells of the largest region over all free cells (0 when there are none).
+    labels : (rows, cols) int32
+        Region label per cell, 0 for obstacles, 1..count for regions.
+    """
+
+    count: int
+    largest_share: float
+    labels: NDArray[np.int32] = field(repr=False)
+
+
+def snap(value: float) -> float:
+    """``value`` rounded to a whole number when within 1e-6 of one."""
+    nearest = round(value)
+    return float(nearest) if abs(value - nearest) < _SNAP else float(value)
+
+
+def cell_layout(width_px: int, height_px: int, cell_px_x: float, cell_px_y: float) -> CellLayout:
+    """Tile the chart with cells of ``cell_px_x`` x ``cell_px_y`` pixels, keeping partial edges.
+
+    Raises
+    ------
+    ParameterError
+        When a cell is smaller than a pixel or bigger than the chart.
+    """
+    sx, sy = snap(cell_px_x), snap(cell_px_y)
+    if not (math.isfinite(sx) and math.isfinite(sy)) or min(sx, sy) < 1.0:
+        raise ParameterError(
+            f"a cell of {sx:.3g} x {sy:.3g} px is smaller than a pixel; use larger cells"
+        )
+    if sx > width_px or sy > height_px:
+        raise ParameterError(
+            f"a cell of {sx:.4g} x {sy:.4g} px is bigger than the {width_px}x{height_px} px "
+            "chart; use smaller cells"
+        )
+    cols = math.ceil(snap(width_px / sx))
+    rows = math.ceil(snap(height_px / sy))
+    return CellLayout(sx, sy, rows, cols)
+
+
+def grow_land(
+    land: NDArray[np.bool_], clearance_m: float, pixel_w_m: float, pixel_h_m: float
+) -> NDArray[np.bool_]:
+    """Land grown by ``clearance_m`` metres at pixel resolution.
+
+    Parameters
+    ----------
+    land : (H, W) bool
+        True on land pixels.
+    clearance_m : float
+        Safety margin in metres (>= 0).
+    pixel_w_m, pixel_h_m : float
+        Ground size of a pixel along x and y in metres (they may differ).
+
+    Returns
+    -------
+    (H, W) bool
+        True on pixels whose centre lies within ``clearance_m`` of a land pixel's centre.
+    """
+    if clearance_m <= 0 or not land.any() or land.all():
+        return land.copy()
+    if abs(pixel_w_m / pixel_h_m - 1.0) < 1e-3:
+        dist_px = cv2.distanceTransform((~land).view(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+        dist_m = dist_px * (0.5 * (pixel_w_m + pixel_h_m))
+    else:
+        dist_m = ndimage.distance_transform_edt(~land, sampling=(pixel_h_m, pixel_w_m))
+    # a tiny tolerance so a margin of exactly k pixels reaches the k-th pixel
+    return land | (dist_m <= clearance_m * (1 + 1e-9) + 1e-9)
+
+
+def _overlap_matrix(n_px: int, n_cells: int, cell_px: float) -> sparse.csr_matrix:
+    """(n_cells, n_px) lengths of overlap between pixel i = [i, i+1) and cell j's span."""
+    edges = np.arange(n_px + 1, dtype=np.float64)
+    cell_edges = np.arange(n_cells + 1, dtype=np.float64) * cell_px
+    cuts = np.unique(np.concatenate([edges, cell_edges[cell_edges < n_px]]))
+    lengths = np.diff(cuts)
+    mids = cuts[:-1] + 0.5 * lengths
+    pixel = np.minimum(np.floor(mids).astype(np.int64), n_px - 1)
+    cell = np.minimum(np.floor(mids / cell_px).astype(np.int64), n_cells - 1)
+    keep = lengths > 1e-12
+    return sparse.csr_matrix(
+        (lengths[keep], (cell[keep], pixel[keep])), shape=(n_cells, n_px), dtype=np.float64
+    )
+
+
+def area_fractions(mask: NDArray[np.bool_], layout: CellLayout) -> NDArray[np.float64]:
+    """Share of each cell's in-chart area covered by ``mask`` (exact overlaps).
+
+    Returns
+    -------
+    (rows, cols) float64
+        Values in [0, 1]; cells reaching past the chart edge are measured over
+        their in-chart part only.
+    """
+    height, width = mask.shape
+    sx, sy = layout.cell_px_x, layout.cell_px_y
+    if sx.is_integer() and sy.is_integer():
+        return _integer_fractions(mask, int(sx), int(sy), layout.rows, layout.cols)
+    over_y = _overlap_matrix(height, layout.rows, sy)
+    over_x = _overlap_matrix(width, layout.cols, sx)
+    per_row = over_y @ mask.astype(np.float32)  # (rows, W)
+    covered = np.asarray((over_x @ per_row.T).T)  # (rows, cols)
+    area = np.outer(np.asarray(over_y.sum(axis=1)).ravel(), np.asarray(over_x.sum(axis=1)).ravel())
+    return np.clip(covered / area, 0.0, 1.0)
+
+
+def _integer_fractions(
+    mask: NDArray[np.bool_], sx: int, sy: int, rows: int, cols: int
+) -> NDArray[np.float64]:
+    """Area fractions for whole-pixel cells: block sums over the padded mask."""
+    height, width = mask.shape
+    padded = np.zeros((rows * sy, cols * sx), dtype=np.uint8)
+    padded[:height, :width] = mask
+    sums = padded.reshape(rows, sy, cols, sx).sum(axis=(1, 3), dtype=np.int64)
+    in_rows = np.minimum(sy, height - np.arange(rows) * sy)
+    in_cols = np.minimum(sx, width - np.arange(cols) * sx)
+    return sums / np.outer(in_rows, in_cols).astype(np.float64)
+
+
+def apply_rate(land_share: NDArray[np.float64], expansion_rate: float) -> NDArray[np.bool_]:
+    """Obstacle cells by the expansion rate R (paper 2.1): land share >= R.
+
+    Examples
+    --------
+    >>> apply_rate(np.array([[0.04, 0.05, 0.06]]), 0.05).tolist()
+    [[False, True, True]]
+    """
+    if not 0.0 < expansion_rate <= 1.0:
+        raise ParameterError(f"expansion rate {expansion_rate} is outside (0, 1]")
+    return land_share >= expansion_rate - 1e-9
+
+
+def coordination_cells(occupancy: NDArray[np.bool_]) -> NDArray[np.bool_]:
+    """T^h: free cells with an obstacle among their four edge neighbours (paper 2.1)."""
+    occ = np.asarray(occupancy, dtype=bool)
+    near = np.zeros_like(occ)
+    near[1:, :] |= occ[:-1, :]
+    near[:-1, :] |= occ[1:, :]
+    near[:, 1:] |= occ[:, :-1]
+    near[:, :-1] |= occ[:, 1:]
+    return near & ~occ
+
+
+def water_regions(occupancy: NDArray[np.bool_]) -> WaterRegions:
+    """4-connected regions of free cells and the largest one's share of free cells."""
+    free = (~np.asarray(occupancy, dtype=bool)).view(np.uint8)
+    count, labels = cv2.connectedComponents(free, connectivity=4)
+    total = int(free.sum())
+    if count <= 1 or total == 0:
+        return WaterRegions(0, 0.0, labels.astype(np.int32))
+    sizes = np.bincount(labels.ravel(), minlength=count)[1:]
+    return WaterRegions(int(count - 1), float(sizes.max() / total), labels.astype(np.int32))
+
+
+def build_cells(
+    land: NDArray[np.bool_],
+    layout: CellLayout,
+    *,
+    expansion_rate: float,
+    clearance_m: float,
+    pixel_w_m: float,
+    pixel_h_m: float,
+) -> CellArrays:
+    """All per-cell arrays of a chart: land share, occupancy and T^h.
+
+    Parameters
+    ----------
+    land : (H, W) bool
+        Land pixels (image frame).
+    layout : CellLayout
+        The cell tiling.
+    expansion_rate : float
+        R in (0, 1] (paper 2.1).
+    clearance_m : float
+        Land grows by this many metres before aggregation.
+    pixel_w_m, pixel_h_m : float
+        Pixel ground size along x and y in metres.
+
+    Returns
+    -------
+    CellArrays
+        ``land_fraction`` before clearance and the rate; ``occupancy`` after both.
+    """
+    if not (math.isfinite(clearance_m) and clearance_m >= 0):
+        raise ParameterError(f"clearance {clearance_m} m is negative; give --clearance-m >= 0")
+    land_share = area_fractions(land, layout)
+    if clearance_m > 0:
+        grown_share = area_fractions(grow_land(land, clearance_m, pixel_w_m, pixel_h_m), layout)
+    else:
+        grown_share = land_share
+    occupancy = apply_rate(grown_share, expansion_rate)
+    return CellArrays(occupancy, land_share.astype(np.float32), coordination_cells(occupancy))

@@ -1,0 +1,447 @@
+"""``ingest_chart``: a chart file in, a geo-referenced occupancy :class:`Grid` out.
+
+The stages (DESIGN.md, Ingestion; paper 2.1 and 6.4): read and check the file,
+find the geo-reference, binarise water and land, tile cells (square in metres),
+grow land by the clearance, apply the expansion rate, mark T^h and count the
+water regions.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import cv2
+import numpy as np
+from numpy.typing import NDArray
+from pyproj import Transformer
+
+from usvplan.chart import read
+from usvplan.chart.binarise import RGB, binarise
+from usvplan.chart.grid import CellLayout, build_cells, cell_layout, water_regions
+from usvplan.errors import ChartError, ParameterError
+from usvplan.frames import WGS84, GeoFrame, affine_apply, affine_scale, parse_crs, pixel_size_m
+from usvplan.types import Affine6, Cell, GeoRef, Grid, LatLon
+
+log = logging.getLogger(__name__)
+
+#: Longest side of the chart thumbnail kept for the preview, in pixels.
+PREVIEW_MAX_PX = 1600
+#: Without --cell-px/--cell-m, cells are the fewest whole pixels that keep the grid
+#: within this many cells a side (3 px on the bundled 483 px chart: the paper's 161x161).
+AUTO_MAX_CELLS = 200
+
+
+@dataclass(frozen=True, slots=True)
+class IngestResult:
+    """A grid and the figures the ``ingest`` summary prints.
+
+    Attributes
+    ----------
+    grid : Grid
+        The occupancy grid.
+    rows, cols : int
+        Grid size in cells.
+    cell_px_x, cell_px_y : float or None
+        Source pixels per cell along x and y (None for text grids).
+    cell_size_m : float
+        Cell edge in metres (1 for text grids; pixels taken as 1 m without a
+        geo-reference).
+    water_fraction : float
+        Share of cells that are free (navigable).
+    pixel_water_fraction : float
+        Share of source pixels (or text cells) classified water.
+    water_regions : int
+        Number of 4-connected free-cell regions.
+    largest_region_share : float
+        Free cells in the largest region over all free cells.
+    palette : str
+        ``"colour"``, ``"greyscale"`` or ``"text grid"``.
+    georef_source : str
+        Where the geo-reference came from (world file path, ``"bounds"``, ``"none"``).
+    image_size_px : (int, int) or None
+        Chart width and height in pixels (None for text grids).
+    thumbnail : (h, w, 3) uint8 or None
+        The chart in RGB, at most :data:`PREVIEW_MAX_PX` a side, for the preview.
+    """
+
+    grid: Grid
+    rows: int
+    cols: int
+    cell_px_x: float | None
+    cell_px_y: float | None
+    cell_size_m: float
+    water_fraction: float
+    pixel_water_fraction: float
+    water_regions: int
+    largest_region_share: float
+    palette: str
+    georef_source: str
+    image_size_px: tuple[int, int] | None
+    thumbnail: NDArray[np.uint8] | None = field(default=None, repr=False, compare=False)
+
+
+def ingest_chart(
+    path: str | Path,
+    *,
+    cell_px: float | None = None,
+    cell_m: float | None = None,
+    expansion_rate: float = 0.05,
+    clearance_m: float = 0.0,
+    world_file: str | Path | None = None,
+    bounds: tuple[float, float, float, float] | None = None,
+    crs: str = WGS84,
+    water_colours: Sequence[RGB] | None = None,
+    land_colours: Sequence[RGB] | None = None,
+    max_megapixels: float = 200.0,
+) -> IngestResult:
+    """Turn a chart image or text grid into an occupancy grid.
+
+    Parameters
+    ----------
+    path : path
+        PNG, JPEG or TIFF image, or a ``.map``/``.txt`` text grid.
+    cell_px : float, optional
+        Cell edge as a number of pixels along x; along y the cell spans the same
+        metre length (so N x N pixels on square-pixel charts).
+    cell_m : float, optional
+        Cell edge in metres (exclusive with ``cell_px``). Without either, the
+        fewest whole pixels that keep the grid within 200 cells a side.
+    expansion_rate : float
+        R in (0, 1] (paper 2.1): a cell is an obstacle iff at least R of its
+        in-chart area is land (after clearance).
+    clearance_m : float
+        Land grows by this many metres at pixel resolution before aggregation.
+    world_file : path, optional
+        World file to use instead of the one found beside the image.
+    bounds : (S, W, N, E), optional
+        North-up extent in ``crs`` coordinates (degrees for EPSG:4326).
+    crs : str
+        CRS of the world file or bounds, e.g. ``"EPSG:4326"``, ``"EPSG:3857"``, UTM.
+    water_colours, land_colours : sequence of RGB, optional
+        Name the chart's water / land colours instead of reading them automatically.
+    max_megapixels : float
+        Refuse images whose header claims more pixels than this (millions).
+
+    Returns
+    -------
+    IngestResult
+
+    Raises
+    ------
+    InputFileError
+        Missing, unreadable, corrupt, zero-size or too large file; bad world file or sidecar.
+    ParameterError
+        An option out of range or inconsistent with the chart.
+    ChartError
+        No navigable water.
+    """
+    _check_options(cell_px, cell_m, expansion_rate, clearance_m, world_file, bounds, max_megapixels)
+    chart = read.read_chart_file(path)
+    if read.is_text_grid(chart.path):
+        if cell_px not in (None, 1) or cell_m is not None:
+            raise ParameterError(
+                f"{chart.path}: text grids have unit cells; drop --cell-px/--cell-m"
+            )
+        return _ingest_text(chart, expansion_rate, clearance_m)
+    parse = _crs_checked(crs)
+    image, header = read.decode_image(chart, max_megapixels=max_megapixels)
+    height, width = image.shape[:2]
+    transform, source = _pixel_transform(chart.path, world_file, bounds, crs, width, height)
+    if transform is not None:
+        _check_corners(chart.path, source, parse, transform, width, height)
+        pixel_w_m, pixel_h_m = pixel_size_m(parse, transform, width / 2.0, height / 2.0)
+    else:
+        log.warning("%s: no world file or --bounds; taking 1 pixel as 1 m", chart.path)
+        pixel_w_m = pixel_h_m = 1.0
+    layout, cell_size_m = _layout(chart.path, width, height, pixel_w_m, pixel_h_m, cell_px, cell_m)
+    binary = binarise(image, water_colours=water_colours, land_colours=land_colours)
+    if not binary.water.any():
+        raise ChartError(
+            f"{chart.path}: no water found (every pixel reads as land); name the water colour "
+            "with --water-colour"
+        )
+    cells = build_cells(
+        ~binary.water,
+        layout,
+        expansion_rate=expansion_rate,
+        clearance_m=clearance_m,
+        pixel_w_m=pixel_w_m,
+        pixel_h_m=pixel_h_m,
+    )
+    _check_free(chart.path, cells.occupancy, expansion_rate, clearance_m)
+    georef = None
+    if transform is not None:
+        georef = GeoRef(parse, affine_scale(transform, layout.cell_px_x, layout.cell_px_y))
+    grid = Grid(
+        occupancy=cells.occupancy,
+        land_fraction=cells.land_fraction,
+        coordination=cells.coordination,
+        cell_size_m=cell_size_m,
+        cell_px=layout.cell_px_x,
+        expansion_rate=expansion_rate,
+        clearance_m=clearance_m,
+        georef=georef,
+        source_name=chart.path.name,
+        source_sha256=chart.sha256,
+    )
+    grid = _with_defaults(grid, chart.path, layout)
+    regions = water_regions(grid.occupancy)
+    return IngestResult(
+        grid=grid,
+        rows=grid.rows,
+        cols=grid.cols,
+        cell_px_x=layout.cell_px_x,
+        cell_px_y=layout.cell_px_y,
+        cell_size_m=cell_size_m,
+        water_fraction=float((~grid.occupancy).mean()),
+        pixel_water_fraction=float(binary.water.mean()),
+        water_regions=regions.count,
+        largest_region_share=regions.largest_share,
+        palette=binary.palette,
+        georef_source=source,
+        image_size_px=(width, height),
+        thumbnail=_thumbnail(image),
+    )
+
+
+# --- option checks ------------------------------------------------------------------------------
+
+
+def _check_options(
+    cell_px: float | None,
+    cell_m: float | None,
+    expansion_rate: float,
+    clearance_m: float,
+    world_file: str | Path | None,
+    bounds: tuple[float, float, float, float] | None,
+    max_megapixels: float,
+) -> None:
+    """Refuse out-of-range options before any file is read."""
+    if cell_px is not None and cell_m is not None:
+        raise ParameterError("give --cell-px or --cell-m, not both")
+    if cell_px is not None and not (math.isfinite(cell_px) and cell_px > 0):
+        raise ParameterError(f"--cell-px {cell_px}: a cell must be a positive number of pixels")
+    if cell_m is not None and not (math.isfinite(cell_m) and cell_m > 0):
+        raise ParameterError(f"--cell-m {cell_m}: a cell must be a positive number of metres")
+    if not (math.isfinite(expansion_rate) and 0.0 < expansion_rate <= 1.0):
+        raise ParameterError(
+            f"--expansion-rate {expansion_rate}: the rate must be in (0, 1], e.g. 0.05"
+        )
+    if not (math.isfinite(clearance_m) and clearance_m >= 0):
+        raise ParameterError(f"--clearance-m {clearance_m}: clearance must be >= 0 metres")
+    if world_file is not None and bounds is not None:
+        raise ParameterError("give --world-file or --bounds, not both")
+    if not (math.isfinite(max_megapixels) and max_megapixels > 0):
+        raise ParameterError(f"--max-megapixels {max_megapixels}: must be positive")
+
+
+def _crs_checked(crs: str) -> str:
+    """``crs`` normalised (upper case), or a ParameterError when pyproj does not know it."""
+    try:
+        parse_crs(crs)
+    except ValueError as exc:
+        raise ParameterError(f"--crs {crs}: {exc}; give e.g. EPSG:4326, EPSG:3857") from None
+    return crs.strip().upper() if crs.strip().upper().startswith("EPSG:") else crs
+
+
+def _pixel_transform(
+    chart_path: Path,
+    world_file: str | Path | None,
+    bounds: tuple[float, float, float, float] | None,
+    crs: str,
+    width: int,
+    height: int,
+) -> tuple[Affine6 | None, str]:
+    """The pixel transform (GDAL order) and where it came from."""
+    if world_file is not None:
+        return read.read_world_file(world_file), str(world_file)
+    if bounds is not None:
+        return read.bounds_to_affine(bounds, width, height, crs), "bounds"
+    found = read.find_world_file(chart_path)
+    if found is not None:
+        return read.read_world_file(found), str(found)
+    return None, "none"
+
+
+def _check_corners(
+    chart_path: Path, source: str, crs: str, transform: Affine6, width: int, height: int
+) -> None:
+    """Refuse a geo-reference whose chart corners do not land on the globe."""
+    cols = np.array([0.0, width, 0.0, width, width / 2.0])
+    rows = np.array([0.0, 0.0, height, height, height / 2.0])
+    x, y = affine_apply(transform, cols, rows)
+    lon, lat = Transformer.from_crs(crs, WGS84, always_xy=True).transform(x, y)
+    lat, lon = np.asarray(lat), np.asarray(lon)
+    ok = np.isfinite(lat).all() and np.isfinite(lon).all()
+    ok = ok and bool((np.abs(lat) <= 90).all() and (np.abs(lon) <= 180).all())
+    if not ok:
+        what = "--bounds" if source == "bounds" else f"world file {source}"
+        raise ParameterError(
+            f"{chart_path}: {what} puts the chart off the globe in {crs} (out of range); "
+            "check the numbers and --crs"
+        )
+
+
+def _layout(
+    chart_path: Path,
+    width: int,
+    height: int,
+    pixel_w_m: float,
+    pixel_h_m: float,
+    cell_px: float | None,
+    cell_m: float | None,
+) -> tuple[CellLayout, float]:
+    """Cells square in metres: the tiling and the cell edge in metres."""
+    if cell_m is None:
+        if cell_px is None:
+            cell_px = float(max(1, math.ceil(max(width, height) / AUTO_MAX_CELLS)))
+        cell_m = cell_px * pixel_w_m
+        cell_px_x = float(cell_px)
+    else:
+        cell_px_x = cell_m / pixel_w_m
+    cell_px_y = cell_m / pixel_h_m
+    try:
+        layout = cell_layout(width, height, cell_px_x, cell_px_y)
+    except ParameterError as exc:
+        raise ParameterError(f"{chart_path}: {exc} ({cell_m:.4g} m a cell)") from None
+    return layout, float(cell_m)
+
+
+def _check_free(chart_path: Path, occupancy: NDArray[np.bool_], rate: float, clear: float) -> None:
+    if occupancy.all():
+        raise ChartError(
+            f"{chart_path}: no navigable water: every cell is an obstacle at expansion rate "
+            f"{rate:g} and clearance {clear:g} m; raise --expansion-rate, lower --clearance-m "
+            "or use smaller cells"
+        )
+
+
+# --- text grids ---------------------------------------------------------------------------------
+
+
+def _ingest_text(chart: read.ChartFile, expansion_rate: float, clearance_m: float) -> IngestResult:
+    """A text grid: unit cells (1 m), no geo-reference, clearance in cells."""
+    blocked = read.parse_text_grid(chart)
+    if blocked.all():
+        raise ChartError(f"{chart.path}: no water: every cell of the text grid is blocked")
+    rows, cols = blocked.shape
+    layout = CellLayout(1.0, 1.0, rows, cols)
+    cells = build_cells(
+        blocked,
+        layout,
+        expansion_rate=expansion_rate,
+        clearance_m=clearance_m,
+        pixel_w_m=1.0,
+        pixel_h_m=1.0,
+    )
+    _check_free(chart.path, cells.occupancy, expansion_rate, clearance_m)
+    grid = Grid(
+        occupancy=cells.occupancy,
+        land_fraction=cells.land_fraction,
+        coordination=cells.coordination,
+        cell_size_m=1.0,
+        cell_px=None,
+        expansion_rate=expansion_rate,
+        clearance_m=clearance_m,
+        georef=None,
+        source_name=chart.path.name,
+        source_sha256=chart.sha256,
+    )
+    grid = _with_defaults(grid, chart.path, layout)
+    regions = water_regions(grid.occupancy)
+    return IngestResult(
+        grid=grid,
+        rows=rows,
+        cols=cols,
+        cell_px_x=None,
+        cell_px_y=None,
+        cell_size_m=1.0,
+        water_fraction=float((~grid.occupancy).mean()),
+        pixel_water_fraction=float((~blocked).mean()),
+        water_regions=regions.count,
+        largest_region_share=regions.largest_share,
+        palette="text grid",
+        georef_source="none",
+        image_size_px=None,
+        thumbnail=None,
+    )
+
+
+# --- default start and goal ---------------------------------------------------------------------
+
+
+def _with_defaults(grid: Grid, chart_path: Path, layout: CellLayout) -> Grid:
+    """``grid`` with the sidecar's default start and goal, moved onto free water if needed."""
+    start, goal = read.read_sidecar(chart_path)
+    cells = [_point_to_cell(grid, p, layout, chart_path) for p in (start, goal)]
+    if cells == [None, None]:
+        return grid
+    fixed = [None if c is None else _nearest_free(grid, c, chart_path) for c in cells]
+    return Grid(
+        occupancy=grid.occupancy,
+        land_fraction=grid.land_fraction,
+        coordination=grid.coordination,
+        cell_size_m=grid.cell_size_m,
+        cell_px=grid.cell_px,
+        expansion_rate=grid.expansion_rate,
+        clearance_m=grid.clearance_m,
+        georef=grid.georef,
+        source_name=grid.source_name,
+        source_sha256=grid.source_sha256,
+        default_start=fixed[0],
+        default_goal=fixed[1],
+    )
+
+
+def _point_to_cell(
+    grid: Grid, point: read.SidecarPoint | None, layout: CellLayout, chart_path: Path
+) -> Cell | None:
+    if point is None:
+        return None
+    if point.cell is not None:
+        cell = Cell(*point.cell)
+    elif point.pixel is not None:
+        cell = Cell(
+            int(math.floor(point.pixel[1] / layout.cell_px_y)),
+            int(math.floor(point.pixel[0] / layout.cell_px_x)),
+        )
+    elif point.latlon is not None and grid.georef is not None:
+        cell = GeoFrame.for_grid(grid).latlon_to_cell(LatLon(*point.latlon))
+    else:
+        return None
+    if not grid.contains(cell):
+        log.warning("%s: sidecar point %s lies off the grid; ignored", chart_path, cell)
+        return None
+    return cell
+
+
+def _nearest_free(grid: Grid, cell: Cell, chart_path: Path) -> Cell:
+    """``cell`` itself when free, else the nearest free cell (a warning says so)."""
+    if grid.is_free(cell):
+        return cell
+    free = np.argwhere(~grid.occupancy)
+    d2 = (free[:, 0] - cell.row) ** 2 + (free[:, 1] - cell.col) ** 2
+    row, col = free[int(np.argmin(d2))]
+    moved = Cell(int(row), int(col))
+    log.warning("%s: default point %s is an obstacle here; moved to %s", chart_path, cell, moved)
+    return moved
+
+
+def _thumbnail(image: NDArray[np.uint8] | NDArray[np.uint16]) -> NDArray[np.uint8]:
+    """The chart as 8-bit RGB, at most PREVIEW_MAX_PX a side."""
+    img = (image >> 8).astype(np.uint8) if image.dtype == np.uint16 else image
+    if img.ndim == 2:
+        img = np.repeat(img[:, :, None], 3, axis=2)
+    elif img.shape[2] == 4:
+        img = np.ascontiguousarray(img[:, :, :3])
+    height, width = img.shape[:2]
+    scale = min(1.0, PREVIEW_MAX_PX / max(height, width))
+    if scale < 1.0:
+        size = (max(1, round(width * scale)), max(1, round(height * scale)))
+        img = cv2.resize(img, size, interpolation=cv2.INTER_AREA)
+    return np.ascontiguousarray(img, dtype=np.uint8)
+
