@@ -1,0 +1,529 @@
+"""The ant walk of the colony (paper 3.2.2-3.2.3), compiled and in plain Python.
+
+One ant starts on the start cell and moves cell by cell on the 8-grid until it
+reaches the goal or has no allowed move (it dies). A move is allowed when
+:func:`usvplan.plan.moves.move_allowed` says so (no corner cutting, the T^h
+rule), the target is not on the ant's tabu list (the cells it has visited), the
+target is not closed (a proven dead end, see :mod:`usvplan.plan.heuristic`) and
+its distance to the goal is finite. The next cell is drawn by the roulette wheel
+of eq. 4, ``p ∝ τ^α η^β``, with pheromone ``τ`` on directed edges
+``(row, col, direction)``.
+
+Heuristic ``η`` (DESIGN.md, LF-ACO):
+
+- ``MODE_LFACO``: ``η = φ + r`` (eq. 6). ``φ = ξ |MAX − d(j,E)| / (MAX − MIN + Lgrid) + ψ``
+  (eq. 7) where MAX and MIN are the largest and smallest ``d`` over the allowed
+  candidates of this step; ``r = U`` when the move keeps the previous direction
+  and ``U / (√2 Lgrid)`` otherwise (eq. 8). On the first move there is no previous
+  direction and every candidate gets ``r = U`` (no turn can be made there).
+- ``MODE_CLASSIC``: ``η = 1 / d(j, E)`` (eq. 5), the classic ant colony.
+
+``d`` is whatever distance-to-goal array the caller passes (Euclidean as in the
+paper, or geodesic); distances are in cell units and ``Lgrid = 1``. When the goal
+itself is an allowed candidate the ant steps onto it without a draw (for eq. 5,
+``η`` is infinite there; for eq. 6 it is the largest).
+
+Randomness: each ant gets one ``uint64`` seed drawn by the caller from its
+``numpy.random.Generator``. Inside the walk a splitmix64 counter generator
+(Steele, Lea and Flood, "Fast splittable pseudorandom number generators",
+OOPSLA 2014) turns it into uniform doubles ``(z >> 11) * 2**-53``, one per
+roulette draw. :func:`walk_ant_reference` reproduces the kernel bit for bit.
+
+References
+----------
+Dorigo, M., Maniezzo, V., Colorni, A. "Ant system: optimization by a colony of
+cooperating agents", IEEE Trans. SMC-B 26(1), 1996.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+from numpy.typing import NDArray
+
+from usvplan.plan.moves import DIRECTIONS_RC, move_allowed
+
+MODE_LFACO = 0
+MODE_CLASSIC = 1
+
+_GOLDEN = np.uint64(0x9E3779B97F4A7C15)
+_MIX1 = np.uint64(0xBF58476D1CE4E5B9)
+_MIX2 = np.uint64(0x94D049BB133111EB)
+_S30 = np.uint64(30)
+_S27 = np.uint64(27)
+_S31 = np.uint64(31)
+_S11 = np.uint64(11)
+_INV53 = 1.0 / 9007199254740992.0  # 2**-53
+_MASK64 = (1 << 64) - 1
+_SQRT2 = math.sqrt(2.0)
+
+
+@dataclass(frozen=True, slots=True)
+class WalkSettings:
+    """The per-step rule of an ant walk.
+
+    Attributes
+    ----------
+    alpha, beta : float
+        Weights of pheromone and heuristic in eq. 4.
+    xi, psi : float
+        Distance factor ξ and correction ψ of eq. 7 (``MODE_LFACO`` only).
+    straight_bonus : float
+        U of eq. 8 (``MODE_LFACO`` only).
+    mode : int
+        ``MODE_LFACO`` (η = φ + r, eq. 6) or ``MODE_CLASSIC`` (η = 1/d, eq. 5).
+    use_coordination : bool
+        Apply the T^h rule to diagonal moves.
+    max_steps : int
+        An ant that has made this many moves without arriving dies.
+    """
+
+    alpha: float
+    beta: float
+    xi: float = 10.0
+    psi: float = 1.0
+    straight_bonus: float = 5.0
+    mode: int = MODE_LFACO
+    use_coordination: bool = True
+    max_steps: int = 1_000_000
+
+    def __post_init__(self) -> None:
+        if self.mode not in (MODE_LFACO, MODE_CLASSIC):
+            raise ValueError(f"walk mode must be {MODE_LFACO} or {MODE_CLASSIC}, got {self.mode}")
+        if self.max_steps < 1:
+            raise ValueError(f"max_steps must be >= 1, got {self.max_steps}")
+
+
+@dataclass(frozen=True, slots=True)
+class ColonyWalk:
+    """The walks of one iteration's ants.
+
+    Attributes
+    ----------
+    cells_rc : (N, 2) int32
+        Every ant's cells, ant after ant (start included; dead ants' cells too).
+    offsets : (m + 1,) int64
+        Ant ``k``'s cells are ``cells_rc[offsets[k]:offsets[k + 1]]``.
+    arrived : (m,) bool
+        Whether ant ``k`` reached the goal.
+    length_cells : (m,) float64
+        Length of each walk in cell units (eq. 15, Lgrid = 1).
+    turns : (m,) int64
+        Number of direction changes of each walk (eq. 16).
+    """
+
+    cells_rc: NDArray[np.int32]
+    offsets: NDArray[np.int64]
+    arrived: NDArray[np.bool_]
+    length_cells: NDArray[np.float64]
+    turns: NDArray[np.int64]
+
+    @property
+    def ants(self) -> int:
+        """Number of ants."""
+        return int(self.arrived.shape[0])
+
+    def path(self, k: int) -> NDArray[np.int32]:
+        """Cells ``(n, 2)`` (row, col) of ant ``k``."""
+        return self.cells_rc[self.offsets[k] : self.offsets[k + 1]]
+
+
+# ---------------------------------------------------------------- compiled core
+
+
+@numba.njit(cache=True, nogil=True)
+def _splitmix_next(state: np.uint64) -> tuple[np.uint64, float]:
+    """Advance a splitmix64 state; return the new state and a double in [0, 1)."""
+    state = state + _GOLDEN
+    z = state
+    z = (z ^ (z >> _S30)) * _MIX1
+    z = (z ^ (z >> _S27)) * _MIX2
+    z = z ^ (z >> _S31)
+    return state, float(z >> _S11) * _INV53
+
+
+@numba.njit(cache=True, nogil=True)
+def _walk_one(
+    occupancy: NDArray[np.bool_],
+    coordination: NDArray[np.bool_],
+    closed: NDArray[np.bool_],
+    dist: NDArray[np.float64],
+    tau: NDArray[np.float64],
+    stamp: NDArray[np.int64],
+    ant_mark: int,
+    start_r: int,
+    start_c: int,
+    goal_r: int,
+    goal_c: int,
+    seed: np.uint64,
+    alpha: float,
+    beta: float,
+    xi: float,
+    psi: float,
+    straight_bonus: float,
+    mode: int,
+    use_coordination: bool,
+    max_steps: int,
+    out_rc: NDArray[np.int32],
+    out_start: int,
+) -> tuple[int, bool, float, int]:
+    """Walk one ant, writing its cells into ``out_rc[out_start:]``.
+
+    Returns (number of cells, arrived, length, turns). ``stamp`` is the tabu
+    list of all ants: a cell is tabu for this ant when ``stamp == ant_mark``.
+    ``out_rc`` must have room for ``max_steps + 1`` cells after ``out_start``.
+    """
+    state = seed
+    r = start_r
+    c = start_c
+    stamp[r, c] = ant_mark
+    out_rc[out_start, 0] = r
+    out_rc[out_start, 1] = c
+    n = 1
+    prev_dir = -1
+    length = 0.0
+    turns = 0
+    cand_dir = np.empty(8, dtype=np.int64)
+    cand_w = np.empty(8, dtype=np.float64)
+    cand_d = np.empty(8, dtype=np.float64)
+    while True:
+        if r == goal_r and c == goal_c:
+            return n, True, length, turns
+        if n > max_steps:
+            return n, False, length, turns
+        k = 0
+        goal_dir = -1
+        for d in range(8):
+            if not move_allowed(occupancy, coordination, r, c, d, use_coordination):
+                continue
+            r2 = r + DIRECTIONS_RC[d, 0]
+            c2 = c + DIRECTIONS_RC[d, 1]
+            if stamp[r2, c2] == ant_mark or closed[r2, c2]:
+                continue
+            dj = dist[r2, c2]
+            if not math.isfinite(dj):
+                continue
+            if r2 == goal_r and c2 == goal_c:
+                goal_dir = d
+            cand_dir[k] = d
+            cand_d[k] = dj
+            k += 1
+        if k == 0:
+            return n, False, length, turns
+        if goal_dir >= 0:
+            chosen = goal_dir
+        else:
+            dmax = 0.0
+            span = 1.0
+            if mode == 0:
+                dmax = cand_d[0]
+                dmin = cand_d[0]
+                for i in range(1, k):
+                    if cand_d[i] > dmax:
+                        dmax = cand_d[i]
+                    if cand_d[i] < dmin:
+                        dmin = cand_d[i]
+                span = dmax - dmin + 1.0
+            total = 0.0
+            for i in range(k):
+                d = cand_dir[i]
+                if mode == 0:
+                    phi = xi * abs(dmax - cand_d[i]) / span + psi
+                    if prev_dir < 0 or d == prev_dir:
+                        rr = straight_bonus
+                    else:
+                        rr = straight_bonus / _SQRT2
+                    eta = phi + rr
+                else:
+                    eta = 1.0 / cand_d[i]
+                w = tau[r, c, d] ** alpha * eta**beta
+                cand_w[i] = w
+                total += w
+            state, u = _splitmix_next(state)
+            target = u * total
+            chosen = cand_dir[k - 1]
+            acc = 0.0
+            for i in range(k):
+                acc += cand_w[i]
+                if target < acc:
+                    chosen = cand_dir[i]
+                    break
+        if prev_dir >= 0 and chosen != prev_dir:
+            turns += 1
+        if chosen % 2 == 1:
+            length += _SQRT2
+        else:
+            length += 1.0
+        prev_dir = chosen
+        r = r + DIRECTIONS_RC[chosen, 0]
+        c = c + DIRECTIONS_RC[chosen, 1]
+        stamp[r, c] = ant_mark
+        out_rc[out_start + n, 0] = r
+        out_rc[out_start + n, 1] = c
+        n += 1
+
+
+@numba.njit(cache=True, nogil=True)
+def _walk_colony(
+    occupancy: NDArray[np.bool_],
+    coordination: NDArray[np.bool_],
+    closed: NDArray[np.bool_],
+    dist: NDArray[np.float64],
+    tau: NDArray[np.float64],
+    stamp: NDArray[np.int64],
+    mark0: int,
+    start_r: int,
+    start_c: int,
+    goal_r: int,
+    goal_c: int,
+    seeds: NDArray[np.uint64],
+    alpha: float,
+    beta: float,
+    xi: float,
+    psi: float,
+    straight_bonus: float,
+    mode: int,
+    use_coordination: bool,
+    max_steps: int,
+) -> tuple[
+    NDArray[np.int32], NDArray[np.int64], NDArray[np.bool_], NDArray[np.float64], NDArray[np.int64]
+]:
+    """Walk ``len(seeds)`` ants one after another; ant ``k`` uses tabu mark ``mark0 + k``."""
+    m = seeds.shape[0]
+    offsets = np.zeros(m + 1, dtype=np.int64)
+    arrived = np.zeros(m, dtype=np.bool_)
+    lengths = np.zeros(m, dtype=np.float64)
+    turns = np.zeros(m, dtype=np.int64)
+    cap = 4 * (max_steps + 1)
+    limit = 8 * (occupancy.shape[0] + occupancy.shape[1]) + 64
+    if cap > limit:
+        cap = limit
+    if cap < max_steps + 1:
+        cap = max_steps + 1
+    buf = np.empty((cap, 2), dtype=np.int32)
+    used = 0
+    for k in range(m):
+        if used + max_steps + 1 > buf.shape[0]:
+            bigger = np.empty((max(2 * buf.shape[0], used + max_steps + 1), 2), dtype=np.int32)
+            bigger[:used] = buf[:used]
+            buf = bigger
+        n, ok, length, nturn = _walk_one(
+            occupancy, coordination, closed, dist, tau, stamp, mark0 + k,
+            start_r, start_c, goal_r, goal_c, seeds[k], alpha, beta, xi, psi,
+            straight_bonus, mode, use_coordination, max_steps, buf, used,
+        )  # fmt: skip
+        used += n
+        offsets[k + 1] = used
+        arrived[k] = ok
+        lengths[k] = length
+        turns[k] = nturn
+    return buf[:used].copy(), offsets, arrived, lengths, turns
+
+
+# ---------------------------------------------------------------- public wrappers
+
+
+def _check_arrays(
+    occupancy: NDArray[np.bool_],
+    coordination: NDArray[np.bool_],
+    closed: NDArray[np.bool_],
+    dist: NDArray[np.float64],
+    tau: NDArray[np.float64],
+) -> None:
+    shape = occupancy.shape
+    if occupancy.ndim != 2:
+        raise ValueError(f"occupancy must be 2-D, got shape {occupancy.shape}")
+    for name, arr in (("coordination", coordination), ("closed", closed), ("dist", dist)):
+        if arr.shape != shape:
+            raise ValueError(f"{name} has shape {arr.shape}, occupancy {shape}")
+    if tau.shape != (*shape, 8):
+        raise ValueError(f"tau must have shape {(*shape, 8)}, got {tau.shape}")
+
+
+def walk_colony(
+    occupancy: NDArray[np.bool_],
+    coordination: NDArray[np.bool_],
+    closed: NDArray[np.bool_],
+    dist: NDArray[np.float64],
+    tau: NDArray[np.float64],
+    start_rc: tuple[int, int],
+    goal_rc: tuple[int, int],
+    seeds: NDArray[np.uint64],
+    settings: WalkSettings,
+    *,
+    stamp: NDArray[np.int64] | None = None,
+    mark0: int = 1,
+) -> ColonyWalk:
+    """Walk one iteration's ants with the compiled kernel.
+
+    Parameters
+    ----------
+    occupancy, coordination, closed : (rows, cols) bool
+        Obstacles, T^h cells, and free cells closed to ants (proven dead ends).
+    dist : (rows, cols) float64
+        d(j, E), distance from each cell to the goal in cell units; ``inf`` = never entered.
+    tau : (rows, cols, 8) float64
+        Pheromone on the directed edge leaving ``(row, col)`` in each direction.
+    start_rc, goal_rc : (int, int)
+        Start and goal cells (row, col).
+    seeds : (m,) uint64
+        One seed per ant, drawn from the caller's ``numpy.random.Generator``.
+    settings : WalkSettings
+        The step rule.
+    stamp : (rows, cols) int64, optional
+        Reusable tabu store; a cell is tabu for ant ``k`` when it holds ``mark0 + k``.
+        Pass the same array with increasing ``mark0`` across iterations to skip
+        clearing it. A fresh zero array when omitted.
+    mark0 : int
+        Tabu mark of the first ant (> 0 and larger than any mark in ``stamp``).
+
+    Returns
+    -------
+    ColonyWalk
+        All ants' cells and outcomes.
+    """
+    occ = np.ascontiguousarray(occupancy, dtype=np.bool_)
+    coord = np.ascontiguousarray(coordination, dtype=np.bool_)
+    clo = np.ascontiguousarray(closed, dtype=np.bool_)
+    dst = np.ascontiguousarray(dist, dtype=np.float64)
+    if not (tau.dtype == np.float64 and tau.flags.c_contiguous):
+        raise ValueError("tau must be a C-contiguous float64 array")
+    _check_arrays(occ, coord, clo, dst, tau)
+    if stamp is None:
+        stamp = np.zeros(occ.shape, dtype=np.int64)
+    if mark0 < 1:
+        raise ValueError(f"mark0 must be >= 1, got {mark0}")
+    seeds = np.ascontiguousarray(seeds, dtype=np.uint64)
+    cells, offsets, arrived, lengths, turns = _walk_colony(
+        occ, coord, clo, dst, tau, stamp, int(mark0),
+        int(start_rc[0]), int(start_rc[1]), int(goal_rc[0]), int(goal_rc[1]), seeds,
+        float(settings.alpha), float(settings.beta), float(settings.xi), float(settings.psi),
+        float(settings.straight_bonus), int(settings.mode), bool(settings.use_coordination),
+        int(settings.max_steps),
+    )  # fmt: skip
+    return ColonyWalk(cells, offsets, arrived, lengths, turns)
+
+
+# ---------------------------------------------------------------- reference walk
+
+
+def _splitmix_next_ref(state: int) -> tuple[int, float]:
+    """Plain-Python splitmix64, identical to the kernel's."""
+    state = (state + 0x9E3779B97F4A7C15) & _MASK64
+    z = state
+    z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & _MASK64
+    z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & _MASK64
+    z = z ^ (z >> 31)
+    return state, float(z >> 11) * _INV53
+
+
+def _move_allowed_ref(
+    occupancy: NDArray[np.bool_],
+    coordination: NDArray[np.bool_],
+    r: int,
+    c: int,
+    d: int,
+    use_coordination: bool,
+) -> bool:
+    rows, cols = occupancy.shape
+
+    def blocked(rr: int, cc: int) -> bool:
+        return not (0 <= rr < rows and 0 <= cc < cols) or bool(occupancy[rr, cc])
+
+    dr, dc = int(DIRECTIONS_RC[d, 0]), int(DIRECTIONS_RC[d, 1])
+    if blocked(r + dr, c + dc):
+        return False
+    if d % 2 == 1:
+        if blocked(r + dr, c) or blocked(r, c + dc):
+            return False
+        if use_coordination and coordination[r, c] and coordination[r + dr, c + dc]:
+            return False
+    return True
+
+
+def walk_ant_reference(
+    occupancy: NDArray[np.bool_],
+    coordination: NDArray[np.bool_],
+    closed: NDArray[np.bool_],
+    dist: NDArray[np.float64],
+    tau: NDArray[np.float64],
+    start_rc: tuple[int, int],
+    goal_rc: tuple[int, int],
+    seed: int,
+    settings: WalkSettings,
+) -> tuple[NDArray[np.int64], bool]:
+    """One ant's walk in plain Python: the specification the kernel is tested against.
+
+    Same arguments as :func:`walk_colony` for a single ant with ``seed``.
+
+    Returns
+    -------
+    cells_rc : (n, 2) int64
+        The ant's cells, start first.
+    arrived : bool
+        Whether it reached the goal (False: it died in a dead end or ran out of steps).
+    """
+    s = settings
+    state = int(seed) & _MASK64
+    r, c = int(start_rc[0]), int(start_rc[1])
+    visited = {(r, c)}
+    path = [(r, c)]
+    prev_dir = -1
+    while True:
+        if (r, c) == (int(goal_rc[0]), int(goal_rc[1])):
+            return np.array(path, dtype=np.int64), True
+        if len(path) > s.max_steps:
+            return np.array(path, dtype=np.int64), False
+        cands: list[tuple[int, float]] = []
+        goal_dir = -1
+        for d in range(8):
+            if not _move_allowed_ref(occupancy, coordination, r, c, d, s.use_coordination):
+                continue
+            r2, c2 = r + int(DIRECTIONS_RC[d, 0]), c + int(DIRECTIONS_RC[d, 1])
+            if (r2, c2) in visited or closed[r2, c2]:
+                continue
+            dj = float(dist[r2, c2])
+            if not math.isfinite(dj):
+                continue
+            if (r2, c2) == (int(goal_rc[0]), int(goal_rc[1])):
+                goal_dir = d
+            cands.append((d, dj))
+        if not cands:
+            return np.array(path, dtype=np.int64), False
+        if goal_dir >= 0:
+            chosen = goal_dir
+        else:
+            weights = []
+            dmax, span = 0.0, 1.0
+            if s.mode == MODE_LFACO:
+                dmax = max(dj for _, dj in cands)
+                dmin = min(dj for _, dj in cands)
+                span = dmax - dmin + 1.0
+            for d, dj in cands:
+                if s.mode == MODE_LFACO:
+                    phi = s.xi * abs(dmax - dj) / span + s.psi  # eq. 7
+                    straight = prev_dir < 0 or d == prev_dir
+                    rr = s.straight_bonus if straight else s.straight_bonus / _SQRT2  # eq. 8
+                    eta = phi + rr  # eq. 6
+                else:
+                    eta = 1.0 / dj  # eq. 5
+                weights.append(float(tau[r, c, d]) ** s.alpha * eta**s.beta)  # eq. 4
+            total = 0.0
+            for w in weights:
+                total += w
+            state, u = _splitmix_next_ref(state)
+            target = u * total
+            chosen = cands[-1][0]
+            acc = 0.0
+            for (d, _), w in zip(cands, weights, strict=True):
+                acc += w
+                if target < acc:
+                    chosen = d
+                    break
+        prev_dir = chosen
+        r, c = r + int(DIRECTIONS_RC[chosen, 0]), c + int(DIRECTIONS_RC[chosen, 1])
+        visited.add((r, c))
+        path.append((r, c))
