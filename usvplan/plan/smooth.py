@@ -1,0 +1,416 @@
+"""Dynamic tangent-point arcs at the corners of a pruned track (paper 5.2, eq. 21-25).
+
+The corners of the pruned polyline are rounded one after the other in the
+direction of travel (paper Steps 1-5):
+
+1. At corner ``A_i`` take the shorter of the two sides available to it; its
+   far end is the first tangent point ``P`` at distance ``d`` from ``A_i``. The
+   circle centre ``O`` is where the perpendicular to that side at ``P`` meets the
+   bisector of the corner angle (eq. 21-22), the radius ``R = |OP|`` (eq. 23),
+   the circle eq. 24.
+2. The circle touches the other side at ``S``, also ``d`` from the corner.
+3. The arc ``P -> S`` is discretised into chords no longer than
+   ``arc_spacing_m`` and every chord is tested against the obstacle cells
+   (closed squares, :func:`usvplan.plan.moves.first_blocked_segment`). A clear
+   arc replaces the corner.
+4. Otherwise the tangent point moves toward the corner by eq. 25,
+   ``d <- (1 - λ) d`` (``P2 = P + λ (A_i - P)``), and Step 1 repeats.
+5. When no arc of a useful size fits, the corner stays a corner.
+
+Our readings where the paper is loose (DESIGN.md, Smoothing):
+
+- Eq. 21-23 are written with slopes, which fail on vertical sides; we compute
+  the same points in vector form: ``R = d tan(θ/2)`` for the interior angle θ,
+  ``O = P + R n`` with ``n`` the unit normal of the incoming side toward the
+  turn.
+- Two neighbouring corners share the side between them: a corner may use the
+  part of its incoming side left over by the previous arc, and half of its
+  outgoing side (all of it when the side ends at the goal). Without this the
+  first arc may swallow a whole side and leave the next corner none.
+- Optional refinement (``refine_steps``, ours): after eq. 25 found a clear arc
+  below a blocked one, bisect between the two for a larger clear arc. Every
+  arc tried is checked, so this never weakens the obstacle rule. ``0`` is the
+  paper's method.
+
+A tangent arc is never longer than the corner it cuts (``R φ ≤ 2 d`` for a turn
+φ, as ``x cot x ≤ 1``) and its chords are shorter still, so the smoothed track
+is never longer than the pruned polyline.
+
+Frames: plane metres ``(x_m, y_m)``, x east, y north, origin the grid's
+bottom-left corner (:mod:`usvplan.frames`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from usvplan.errors import SafetyError
+from usvplan.frames import cells_to_xy_m, xy_m_to_grid_f
+from usvplan.plan.moves import count_turns, first_blocked_segment
+from usvplan.plan.prune import tpoa_prune
+
+_STRAIGHT_RAD = 1e-9  # turns below this are no corner
+_REVERSAL_RAD = math.pi - 1e-6  # turns above this (going back) get no arc
+
+
+def _readonly(a: NDArray[np.generic]) -> NDArray[np.generic]:
+    a = np.array(a, copy=True)
+    a.setflags(write=False)
+    return a
+
+
+@dataclass(frozen=True, slots=True)
+class SmoothedTrack:
+    """A pruned polyline with its corners rounded by tangent arcs.
+
+    Attributes
+    ----------
+    track_xy_m : (m, 2) float
+        The smoothed track, plane metres, arcs as chords.
+    input_xy_m : (n, 2) float
+        The polyline that was smoothed (the pruned waypoints), plane metres.
+    input_param : (m,) float
+        Where each output vertex sits on the input polyline: ``i + f`` is the
+        point a share ``f`` of the way along input segment ``i -> i + 1``; input
+        vertex ``i`` is ``i``. Exact for straight-leg vertices and arc ends; for
+        vertices inside an arc it is interpolated in arc length between the
+        arc's ends. Non-decreasing.
+    source_index : (m,) int
+        The input vertex each output vertex stands for: the kept corner or
+        endpoint itself, or the corner whose arc it lies on.
+    arc_interior : (m,) bool
+        True for output vertices strictly inside an arc (not its tangent points).
+    leg_radius_m : (m,) float
+        Radius of the leg ending at each vertex (``inf`` for straight legs and
+        at vertex 0), metres.
+    corner_radius_m : (n,) float
+        Arc radius chosen at each input vertex, metres; ``nan`` at the ends,
+        where the corner was kept, and where there is no turn.
+    s_m : (m,) float
+        Arc-length parameter of each output vertex along the track, metres.
+    arc_spacing_m : float
+        The longest chord used to discretise arcs, metres.
+    """
+
+    track_xy_m: NDArray[np.float64]
+    input_xy_m: NDArray[np.float64]
+    input_param: NDArray[np.float64]
+    source_index: NDArray[np.int64]
+    arc_interior: NDArray[np.bool_]
+    leg_radius_m: NDArray[np.float64]
+    corner_radius_m: NDArray[np.float64]
+    s_m: NDArray[np.float64]
+    arc_spacing_m: float
+
+    def __post_init__(self) -> None:
+        m = self.track_xy_m.shape[0]
+        for name in ("input_param", "source_index", "arc_interior", "leg_radius_m", "s_m"):
+            if getattr(self, name).shape != (m,):
+                raise ValueError(f"SmoothedTrack.{name} must have shape ({m},)")
+        if self.corner_radius_m.shape != (self.input_xy_m.shape[0],):
+            raise ValueError("SmoothedTrack.corner_radius_m must have one entry per input vertex")
+        for name in (
+            "track_xy_m", "input_xy_m", "input_param", "source_index", "arc_interior",
+            "leg_radius_m", "corner_radius_m", "s_m",
+        ):
+            object.__setattr__(self, name, _readonly(getattr(self, name)))
+
+    @property
+    def length_m(self) -> float:
+        """Length of the smoothed track, metres."""
+        return float(self.s_m[-1])
+
+    @property
+    def input_length_m(self) -> float:
+        """Length of the input (pruned) polyline, metres."""
+        return float(np.hypot(*np.diff(self.input_xy_m, axis=0).T).sum())
+
+    @property
+    def turns(self) -> int:
+        """Turning points of the input polyline, each now an arc or a kept corner."""
+        return count_turns(self.input_xy_m)
+
+    @property
+    def arcs(self) -> int:
+        """Number of corners replaced by an arc."""
+        return int(np.count_nonzero(np.isfinite(self.corner_radius_m)))
+
+
+@dataclass(frozen=True, slots=True)
+class _Arc:
+    """One candidate tangent arc at a corner (plane metres)."""
+
+    points: NDArray[np.float64]  # (N + 1, 2) from P to S
+    radius_m: float
+
+
+def _tangent_arc(
+    corner: NDArray[np.float64],
+    e_in: NDArray[np.float64],
+    e_out: NDArray[np.float64],
+    turn_rad: float,
+    d: float,
+    spacing_m: float,
+) -> _Arc:
+    """The arc tangent to both sides at distance ``d`` from ``corner`` (eq. 21-24).
+
+    ``e_in``/``e_out`` are the unit directions of travel into and out of the
+    corner and ``turn_rad`` the signed turn (counter-clockwise positive).
+    """
+    interior = math.pi - abs(turn_rad)  # the angle A_{i-1} A_i A_{i+1}
+    radius = d * math.tan(0.5 * interior)  # eq. 23 as |OP|, right triangle A_i P O
+    p = corner - d * e_in  # Step 1: tangent point on the incoming side
+    left = np.array([-e_in[1], e_in[0]])
+    centre = p + math.copysign(radius, turn_rad) * left  # on the bisector (eq. 21-22)
+    n = max(2, math.ceil(radius * abs(turn_rad) / spacing_m))
+    a0 = math.atan2(p[1] - centre[1], p[0] - centre[0])
+    ang = a0 + turn_rad * np.arange(n + 1) / n
+    pts = centre + radius * np.column_stack([np.cos(ang), np.sin(ang)])
+    pts[0] = p
+    pts[-1] = corner + d * e_out  # S: the tangent point on the outgoing side (Step 2)
+    return _Arc(pts, radius)
+
+
+def _clear(occ: NDArray[np.bool_], rows: int, cell_size_m: float, xy: NDArray[np.float64]) -> bool:
+    return first_blocked_segment(occ, xy_m_to_grid_f(xy, rows, cell_size_m)) is None
+
+
+def smooth_track(
+    occupancy: NDArray[np.bool_],
+    rows: int,
+    cell_size_m: float,
+    points_xy_m: ArrayLike,
+    *,
+    lam: float = 0.95,
+    arc_spacing_m: float | None = None,
+    refine_steps: int = 4,
+    min_tangent_m: float | None = None,
+) -> SmoothedTrack:
+    """Round the corners of a polyline with obstacle-checked tangent arcs (paper eq. 21-25).
+
+    Parameters
+    ----------
+    occupancy : (rows, cols) bool
+        True on obstacle cells (after expansion and clearance).
+    rows : int
+        Number of grid rows (the plane frame's y origin is the bottom edge).
+    cell_size_m : float
+        Cell edge, metres.
+    points_xy_m : (n, 2) float
+        The pruned polyline, plane metres; every segment must be clear of
+        obstacles. Repeated points (waits) are kept as they are.
+    lam : float
+        λ of eq. 25 in (0, 1): a blocked tangent point moves this share of the
+        way to the corner. Paper Table 2: 0.95.
+    arc_spacing_m : float, optional
+        Longest chord of a discretised arc, metres; default half a cell.
+        Every arc has at least two chords.
+    refine_steps : int
+        Bisection steps between the last blocked and the first clear tangent
+        distance (ours; 0 is the paper's method).
+    min_tangent_m : float, optional
+        Smaller tangent distances are not tried: the corner is kept. Default
+        0.001 cell.
+
+    Returns
+    -------
+    SmoothedTrack
+        The track in plane metres with, per vertex, where it came from.
+
+    Raises
+    ------
+    ValueError
+        For bad parameters or an input polyline that touches an obstacle.
+    SafetyError
+        If the smoothed track touched an obstacle (an internal fault: every
+        part is checked as it is built).
+
+    References
+    ----------
+    Yang, Fu et al., "LF-ACO", section 5.2, eq. 21-25 (dynamic tangent point
+    method after their ref. [32]).
+
+    Examples
+    --------
+    >>> occ = np.zeros((10, 10), dtype=bool)
+    >>> st = smooth_track(occ, 10, 1.0, [[0.5, 0.5], [5.5, 0.5], [5.5, 5.5]])
+    >>> round(float(st.corner_radius_m[1]), 6), st.length_m < 10.0
+    (5.0, True)
+    """
+    occ = np.ascontiguousarray(occupancy, dtype=np.bool_)
+    if occ.ndim != 2 or occ.shape[0] != rows:
+        raise ValueError(f"occupancy shape {occ.shape} does not have rows = {rows}")
+    if not (math.isfinite(cell_size_m) and cell_size_m > 0):
+        raise ValueError(f"cell_size_m must be > 0, got {cell_size_m}")
+    if not 0.0 < lam < 1.0:
+        raise ValueError(f"lam (eq. 25) must be in (0, 1), got {lam}")
+    spacing = 0.5 * cell_size_m if arc_spacing_m is None else float(arc_spacing_m)
+    if not (math.isfinite(spacing) and spacing > 0):
+        raise ValueError(f"arc_spacing_m must be > 0, got {arc_spacing_m}")
+    if refine_steps < 0:
+        raise ValueError(f"refine_steps must be >= 0, got {refine_steps}")
+    d_min = 1e-3 * cell_size_m if min_tangent_m is None else float(min_tangent_m)
+    pts = np.asarray(points_xy_m, dtype=np.float64)
+    if pts.ndim != 2 or pts.shape[1] != 2 or pts.shape[0] == 0 or not np.isfinite(pts).all():
+        raise ValueError(f"points_xy_m must be finite with shape (n>0, 2), got {pts.shape}")
+    blocked = first_blocked_segment(occ, xy_m_to_grid_f(pts, rows, cell_size_m))
+    if blocked is not None:
+        raise ValueError(
+            f"input segment {blocked} from {pts[blocked].tolist()} m touches an obstacle or "
+            "leaves the grid; smooth only a clear (pruned) track"
+        )
+    n = pts.shape[0]
+    seg = np.diff(pts, axis=0)
+    seg_len = np.hypot(seg[:, 0], seg[:, 1]) if n > 1 else np.zeros(0)
+
+    xy: list[NDArray[np.float64]] = [pts[0]]
+    param: list[float] = [0.0]
+    source: list[int] = [0]
+    interior_flag: list[bool] = [False]
+    leg_radius: list[float] = [math.inf]
+    corner_radius = np.full(n, np.nan)
+    used_at_start = 0.0  # length of the current incoming segment used by the previous arc
+
+    def emit(p: NDArray[np.float64], u: float, src: int, inner: bool, r: float) -> None:
+        if abs(u - param[-1]) < 1e-12 and np.allclose(p, xy[-1], rtol=0.0, atol=1e-12):
+            return  # the same point at the same place on the input: one vertex
+        xy.append(p)
+        param.append(u)
+        source.append(src)
+        interior_flag.append(inner)
+        leg_radius.append(r)
+
+    for i in range(1, n - 1):
+        l_in, l_out = float(seg_len[i - 1]), float(seg_len[i])
+        arc: _Arc | None = None
+        d_used = 0.0
+        if l_in > 0.0 and l_out > 0.0:
+            e_in, e_out = seg[i - 1] / l_in, seg[i] / l_out
+            turn = math.atan2(
+                e_in[0] * e_out[1] - e_in[1] * e_out[0], float(e_in @ e_out)
+            )
+            if _STRAIGHT_RAD < abs(turn) < _REVERSAL_RAD:
+                avail_out = l_out if i + 1 == n - 1 else 0.5 * l_out
+                d = min(l_in - used_at_start, avail_out)  # Step 1: the shorter side
+                arc, d_used = _fit_arc(
+                    occ, rows, cell_size_m, pts[i], e_in, e_out, turn, d, spacing, lam,
+                    refine_steps, d_min,
+                )
+        if arc is None:
+            emit(pts[i], float(i), i, False, math.inf)
+            used_at_start = 0.0
+            continue
+        corner_radius[i] = arc.radius_m
+        u_p = (i - 1) + (l_in - d_used) / l_in
+        u_s = i + d_used / l_out
+        k = arc.points.shape[0] - 1
+        emit(arc.points[0], u_p, i, False, math.inf)
+        for j in range(1, k):
+            emit(arc.points[j], u_p + (u_s - u_p) * j / k, i, True, arc.radius_m)
+        emit(arc.points[k], u_s, i, False, arc.radius_m)
+        used_at_start = d_used
+    if n > 1:
+        emit(pts[-1], float(n - 1), n - 1, False, math.inf)
+
+    track = np.array(xy, dtype=np.float64).reshape(-1, 2)
+    if not _clear(occ, rows, cell_size_m, track):
+        leg = first_blocked_segment(occ, xy_m_to_grid_f(track, rows, cell_size_m))
+        raise SafetyError(
+            f"smoothed track leg {leg} at {track[leg].tolist()} m touches an obstacle"
+        )
+    steps = np.hypot(*np.diff(track, axis=0).T) if track.shape[0] > 1 else np.zeros(0)
+    return SmoothedTrack(
+        track_xy_m=track,
+        input_xy_m=pts,
+        input_param=np.array(param),
+        source_index=np.array(source, dtype=np.int64),
+        arc_interior=np.array(interior_flag, dtype=bool),
+        leg_radius_m=np.array(leg_radius),
+        corner_radius_m=corner_radius,
+        s_m=np.concatenate([[0.0], np.cumsum(steps)]),
+        arc_spacing_m=spacing,
+    )
+
+
+def _fit_arc(
+    occ: NDArray[np.bool_],
+    rows: int,
+    cell_size_m: float,
+    corner: NDArray[np.float64],
+    e_in: NDArray[np.float64],
+    e_out: NDArray[np.float64],
+    turn: float,
+    d: float,
+    spacing: float,
+    lam: float,
+    refine_steps: int,
+    d_min: float,
+) -> tuple[_Arc | None, float]:
+    """Steps 1-4: the largest clear arc found from tangent distance ``d`` down by eq. 25."""
+    blocked_d: float | None = None
+    while d >= d_min:
+        arc = _tangent_arc(corner, e_in, e_out, turn, d, spacing)
+        if _clear(occ, rows, cell_size_m, arc.points):  # Step 3
+            break
+        blocked_d = d
+        d = (1.0 - lam) * d  # Step 4, eq. 25: P2 = P + λ (A_i - P)
+    else:
+        return None, 0.0  # Step 5 with the corner kept
+    if blocked_d is not None:
+        lo, hi = d, blocked_d
+        for _ in range(refine_steps):
+            mid = 0.5 * (lo + hi)
+            trial = _tangent_arc(corner, e_in, e_out, turn, mid, spacing)
+            if _clear(occ, rows, cell_size_m, trial.points):
+                lo, arc = mid, trial
+            else:
+                hi = mid
+        d = lo
+    return arc, d
+
+
+def smooth_cells(
+    occupancy: NDArray[np.bool_],
+    cell_size_m: float,
+    cells_rc: ArrayLike,
+    *,
+    must_keep: NDArray[np.bool_] | None = None,
+    lam: float = 0.95,
+    arc_spacing_m: float | None = None,
+    refine_steps: int = 4,
+) -> tuple[NDArray[np.int64], SmoothedTrack]:
+    """Prune a cell path by TPOA and round its corners: the whole of paper section 5.
+
+    Parameters
+    ----------
+    occupancy : (rows, cols) bool
+        True on obstacle cells.
+    cell_size_m : float
+        Cell edge, metres.
+    cells_rc : (n, 2) int
+        The path, one cell per tick (row, col).
+    must_keep : (n,) bool, optional
+        Points pruning may not drop (:func:`usvplan.plan.prune.timing_keep_mask`).
+    lam, arc_spacing_m, refine_steps
+        As in :func:`smooth_track`.
+
+    Returns
+    -------
+    kept : (k,) int
+        Indices (ticks) of the cells kept by :func:`usvplan.plan.prune.tpoa_prune`.
+    smoothed : SmoothedTrack
+        The kept cell centres (plane metres) with their corners rounded.
+    """
+    occ = np.asarray(occupancy, dtype=bool)
+    cells = np.asarray(cells_rc)
+    kept = tpoa_prune(occ, cells, must_keep=must_keep)
+    pts = cells_to_xy_m(cells[kept], occ.shape[0], cell_size_m)
+    smoothed = smooth_track(
+        occ, occ.shape[0], cell_size_m, pts, lam=lam, arc_spacing_m=arc_spacing_m,
+        refine_steps=refine_steps,
+    )
+    return kept, smoothed
