@@ -1,0 +1,673 @@
+"""The run log: one MCAP file per run that the Foxglove app opens as it is.
+
+Channels (JSON messages; schemas are Foxglove's official JSON Schemas under
+their official names, vendored in ``foxglove_schemas/``):
+
+=====================  ======================  ==========================================
+topic                  schema                  contents
+=====================  ======================  ==========================================
+/chart/grid            foxglove.Grid           the chart in frame ``chart`` (once)
+/chart/geojson         foxglove.GeoJSON        chart bounds and obstacle outlines, [lon, lat]
+/aco/best_path         foxglove.SceneUpdate    each iteration's best leader path
+/aco/convergence       usvplan.AcoIteration    each iteration's figures (Plot panel)
+/plan/scene            foxglove.SceneUpdate    every vessel's final track, raw and smoothed
+/plan/geojson          foxglove.GeoJSON        every vessel's final track, [lon, lat]
+/fleet/VESSEL/fix      foxglove.LocationFix    simulated positions (Map panel)
+/tf                    foxglove.FrameTransform ``chart`` -> VESSEL at the same instants
+/log                   foxglove.Log            planner messages
+=====================  ======================  ==========================================
+
+plus the metadata record ``usvplan.run`` (parameters, seed, versions, grid),
+``usvplan.status`` (complete / interrupted / failed), and the source chart and
+grid preview as attachments. Geographic channels are written only for a
+geo-referenced grid.
+
+Clock: the chart is logged at ``t0``; iteration ``k`` (the k-th call) at
+``t0 + k * iteration_step_s``; the final plan one step after the last iteration,
+and the simulation from there on, at the simulated times. Log messages carry
+the current point of that clock. Message ``timestamp`` fields equal their log
+times, so no channel's log time ever decreases.
+
+The file is written under a temporary name beside the target and renamed when
+closed, also when the run stops on an exception or Ctrl-C: the result is always
+a finished MCAP (summary, indexes, footer) of what was logged so far.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import logging
+import math
+import mimetypes
+import time
+import types
+from dataclasses import asdict
+from pathlib import Path
+from typing import Any, BinaryIO, Self
+
+import numpy as np
+from mcap.well_known import MessageEncoding, SchemaEncoding
+from mcap.writer import CompressionType, Writer
+from numpy.typing import NDArray
+
+from usvplan import __version__
+from usvplan.export import foxglove_messages as fm
+from usvplan.export.chart_outline import obstacle_outlines
+from usvplan.export.palette import LAND_RGB, WATER_RGB, vessel_hex, vessel_rgb
+from usvplan.fileio import atomic_output
+from usvplan.frames import GeoFrame, cells_to_xy_m
+from usvplan.types import FleetPlan, Grid, IterationRecord, SimulationResult
+
+LOGGER = logging.getLogger(__name__)
+
+TOPIC_GRID = "/chart/grid"
+TOPIC_CHART_GEOJSON = "/chart/geojson"
+TOPIC_BEST_PATH = "/aco/best_path"
+TOPIC_CONVERGENCE = "/aco/convergence"
+TOPIC_PLAN_SCENE = "/plan/scene"
+TOPIC_PLAN_GEOJSON = "/plan/geojson"
+TOPIC_TF = "/tf"
+TOPIC_LOG = "/log"
+BEST_PATH_ID = "aco/best_path"
+
+_NS = 1_000_000_000
+
+
+def fix_topic(vessel: str) -> str:
+    """The LocationFix topic of a vessel: ``/fleet/VESSEL/fix`` (name made topic-safe)."""
+    return f"/fleet/{_topic_safe(vessel)}/fix"
+
+
+def _topic_safe(name: str) -> str:
+    """``name`` with every character outside ``[A-Za-z0-9_-]`` replaced by ``_``."""
+    return "".join(ch if ch.isascii() and (ch.isalnum() or ch in "_-") else "_" for ch in name)
+
+
+def foxglove_level(level: int | str) -> int:
+    """Foxglove log level (1 DEBUG ... 5 FATAL) of a Python logging level or a level name.
+
+    Examples
+    --------
+    >>> foxglove_level(logging.WARNING), foxglove_level("error"), foxglove_level(5)
+    (3, 4, 1)
+    """
+    if isinstance(level, str):
+        names = {"debug": 1, "info": 2, "warning": 3, "warn": 3, "error": 4}
+        names |= {"fatal": 5, "critical": 5}
+        try:
+            return names[level.lower()]
+        except KeyError:
+            raise ValueError(
+                f"unknown log level {level!r}; use debug/info/warning/error/fatal"
+            ) from None
+    for threshold, value in ((logging.CRITICAL, 5), (logging.ERROR, 4), (logging.WARNING, 3)):
+        if level >= threshold:
+            return value
+    return 2 if level >= logging.INFO else 1
+
+
+def _plain(obj: object) -> Any:
+    """``obj`` as strict-JSON-ready values: numpy to Python, non-finite floats to strings."""
+    if isinstance(obj, dict):
+        return {str(k): _plain(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple | set | frozenset):
+        return [_plain(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return _plain(obj.tolist())
+    if isinstance(obj, np.generic):
+        return _plain(obj.item())
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else repr(obj)
+    if obj is None or isinstance(obj, bool | int | str):
+        return obj
+    return str(obj)
+
+
+def _json_text(obj: object) -> str:
+    """Strict, key-sorted JSON text of ``obj`` (through :func:`_plain`)."""
+    return json.dumps(_plain(obj), allow_nan=False, sort_keys=True)
+
+
+def _decimate(t_s: NDArray[np.float64], rate_hz: float) -> NDArray[np.int64]:
+    """Indices of the first finite sample in every ``1 / rate_hz`` bin of time, plus the last.
+
+    ``t_s`` must be non-decreasing. With ``rate_hz <= 0`` every finite sample is kept.
+
+    Examples
+    --------
+    >>> _decimate(np.arange(0.0, 2.01, 0.25), 2.0).tolist()
+    [0, 2, 4, 6, 8]
+    """
+    finite = np.flatnonzero(np.isfinite(t_s))
+    if finite.size == 0 or rate_hz <= 0:
+        return finite.astype(np.int64)
+    bins = np.floor(t_s[finite] * rate_hz + 1e-6)  # 1e-6: samples on a bin edge
+    _, first = np.unique(bins, return_index=True)
+    keep = finite[first]
+    if keep[-1] != finite[-1]:
+        keep = np.append(keep, finite[-1])
+    return keep.astype(np.int64)
+
+
+class RunLog:
+    """A run's MCAP log, open for writing; use :meth:`create` (a context manager).
+
+    Examples
+    --------
+    A run that stops early still leaves a finished file::
+
+        with RunLog.create(out / "run.mcap", grid=grid, parameters=params, seed=seed,
+                           versions=versions, chart_path=None, preview_png=None) as log:
+            for record in history:
+                log.iteration(record)
+            log.fleet_plan(plan)
+            log.simulation(sim)
+    """
+
+    def __init__(
+        self,
+        path: Path,
+        output: contextlib.AbstractContextManager[BinaryIO],
+        stream: BinaryIO,
+        grid: Grid,
+        t0_ns: int,
+        iteration_step_ns: int,
+        fix_rate_hz: float,
+    ) -> None:
+        self._path = path
+        self._output = output
+        self._writer = Writer(stream, compression=CompressionType.ZSTD)
+        self._grid = grid
+        self._t0_ns = t0_ns
+        self._cursor_ns = t0_ns
+        self._step_ns = iteration_step_ns
+        self._fix_rate_hz = fix_rate_hz
+        self._geo: GeoFrame | None = None
+        self._schemas: dict[str, int] = {}
+        self._channels: dict[str, int] = {}
+        self._last_ns: dict[str, int] = {}
+        self._messages = 0
+        self._iterations = 0
+        self._status = "complete"
+        self._error = ""
+        self._closed = False
+
+    # --- creation -----------------------------------------------------------------------------
+
+    @classmethod
+    def create(
+        cls,
+        path: str | Path,
+        *,
+        grid: Grid,
+        parameters: dict[str, object],
+        seed: int,
+        versions: dict[str, str],
+        chart_path: Path | None,
+        preview_png: Path | None,
+        t0_ns: int | None = None,
+        iteration_step_s: float = 1.0,
+        fix_rate_hz: float = 10.0,
+    ) -> RunLog:
+        """Open ``path`` and log the chart, the run's metadata and attachments.
+
+        Parameters
+        ----------
+        path : str or Path
+            The MCAP file to write (e.g. ``missions/RUN/run.mcap``); replaced when closed.
+        grid : Grid
+            The planning grid; logged as ``foxglove.Grid`` and, when geo-referenced,
+            as ``foxglove.GeoJSON`` outlines.
+        parameters : dict
+            All run parameters (recorded as JSON in metadata ``usvplan.run``).
+        seed : int
+            The random seed of the run.
+        versions : dict of str
+            Versions of usvplan and its libraries.
+        chart_path, preview_png : Path or None
+            The source chart and the grid preview PNG, attached when given. A file
+            that cannot be read is reported on ``/log`` and skipped.
+        t0_ns : int, optional
+            Start of the log's clock, nanoseconds since the Unix epoch (default: now).
+        iteration_step_s : float
+            Clock step per logged iteration, seconds (> 0).
+        fix_rate_hz : float
+            Highest rate of logged simulated positions per vessel, Hz (<= 0: every sample).
+
+        Raises
+        ------
+        OutputError
+            When the folder cannot be written.
+        ValueError
+            When ``t0_ns`` is negative or ``iteration_step_s`` is not positive.
+        """
+        start = time.time_ns() if t0_ns is None else int(t0_ns)
+        if start < 0:
+            raise ValueError(f"t0_ns must be >= 0, got {t0_ns}")
+        if not (math.isfinite(iteration_step_s) and iteration_step_s > 0):
+            raise ValueError(f"iteration_step_s must be > 0, got {iteration_step_s}")
+        target = Path(path)
+        output = atomic_output(target)
+        stream = output.__enter__()
+        try:
+            log = cls(
+                target, output, stream, grid, start, round(iteration_step_s * _NS), fix_rate_hz
+            )
+            log._start(parameters, seed, versions, chart_path, preview_png)
+        except BaseException as exc:
+            output.__exit__(type(exc), exc, exc.__traceback__)
+            raise
+        return log
+
+    def _start(
+        self,
+        parameters: dict[str, object],
+        seed: int,
+        versions: dict[str, str],
+        chart_path: Path | None,
+        preview_png: Path | None,
+    ) -> None:
+        """Write the header, the chart, the metadata and the attachments."""
+        grid = self._grid
+        self._writer.start(profile="", library=f"usvplan {__version__}")
+        self._write(TOPIC_GRID, "foxglove.Grid", self._t0_ns, fm.grid_message(grid, self._t0_ns))
+        self.log(
+            "info",
+            f"chart {grid.source_name}: {grid.rows} x {grid.cols} cells of "
+            f"{grid.cell_size_m:g} m, {int(grid.occupancy.sum())} obstacle cells",
+        )
+        if grid.georef is not None:
+            try:
+                self._geo = GeoFrame.for_grid(grid)
+            except ValueError as exc:
+                self.log("warning", f"no map channels: {exc}")
+        else:
+            self.log("info", "the chart has no geo-reference: map channels are left out")
+        if self._geo is not None:
+            self._write(
+                TOPIC_CHART_GEOJSON,
+                "foxglove.GeoJSON",
+                self._t0_ns,
+                fm.geojson_message(self._chart_features()),
+            )
+        meta = {
+            "seed": str(int(seed)),
+            "parameters": _json_text(parameters),
+            "versions": _json_text(versions),
+            "grid": _json_text(_grid_meta(grid)),
+            "t0_ns": str(self._t0_ns),
+        }
+        meta |= {f"parameter.{k}": _json_text(v) for k, v in parameters.items()}
+        meta |= {f"version.{k}": str(v) for k, v in versions.items()}
+        self._writer.add_metadata("usvplan.run", meta)
+        for file in (chart_path, preview_png):
+            if file is not None:
+                self._attach(Path(file))
+
+    def _attach(self, file: Path) -> None:
+        """Attach a file; an unreadable one is reported on ``/log`` and skipped."""
+        try:
+            data = file.read_bytes()
+            mtime_ns = file.stat().st_mtime_ns
+        except OSError as exc:
+            self.log("warning", f"{file}: not attached ({exc.strerror or exc})")
+            return
+        media = mimetypes.guess_type(file.name)[0]
+        if media is None:
+            media = (
+                "text/plain"
+                if file.suffix.lower() in {".map", ".txt"}
+                else ("application/octet-stream")
+            )
+        self._writer.add_attachment(
+            create_time=max(0, mtime_ns),
+            log_time=self._t0_ns,
+            name=file.name,
+            media_type=media,
+            data=data,
+        )
+
+    def _chart_features(self) -> list[fm.Json]:
+        """GeoJSON features of the chart: its bounds, obstacle outlines, default start/goal."""
+        grid = self._grid
+        bounds = np.array([[0, 0], [grid.cols, 0], [grid.cols, grid.rows], [0, grid.rows]], float)
+        features = [
+            _feature(
+                {"type": "Polygon", "coordinates": [self._ring_lonlat(bounds, exterior=True)]},
+                "chart",
+                {
+                    "color": "#2b6cb0",
+                    "weight": 1,
+                    "fillColor": _hex(WATER_RGB),
+                    "fillOpacity": 0.25,
+                },
+            )
+        ]
+        polygons = [
+            [self._ring_lonlat(p.exterior, exterior=True)]
+            + [self._ring_lonlat(h, exterior=False) for h in p.holes]
+            for p in obstacle_outlines(grid.occupancy)
+        ]
+        if polygons:
+            features.append(
+                _feature(
+                    {"type": "MultiPolygon", "coordinates": polygons},
+                    "obstacles",
+                    {
+                        "color": _hex(LAND_RGB),
+                        "weight": 1,
+                        "fillColor": _hex(LAND_RGB),
+                        "fillOpacity": 0.6,
+                    },
+                )
+            )
+        for name, cell in (
+            ("default start", grid.default_start),
+            ("default goal", grid.default_goal),
+        ):
+            if cell is not None:
+                xy = cells_to_xy_m([[cell.row, cell.col]], grid.rows, grid.cell_size_m)
+                features.append(
+                    _feature({"type": "Point", "coordinates": self._lonlat(xy)[0]}, name, {})
+                )
+        return features
+
+    def _ring_lonlat(self, ring_cr: NDArray[np.float64], *, exterior: bool) -> list[list[float]]:
+        """A closed GeoJSON ring ([lon, lat]) of a ``(col_f, row_f)`` ring; RFC 7946 winding."""
+        assert self._geo is not None
+        lat, lon = self._geo.grid_f_to_latlon(ring_cr[:, 0], ring_cr[:, 1])
+        pts = np.round(np.stack([lon, lat], axis=1), 8)
+        x, y = pts[:, 0], pts[:, 1]
+        area = float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
+        if (area < 0) == exterior:  # exterior counter-clockwise, holes clockwise
+            pts = pts[::-1]
+        coords = pts.tolist()
+        return [*coords, coords[0]]
+
+    def _lonlat(self, xy_m: NDArray[np.float64]) -> list[list[float]]:
+        """``[[lon, lat], ...]`` of plane points (metres)."""
+        assert self._geo is not None
+        ll = self._geo.xy_m_to_latlon(xy_m)
+        return np.round(ll[:, ::-1], 8).tolist()
+
+    # --- public logging -----------------------------------------------------------------------
+
+    @property
+    def path(self) -> Path:
+        """The file the log is written to (it appears when the log is closed)."""
+        return self._path
+
+    @property
+    def closed(self) -> bool:
+        """Whether :meth:`close` has run."""
+        return self._closed
+
+    def iteration(self, record: IterationRecord) -> None:
+        """Log one colony iteration: its best leader path and its convergence figures.
+
+        The path is drawn through its turning points only (same line, fewer points).
+        An iteration in which no ant arrived deletes the previous best path.
+        """
+        self._check_open()
+        self._cursor_ns += self._step_ns
+        t = self._cursor_ns
+        self._iterations += 1
+        cells = record.best_cells_rc
+        if cells is not None and len(cells) > 0:
+            z = 0.1 * self._grid.cell_size_m
+            line = fm.line_strip(
+                fm.path_xy_m(cells, self._grid), vessel_rgb(0), thickness_px=3.0, z_m=z
+            )
+            meta = {"iteration": str(record.iteration)}
+            if record.best_index is not None and math.isfinite(record.best_index):
+                meta["best_index"] = f"{record.best_index:.6g}"
+            update = fm.scene_update(
+                t, entities=[fm.scene_entity(BEST_PATH_ID, t, lines=[line], metadata=meta)]
+            )
+        else:
+            update = fm.scene_update(t, delete_ids=[BEST_PATH_ID])
+        self._write(TOPIC_BEST_PATH, "foxglove.SceneUpdate", t, update)
+        self._write(TOPIC_CONVERGENCE, fm.AcoIterationSchemaName, t, fm.aco_iteration(record, t))
+
+    def fleet_plan(self, plan: FleetPlan) -> None:
+        """Log every vessel's final track (raw cells and smoothed) in 3D and on the map."""
+        self._check_open()
+        self._cursor_ns += self._step_ns
+        t = self._cursor_ns
+        grid = self._grid
+        z = 0.2 * grid.cell_size_m
+        entities = []
+        features = []
+        for i, track in enumerate(plan.tracks):
+            rgb = vessel_rgb(i)
+            raw_xy = fm.path_xy_m(track.cells.cells_rc, grid)
+            smooth = fm.line_strip(track.track_xy_m, rgb, thickness_px=3.0, z_m=z)
+            raw = fm.line_strip(raw_xy, rgb, thickness_px=1.5, z_m=z, alpha=0.45)
+            label = fm.text_label(track.track_xy_m[0], track.name, rgb, z_m=z)
+            entities.append(
+                fm.scene_entity(
+                    f"plan/{track.name}",
+                    t,
+                    lines=[smooth, raw],
+                    texts=[label],
+                    metadata={
+                        "vessel": track.name,
+                        "role": track.role,
+                        "length_m": f"{track.length_m:.3f}",
+                        "turns": str(track.turns),
+                    },
+                )
+            )
+            if self._geo is not None:
+                coords = self._lonlat(track.track_xy_m)
+                if len(coords) == 1:
+                    coords = coords * 2
+                features.append(
+                    _feature(
+                        {"type": "LineString", "coordinates": coords},
+                        track.name,
+                        {"color": vessel_hex(i), "weight": 3, "opacity": 0.9},
+                        role=track.role,
+                        length_m=round(track.length_m, 3),
+                    )
+                )
+        self._write(
+            TOPIC_PLAN_SCENE, "foxglove.SceneUpdate", t, fm.scene_update(t, entities=entities)
+        )
+        if self._geo is not None:
+            leader = plan.tracks[0].track_xy_m
+            for name, xy in (("start", leader[:1]), ("goal", leader[-1:])):
+                features.append(
+                    _feature({"type": "Point", "coordinates": self._lonlat(xy)[0]}, name, {})
+                )
+            self._write(TOPIC_PLAN_GEOJSON, "foxglove.GeoJSON", t, fm.geojson_message(features))
+        leader_track = plan.tracks[0]
+        self.log(
+            "info",
+            f"plan: {len(plan.tracks)} vessel(s), leader {leader_track.length_m:.1f} m with "
+            f"{leader_track.turns} turns",
+        )
+
+    def simulation(self, sim: SimulationResult) -> None:
+        """Log every vessel's simulated motion from the current point of the clock.
+
+        Positions are thinned to at most ``fix_rate_hz`` per vessel (the last sample
+        always kept); each kept sample gives a ``foxglove.LocationFix`` (when the
+        chart is geo-referenced) and a ``chart -> VESSEL`` ``foxglove.FrameTransform``.
+        Headings are the plane-frame course, counter-clockwise from east.
+        """
+        self._check_open()
+        base = self._cursor_ns
+        events: list[tuple[int, int, int]] = []  # (t_ns, trace, sample)
+        latlon: list[NDArray[np.float64] | None] = []
+        for k, trace in enumerate(sim.traces):
+            t_s = np.asarray(trace.t_s, dtype=np.float64)
+            xy = np.asarray(trace.xy_m, dtype=np.float64).reshape(-1, 2)
+            n = min(len(t_s), len(xy))
+            order = np.argsort(t_s[:n], kind="stable")
+            valid = order[np.isfinite(xy[order]).all(axis=1) & np.isfinite(t_s[order])]
+            keep = valid[_decimate(t_s[valid], self._fix_rate_hz)]
+            ll = self._geo.xy_m_to_latlon(xy) if self._geo is not None and n else None
+            latlon.append(ll)
+            for idx in keep.tolist():
+                events.append((base + round(max(0.0, float(t_s[idx])) * _NS), k, idx))
+        events.sort()
+        for t, k, idx in events:
+            trace = sim.traces[k]
+            x, y = (float(v) for v in trace.xy_m[idx])
+            heading = _sample(trace.heading_rad, idx)
+            ll = latlon[k]
+            if ll is not None and np.isfinite(ll[idx]).all():
+                fix = fm.location_fix(
+                    t,
+                    trace.name,
+                    float(ll[idx, 0]),
+                    float(ll[idx, 1]),
+                    heading_rad=heading,
+                    speed_mps=_sample(trace.speed_mps, idx),
+                    rgb=vessel_rgb(k),
+                )
+                self._write(fix_topic(trace.name), "foxglove.LocationFix", t, fix)
+            tf = fm.frame_transform(t, trace.name, x, y, heading if heading is not None else 0.0)
+            self._write(TOPIC_TF, "foxglove.FrameTransform", t, tf)
+        if events:
+            self._cursor_ns = max(self._cursor_ns, events[-1][0])
+        if sim.violations:
+            for violation in sim.violations:
+                self.log("warning", f"simulation: {violation}")
+
+    def log(self, level: int | str, message: str) -> None:
+        """Log a message on ``/log`` at the current point of the clock.
+
+        Parameters
+        ----------
+        level : int or str
+            A Python logging level (``logging.INFO``...) or a name (debug, info,
+            warning, error, fatal).
+        message : str
+            The text.
+        """
+        self._check_open()
+        value = foxglove_level(level)
+        t = max(self._cursor_ns, self._last_ns.get(TOPIC_LOG, 0))
+        self._write(TOPIC_LOG, "foxglove.Log", t, fm.log_message(t, value, message))
+
+    def close(self) -> None:
+        """Finish the MCAP (summary, indexes, footer) and move it to :attr:`path`.
+
+        Safe to call twice. Raises :class:`~usvplan.errors.OutputError` when the
+        file cannot be finished (nothing is left behind then).
+        """
+        if self._closed:
+            return
+        self._closed = True
+        try:
+            status = {
+                "status": self._status,
+                "iterations": str(self._iterations),
+                "messages": str(self._messages),
+            }
+            if self._error:
+                status["error"] = self._error
+            self._writer.add_metadata("usvplan.status", status)
+            self._writer.finish()
+        except BaseException as exc:
+            self._output.__exit__(type(exc), exc, exc.__traceback__)
+            raise
+        self._output.__exit__(None, None, None)
+        LOGGER.info("run log written to %s (%d messages)", self._path, self._messages)
+
+    def __enter__(self) -> Self:
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: types.TracebackType | None,
+    ) -> None:
+        if exc is not None and not self._closed:
+            interrupted = isinstance(exc, KeyboardInterrupt)
+            self._status = "interrupted" if interrupted else "failed"
+            self._error = f"{type(exc).__name__}: {exc}"
+            with contextlib.suppress(Exception):
+                self.log("warning" if interrupted else "error", f"run stopped: {self._error}")
+        self.close()
+
+    # --- internals ----------------------------------------------------------------------------
+
+    def _check_open(self) -> None:
+        if self._closed:
+            raise RuntimeError(f"run log {self._path} is already closed")
+
+    def _schema_id(self, name: str) -> int:
+        """Register a schema once: official text for ``foxglove.*``, ours for the rest."""
+        if name not in self._schemas:
+            if name.startswith("foxglove."):
+                data = fm.official_schema(name.removeprefix("foxglove."))
+            else:
+                data = fm.dumps(fm.aco_iteration_schema())
+            self._schemas[name] = self._writer.register_schema(
+                name=name, encoding=SchemaEncoding.JSONSchema, data=data
+            )
+        return self._schemas[name]
+
+    def _write(self, topic: str, schema: str, t_ns: int, payload: fm.Json) -> None:
+        """Add one JSON message with log and publish time ``t_ns``."""
+        if t_ns < self._last_ns.get(topic, 0):
+            raise RuntimeError(f"{topic}: log time {t_ns} ns goes backwards")  # a bug here
+        if topic not in self._channels:
+            self._channels[topic] = self._writer.register_channel(
+                topic=topic,
+                message_encoding=MessageEncoding.JSON,
+                schema_id=self._schema_id(schema),
+            )
+        self._writer.add_message(
+            channel_id=self._channels[topic],
+            log_time=t_ns,
+            publish_time=t_ns,
+            data=fm.dumps(payload),
+            sequence=self._messages,
+        )
+        self._last_ns[topic] = t_ns
+        self._messages += 1
+
+
+def _sample(values: NDArray[np.float64], idx: int) -> float | None:
+    """``values[idx]`` as a finite float, or None (missing or non-finite)."""
+    if idx >= len(values):
+        return None
+    value = float(values[idx])
+    return value if math.isfinite(value) else None
+
+
+def _hex(rgb: tuple[float, float, float]) -> str:
+    """``#rrggbb`` of ``(r, g, b)`` in [0, 1]."""
+    return "#" + "".join(f"{round(c * 255):02x}" for c in rgb)
+
+
+def _feature(geometry: fm.Json, name: str, style: dict[str, Any], **props: Any) -> fm.Json:
+    """A GeoJSON Feature labelled ``name`` and styled for Foxglove's Map panel (Leaflet)."""
+    properties: dict[str, Any] = {"name": name, **props}
+    if style:
+        properties["style"] = style
+    return {"type": "Feature", "geometry": geometry, "properties": properties}
+
+
+def _grid_meta(grid: Grid) -> dict[str, Any]:
+    """The grid's description for the run metadata (as in the ``.grid.npz`` meta)."""
+    return {
+        "source_name": grid.source_name,
+        "source_sha256": grid.source_sha256,
+        "rows": grid.rows,
+        "cols": grid.cols,
+        "cell_size_m": grid.cell_size_m,
+        "cell_px": grid.cell_px,
+        "expansion_rate": grid.expansion_rate,
+        "clearance_m": grid.clearance_m,
+        "crs": grid.georef.crs if grid.georef else None,
+        "transform": list(grid.georef.transform) if grid.georef else None,
+        "default_start": asdict(grid.default_start) if grid.default_start else None,
+        "default_goal": asdict(grid.default_goal) if grid.default_goal else None,
+    }
