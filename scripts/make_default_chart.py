@@ -21,6 +21,7 @@ from pathlib import Path
 
 import cv2
 import numpy as np
+from pyproj import Geod
 
 CHARTS = Path(__file__).resolve().parents[1] / "charts"
 NAME = "yangtze_wuhan"
@@ -33,6 +34,17 @@ LAND = np.array([178, 214, 152], np.float64)  # atlas green
 WATER = np.array([142, 190, 232], np.float64)  # atlas blue
 SHALLOW = np.array([236, 244, 250], np.float64)  # white water (shallows)
 COAST = (70, 110, 150)  # coast stroke (RGB)
+
+
+def degree_steps() -> tuple[float, float]:
+    """Degrees of latitude and longitude per pixel: PIXEL_M square on the WGS84 ellipsoid
+    at the chart centre."""
+    geod = Geod(ellps="WGS84")
+    lat_c = TOP_LAT - SIZE * PIXEL_M / 111_320.0 / 2
+    d = 1e-3
+    _, _, m_per_lat = geod.inv(LEFT_LON, lat_c - d / 2, LEFT_LON, lat_c + d / 2)
+    _, _, m_per_lon = geod.inv(LEFT_LON, lat_c, LEFT_LON + d, lat_c)
+    return PIXEL_M * d / m_per_lat, PIXEL_M * d / m_per_lon
 
 
 def catmull_rom(points: np.ndarray, per_segment: int = 60) -> np.ndarray:
@@ -116,8 +128,7 @@ def main() -> None:
     cv2.drawContours(bgr, contours, -1, COAST[::-1], 1, cv2.LINE_AA)
 
     # graticule every 0.01 degree, with labels
-    lat_step = PIXEL_M / 111_320.0
-    lon_step = PIXEL_M / (111_320.0 * math.cos(math.radians(TOP_LAT - SIZE * lat_step / 2)))
+    lat_step, lon_step = degree_steps()
     grey = (128, 128, 128)
     lon = math.ceil(LEFT_LON * 100) / 100
     while (lon - LEFT_LON) / lon_step < SIZE:
