@@ -273,10 +273,25 @@ def check_track_clear(grid: Grid, track_xy_m: ArrayLike, vessel: str) -> None:
     )
 
 
-def _position_at(path: TimedPath, t: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Positions (metres) of a piecewise-linear timed path at times ``t`` (held at the ends)."""
+def position_at(path: TimedPath, t: ArrayLike) -> NDArray[np.float64]:
+    """Positions of a vessel moving piecewise linearly, at times ``t``.
+
+    Parameters
+    ----------
+    path : TimedPath
+        Breakpoints ``xy_m`` (plane metres) at times ``t_s`` (seconds).
+    t : (k,) float
+        Times, seconds on the common clock.
+
+    Returns
+    -------
+    (k, 2) float
+        Plane metres; held at the first/last breakpoint before/after the track.
+        At a repeated breakpoint time the later breakpoint counts.
+    """
     ts = np.asarray(path.t_s, dtype=np.float64)
     xy = np.asarray(path.xy_m, dtype=np.float64)
+    t = np.atleast_1d(np.asarray(t, dtype=np.float64))
     if ts.shape[0] == 1:
         return np.repeat(xy[:1], t.shape[0], axis=0)
     # the last breakpoint at or before t; at a repeated time take the later one
@@ -337,8 +352,8 @@ def separation_along(timed_a: TimedPath, timed_b: TimedPath) -> tuple[float, flo
     _check_timed(timed_b)
     times = np.unique(np.concatenate([timed_a.t_s, timed_b.t_s, [0.0]]))
     times = times[times >= 0.0]
-    pa = _position_at(timed_a, times)
-    pb = _position_at(timed_b, times)
+    pa = position_at(timed_a, times)
+    pb = position_at(timed_b, times)
     d = pa - pb
     dist = np.hypot(d[:, 0], d[:, 1])
     k = int(np.argmin(dist))
@@ -422,7 +437,7 @@ def check_fleet(
             dist, t = separation_along(a, b)
             if dist < min_separation_m:
                 tt = np.array([t])
-                pa, pb = _position_at(a, tt)[0], _position_at(b, tt)[0]
+                pa, pb = position_at(a, tt)[0], position_at(b, tt)[0]
                 raise SafetyError(
                     f"vessels {a.name!r} and {b.name!r} come {dist:.2f} m apart at "
                     f"t = {t:.2f} s ({a.name} at ({pa[0]:.2f}, {pa[1]:.2f}) m, {b.name} at "

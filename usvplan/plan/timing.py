@@ -1,0 +1,294 @@
+"""The fleet's common clock: one tick period, arrival times and leg speeds (DESIGN.md).
+
+All vessels share tick ``k`` of the planner (leader and followers move, or
+wait, one tick at a time). After pruning and smoothing, each vessel's track
+keeps some of its tick positions as waypoints; the clock puts every vessel at
+its tick-``k`` position at time ``t = k * dt_s`` at those waypoints, so the
+formation holds there:
+
+- a point a share ``f`` of the way along the leg between kept waypoints of
+  ticks ``k_a`` and ``k_b`` is reached at tick ``k_a + f (k_b - k_a)`` (constant
+  speed on a straight leg);
+- the tangent points of an arc get their times so; the vertices inside the arc
+  get times interpolated in arc length between them (constant speed on the arc);
+- ``dt_s`` is the smallest period at which no vessel needs more than its
+  maximum speed on any leg (paper 6.5: 1.2 m/s), optionally also keeping the
+  turn rate ``v / R`` on arcs within a bound.
+
+Frames: plane metres, x east, y north; times in seconds from the start.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from usvplan.errors import ParameterError
+from usvplan.plan.safety import position_at
+from usvplan.plan.smooth import SmoothedTrack
+from usvplan.types import PlaneXY, Waypoint
+
+_SPEED_RTOL = 1e-9  # rounding slack on the speed limit
+
+
+def _readonly(a: ArrayLike, dtype: type) -> NDArray[np.generic]:
+    out = np.array(a, dtype=dtype, copy=True)
+    out.setflags(write=False)
+    return out
+
+
+@dataclass(frozen=True, slots=True)
+class VesselMotion:
+    """One vessel's input to the clock.
+
+    Attributes
+    ----------
+    name : str
+        Vessel name.
+    cells_rc : (n, 2) int
+        The cell at every tick (tick k is row k; a repeated cell is a wait).
+    kept : (k,) int
+        The tick of each vertex of ``smoothed.input_xy_m`` (the indices
+        :func:`usvplan.plan.prune.tpoa_prune` returned): strictly increasing,
+        from 0 to ``n - 1``.
+    smoothed : SmoothedTrack
+        The vessel's smoothed track, whose input polyline is the kept cells'
+        centres.
+    max_speed_mps : float
+        Top speed, m/s.
+    """
+
+    name: str
+    cells_rc: NDArray[np.int64]
+    kept: NDArray[np.int64]
+    smoothed: SmoothedTrack
+    max_speed_mps: float = 1.2
+
+    def __post_init__(self) -> None:
+        cells = np.asarray(self.cells_rc)
+        kept = np.asarray(self.kept)
+        if cells.ndim != 2 or cells.shape[1] != 2 or cells.shape[0] == 0:
+            raise ValueError(f"vessel {self.name!r}: cells_rc must have shape (n>0, 2)")
+        n = cells.shape[0]
+        if kept.ndim != 1 or kept.shape[0] == 0 or kept[0] != 0 or kept[-1] != n - 1:
+            raise ValueError(f"vessel {self.name!r}: kept ticks must run from 0 to {n - 1}")
+        if np.any(np.diff(kept) <= 0):
+            raise ValueError(f"vessel {self.name!r}: kept ticks must be strictly increasing")
+        if kept.shape[0] != self.smoothed.input_xy_m.shape[0]:
+            raise ValueError(
+                f"vessel {self.name!r}: {kept.shape[0]} kept ticks for "
+                f"{self.smoothed.input_xy_m.shape[0]} smoothed-track input points"
+            )
+        if not (math.isfinite(self.max_speed_mps) and self.max_speed_mps > 0):
+            raise ValueError(f"vessel {self.name!r}: max speed must be > 0 m/s")
+        object.__setattr__(self, "cells_rc", _readonly(cells, np.int64))
+        object.__setattr__(self, "kept", _readonly(kept, np.int64))
+
+
+@dataclass(frozen=True, slots=True)
+class TimedTrack:
+    """A vessel's smoothed track with a time and a speed at every vertex.
+
+    Attributes
+    ----------
+    name : str
+        Vessel name.
+    xy_m : (m, 2) float
+        Track vertices, plane metres (the smoothed track).
+    t_s : (m,) float
+        Arrival time at each vertex, seconds; non-decreasing, ``t_s[0] = 0``.
+    speed_mps : (m,) float
+        Speed on the leg that ends at each vertex (0 at vertex 0 and on waits).
+    tick : (m,) float
+        Each vertex's time in ticks (``t_s / dt_s``); integers at kept waypoints.
+    tick_times_s : (n,) float
+        Time of every planner tick, ``k * dt_s``.
+    max_speed_mps : float
+        The vessel's top speed.
+    """
+
+    name: str
+    xy_m: NDArray[np.float64]
+    t_s: NDArray[np.float64]
+    speed_mps: NDArray[np.float64]
+    tick: NDArray[np.float64]
+    tick_times_s: NDArray[np.float64]
+    max_speed_mps: float
+
+    def __post_init__(self) -> None:
+        for name in ("xy_m", "t_s", "speed_mps", "tick", "tick_times_s"):
+            object.__setattr__(self, name, _readonly(getattr(self, name), np.float64))
+
+    @property
+    def duration_s(self) -> float:
+        """Arrival time at the last vertex, seconds."""
+        return float(self.t_s[-1])
+
+    def position_at(self, t_s: ArrayLike) -> NDArray[np.float64]:
+        """Positions (plane metres) at times ``t_s`` (held at the ends)."""
+        return position_at(self, t_s)
+
+    def waypoints(self) -> tuple[Waypoint, ...]:
+        """The vertices as :class:`usvplan.types.Waypoint` (no lat/lon; exporters add it)."""
+        return tuple(
+            Waypoint(PlaneXY(float(x), float(y)), float(t), float(v))
+            for (x, y), t, v in zip(self.xy_m, self.t_s, self.speed_mps, strict=True)
+        )
+
+
+@dataclass(frozen=True, slots=True)
+class TimedFleet:
+    """All vessels on one clock.
+
+    Attributes
+    ----------
+    dt_s : float
+        The tick period, seconds.
+    tracks : tuple of TimedTrack
+        One per vessel, in the order given.
+    limiting_vessel : str or None
+        The vessel whose leg set ``dt_s`` (None when no vessel moves).
+    """
+
+    dt_s: float
+    tracks: tuple[TimedTrack, ...]
+    limiting_vessel: str | None
+
+    def track(self, name: str) -> TimedTrack:
+        """The timed track of vessel ``name``."""
+        for tr in self.tracks:
+            if tr.name == name:
+                return tr
+        raise KeyError(name)
+
+
+def _vertex_ticks(motion: VesselMotion) -> NDArray[np.float64]:
+    """Fractional tick of every smoothed-track vertex (see the module docstring)."""
+    sm = motion.smoothed
+    kept = motion.kept.astype(np.float64)
+    u = sm.input_param
+    if kept.shape[0] == 1:
+        return np.zeros(u.shape[0])
+    seg = np.clip(np.floor(u).astype(np.int64), 0, kept.shape[0] - 2)
+    f = u - seg
+    tick = kept[seg] + f * (kept[seg + 1] - kept[seg])
+    inner = sm.arc_interior
+    if inner.any():
+        idx = np.arange(u.shape[0])
+        prev_knot = np.maximum.accumulate(np.where(inner, 0, idx))
+        next_knot = np.minimum.accumulate(np.where(inner, idx[-1], idx)[::-1])[::-1]
+        s = sm.s_m
+        a, b = prev_knot[inner], next_knot[inner]
+        share = (s[inner] - s[a]) / (s[b] - s[a])
+        tick[inner] = tick[a] + share * (tick[b] - tick[a])
+    return tick
+
+
+def time_tracks(
+    motions: Sequence[VesselMotion],
+    *,
+    dt_s: float | None = None,
+    max_turn_rate_rad_s: float | None = None,
+) -> TimedFleet:
+    """Put every vessel on one clock: tick period, arrival times and leg speeds.
+
+    Parameters
+    ----------
+    motions : sequence of VesselMotion
+        Per vessel its tick-indexed cells, kept ticks, smoothed track and top speed.
+    dt_s : float, optional
+        Use this tick period instead of the smallest feasible one; it must not
+        be smaller than that.
+    max_turn_rate_rad_s : float, optional
+        Also keep ``v / R`` on arc legs within this rate (paper 6.5 uses 1.5 rad/s):
+        an arc of radius R is then flown at most at ``R * max_turn_rate_rad_s``.
+
+    Returns
+    -------
+    TimedFleet
+        ``dt_s`` and per vessel the times of its vertices; every vessel is at
+        its tick-``k`` position at ``t = k * dt_s`` at each kept waypoint, and
+        no leg needs more than the vessel's top speed.
+
+    Raises
+    ------
+    ParameterError
+        When ``dt_s`` is given and too short for some vessel's speed limit.
+    ValueError
+        For inconsistent input (a leg of positive length with no ticks to fly it).
+
+    Examples
+    --------
+    >>> from usvplan.plan.smooth import smooth_cells
+    >>> occ = np.zeros((3, 5), dtype=bool)
+    >>> cells = np.array([[1, 0], [1, 1], [1, 2], [1, 2], [1, 3], [1, 4]])
+    >>> kept, sm = smooth_cells(occ, 2.0, cells, must_keep=np.array([0, 0, 1, 1, 0, 1], bool))
+    >>> fleet = time_tracks([VesselMotion("v", cells, kept, sm, max_speed_mps=1.0)])
+    >>> fleet.dt_s, fleet.tracks[0].t_s.tolist(), fleet.tracks[0].speed_mps.tolist()
+    (2.0, [0.0, 4.0, 6.0, 10.0], [0.0, 1.0, 0.0, 1.0])
+    """
+    if max_turn_rate_rad_s is not None and not max_turn_rate_rad_s > 0:
+        raise ValueError(f"max_turn_rate_rad_s must be > 0, got {max_turn_rate_rad_s}")
+    names = [m.name for m in motions]
+    if len(set(names)) != len(names):
+        raise ValueError(f"vessel names must be unique, got {names}")
+    ticks = [_vertex_ticks(m) for m in motions]
+    need = 0.0
+    limiting: str | None = None
+    legs: list[tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]] = []
+    for m, tick in zip(motions, ticks, strict=True):
+        sm = m.smoothed
+        length = np.diff(sm.s_m)
+        span = np.diff(tick)
+        allowed = np.full(length.shape, m.max_speed_mps)
+        if max_turn_rate_rad_s is not None:
+            allowed = np.minimum(allowed, max_turn_rate_rad_s * sm.leg_radius_m[1:])
+        moving = length > 1e-12
+        bad = moving & (span <= 0)
+        if bad.any():
+            j = int(np.argmax(bad)) + 1
+            raise ValueError(
+                f"vessel {m.name!r}: leg ending at vertex {j} ({sm.track_xy_m[j].tolist()} m) "
+                "has length but no ticks to fly it"
+            )
+        legs.append((length, span, allowed))
+        if moving.any():
+            per_leg = length[moving] / (span[moving] * allowed[moving])
+            worst = float(per_leg.max())
+            if worst > need:
+                need, limiting = worst, m.name
+    if dt_s is None:
+        period = need if need > 0 else 1.0  # nobody moves: any period will do
+    else:
+        if not (math.isfinite(dt_s) and dt_s > 0):
+            raise ParameterError(f"tick period {dt_s} s must be a positive number")
+        if dt_s < need * (1 - _SPEED_RTOL):
+            raise ParameterError(
+                f"tick period {dt_s:g} s is too short: vessel {limiting!r} needs at least "
+                f"{need:.4g} s a tick to stay within its speed limit; use a longer period"
+            )
+        period = float(dt_s)
+    out = []
+    for m, tick, (length, span, allowed) in zip(motions, ticks, legs, strict=True):
+        with np.errstate(divide="ignore", invalid="ignore"):
+            speed = np.where((length > 1e-12) & (span > 0), length / (span * period), 0.0)
+        # rounding only: the period was chosen so that speed <= allowed
+        speed = np.minimum(speed, allowed)
+        t = tick * period
+        t[0] = 0.0
+        out.append(
+            TimedTrack(
+                name=m.name,
+                xy_m=m.smoothed.track_xy_m,
+                t_s=t,
+                speed_mps=np.concatenate([[0.0], speed]),
+                tick=tick,
+                tick_times_s=np.arange(m.cells_rc.shape[0]) * period,
+                max_speed_mps=m.max_speed_mps,
+            )
+        )
+    return TimedFleet(dt_s=period, tracks=tuple(out), limiting_vessel=limiting)
