@@ -1,0 +1,681 @@
+"""``plan_fleet``: the LF-ACO fleet pipeline, stage by stage (paper Algorithm 1, sections 3-5).
+
+1. Validate the leader's start and goal before any colony runs: on the grid, on
+   water, in one connected water region (regions are 4-connected, which equals
+   8-moves without corner cutting).
+2. LF-ACO (:func:`usvplan.plan.lfaco.plan_leader`) with our ``follower_index``
+   hook: the followers of every iteration's best leader are generated
+   (:mod:`usvplan.plan.followers`) and their F_k (eq. 14) enters the pheromone
+   (eq. 12) when ``follower_feedback`` is on.
+3. The followers of the final best leader path, tick by tick.
+4. Every vessel's tick path pruned (TPOA, eq. 20) and smoothed (tangent arcs,
+   eq. 21-25), keeping its waits, then timed on the common clock: tick ``k``
+   lasts ``budget_k * cell_size / cruise_speed`` (the leader's move length,
+   one cell when it waits), so no vessel exceeds its top speed; each smoothed
+   vertex is timed where it lies along the pruned legs.
+5. Exact separation check of the timed tracks; where two vessels would come too
+   close, their smoothing is stepped back (waits and speed changes kept, then
+   the raw tick motion, which the follower stage checked exactly), so the
+   rules hold by construction; then :func:`usvplan.plan.safety.check_fleet` as
+   the final gate (raises :class:`~usvplan.errors.SafetyError`).
+6. Metrics: formation error is the distance of each follower from its ideal
+   eq. 19 point (unrounded) next to the leader's timed position, at every tick.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+from typing import Literal
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy import ndimage
+
+from usvplan.errors import ParameterError, PlanningError
+from usvplan.frames import GeoFrame, cells_to_xy_m
+from usvplan.plan.followers import (
+    FollowerRun,
+    follower_index_of,
+    min_tick_separation,
+    run_followers,
+)
+from usvplan.plan.formation import (
+    formation_to_dict,
+    leader_headings,
+    slot_offsets,
+    slot_offsets_rc,
+)
+from usvplan.plan.lfaco import AcoParams, plan_leader
+from usvplan.plan.moves import count_turns, path_length_cells
+from usvplan.plan.prune import timing_keep_mask
+from usvplan.plan.safety import check_fleet, separation_along
+from usvplan.plan.smooth import smooth_cells
+from usvplan.types import (
+    Cell,
+    CellPath,
+    FleetMetrics,
+    FleetPlan,
+    Formation,
+    Grid,
+    IterationRecord,
+    LatLon,
+    PlaneXY,
+    Track,
+    Waypoint,
+)
+
+LOG = logging.getLogger(__name__)
+
+FrameName = Literal["heading", "chart"]
+SMOOTH_LEVELS = 3
+"""Smoothing levels tried per vessel: 0 full, 1 speed changes kept, 2 raw tick motion."""
+
+
+@dataclass(frozen=True, slots=True)
+class FleetParams:
+    """Formation, separation, smoothing and speed settings of a fleet plan.
+
+    Attributes
+    ----------
+    spacing_m : float or None
+        Formation spacing (l_d = 1), metres; overrides ``spacing_cells``.
+    spacing_cells : float or None
+        Formation spacing in cells; default 1 cell (the paper's grids) when
+        neither is given.
+    frame : {"heading", "chart"}
+        Slots turn with the leader (eq. 18, default) or keep fixed chart offsets.
+    chart_heading_deg : float or None
+        θ for the chart frame, degrees counter-clockwise from east; default the
+        bearing from the leader's start to its goal.
+    min_separation_m : float or None
+        Least distance between any two vessels at any time, metres; default half
+        the spacing.
+    heading_window : int
+        Half-width, in leader moves, of the window the heading is taken over.
+    follower_feedback : bool
+        Feed the followers' F_k (eq. 14) into the pheromone (eq. 12).
+    catch_up_ratio : float
+        A follower may move up to this many times the leader's tick length
+        (bounded by its top speed over the cruise speed); >= 1.
+    cruise_speed_mps : float or None
+        The leader's speed while it moves; default the slowest top speed of the
+        fleet divided by ``catch_up_ratio`` (the leader's top speed for one vessel).
+    smooth : bool
+        Prune and arc-smooth the tracks (paper 5); off keeps the tick motion.
+    lam : float
+        λ of the tangent-point arcs (eq. 25), in (0, 1).
+    arc_spacing_m : float or None
+        Longest chord of a discretised arc, metres; default half a cell.
+    formation_tolerance_m : float or None
+        A follower farther than this from its ideal point is out of formation;
+        default the larger of one cell and half the spacing.
+    """
+
+    spacing_m: float | None = None
+    spacing_cells: float | None = None
+    frame: FrameName = "heading"
+    chart_heading_deg: float | None = None
+    min_separation_m: float | None = None
+    heading_window: int = 3
+    follower_feedback: bool = True
+    catch_up_ratio: float = 2.0
+    cruise_speed_mps: float | None = None
+    smooth: bool = True
+    lam: float = 0.95
+    arc_spacing_m: float | None = None
+    formation_tolerance_m: float | None = None
+
+    def __post_init__(self) -> None:
+        for name in ("spacing_m", "spacing_cells", "cruise_speed_mps", "arc_spacing_m",
+                     "formation_tolerance_m"):  # fmt: skip
+            value = getattr(self, name)
+            if value is not None and not (math.isfinite(value) and value > 0):
+                raise ParameterError(f"{name} {value!r} must be a positive number")
+        if self.min_separation_m is not None and not (
+            math.isfinite(self.min_separation_m) and self.min_separation_m >= 0
+        ):
+            raise ParameterError(f"min_separation_m {self.min_separation_m!r} must be >= 0")
+        if self.frame not in ("heading", "chart"):
+            raise ParameterError(f"frame {self.frame!r} is not 'heading' or 'chart'")
+        if self.chart_heading_deg is not None and not math.isfinite(self.chart_heading_deg):
+            raise ParameterError("chart_heading_deg must be finite")
+        if isinstance(self.heading_window, bool) or not (
+            isinstance(self.heading_window, int) and self.heading_window >= 1
+        ):
+            raise ParameterError(f"heading_window {self.heading_window!r} must be an int >= 1")
+        if not (math.isfinite(self.catch_up_ratio) and self.catch_up_ratio >= 1.0):
+            raise ParameterError(
+                f"catch_up_ratio {self.catch_up_ratio!r} must be >= 1 (followers must at least "
+                "keep the leader's speed to hold formation)"
+            )
+        if not 0.0 < self.lam < 1.0:
+            raise ParameterError(f"lam {self.lam!r} must be in (0, 1) (Table 2: 0.95)")
+
+
+@dataclass(frozen=True, slots=True)
+class _Setup:
+    """Resolved lengths and speeds of one plan (cells and metres)."""
+
+    cell_m: float
+    spacing_cells: float
+    sep_cells: float
+    cruise_mps: float
+    ratios: NDArray[np.float64]
+    chart_heading_rad: float
+    tolerance_m: float
+
+
+# --- validation --------------------------------------------------------------------------------
+
+
+def water_regions(occupancy: NDArray[np.bool_]) -> NDArray[np.int32]:
+    """Label of every cell's connected water region (0 on obstacles).
+
+    Regions are 4-connected: a diagonal 8-move without corner cutting needs both
+    orthogonal neighbours free, so it never joins cells 4-connectivity does not.
+    """
+    labels, _ = ndimage.label(~np.asarray(occupancy, dtype=bool))
+    return np.asarray(labels, dtype=np.int32)
+
+
+def _nearest_water(occ: NDArray[np.bool_], cell: Cell) -> Cell | None:
+    free = np.argwhere(~occ)
+    if free.size == 0:
+        return None
+    d = (free[:, 0] - cell.row) ** 2 + (free[:, 1] - cell.col) ** 2
+    r, c = free[int(np.argmin(d))]
+    return Cell(int(r), int(c))
+
+
+def validate_endpoints(grid: Grid, start: Cell, goal: Cell) -> NDArray[np.int32]:
+    """Check the leader's start and goal; return the water-region labels.
+
+    Raises
+    ------
+    PlanningError
+        A cell off the grid, on an obstacle (naming the nearest water cell), or
+        start and goal in different water regions.
+    """
+    occ = np.asarray(grid.occupancy, dtype=bool)
+    for what, cell in (("start", start), ("goal", goal)):
+        if not grid.contains(cell):
+            raise PlanningError(
+                f"{what} cell ({cell.row}, {cell.col}) lies outside the {grid.rows}x{grid.cols} "
+                f"grid; use a row in 0..{grid.rows - 1} and a column in 0..{grid.cols - 1}"
+            )
+        if occ[cell.row, cell.col]:
+            near = _nearest_water(occ, cell)
+            hint = (
+                f"the nearest water cell is ({near.row}, {near.col})"
+                if near is not None else "the grid has no water"
+            )
+            raise PlanningError(
+                f"{what} cell ({cell.row}, {cell.col}) is on land or an obstacle; {hint}"
+            )
+    labels = water_regions(occ)
+    if labels[start.row, start.col] != labels[goal.row, goal.col]:
+        raise PlanningError(
+            f"goal cell ({goal.row}, {goal.col}) cannot be reached from start cell "
+            f"({start.row}, {start.col}): they lie in different water regions; pick a goal in "
+            "the start's region"
+        )
+    return labels
+
+
+def _resolve(grid: Grid, formation: Formation, start: Cell, goal: Cell,
+             fleet: FleetParams) -> _Setup:  # fmt: skip
+    cell_m = float(grid.cell_size_m)
+    if fleet.spacing_m is not None:
+        spacing_cells = fleet.spacing_m / cell_m
+    elif fleet.spacing_cells is not None:
+        spacing_cells = float(fleet.spacing_cells)
+    else:
+        spacing_cells = 1.0
+    spacing_m = spacing_cells * cell_m
+    sep_m = 0.5 * spacing_m if fleet.min_separation_m is None else fleet.min_separation_m
+    if formation.followers and sep_m >= spacing_m * min(s.distance for s in formation.followers):
+        raise ParameterError(
+            f"min_separation_m {sep_m:g} m is not below the formation's closest slot "
+            f"({spacing_m * min(s.distance for s in formation.followers):g} m); lower it or "
+            "widen the spacing"
+        )
+    speeds = [formation.leader_max_speed_mps, *(s.max_speed_mps for s in formation.followers)]
+    if fleet.cruise_speed_mps is not None:
+        cruise = fleet.cruise_speed_mps
+    elif formation.followers:
+        cruise = min(speeds) / fleet.catch_up_ratio
+    else:
+        cruise = formation.leader_max_speed_mps
+    if cruise > formation.leader_max_speed_mps + 1e-12:
+        raise ParameterError(
+            f"cruise_speed_mps {cruise:g} exceeds the leader's top speed "
+            f"{formation.leader_max_speed_mps:g} m/s"
+        )
+    ratios = []
+    for s in formation.followers:
+        if s.max_speed_mps < cruise - 1e-12:
+            raise ParameterError(
+                f"follower {s.name!r} tops out at {s.max_speed_mps:g} m/s, below the cruise speed "
+                f"{cruise:g} m/s; lower cruise_speed_mps"
+            )
+        ratios.append(min(s.max_speed_mps / cruise, fleet.catch_up_ratio))
+    if fleet.chart_heading_deg is not None:
+        heading = math.radians(fleet.chart_heading_deg)
+    elif start != goal:
+        heading = math.atan2(start.row - goal.row, goal.col - start.col)
+    else:
+        heading = math.pi / 2
+    tol = fleet.formation_tolerance_m
+    if tol is None:
+        tol = max(cell_m, 0.5 * spacing_m)
+    return _Setup(cell_m, spacing_cells, sep_m / cell_m, cruise, np.array(ratios, float),
+                  heading, tol)  # fmt: skip
+
+
+def _place(
+    occ: NDArray[np.bool_], labels: NDArray[np.int32], region: int, ideal: NDArray[np.int64],
+    taken: list[tuple[int, int]], sep_cells: float,
+) -> tuple[int, int] | None:  # fmt: skip
+    """The free cell of ``region`` nearest to ``ideal`` and at least ``sep`` from ``taken``.
+
+    Ties go to the smaller row, then column. Searched in a window first, then in
+    the whole region.
+    """
+    rows, cols = occ.shape
+    r0, c0 = int(ideal[0]), int(ideal[1])
+    taken_a = np.asarray(taken, dtype=np.float64).reshape(-1, 2)
+    for radius in (8, max(rows, cols)):
+        rl, rh = max(r0 - radius, 0), min(r0 + radius + 1, rows)
+        cl, ch = max(c0 - radius, 0), min(c0 + radius + 1, cols)
+        if rl >= rh or cl >= ch:
+            continue
+        rr, cc = np.nonzero(labels[rl:rh, cl:ch] == region)
+        if rr.size == 0:
+            continue
+        cand = np.stack([rr + rl, cc + cl], axis=1)
+        gap = cand[:, None, :].astype(np.float64) - taken_a[None, :, :]
+        ok = (np.hypot(gap[..., 0], gap[..., 1]) >= max(sep_cells, 0.5) - 1e-9).all(axis=1)
+        cand = cand[ok]
+        if cand.shape[0] == 0:
+            continue
+        d2 = (cand[:, 0] - r0) ** 2 + (cand[:, 1] - c0) ** 2
+        order = np.lexsort((cand[:, 1], cand[:, 0], d2))
+        best = cand[order[0]]
+        if radius >= max(rows, cols) or d2[order[0]] <= radius**2:
+            return int(best[0]), int(best[1])
+    return None
+
+
+def _ends(occ: NDArray[np.bool_], labels: NDArray[np.int32], leader_cell: NDArray[np.int64],
+          offsets: NDArray[np.int64], sep_cells: float) -> NDArray[np.int64] | None:  # fmt: skip
+    region = int(labels[leader_cell[0], leader_cell[1]])
+    taken = [(int(leader_cell[0]), int(leader_cell[1]))]
+    out = np.zeros((offsets.shape[0], 2), dtype=np.int64)
+    for f in range(offsets.shape[0]):
+        got = _place(occ, labels, region, leader_cell + offsets[f], taken, sep_cells)
+        if got is None:
+            return None
+        out[f] = got
+        taken.append(got)
+    return out
+
+
+def _followers_for(
+    grid: Grid, formation: Formation, setup: _Setup, fleet: FleetParams,
+    labels: NDArray[np.int32], leader_rc: NDArray[np.int64],
+) -> tuple[FollowerRun, NDArray[np.float64]] | None:  # fmt: skip
+    """The followers' tick run behind ``leader_rc`` and the headings, or None if impossible."""
+    occ = np.asarray(grid.occupancy, dtype=bool)
+    headings = leader_headings(
+        leader_rc, frame=fleet.frame, window=fleet.heading_window,
+        chart_heading_rad=setup.chart_heading_rad,
+    )  # fmt: skip
+    slots = slot_offsets_rc(formation, headings, setup.spacing_cells)
+    starts = _ends(occ, labels, leader_rc[0], slots[0], setup.sep_cells)
+    goals = _ends(occ, labels, leader_rc[-1], slots[-1], setup.sep_cells)
+    if starts is None or goals is None:
+        return None
+    run = run_followers(
+        occ, leader_rc, slots, starts, goals, speed_ratio=setup.ratios,
+        min_separation_cells=setup.sep_cells,
+    )  # fmt: skip
+    return run, headings
+
+
+# --- timing and smoothing ----------------------------------------------------------------------
+
+
+@dataclass(frozen=True, slots=True)
+class _Timed:
+    name: str
+    t_s: NDArray[np.float64]
+    xy_m: NDArray[np.float64]
+
+
+def _smooth_vessel(
+    grid: Grid, cells: NDArray[np.int64], tick_t: NDArray[np.float64], level: int,
+    fleet: FleetParams, setup: _Setup,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], int]:  # fmt: skip
+    """Track vertices (metres), their times (s) and turns at smoothing ``level``."""
+    occ = np.asarray(grid.occupancy, dtype=bool)
+    if level >= SMOOTH_LEVELS - 1 or not fleet.smooth:
+        xy = cells_to_xy_m(cells, grid.rows, setup.cell_m)
+        return xy, tick_t.copy(), count_turns(cells)
+    keep = timing_keep_mask(cells, speed_ratio_tol=None if level == 0 else 1.01)
+    kept, smoothed = smooth_cells(
+        occ, setup.cell_m, cells, must_keep=keep, lam=fleet.lam,
+        arc_spacing_m=fleet.arc_spacing_m,
+    )  # fmt: skip
+    kt = tick_t[kept]
+    p = np.asarray(smoothed.input_param, dtype=np.float64)
+    i = np.clip(np.floor(p).astype(np.int64), 0, len(kept) - 1)
+    frac = p - i
+    nxt = np.minimum(i + 1, len(kept) - 1)
+    times = kt[i] + frac * (kt[nxt] - kt[i])
+    times = np.maximum.accumulate(times)
+    return np.asarray(smoothed.track_xy_m, dtype=np.float64), times, smoothed.turns
+
+
+def _timed_tracks(
+    grid: Grid, names: list[str], run: FollowerRun, tick_t: NDArray[np.float64],
+    fleet: FleetParams, setup: _Setup,
+) -> tuple[list[_Timed], list[int], list[int]]:  # fmt: skip
+    """Smoothed, timed tracks that keep the separation; with the level and turns used."""
+    nv = len(names)
+    levels = [0] * nv
+    cache: dict[tuple[int, int], tuple[NDArray[np.float64], NDArray[np.float64], int]] = {}
+
+    def get(v: int) -> tuple[NDArray[np.float64], NDArray[np.float64], int]:
+        key = (v, levels[v])
+        if key not in cache:
+            cache[key] = _smooth_vessel(
+                grid, run.cells_rc[:, v, :], tick_t, levels[v], fleet, setup
+            )
+        return cache[key]
+
+    sep_m = setup.sep_cells * setup.cell_m
+    for _ in range(SMOOTH_LEVELS * nv * nv + 1):
+        timed = [_Timed(names[v], get(v)[1], get(v)[0]) for v in range(nv)]
+        bumped = False
+        for a in range(nv):
+            for b in range(a + 1, nv):
+                dist, _t = separation_along(timed[a], timed[b])
+                if dist >= sep_m - 1e-9:
+                    continue
+                # step back the less-smoothed one; at a tie the later vessel (a follower)
+                v = b if levels[b] <= levels[a] else a
+                if levels[v] >= SMOOTH_LEVELS - 1:
+                    v = a if v == b else b
+                if levels[v] < SMOOTH_LEVELS - 1:
+                    levels[v] += 1
+                    bumped = True
+        if not bumped:
+            return timed, levels, [get(v)[2] for v in range(nv)]
+    timed = [_Timed(names[v], get(v)[1], get(v)[0]) for v in range(nv)]
+    return timed, levels, [get(v)[2] for v in range(nv)]
+
+
+def _position_at(t_s: NDArray[np.float64], xy: NDArray[np.float64],
+                 t: NDArray[np.float64]) -> NDArray[np.float64]:  # fmt: skip
+    x = np.interp(t, t_s, xy[:, 0])
+    y = np.interp(t, t_s, xy[:, 1])
+    return np.stack([x, y], axis=1)
+
+
+def _waypoints(
+    timed: _Timed, geo: GeoFrame | None
+) -> tuple[Waypoint, ...]:
+    xy, ts = timed.xy_m, timed.t_s
+    lat = geo.xy_m_to_latlon(xy) if geo is not None else None
+    out = []
+    for k in range(xy.shape[0]):
+        if k == 0:
+            speed = 0.0
+        else:
+            dt = ts[k] - ts[k - 1]
+            dist = float(np.hypot(*(xy[k] - xy[k - 1])))
+            speed = dist / dt if dt > 1e-12 else 0.0
+        ll = None if lat is None else LatLon(float(lat[k, 0]), float(lat[k, 1]))
+        out.append(Waypoint(PlaneXY(float(xy[k, 0]), float(xy[k, 1])), float(ts[k]), speed, ll))
+    return tuple(out)
+
+
+def formation_error_m(
+    formation: Formation, leader_xy_m: NDArray[np.float64], follower_xy_m: NDArray[np.float64],
+    headings_rad: NDArray[np.float64], spacing_m: float,
+) -> NDArray[np.float64]:  # fmt: skip
+    """Distance of each follower from its ideal eq. 19 point, metres.
+
+    Parameters
+    ----------
+    leader_xy_m : (k, 2) float
+        The leader's positions (plane metres) at k instants.
+    follower_xy_m : (k, F, 2) float
+        The followers' positions at the same instants.
+    headings_rad : (k,) float
+        The formation heading θ at each instant.
+    spacing_m : float
+        The formation spacing (l_d = 1), metres.
+
+    Returns
+    -------
+    (k, F) float
+    """
+    ideal = leader_xy_m[:, None, :] + slot_offsets(formation, headings_rad) * spacing_m
+    d = follower_xy_m - ideal
+    return np.hypot(d[..., 0], d[..., 1])
+
+
+# --- the pipeline ------------------------------------------------------------------------------
+
+
+def plan_fleet(
+    grid: Grid,
+    formation: Formation,
+    start: Cell,
+    goal: Cell,
+    *,
+    aco: AcoParams,
+    fleet: FleetParams,
+    rng: np.random.Generator | int | None,
+    on_iteration: Callable[[IterationRecord], None] | None = None,
+) -> FleetPlan:
+    """Plan a fleet in formation from the leader's start to its goal (LF-ACO).
+
+    Parameters
+    ----------
+    grid : Grid
+        The chart grid (occupancy, T^h cells, cell size, geo-reference).
+    formation : Formation
+        The fleet shape (``single`` has no followers).
+    start, goal : Cell
+        The leader's start and goal cells.
+    aco : AcoParams
+        Colony parameters (paper Table 2 by default).
+    fleet : FleetParams
+        Formation, separation, smoothing and speed settings.
+    rng : numpy.random.Generator or int or None
+        Source of all randomness; the same inputs and seed give the same plan.
+    on_iteration : callable, optional
+        Called with every colony iteration's record.
+
+    Returns
+    -------
+    FleetPlan
+        One timed track per vessel (leader first), metrics and convergence;
+        ``interrupted`` when Ctrl-C stopped the colony (the plan then uses the
+        best leader path found so far).
+
+    Raises
+    ------
+    PlanningError
+        Start or goal off the grid, on land, or in different water regions
+        (before the colony runs); no path found; the formation cannot be
+        placed or cannot follow the leader.
+    ParameterError
+        Inconsistent fleet settings.
+    SafetyError
+        The timed tracks break a safety rule (an internal fault: never exported).
+    """
+    t0 = time.perf_counter()
+    if not isinstance(fleet, FleetParams):
+        raise ParameterError(f"fleet must be FleetParams, got {type(fleet).__name__}")
+    labels = validate_endpoints(grid, start, goal)
+    setup = _resolve(grid, formation, start, goal, fleet)
+    rng = np.random.default_rng(rng)
+
+    hook = None
+    if formation.followers and fleet.follower_feedback:
+
+        def hook(leader_rc: NDArray[np.int64]) -> float | None:
+            got = _followers_for(grid, formation, setup, fleet, labels, leader_rc)
+            if got is None or not got[0].ok:
+                return None
+            return follower_index_of(got[0])
+
+    result = plan_leader(
+        grid.occupancy, grid.coordination, start, goal, aco, rng=rng,
+        follower_index=hook, on_iteration=on_iteration,
+    )  # fmt: skip
+    if result.cells is None:
+        raise PlanningError(
+            f"no ant reached goal cell ({goal.row}, {goal.col}) from start cell "
+            f"({start.row}, {start.col}) in {len(result.history)} iterations; try more ants or "
+            "iterations, or --heuristic geodesic"
+        )
+    leader_rc = np.asarray(result.cells.cells_rc, dtype=np.int64)
+    names = [formation.leader_name, *(s.name for s in formation.followers)]
+    if formation.followers:
+        got = _followers_for(grid, formation, setup, fleet, labels, leader_rc)
+        if got is None:
+            raise PlanningError(
+                f"formation {formation.name!r} cannot be placed at the start or goal: no free "
+                "cells for the followers in the leader's water region; use a smaller spacing"
+            )
+        run, headings = got
+        if not run.ok:
+            raise PlanningError(
+                f"formation {formation.name!r} cannot follow the leader's path: {run.reason}; "
+                "try a smaller spacing, a smaller min separation, or the column formation"
+            )
+    else:
+        run = run_followers(
+            grid.occupancy, leader_rc, np.zeros((len(leader_rc), 0, 2), np.int64),
+            np.zeros((0, 2), np.int64), np.zeros((0, 2), np.int64), speed_ratio=[],
+            min_separation_cells=0.0,
+        )  # fmt: skip
+        headings = np.zeros(len(leader_rc))
+    if formation.followers:
+        tick_sep = min_tick_separation(run)
+        if tick_sep < setup.sep_cells - 1e-9:
+            raise PlanningError(
+                f"internal: followers came {tick_sep * setup.cell_m:.3f} m apart, below the "
+                f"minimum separation {setup.sep_cells * setup.cell_m:g} m"
+            )
+
+    tick_dt = run.budget_cells * setup.cell_m / setup.cruise_mps
+    tick_t = np.concatenate([[0.0], np.cumsum(tick_dt)])
+    timed, levels, turns = _timed_tracks(grid, names, run, tick_t, fleet, setup)
+    safety = check_fleet(grid, timed, setup.sep_cells * setup.cell_m)
+
+    geo = GeoFrame.for_grid(grid) if grid.georef is not None else None
+    speeds = [formation.leader_max_speed_mps, *(s.max_speed_mps for s in formation.followers)]
+    tracks = []
+    for v, name in enumerate(names):
+        cells = run.cells_rc[:, v, :]
+        track = timed[v]
+        steps = np.diff(track.xy_m, axis=0)
+        tracks.append(
+            Track(
+                name=name,
+                role="leader" if v == 0 else "follower",
+                cells=CellPath(cells),
+                times_s=tick_t,
+                track_xy_m=track.xy_m,
+                waypoints=_waypoints(track, geo),
+                length_raw_m=path_length_cells(cells) * setup.cell_m,
+                length_m=float(np.hypot(steps[:, 0], steps[:, 1]).sum()),
+                turns_raw=count_turns(cells),
+                turns=turns[v],
+                max_speed_mps=speeds[v],
+            )
+        )
+
+    # formation error at every tick, on the timed (smoothed) tracks
+    if formation.followers:
+        lead = _position_at(timed[0].t_s, timed[0].xy_m, tick_t)
+        foll = np.stack(
+            [_position_at(timed[v].t_s, timed[v].xy_m, tick_t) for v in range(1, len(names))],
+            axis=1,
+        )
+        err = formation_error_m(
+            formation, lead, foll, headings[run.leader_index], setup.spacing_cells * setup.cell_m
+        )
+        err_mean, err_max = float(err.mean()), float(err.max())
+        out_share = float(np.mean(err > setup.tolerance_m))
+    else:
+        err_mean = err_max = out_share = 0.0
+    metrics = FleetMetrics(
+        runtime_s=time.perf_counter() - t0,
+        iterations=len(result.history),
+        best_iteration=int(result.best_iteration or 0),
+        arrival_rate=float(result.arrival_rate),
+        min_separation_m=safety.min_separation_m,
+        min_clearance_m=_clearance(grid, safety.min_clearance_m, timed),
+        formation_error_mean_m=err_mean,
+        formation_error_max_m=err_max,
+        out_of_formation_share=out_share,
+    )
+    parameters: dict[str, object] = {
+        "fleet": formation.name,
+        "vessels": names,
+        "formation": formation_to_dict(formation),
+        "start_cell": [start.row, start.col],
+        "goal_cell": [goal.row, goal.col],
+        "aco": aco.as_dict(),
+        "fleet_params": asdict(fleet),
+        "resolved": {
+            "spacing_m": setup.spacing_cells * setup.cell_m,
+            "spacing_cells": setup.spacing_cells,
+            "min_separation_m": setup.sep_cells * setup.cell_m,
+            "cruise_speed_mps": setup.cruise_mps,
+            "chart_heading_rad": setup.chart_heading_rad,
+            "formation_tolerance_m": setup.tolerance_m,
+            "smoothing_levels": dict(zip(names, levels, strict=True)),
+            "heading_rad": [float(h) for h in headings[run.leader_index]],
+        },
+    }
+    seed = _seed_of(rng)
+    return FleetPlan(
+        formation=formation,
+        tracks=tuple(tracks),
+        metrics=metrics,
+        convergence=result.history,
+        parameters=parameters,
+        seed=seed,
+        interrupted=result.interrupted,
+    )
+
+
+def _seed_of(rng: np.random.Generator) -> int:
+    """The seed recorded in the plan: the generator's initial entropy when it has one."""
+    seq = getattr(rng.bit_generator, "seed_seq", None)
+    entropy = getattr(seq, "entropy", None)
+    return int(entropy) if isinstance(entropy, int) and entropy < 2**63 else 0
+
+
+def _clearance(grid: Grid, land_m: float, timed: list[_Timed]) -> float:
+    """Clearance to land, or (no land on the chart) to the grid's edge, metres."""
+    if math.isfinite(land_m):
+        return float(land_m)
+    w = grid.cols * grid.cell_size_m
+    h = grid.rows * grid.cell_size_m
+    best = math.inf
+    for tr in timed:
+        x, y = tr.xy_m[:, 0], tr.xy_m[:, 1]
+        best = min(best, float(np.min(np.minimum.reduce([x, y, w - x, h - y]))))
+    return best
