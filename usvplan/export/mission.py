@@ -14,9 +14,10 @@ before a leg's NAV_WAYPOINT sets that leg's speed (MISSION_FORMATS.md 3).
 
 Waypoints closer together than the acceptance radius are thinned (keeping the
 first and last): a vessel counts a waypoint as reached within that radius, so
-closer ones would be skipped or make it weave. A leg that then spans several
-planned legs gets the speed that keeps its arrival time on the common clock:
-its straight length over its planned duration.
+closer ones would be skipped or make it weave. Every leg gets the speed that
+keeps its arrival time on the common clock: its straight length over its
+planned duration (a leg that spans several planned legs, or a wait, is driven
+at their mean speed).
 """
 
 from __future__ import annotations
@@ -131,23 +132,28 @@ def thin_waypoints(waypoints: Sequence[Waypoint], radius_m: float) -> list[int]:
     -------
     list of int
         Increasing indices into ``waypoints``, starting with 0 and ending with
-        ``len(waypoints) - 1``.
+        ``len(waypoints) - 1`` (just ``[0]`` for a vessel that never moves).
     """
     if not waypoints:
         raise ValueError("a track needs at least one waypoint")
     if not (math.isfinite(radius_m) and radius_m >= 0):
         raise ValueError(f"acceptance radius must be >= 0 m, got {radius_m}")
+    def gap(i: int, j: int) -> float:
+        a, b = waypoints[i].xy, waypoints[j].xy
+        return math.hypot(b.x_m - a.x_m, b.y_m - a.y_m)
+
     kept = [0]
     for i in range(1, len(waypoints)):
-        last = waypoints[kept[-1]].xy
-        here = waypoints[i].xy
-        if math.hypot(here.x_m - last.x_m, here.y_m - last.y_m) >= radius_m:
+        d = gap(kept[-1], i)
+        if d >= radius_m and d > 0:
             kept.append(i)
     final = len(waypoints) - 1
     if kept[-1] != final:
-        if len(kept) > 1:
+        if len(kept) > 1 and (gap(kept[-1], final) < radius_m or gap(kept[-1], final) == 0):
             kept[-1] = final
-        else:
+            if gap(kept[-2], final) == 0:
+                kept.pop()
+        elif gap(kept[-1], final) > 0:
             kept.append(final)
     return kept
 
@@ -155,20 +161,16 @@ def thin_waypoints(waypoints: Sequence[Waypoint], radius_m: float) -> list[int]:
 def _leg_speeds(waypoints: Sequence[Waypoint], kept: Sequence[int], name: str) -> list[float]:
     """Ground speed (m/s) of each leg between consecutive kept waypoints.
 
-    A leg that is one planned leg keeps the planner's speed; a merged leg gets
-    its straight length over its planned duration, so it arrives on time.
+    The vessel drives each leg straight, so the speed that keeps the common
+    clock is the leg's straight length over its planned duration (for a leg that
+    is one planned straight leg this is the planner's ``speed_mps``).
     """
     speeds: list[float] = []
     for leg, (a, b) in enumerate(zip(kept[:-1], kept[1:], strict=True), start=1):
         wa, wb = waypoints[a], waypoints[b]
         length = math.hypot(wb.xy.x_m - wa.xy.x_m, wb.xy.y_m - wa.xy.y_m)
         duration = wb.t_s - wa.t_s
-        if b == a + 1 and wb.speed_mps > 0:
-            speed = wb.speed_mps
-        elif duration > 0:
-            speed = length / duration
-        else:
-            speed = math.inf
+        speed = length / duration if duration > 0 else math.inf
         if not math.isfinite(speed) or speed <= 0:
             raise ValueError(
                 f"vessel {name!r}, leg {leg}: {length:.3f} m in {duration:.3f} s gives no "

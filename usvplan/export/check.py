@@ -1,0 +1,355 @@
+"""``usvplan check``: re-verify a run folder's missions against the chart and each other.
+
+What is checked is what the vessels will do: for a geo-referenced run, every
+``VESSEL.waypoints`` is re-read with pymavlink's ``mavwp`` and its legs rebuilt
+as the autopilot drives them (straight lines at the speed of the last
+DO_CHANGE_SPEED); the clock starts at the vessel's first waypoint time in
+``summary.json``. For a text grid (no mission files) the legs are the summary's
+timed waypoints. Then:
+
+1. every leg touches no obstacle cell of the grid's ``occupancy`` (which holds
+   land grown by the clearance), corners included: the exact closed-square test
+   of :func:`usvplan.plan.moves.segment_clear_f`;
+2. no leg asks for more than the vessel's top speed;
+3. every mission waypoint that is one of the summary's waypoints is reached at
+   the summary's time (the common clock), within :data:`CLOCK_TOLERANCE_S`;
+4. every pair of vessels stays at least the run's ``min_separation_m`` apart at
+   all times (exact minimum over the piecewise-linear motions).
+
+The grid is ``--grid`` or the run's copy ``grid.npz`` (the ``plan`` command
+writes it), and must have the summary's geometry.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from usvplan.chart.store import load_grid
+from usvplan.errors import InputFileError, SafetyError
+from usvplan.export.mission import MissionItem, mission_legs
+from usvplan.export.missions import WAYPOINTS_SUFFIX, vessel_stems
+from usvplan.export.summary import SUMMARY_FILE, read_summary
+from usvplan.export.waypoints import read_waypoints
+from usvplan.frames import GeoFrame, xy_m_to_grid_f
+from usvplan.plan.moves import segment_clear_f
+from usvplan.plan.safety import separation_along
+from usvplan.types import Grid
+
+__all__ = ["CLOCK_TOLERANCE_S", "GRID_COPY", "CheckReport", "VesselCheck", "check_run"]
+
+GRID_COPY = "grid.npz"
+#: Largest allowed difference (s) between a mission waypoint's arrival and the summary's time.
+CLOCK_TOLERANCE_S = 0.05
+#: Relative slack on the top speed (rounding of the written speeds).
+SPEED_SLACK = 1e-6
+_MATCH_DEG = 1e-6
+
+
+@dataclass(frozen=True, slots=True)
+class VesselCheck:
+    """One vessel that passed: legs checked, length (m), duration (s), top leg speed (m/s)."""
+
+    name: str
+    legs: int
+    length_m: float
+    duration_s: float
+    max_leg_speed_mps: float
+    source: str
+
+
+@dataclass(frozen=True, slots=True)
+class CheckReport:
+    """What :func:`check_run` verified on a run that passed.
+
+    Attributes
+    ----------
+    run_dir : Path
+        The run folder.
+    grid_source : str
+        The chart the grid came from.
+    vessels : tuple of VesselCheck
+        Per vessel, in summary order.
+    min_separation_m : float or None
+        Smallest distance between two vessels at any time (None for one vessel).
+    closest_pair : tuple of str or None
+        The two vessels at that distance, and ``closest_t_s`` when.
+    required_separation_m : float or None
+        The run's rule (None when the summary records none: not checked).
+    """
+
+    run_dir: Path
+    grid_source: str
+    vessels: tuple[VesselCheck, ...]
+    min_separation_m: float | None
+    closest_pair: tuple[str, str] | None
+    closest_t_s: float | None
+    required_separation_m: float | None
+
+    def lines(self) -> list[str]:
+        """Human-readable lines, one per vessel then the fleet."""
+        out = [
+            f"{v.name}: {v.legs} legs, {v.length_m:.1f} m in {v.duration_s:.1f} s, top speed "
+            f"{v.max_leg_speed_mps:.2f} m/s, clear of land ({v.source})"
+            for v in self.vessels
+        ]
+        if self.min_separation_m is not None and self.closest_pair is not None:
+            rule = ("not checked: no min_separation_m in the summary"
+                    if self.required_separation_m is None
+                    else f">= {self.required_separation_m:g} m required")
+            out.append(
+                f"closest approach {self.min_separation_m:.2f} m between {self.closest_pair[0]} "
+                f"and {self.closest_pair[1]} at t = {self.closest_t_s:.1f} s ({rule})"
+            )
+        return out
+
+
+@dataclass(frozen=True, slots=True)
+class _Timed:
+    """A vessel's motion as the check sees it (satisfies plan.safety.TimedPath)."""
+
+    name: str
+    t_s: NDArray[np.float64]
+    xy_m: NDArray[np.float64]
+    leg_labels: tuple[str, ...]
+
+
+def _find_value(parameters: dict[str, Any], key: str) -> Any:
+    """``parameters[key]``, or the same key one level down (e.g. in ``fleet_params``)."""
+    if key in parameters:
+        return parameters[key]
+    for value in parameters.values():
+        if isinstance(value, dict) and key in value:
+            return value[key]
+    return None
+
+
+def _required_separation(summary: dict[str, Any], cell_size_m: float) -> float | None:
+    params = summary["parameters"]
+    metres = _find_value(params, "min_separation_m")
+    if isinstance(metres, int | float) and math.isfinite(metres):
+        return float(metres)
+    cells = _find_value(params, "min_separation_cells")
+    if isinstance(cells, int | float) and math.isfinite(cells):
+        return float(cells) * cell_size_m
+    return None
+
+
+def _load_grid(run_dir: Path, grid: Grid | None, summary: dict[str, Any]) -> Grid:
+    if grid is None:
+        grid = load_grid(run_dir / GRID_COPY)
+        label: object = run_dir / GRID_COPY
+    else:
+        label = grid.source_name
+    meta = summary["grid"]
+    transform = None if grid.georef is None else list(grid.georef.transform)
+    crs = None if grid.georef is None else grid.georef.crs
+    same = (
+        meta["rows"] == grid.rows
+        and meta["cols"] == grid.cols
+        and math.isclose(float(meta["cell_size_m"]), grid.cell_size_m, rel_tol=1e-9)
+        and meta["crs"] == crs
+        and (transform is None) == (meta["transform"] is None)
+        and (transform is None or np.allclose(transform, meta["transform"], rtol=1e-12, atol=0))
+    )
+    if not same:
+        raise InputFileError(
+            label,
+            f"grid ({grid.rows}x{grid.cols}, {grid.cell_size_m} m cells, CRS {crs}) is not the "
+            f"chart this run was planned on ({meta['rows']}x{meta['cols']}, "
+            f"{meta['cell_size_m']} m cells, CRS {meta['crs']}); pass the run's grid",
+        )
+    return grid
+
+
+def _summary_times(vessel: dict[str, Any]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    wps = vessel["waypoints"]
+    return (np.array([w["t_s"] for w in wps], dtype=np.float64),
+            np.array([[w["x_m"], w["y_m"]] for w in wps], dtype=np.float64))
+
+
+def _timed_from_summary(vessel: dict[str, Any]) -> _Timed:
+    t, xy = _summary_times(vessel)
+    labels = tuple(f"leg {k} (summary waypoints {k - 1}-{k})" for k in range(1, len(t)))
+    return _Timed(vessel["name"], t, xy, labels)
+
+
+def _timed_from_mission(path: Path, items: list[MissionItem], vessel: dict[str, Any],
+                        frame: GeoFrame) -> tuple[_Timed, list[float]]:
+    """The motion the autopilot will drive, and each leg's speed (m/s)."""
+    if not items or items[0].seq != 0:
+        raise InputFileError(path, "mission has no home item")
+    try:
+        legs = mission_legs(items)
+    except ValueError as exc:
+        raise InputFileError(path, str(exc)) from None
+    first_nav = next(i for i in items[1:] if i.command == 16)
+    positions = [(first_nav.lat_deg, first_nav.lon_deg)] + [leg.end_deg for leg in legs]
+    xy = frame.latlon_to_xy_m(np.array(positions, dtype=np.float64))
+    t_summary, _ = _summary_times(vessel)
+    t = [float(t_summary[0])]
+    speeds = []
+    for leg, a, b in zip(legs, xy[:-1], xy[1:], strict=True):
+        length = float(np.hypot(*(b - a)))
+        speeds.append(leg.speed_mps)
+        t.append(t[-1] + length / leg.speed_mps)
+    labels = tuple(
+        f"leg {leg.index} (mission items {_prev_nav_seq(items, leg.end_seq)}-{leg.end_seq})"
+        for leg in legs
+    )
+    return _Timed(vessel["name"], np.array(t), xy, labels), speeds
+
+
+def _prev_nav_seq(items: list[MissionItem], seq: int) -> int:
+    for item in reversed(items[:seq]):
+        if item.command == 16 and item.seq > 0:
+            return item.seq
+    return 0
+
+
+def _check_clock(timed: _Timed, vessel: dict[str, Any], positions_deg: NDArray[np.float64]
+                 ) -> None:
+    """Mission waypoints that are summary waypoints must be reached at the summary's time."""
+    wps = vessel["waypoints"]
+    j = 0
+    for k, (lat, lon) in enumerate(positions_deg):
+        while j < len(wps) and not (
+            abs(wps[j]["lat"] - lat) <= _MATCH_DEG and abs(wps[j]["lon"] - lon) <= _MATCH_DEG
+        ):
+            j += 1
+        if j == len(wps):
+            return  # an edited mission: only land and separation can be checked
+        planned = float(wps[j]["t_s"])
+        if abs(timed.t_s[k] - planned) > CLOCK_TOLERANCE_S:
+            where = "the start" if k == 0 else timed.leg_labels[k - 1]
+            raise SafetyError(
+                f"vessel {timed.name!r}: the end of {where} is reached at "
+                f"{timed.t_s[k]:.2f} s, not at the planned {planned:.2f} s (off the common clock)"
+            )
+
+
+def _check_legs_clear(timed: _Timed, grid: Grid) -> None:
+    cr = xy_m_to_grid_f(timed.xy_m, grid.rows, grid.cell_size_m)
+    if len(cr) == 1 and not segment_clear_f(grid.occupancy, cr[0, 0], cr[0, 1], cr[0, 0],
+                                            cr[0, 1]):
+        raise SafetyError(f"vessel {timed.name!r}: its start lies on an obstacle cell")
+    for k in range(len(cr) - 1):
+        if not segment_clear_f(grid.occupancy, float(cr[k, 0]), float(cr[k, 1]),
+                               float(cr[k + 1, 0]), float(cr[k + 1, 1])):
+            a, b = timed.xy_m[k], timed.xy_m[k + 1]
+            raise SafetyError(
+                f"vessel {timed.name!r}: {timed.leg_labels[k]} from ({a[0]:.1f}, {a[1]:.1f}) m "
+                f"to ({b[0]:.1f}, {b[1]:.1f}) m touches an obstacle cell of the chart "
+                f"{grid.source_name} (land or clearance)"
+            )
+
+
+def _leg_at(timed: _Timed, t: float) -> str:
+    if len(timed.t_s) < 2 or t <= timed.t_s[0]:
+        return "at its start"
+    if t >= timed.t_s[-1]:
+        return "at its end"
+    k = int(np.searchsorted(timed.t_s, t, side="right")) - 1
+    return "on " + timed.leg_labels[min(k, len(timed.leg_labels) - 1)]
+
+
+def check_run(run_dir: str | os.PathLike[str], grid: Grid | None = None) -> CheckReport:
+    """Re-verify every vessel's mission in a run folder.
+
+    Parameters
+    ----------
+    run_dir : path-like
+        A ``missions/RUN`` folder written by ``usvplan plan``.
+    grid : Grid, optional
+        The chart grid to check against; default the run's ``grid.npz``.
+
+    Returns
+    -------
+    CheckReport
+        What was verified, when everything passed.
+
+    Raises
+    ------
+    InputFileError
+        When the folder, its summary, grid or a mission file is missing or corrupt,
+        or the grid is not the run's chart (exit 2).
+    SafetyError
+        When a leg touches an obstacle cell, is faster than the vessel can go,
+        is off the common clock, or two vessels come closer than the run's
+        minimum separation; the message names the vessel and leg (exit 1).
+    """
+    folder = Path(run_dir)
+    if not folder.is_dir():
+        raise InputFileError(folder, "run folder not found (give a missions/RUN folder "
+                                     "written by usvplan plan)")
+    summary = read_summary(folder / SUMMARY_FILE)
+    grid = _load_grid(folder, grid, summary)
+    vessels = summary["vessels"]
+    stems = vessel_stems([v["name"] for v in vessels])
+    frame = GeoFrame.for_grid(grid) if grid.georef is not None else None
+    timed_all: list[_Timed] = []
+    checks: list[VesselCheck] = []
+    for vessel in vessels:
+        name = vessel["name"]
+        if frame is not None:
+            path = folder / f"{stems[name]}{WAYPOINTS_SUFFIX}"
+            items = read_waypoints(path)
+            timed, speeds = _timed_from_mission(path, items, vessel, frame)
+            source = path.name
+            if any(w["lat"] is None for w in vessel["waypoints"]):
+                raise InputFileError(folder / SUMMARY_FILE,
+                                     f"vessel {name!r} has no lat/lon on a geo-referenced grid")
+            positions = frame.xy_m_to_latlon(timed.xy_m)
+            _check_clock(timed, vessel, positions)
+        else:
+            timed = _timed_from_summary(vessel)
+            spans = np.diff(timed.t_s)
+            lengths = np.hypot(*np.diff(timed.xy_m, axis=0).T)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                speeds = [float(s) for s in np.where(spans > 0, lengths / spans,
+                                                     np.where(lengths > 0, np.inf, 0.0))]
+            source = SUMMARY_FILE
+        _check_legs_clear(timed, grid)
+        top = float(vessel["max_speed_mps"])
+        for k, speed in enumerate(speeds):
+            if speed > top * (1 + SPEED_SLACK):
+                raise SafetyError(
+                    f"vessel {name!r}: {timed.leg_labels[k]} needs {speed:.3f} m/s, more than "
+                    f"its top speed {top:g} m/s"
+                )
+        length = float(np.sum(np.hypot(*np.diff(timed.xy_m, axis=0).T))) if len(
+            timed.xy_m) > 1 else 0.0
+        checks.append(VesselCheck(name, len(timed.leg_labels), length,
+                                  float(timed.t_s[-1] - timed.t_s[0]),
+                                  max(speeds, default=0.0), source))
+        timed_all.append(timed)
+    required = _required_separation(summary, grid.cell_size_m)
+    best: tuple[float, float, int, int] | None = None
+    for i in range(len(timed_all)):
+        for j in range(i + 1, len(timed_all)):
+            dist, t = separation_along(timed_all[i], timed_all[j])
+            if required is not None and dist < required:
+                a, b = timed_all[i], timed_all[j]
+                raise SafetyError(
+                    f"vessels {a.name!r} ({_leg_at(a, t)}) and {b.name!r} ({_leg_at(b, t)}) come "
+                    f"{dist:.2f} m apart at t = {t:.1f} s, closer than the minimum separation "
+                    f"{required:g} m"
+                )
+            if best is None or dist < best[0]:
+                best = (dist, t, i, j)
+    return CheckReport(
+        run_dir=folder,
+        grid_source=grid.source_name,
+        vessels=tuple(checks),
+        min_separation_m=None if best is None else best[0],
+        closest_pair=None if best is None else (timed_all[best[2]].name,
+                                                timed_all[best[3]].name),
+        closest_t_s=None if best is None else best[1],
+        required_separation_m=required,
+    )
