@@ -149,3 +149,21 @@ def test_clock_properties(seed, vessels):
     if fleet.limiting_vessel is not None:
         lim = fleet.track(fleet.limiting_vessel)
         assert lim.speed_mps.max() == pytest.approx(lim.max_speed_mps)
+
+
+def test_uneven_tick_schedule():
+    occ = np.zeros((3, 5), bool)
+    m = _motion("v", occ, [[1, 0], [1, 1], [1, 2], [1, 3]], vmax=2.0)
+    mk = np.ones(4, bool)
+    kept, sm = smooth_cells(occ, 1.0, m.cells_rc, must_keep=mk)
+    m = VesselMotion("v", m.cells_rc, kept, sm, max_speed_mps=2.0)
+    fleet = time_tracks([m], tick_times_s=[0.0, 1.0, 3.0, 4.0, 9.0])
+    tr = fleet.tracks[0]
+    assert fleet.dt_s is None and fleet.limiting_vessel is None
+    assert tr.t_s.tolist() == [0.0, 1.0, 3.0, 4.0]
+    assert tr.speed_mps.tolist() == [0.0, 1.0, 0.5, 1.0]
+    assert tr.tick_times_s.tolist() == [0.0, 1.0, 3.0, 4.0]
+    with pytest.raises(ParameterError, match="'v'.*above its limit"):
+        time_tracks([m], tick_times_s=[0.0, 0.25, 3.0, 4.0])
+    with pytest.raises(ParameterError, match="one per tick"):
+        time_tracks([m], tick_times_s=[0.0, 1.0])

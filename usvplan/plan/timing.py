@@ -146,17 +146,24 @@ class TimedFleet:
 
     Attributes
     ----------
-    dt_s : float
-        The tick period, seconds.
+    dt_s : float or None
+        The tick period, seconds; None when an uneven tick schedule was given.
+    tick_times_s : (N,) float
+        The time of every tick of the longest vessel's path, seconds.
     tracks : tuple of TimedTrack
         One per vessel, in the order given.
     limiting_vessel : str or None
-        The vessel whose leg set ``dt_s`` (None when no vessel moves).
+        The vessel whose leg set ``dt_s`` (None when no vessel moves, or the
+        period or schedule was given).
     """
 
-    dt_s: float
+    dt_s: float | None
+    tick_times_s: NDArray[np.float64]
     tracks: tuple[TimedTrack, ...]
     limiting_vessel: str | None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "tick_times_s", _readonly(self.tick_times_s, np.float64))
 
     def track(self, name: str) -> TimedTrack:
         """The timed track of vessel ``name``."""
@@ -192,6 +199,7 @@ def time_tracks(
     motions: Sequence[VesselMotion],
     *,
     dt_s: float | None = None,
+    tick_times_s: ArrayLike | None = None,
     max_turn_rate_rad_s: float | None = None,
 ) -> TimedFleet:
     """Put every vessel on one clock: tick period, arrival times and leg speeds.
@@ -203,6 +211,11 @@ def time_tracks(
     dt_s : float, optional
         Use this tick period instead of the smallest feasible one; it must not
         be smaller than that.
+    tick_times_s : (N,) float, optional
+        An uneven schedule instead of a period: the time of every tick,
+        seconds, from 0, strictly increasing, at least as many ticks as the
+        longest vessel's path. Times between ticks are linear in the
+        fractional tick. Every leg's speed is then checked against the limit.
     max_turn_rate_rad_s : float, optional
         Also keep ``v / R`` on arc legs within this rate (paper 6.5 uses 1.5 rad/s):
         an arc of radius R is then flown at most at ``R * max_turn_rate_rad_s``.
@@ -217,7 +230,8 @@ def time_tracks(
     Raises
     ------
     ParameterError
-        When ``dt_s`` is given and too short for some vessel's speed limit.
+        When ``dt_s`` or ``tick_times_s`` is given and too short for some
+        vessel's speed limit (naming the vessel and the leg).
     ValueError
         For inconsistent input (a leg of positive length with no ticks to fly it).
 
@@ -261,25 +275,54 @@ def time_tracks(
             worst = float(per_leg.max())
             if worst > need:
                 need, limiting = worst, m.name
-    if dt_s is None:
-        period = need if need > 0 else 1.0  # nobody moves: any period will do
-    else:
-        if not (math.isfinite(dt_s) and dt_s > 0):
-            raise ParameterError(f"tick period {dt_s} s must be a positive number")
-        if dt_s < need * (1 - _SPEED_RTOL):
+    n_ticks = max(m.cells_rc.shape[0] for m in motions) if motions else 1
+    if tick_times_s is not None:
+        if dt_s is not None:
+            raise ValueError("give either dt_s or tick_times_s, not both")
+        schedule = np.asarray(tick_times_s, dtype=np.float64)
+        if schedule.ndim != 1 or schedule.shape[0] < n_ticks:
             raise ParameterError(
-                f"tick period {dt_s:g} s is too short: vessel {limiting!r} needs at least "
-                f"{need:.4g} s a tick to stay within its speed limit; use a longer period"
+                f"tick_times_s has {schedule.size} times; the longest vessel path needs "
+                f"{n_ticks}, one per tick"
             )
-        period = float(dt_s)
+        if not np.isfinite(schedule).all() or schedule[0] != 0 or np.any(np.diff(schedule) <= 0):
+            raise ParameterError("tick_times_s must start at 0 s and increase strictly")
+        period: float | None = None
+        limiting = None
+    else:
+        if dt_s is None:
+            chosen = need if need > 0 else 1.0  # nobody moves: any period will do
+        else:
+            if not (math.isfinite(dt_s) and dt_s > 0):
+                raise ParameterError(f"tick period {dt_s} s must be a positive number")
+            if dt_s < need * (1 - _SPEED_RTOL):
+                raise ParameterError(
+                    f"tick period {dt_s:g} s is too short: vessel {limiting!r} needs at "
+                    f"least {need:.4g} s a tick to stay within its speed limit; use a longer "
+                    "period"
+                )
+            chosen = float(dt_s)
+        period = chosen
+        schedule = np.arange(n_ticks) * chosen
+        limiting = limiting if dt_s is None else None
+    tick_axis = np.arange(schedule.shape[0], dtype=np.float64)
     out = []
-    for m, tick, (length, span, allowed) in zip(motions, ticks, legs, strict=True):
-        with np.errstate(divide="ignore", invalid="ignore"):
-            speed = np.where((length > 1e-12) & (span > 0), length / (span * period), 0.0)
-        # rounding only: the period was chosen so that speed <= allowed
-        speed = np.minimum(speed, allowed)
-        t = tick * period
+    for m, tick, (length, _span, allowed) in zip(motions, ticks, legs, strict=True):
+        t = np.interp(tick, tick_axis, schedule)
         t[0] = 0.0
+        duration = np.diff(t)
+        moving = length > 1e-12
+        with np.errstate(divide="ignore", invalid="ignore"):
+            speed = np.where(moving & (duration > 0), length / duration, 0.0)
+        over = speed > allowed * (1 + _SPEED_RTOL)
+        if over.any():
+            j = int(np.argmax(speed / allowed))
+            raise ParameterError(
+                f"vessel {m.name!r}: the leg ending at {m.smoothed.track_xy_m[j + 1].tolist()} m "
+                f"(t = {t[j + 1]:.2f} s) needs {speed[j]:.3f} m/s, above its limit "
+                f"{allowed[j]:.3f} m/s; lengthen the ticks"
+            )
+        speed = np.minimum(speed, allowed)  # rounding only
         out.append(
             TimedTrack(
                 name=m.name,
@@ -287,8 +330,10 @@ def time_tracks(
                 t_s=t,
                 speed_mps=np.concatenate([[0.0], speed]),
                 tick=tick,
-                tick_times_s=np.arange(m.cells_rc.shape[0]) * period,
+                tick_times_s=schedule[: m.cells_rc.shape[0]],
                 max_speed_mps=m.max_speed_mps,
             )
         )
-    return TimedFleet(dt_s=period, tracks=tuple(out), limiting_vessel=limiting)
+    return TimedFleet(
+        dt_s=period, tick_times_s=schedule, tracks=tuple(out), limiting_vessel=limiting
+    )
