@@ -62,7 +62,7 @@ def make_grid(rows: int = 20, cols: int = 30, cell_m: float = 10.0, *, geo: bool
         source_name="river.png" if geo else "river.txt",
         source_sha256="0" * 64,
         default_start=Cell(5, 1),
-        default_goal=Cell(15, 28),
+        default_goal=Cell(rows - 5, cols - 2),
     )
 
 

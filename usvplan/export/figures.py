@@ -1,0 +1,337 @@
+"""Run figures as PNG: the route on the chart, the convergence history, the formation keeping.
+
+The sole matplotlib user. Figures are built on :class:`matplotlib.figure.Figure`
+with the Agg canvas (no pyplot, so no global figure state), rendered to bytes
+and written atomically. Geometry is in the chart's plane frame: metres, x east,
+y north, origin the grid's bottom-left corner (:mod:`usvplan.frames`).
+"""
+
+from __future__ import annotations
+
+import io
+import math
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
+from matplotlib.patches import Patch
+from mpl_toolkits.axes_grid1.anchored_artists import AnchoredSizeBar
+from numpy.typing import NDArray
+
+from usvplan.export.palette import COORDINATION_RGB, LAND_RGB, WATER_RGB, vessel_rgb
+from usvplan.fileio import write_bytes_atomic
+from usvplan.frames import cells_to_xy_m
+from usvplan.types import FleetPlan, Grid, IterationRecord, SimulationResult
+
+DPI = 150
+SNAPSHOTS = 10  # formation snapshots drawn along the route (paper Figs. 10-13)
+
+
+def route_figure(
+    path: str | Path, grid: Grid, plan: FleetPlan, *, sim: SimulationResult | None = None
+) -> Path:
+    """Draw every vessel's route on the chart at true scale and write it as PNG.
+
+    Shows water, obstacles and the coordination cells T^h; each vessel's raw
+    cell path (cell centres, dotted) and smoothed track (solid); the formation
+    every few ticks as markers of all vessels at one tick joined by a thin
+    polygon (as the paper's Figs. 10-13), taken from the simulation when given,
+    else from the planned cells; the leader's start and goal; a scale bar.
+
+    Parameters
+    ----------
+    path : str or Path
+        The PNG to write (e.g. ``missions/RUN/route.png``).
+    grid : Grid
+        The planning grid.
+    plan : FleetPlan
+        The planned fleet, leader first.
+    sim : SimulationResult, optional
+        The kinematic check; its positions place the formation snapshots.
+
+    Returns
+    -------
+    Path
+        ``path``.
+    """
+    width_m = grid.cols * grid.cell_size_m
+    height_m = grid.rows * grid.cell_size_m
+    aspect = height_m / width_m
+    axes_w = 7.0 if aspect <= 1.2 else max(3.0, 8.5 / aspect)
+    fig = Figure(figsize=(axes_w + 2.9, min(10.0, axes_w * aspect + 1.1)), layout="constrained")
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot()
+    ax.imshow(
+        _chart_rgb(grid),
+        extent=(0.0, width_m, 0.0, height_m),
+        origin="upper",
+        interpolation="nearest",
+        zorder=0,
+    )
+    handles: list[Line2D | Patch] = [
+        Patch(facecolor=WATER_RGB, edgecolor="0.6", label="water"),
+        Patch(facecolor=LAND_RGB, edgecolor="0.6", label="obstacle"),
+        Patch(facecolor=COORDINATION_RGB, edgecolor="0.6", label="$T^h$ cells"),
+    ]
+    for i, track in enumerate(plan.tracks):
+        rgb = vessel_rgb(i)
+        raw = cells_to_xy_m(track.cells.cells_rc, grid.rows, grid.cell_size_m)
+        ax.plot(raw[:, 0], raw[:, 1], color=rgb, lw=0.8, ls=":", alpha=0.9, zorder=2)
+        xy = track.track_xy_m
+        ax.plot(xy[:, 0], xy[:, 1], color=rgb, lw=1.8, zorder=3)
+        label = track.name if track.name == track.role else f"{track.name} ({track.role})"
+        handles.append(Line2D([], [], color=rgb, lw=1.8, label=label))
+    handles.append(Line2D([], [], color="0.3", lw=0.8, ls=":", label="raw cell paths"))
+    snapshots = _snapshots(grid, plan, sim)
+    for points in snapshots:
+        closed = np.vstack([points, points[:1]])
+        ax.plot(closed[:, 0], closed[:, 1], color="0.25", lw=0.6, zorder=4)
+        for i, (x, y) in enumerate(points):
+            ax.plot(x, y, "o", ms=3.5, color=vessel_rgb(i), mec="0.1", mew=0.4, zorder=5)
+    if snapshots:
+        source = "simulated" if sim is not None else "planned"
+        handles.append(
+            Line2D(
+                [],
+                [],
+                color="0.25",
+                lw=0.6,
+                marker="o",
+                ms=3.5,
+                mfc="0.6",
+                mec="0.1",
+                label=f"formation ({source})",
+            )
+        )
+    leader = plan.tracks[0].track_xy_m
+    ax.plot(*leader[0], marker="^", ms=10, color="#2ca02c", mec="k", zorder=6, ls="none")
+    ax.plot(*leader[-1], marker="*", ms=14, color="#d62728", mec="k", zorder=6, ls="none")
+    handles += [
+        Line2D([], [], marker="^", ms=9, color="#2ca02c", mec="k", ls="none", label="start"),
+        Line2D([], [], marker="*", ms=12, color="#d62728", mec="k", ls="none", label="goal"),
+    ]
+    length = _nice_length(width_m / 5.0)
+    bar = AnchoredSizeBar(
+        ax.transData,
+        length,
+        _format_m(length),
+        loc="lower left",
+        pad=0.4,
+        borderpad=0.6,
+        sep=3,
+        frameon=True,
+        size_vertical=height_m / 150.0,
+        fontproperties={"size": 8},
+    )
+    bar.patch.set_alpha(0.8)
+    ax.add_artist(bar)
+    ax.set_xlim(0.0, width_m)
+    ax.set_ylim(0.0, height_m)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x east (m)")
+    ax.set_ylabel("y north (m)")
+    ax.set_title(
+        f"{grid.source_name}: {plan.formation.name} formation, {len(plan.tracks)} vessel(s)",
+        fontsize=10,
+    )
+    ax.tick_params(labelsize=8)
+    fig.legend(handles=handles, loc="outside right upper", fontsize=8, frameon=False)
+    # An equal-aspect axes defeats constrained layout's margins: crop to the drawn artists.
+    return _save(fig, path, tight=True)
+
+
+def convergence_figure(path: str | Path, history: Sequence[IterationRecord], *, title: str) -> Path:
+    """Plot the best and mean comprehensive index per iteration (paper Fig. 9) as PNG.
+
+    The index is S = a·L + b·T (eq. 13). Iterations in which no ant arrived
+    leave gaps; the share of arrived ants is shown below.
+
+    Raises
+    ------
+    ValueError
+        When ``history`` is empty.
+    """
+    if not history:
+        raise ValueError("convergence_figure needs at least one iteration")
+    it = np.array([r.iteration for r in history], dtype=float)
+    best = _values([r.best_index for r in history])
+    mean = _values([r.mean_index for r in history])
+    arrival = np.array([r.arrival_rate for r in history], dtype=float)
+    fig = Figure(figsize=(7.0, 4.6), layout="constrained")
+    FigureCanvasAgg(fig)
+    ax, ax_rate = fig.subplots(2, 1, sharex=True, height_ratios=(3, 1))
+    marker = "o" if len(history) <= 60 else None
+    ax.plot(it, mean, color="#0072B2", lw=1.4, marker=marker, ms=3, label="mean index")
+    ax.plot(it, best, color="#D55E00", lw=1.6, marker=marker, ms=3, label="best index")
+    so_far = np.fmin.accumulate(np.where(np.isfinite(best), best, np.inf))
+    so_far[~np.isfinite(so_far)] = np.nan
+    ax.plot(it, so_far, color="0.2", lw=1.0, ls="--", label="best so far")
+    ax.set_ylabel("comprehensive index S")
+    ax.set_title(title, fontsize=10)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="upper right")
+    ax_rate.bar(it, arrival, width=0.8, color="0.55")
+    ax_rate.set_ylim(0.0, 1.0)
+    ax_rate.set_ylabel("arrival rate", fontsize=9)
+    ax_rate.set_xlabel("iteration")
+    ax_rate.grid(alpha=0.3, axis="y")
+    for a in (ax, ax_rate):
+        a.tick_params(labelsize=8)
+    return _save(fig, path)
+
+
+def formation_figure(path: str | Path, sim: SimulationResult) -> Path:
+    """Plot the formation error and the minimum separation over time as PNG.
+
+    Parameters
+    ----------
+    path : str or Path
+        The PNG to write.
+    sim : SimulationResult
+        ``formation_error_m`` and ``separation_m`` sampled at ``t_s`` (seconds).
+    """
+    t = np.asarray(sim.t_s, dtype=float)
+    err = np.asarray(sim.formation_error_m, dtype=float)
+    sep = np.asarray(sim.separation_m, dtype=float)
+    fig = Figure(figsize=(7.0, 4.6), layout="constrained")
+    FigureCanvasAgg(fig)
+    ax_err, ax_sep = fig.subplots(2, 1, sharex=True)
+    n = min(len(t), len(err))
+    ax_err.plot(t[:n], err[:n], color="#0072B2", lw=1.2)
+    ax_err.set_ylabel("formation error (m)")
+    ax_err.set_title("formation keeping (simulated)", fontsize=10)
+    m = min(len(t), len(sep))
+    finite = np.isfinite(sep[:m])
+    if finite.any():
+        ax_sep.plot(t[:m], np.where(finite, sep[:m], np.nan), color="#009E73", lw=1.2)
+        k = int(np.nanargmin(np.where(finite, sep[:m], np.nan)))
+        ax_sep.plot(
+            t[k],
+            sep[k],
+            "v",
+            color="#D55E00",
+            ms=7,
+            ls="none",
+            label=f"minimum {sep[k]:.2f} m at {t[k]:.1f} s",
+        )
+        ax_sep.legend(fontsize=8, loc="best")
+    else:
+        ax_sep.text(
+            0.5,
+            0.5,
+            "one vessel: no separation",
+            transform=ax_sep.transAxes,
+            ha="center",
+            va="center",
+            fontsize=9,
+            color="0.4",
+        )
+    ax_sep.set_ylabel("min separation (m)")
+    ax_sep.set_xlabel("time (s)")
+    for a in (ax_err, ax_sep):
+        a.grid(alpha=0.3)
+        a.tick_params(labelsize=8)
+        a.set_ylim(bottom=0.0)
+    return _save(fig, path)
+
+
+# --- helpers ------------------------------------------------------------------------------
+
+
+def _save(fig: Figure, path: str | Path, *, tight: bool = False) -> Path:
+    """Render ``fig`` to PNG bytes, then write them atomically."""
+    buffer = io.BytesIO()
+    fig.savefig(
+        buffer,
+        format="png",
+        dpi=DPI,
+        metadata={"Software": "usvplan"},
+        bbox_inches="tight" if tight else None,
+        pad_inches=0.08,
+    )
+    target = Path(path)
+    write_bytes_atomic(target, buffer.getvalue())
+    return target
+
+
+def _chart_rgb(grid: Grid) -> NDArray[np.float64]:
+    """``(rows, cols, 3)`` image of the chart: water, T^h cells, obstacles."""
+    image = np.empty((grid.rows, grid.cols, 3), dtype=float)
+    image[:] = WATER_RGB
+    image[grid.coordination & ~grid.occupancy] = COORDINATION_RGB
+    image[grid.occupancy] = LAND_RGB
+    return image
+
+
+def _snapshots(
+    grid: Grid, plan: FleetPlan, sim: SimulationResult | None
+) -> list[NDArray[np.float64]]:
+    """Positions ``(vessels, 2)`` of the whole fleet at about :data:`SNAPSHOTS` ticks."""
+    leader = plan.tracks[0]
+    ticks = len(leader.cells)
+    if len(plan.tracks) < 2 or ticks < 2:
+        return []
+    step = max(1, math.ceil((ticks - 1) / SNAPSHOTS))
+    chosen = list(range(0, ticks, step))
+    if chosen[-1] != ticks - 1:
+        chosen.append(ticks - 1)
+    out = []
+    for k in chosen:
+        if sim is not None and len(sim.traces) == len(plan.tracks):
+            t = float(leader.times_s[k])
+            points = [_trace_at(trace.t_s, trace.xy_m, t) for trace in sim.traces]
+        else:
+            points = [
+                cells_to_xy_m(
+                    track.cells.cells_rc[min(k, len(track.cells) - 1)],
+                    grid.rows,
+                    grid.cell_size_m,
+                )[0]
+                for track in plan.tracks
+            ]
+        arr = np.asarray(points, dtype=float)
+        if np.isfinite(arr).all():
+            out.append(arr)
+    return out
+
+
+def _trace_at(t_s: NDArray[np.float64], xy_m: NDArray[np.float64], t: float) -> NDArray[np.float64]:
+    """A trace's position at time ``t`` (linear between samples, clamped at the ends)."""
+    times = np.asarray(t_s, dtype=float)
+    xy = np.asarray(xy_m, dtype=float)
+    if len(times) == 0:
+        return np.array([np.nan, np.nan])
+    return np.array([np.interp(t, times, xy[:, 0]), np.interp(t, times, xy[:, 1])])
+
+
+def _values(values: Sequence[float | None]) -> NDArray[np.float64]:
+    """Floats with None and non-finite values as NaN (gaps in a line plot)."""
+    out = np.array([np.nan if v is None else float(v) for v in values], dtype=float)
+    out[~np.isfinite(out)] = np.nan
+    return out
+
+
+def _nice_length(target_m: float) -> float:
+    """The 1-2-5 × 10^k length (metres) at or just below ``target_m``.
+
+    Examples
+    --------
+    >>> _nice_length(730.0), _nice_length(0.3), _nice_length(20.0)
+    (500.0, 0.2, 20.0)
+    """
+    exponent = math.floor(math.log10(target_m))
+    base = 10.0**exponent
+    for factor in (5.0, 2.0, 1.0):
+        if factor * base <= target_m * (1 + 1e-9):
+            return round(factor * base, 12)
+    return base  # pragma: no cover
+
+
+def _format_m(length_m: float) -> str:
+    """``"500 m"``, ``"2 km"``, ``"0.5 m"``."""
+    if length_m >= 1000.0:
+        return f"{length_m / 1000.0:g} km"
+    return f"{length_m:g} m"
