@@ -36,7 +36,7 @@ _SPEED_RTOL = 1e-9  # rounding slack on the speed limit
 
 
 def _readonly(a: ArrayLike, dtype: type) -> NDArray[np.generic]:
-    out = np.array(a, dtype=dtype, copy=True)
+    out: NDArray[np.generic] = np.array(a, dtype=dtype, copy=True)
     out.setflags(write=False)
     return out
 
