@@ -175,34 +175,71 @@ def min_clearance_m(grid: Grid, track_xy_m: ArrayLike) -> float:
     0.5
     """
     xy = _as_track(track_xy_m, "track_xy_m")
-    land = _land_mask(grid)
-    if not land.any():
-        return math.inf
-    rows, cols = land.shape
-    pts = xy_m_to_grid_f(xy, grid.rows, grid.cell_size_m)  # (col_f, row_f)
-    # upper bound: each vertex's distance to the land cell nearest to its cell's centre
-    _, (near_r, near_c) = ndimage.distance_transform_edt(~land, return_indices=True)
-    vr = np.clip(np.floor(pts[:, 1]).astype(np.int64), 0, rows - 1)
-    vc = np.clip(np.floor(pts[:, 0]).astype(np.int64), 0, cols - 1)
-    near = np.stack([near_c[vr, vc], near_r[vr, vc]], axis=1).astype(np.float64)
-    gap = np.maximum(np.maximum(near - pts, pts - (near + 1.0)), 0.0)
-    bound = float(np.hypot(gap[:, 0], gap[:, 1]).min())
-    segs = [(pts[i], pts[i + 1]) for i in range(len(pts) - 1)] or [(pts[0], pts[0])]
-    for p0, p1 in segs:
-        if bound <= 0.0:
-            break
-        c_lo = max(int(math.floor(min(p0[0], p1[0]) - bound)) - 1, 0)
-        c_hi = min(int(math.ceil(max(p0[0], p1[0]) + bound)) + 1, cols)
-        r_lo = max(int(math.floor(min(p0[1], p1[1]) - bound)) - 1, 0)
-        r_hi = min(int(math.ceil(max(p0[1], p1[1]) + bound)) + 1, rows)
-        if c_lo >= c_hi or r_lo >= r_hi:
-            continue
-        rr, cc = np.nonzero(land[r_lo:r_hi, c_lo:c_hi])
-        if rr.size == 0:
-            continue
-        corners = np.stack([cc + c_lo, rr + r_lo], axis=1).astype(np.float64)
-        bound = min(bound, float(_segment_square_distance(p0, p1, corners).min()))
-    return max(bound, 0.0) * grid.cell_size_m
+    return _LandIndex.of(grid).clearance_m(grid, xy)
+
+
+@dataclass(frozen=True, slots=True)
+class _LandIndex:
+    """Raw land cells and, for every cell, the nearest land cell (a Euclidean distance map)."""
+
+    land: NDArray[np.bool_]
+    near_r: NDArray[np.int64]
+    near_c: NDArray[np.int64]
+
+    @staticmethod
+    def of(grid: Grid) -> _LandIndex:
+        land = _land_mask(grid)
+        if not land.any():
+            empty = np.zeros((0, 0), dtype=np.int64)
+            return _LandIndex(land, empty, empty)
+        _, (near_r, near_c) = ndimage.distance_transform_edt(~land, return_indices=True)
+        return _LandIndex(land, near_r, near_c)
+
+    def clearance_m(self, grid: Grid, xy: NDArray[np.float64]) -> float:
+        """Exact distance (metres) from polyline ``xy`` (plane metres) to the land squares."""
+        land = self.land
+        if self.near_r.size == 0:
+            return math.inf
+        rows, cols = land.shape
+        pts = xy_m_to_grid_f(xy, grid.rows, grid.cell_size_m)  # (col_f, row_f)
+        # upper bound: each vertex's distance to the land cell nearest to its cell's centre
+        vr = np.clip(np.floor(pts[:, 1]).astype(np.int64), 0, rows - 1)
+        vc = np.clip(np.floor(pts[:, 0]).astype(np.int64), 0, cols - 1)
+        near = np.stack([self.near_c[vr, vc], self.near_r[vr, vc]], axis=1).astype(np.float64)
+        gap = np.maximum(np.maximum(near - pts, pts - (near + 1.0)), 0.0)
+        bound = float(np.hypot(gap[:, 0], gap[:, 1]).min())
+        for p0, p1 in _pieces(pts, _PIECE_CELLS):
+            if bound <= 0.0:
+                break
+            c_lo = max(int(math.floor(min(p0[0], p1[0]) - bound)) - 1, 0)
+            c_hi = min(int(math.ceil(max(p0[0], p1[0]) + bound)) + 1, cols)
+            r_lo = max(int(math.floor(min(p0[1], p1[1]) - bound)) - 1, 0)
+            r_hi = min(int(math.ceil(max(p0[1], p1[1]) + bound)) + 1, rows)
+            if c_lo >= c_hi or r_lo >= r_hi:
+                continue
+            rr, cc = np.nonzero(land[r_lo:r_hi, c_lo:c_hi])
+            if rr.size == 0:
+                continue
+            corners = np.stack([cc + c_lo, rr + r_lo], axis=1).astype(np.float64)
+            bound = min(bound, float(_segment_square_distance(p0, p1, corners).min()))
+        return max(bound, 0.0) * grid.cell_size_m
+
+
+_PIECE_CELLS = 8.0  # long legs are searched in pieces this long (grid units)
+
+
+def _pieces(
+    pts: NDArray[np.float64], longest: float
+) -> list[tuple[NDArray[np.float64], NDArray[np.float64]]]:
+    """The polyline's segments, each cut into pieces no longer than ``longest``."""
+    if pts.shape[0] == 1:
+        return [(pts[0], pts[0])]
+    out: list[tuple[NDArray[np.float64], NDArray[np.float64]]] = []
+    for a, b in zip(pts[:-1], pts[1:], strict=True):
+        k = max(1, math.ceil(float(np.hypot(*(b - a))) / longest))
+        ends = a + np.linspace(0.0, 1.0, k + 1)[:, None] * (b - a)
+        out.extend(zip(ends[:-1], ends[1:], strict=True))
+    return out
 
 
 def _blocking_cell(occupancy: NDArray[np.bool_], p0: NDArray[np.float64],
@@ -427,8 +464,10 @@ def check_fleet(
     for tr in tracks:
         _check_timed(tr)
         check_track_clear(grid, tr.xy_m, tr.name)
+    index = _LandIndex.of(grid)
     clearance = min(
-        (min_clearance_m(grid, tr.xy_m) for tr in tracks), default=math.inf
+        (index.clearance_m(grid, np.asarray(tr.xy_m, dtype=np.float64)) for tr in tracks),
+        default=math.inf,
     )
     best: tuple[float, tuple[str, str], float] | None = None
     for i in range(len(tracks)):
