@@ -71,10 +71,8 @@ def test_convergence_figure(tmp_path: Path) -> None:
     assert 700 <= w <= 2000 and 400 <= h <= 1500
 
 
-def test_convergence_figure_needs_history(tmp_path: Path) -> None:
-    with pytest.raises(ValueError, match="at least one iteration"):
-        figures.convergence_figure(tmp_path / "c.png", [], title="run")
-    assert list(tmp_path.iterdir()) == []
+def test_convergence_figure_of_a_run_stopped_before_its_first_iteration(tmp_path: Path) -> None:
+    png_size(figures.convergence_figure(tmp_path / "c.png", [], title="run"))
 
 
 def test_formation_figure(tmp_path: Path) -> None:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import base64
 import json
+import logging
 import math
 from pathlib import Path
 
@@ -142,6 +143,15 @@ def test_validation_catches_a_broken_message() -> None:
     del msg["position_covariance"]
     with pytest.raises(jsonschema.ValidationError):
         jsonschema.validate(msg, schema)
+
+
+def test_log_levels_accept_foxglove_python_and_names() -> None:
+    assert [mcap_log.foxglove_level(v) for v in (1, 2, 3, 4, 5)] == [1, 2, 3, 4, 5]
+    assert mcap_log.foxglove_level(logging.INFO) == 2
+    assert mcap_log.foxglove_level(logging.CRITICAL) == 5
+    assert mcap_log.foxglove_level("Warning") == 3
+    with pytest.raises(ValueError, match="unknown log level"):
+        mcap_log.foxglove_level("loud")
 
 
 def test_custom_schema_stays_inside_foxglove_parser_rules() -> None:

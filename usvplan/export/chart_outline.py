@@ -154,7 +154,8 @@ def _simplify(ring: NDArray[np.float64]) -> NDArray[np.float64]:
     d_in = ring - prev
     d_out = nxt - ring
     cross = d_in[:, 0] * d_out[:, 1] - d_in[:, 1] * d_out[:, 0]
-    return ring[cross != 0]
+    kept: NDArray[np.float64] = ring[cross != 0]
+    return kept
 
 
 def _signed_area(ring: NDArray[np.float64]) -> float:

@@ -18,7 +18,9 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
-from mpl_toolkits.axes_grid1.anchored_artists import AnchoredSizeBar
+from mpl_toolkits.axes_grid1.anchored_artists import (  # type: ignore[import-untyped]
+    AnchoredSizeBar,
+)
 from numpy.typing import NDArray
 
 from usvplan.export.palette import COORDINATION_RGB, LAND_RGB, WATER_RGB, vessel_rgb
@@ -147,15 +149,9 @@ def convergence_figure(path: str | Path, history: Sequence[IterationRecord], *, 
     """Plot the best and mean comprehensive index per iteration (paper Fig. 9) as PNG.
 
     The index is S = a·L + b·T (eq. 13). Iterations in which no ant arrived
-    leave gaps; the share of arrived ants is shown below.
-
-    Raises
-    ------
-    ValueError
-        When ``history`` is empty.
+    leave gaps; the share of arrived ants is shown below. An empty history (a
+    run stopped before its first iteration) gives empty axes saying so.
     """
-    if not history:
-        raise ValueError("convergence_figure needs at least one iteration")
     it = np.array([r.iteration for r in history], dtype=float)
     best = _values([r.best_index for r in history])
     mean = _values([r.mean_index for r in history])
@@ -172,7 +168,10 @@ def convergence_figure(path: str | Path, history: Sequence[IterationRecord], *, 
     ax.set_ylabel("comprehensive index S")
     ax.set_title(title, fontsize=10)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, loc="upper right")
+    ax.legend(fontsize=8, loc="best")
+    if not np.isfinite(best).any():
+        note = "no iterations" if not history else "no ant reached the goal"
+        ax.text(0.5, 0.5, note, transform=ax.transAxes, ha="center", va="center", color="0.4")
     ax_rate.bar(it, arrival, width=0.8, color="0.55")
     ax_rate.set_ylim(0.0, 1.0)
     ax_rate.set_ylabel("arrival rate", fontsize=9)

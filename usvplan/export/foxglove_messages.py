@@ -240,10 +240,12 @@ def grid_message(grid: Grid, t_ns: int) -> Json:
         value[occ] = round(LAND_RGB[k] * 255)
         cells[channel] = value
     cells["alpha"] = 255
+    layout = dtype.fields
+    assert layout is not None
     fields = [
         {
             "name": name,
-            "offset": int(dtype.fields[name][1]),
+            "offset": int(layout[name][1]),
             "type": FLOAT32 if name == "land_fraction" else UINT8,
         }
         for name in dtype.names or ()

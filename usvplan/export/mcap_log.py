@@ -85,12 +85,15 @@ def _topic_safe(name: str) -> str:
 
 
 def foxglove_level(level: int | str) -> int:
-    """Foxglove log level (1 DEBUG ... 5 FATAL) of a Python logging level or a level name.
+    """Foxglove log level (1 DEBUG, 2 INFO, 3 WARNING, 4 ERROR, 5 FATAL) of ``level``.
+
+    ``level`` is a Foxglove level (an int 0-5, taken as it is), a Python logging
+    level (``logging.INFO`` = 20, ...) or a level name.
 
     Examples
     --------
-    >>> foxglove_level(logging.WARNING), foxglove_level("error"), foxglove_level(5)
-    (3, 4, 1)
+    >>> foxglove_level(logging.WARNING), foxglove_level("error"), foxglove_level(4)
+    (3, 4, 4)
     """
     if isinstance(level, str):
         names = {"debug": 1, "info": 2, "warning": 3, "warn": 3, "error": 4}
@@ -101,6 +104,8 @@ def foxglove_level(level: int | str) -> int:
             raise ValueError(
                 f"unknown log level {level!r}; use debug/info/warning/error/fatal"
             ) from None
+    if 0 <= level <= 5:
+        return int(level)
     for threshold, value in ((logging.CRITICAL, 5), (logging.ERROR, 4), (logging.WARNING, 3)):
         if level >= threshold:
             return value
@@ -389,7 +394,8 @@ class RunLog:
         """``[[lon, lat], ...]`` of plane points (metres)."""
         assert self._geo is not None
         ll = self._geo.xy_m_to_latlon(xy_m)
-        return np.round(ll[:, ::-1], 8).tolist()
+        coords: list[list[float]] = np.round(ll[:, ::-1], 8).tolist()
+        return coords
 
     # --- public logging -----------------------------------------------------------------------
 
@@ -533,9 +539,6 @@ class RunLog:
             self._write(TOPIC_TF, "foxglove.FrameTransform", t, tf)
         if events:
             self._cursor_ns = max(self._cursor_ns, events[-1][0])
-        if sim.violations:
-            for violation in sim.violations:
-                self.log("warning", f"simulation: {violation}")
 
     def log(self, level: int | str, message: str) -> None:
         """Log a message on ``/log`` at the current point of the clock.
@@ -543,8 +546,8 @@ class RunLog:
         Parameters
         ----------
         level : int or str
-            A Python logging level (``logging.INFO``...) or a name (debug, info,
-            warning, error, fatal).
+            A Foxglove level 1-5 (1 DEBUG ... 5 FATAL), a Python logging level
+            (``logging.INFO``, ...) or a name (debug, info, warning, error, fatal).
         message : str
             The text.
         """
@@ -571,7 +574,7 @@ class RunLog:
             if self._error:
                 status["error"] = self._error
             self._writer.add_metadata("usvplan.status", status)
-            self._writer.finish()
+            self._writer.finish()  # type: ignore[no-untyped-call]
         except BaseException as exc:
             self._output.__exit__(type(exc), exc, exc.__traceback__)
             raise
