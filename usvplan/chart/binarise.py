@@ -121,7 +121,9 @@ def binarise(
         Water-coloured structures narrower than this many pixels (label halos,
         white scale-bar segments, hairlines) are overprint: a morphological
         opening with a square of this size keeps only water that a square fits in.
-        Land is never thinned, so dikes and bridges stay.
+        On colour charts land is never thinned, so dikes and bridges stay; on
+        greyscale charts thin land is overprint too (grey ink blended over
+        water has the land's grey).
 
     Returns
     -------
@@ -138,7 +140,10 @@ def binarise(
     if opaque is not None:
         classes[~opaque] = LAND
     if thin_water_px > 0:
-        classes = _drop_thin_water(classes, thin_water_px)
+        classes = _drop_thin(classes, WATER, thin_water_px)
+        if palette == "greyscale":
+            # grey ink blended over water reads as land grey: thin "land" is overprint too
+            classes = _drop_thin(classes, LAND, thin_water_px)
     unknown = classes == UNKNOWN
     unknown_share = float(unknown.mean())
     if unknown.any():
@@ -358,13 +363,13 @@ def _classify_grey(grey: NDArray[np.uint8]) -> tuple[NDArray[np.uint8], list[RGB
 # --- clean-up -----------------------------------------------------------------------------------
 
 
-def _drop_thin_water(classes: NDArray[np.uint8], size: int) -> NDArray[np.uint8]:
-    """Turn water pixels that no ``size`` x ``size`` square of water covers into UNKNOWN."""
-    water = (classes == WATER).view(np.uint8)
+def _drop_thin(classes: NDArray[np.uint8], kind: int, size: int) -> NDArray[np.uint8]:
+    """Turn ``kind`` pixels that no ``size`` x ``size`` square of ``kind`` covers into UNKNOWN."""
+    part = (classes == kind).view(np.uint8)
     kernel = np.ones((size, size), dtype=np.uint8)
-    kept = cv2.morphologyEx(water, cv2.MORPH_OPEN, kernel, borderType=cv2.BORDER_REPLICATE)
+    kept = cv2.morphologyEx(part, cv2.MORPH_OPEN, kernel, borderType=cv2.BORDER_REPLICATE)
     out = classes.copy()
-    out[(water == 1) & (kept == 0)] = UNKNOWN
+    out[(part == 1) & (kept == 0)] = UNKNOWN
     return out
 
 

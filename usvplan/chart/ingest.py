@@ -154,6 +154,10 @@ def ingest_chart(
     if transform is not None:
         _check_corners(chart.path, source, parse, transform, width, height)
         pixel_w_m, pixel_h_m = pixel_size_m(parse, transform, width / 2.0, height / 2.0)
+        if not (pixel_w_m > 0 and pixel_h_m > 0):
+            raise ParameterError(
+                f"{chart.path}: the geo-reference ({source}) gives zero-size pixels; check it"
+            )
     else:
         log.warning("%s: no world file or --bounds; taking 1 pixel as 1 m", chart.path)
         pixel_w_m = pixel_h_m = 1.0
@@ -276,8 +280,12 @@ def _check_corners(
     x, y = affine_apply(transform, cols, rows)
     lon, lat = Transformer.from_crs(crs, WGS84, always_xy=True).transform(x, y)
     lat, lon = np.asarray(lat), np.asarray(lon)
-    ok = np.isfinite(lat).all() and np.isfinite(lon).all()
+    ok = bool(np.isfinite(lat).all() and np.isfinite(lon).all())
     ok = ok and bool((np.abs(lat) <= 90).all() and (np.abs(lon) <= 180).all())
+    if ok:  # a projected CRS clamps points beyond its range: they do not come back
+        x2, y2 = Transformer.from_crs(WGS84, crs, always_xy=True).transform(lon, lat)
+        scale = max(float(np.max(np.abs(np.concatenate([x, y])))), 1.0)
+        ok = bool(np.allclose(x2, x, atol=1e-6 * scale) and np.allclose(y2, y, atol=1e-6 * scale))
     if not ok:
         what = "--bounds" if source == "bounds" else f"world file {source}"
         raise ParameterError(

@@ -16,10 +16,14 @@ file, the problem and a fix.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import math
+import os
 import struct
+import sys
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
@@ -247,7 +251,8 @@ def decode_image(
         raise InputFileError(path, "truncated PNG (no IEND chunk); re-export the chart")
     buffer = np.frombuffer(chart.data, dtype=np.uint8)
     try:
-        image = cv2.imdecode(buffer, cv2.IMREAD_UNCHANGED)
+        with _quiet_c_stderr():
+            image = cv2.imdecode(buffer, cv2.IMREAD_UNCHANGED)
     except cv2.error as exc:
         raise InputFileError(path, f"corrupt {header.format.upper()} image ({exc.msg})") from None
     if image is None or image.size == 0:
@@ -278,6 +283,28 @@ def decode_image(
         else:
             raise InputFileError(path, f"{channels} colour channels are not supported")
     return np.ascontiguousarray(image), header
+
+
+@contextlib.contextmanager
+def _quiet_c_stderr() -> Iterator[None]:
+    """Silence what libpng/libjpeg/libtiff print on file descriptor 2 while decoding.
+
+    Their warnings and errors would add lines to the one-line error the CLI
+    promises; a failed decode is reported by :func:`decode_image` instead.
+    """
+    try:
+        sys.stderr.flush()
+        saved = os.dup(2)
+    except (OSError, ValueError):  # no real descriptor 2 (embedded use): decode as is
+        yield
+        return
+    try:
+        with open(os.devnull, "wb") as devnull:
+            os.dup2(devnull.fileno(), 2)
+            yield
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
 
 
 # --- text grids ---------------------------------------------------------------------------------

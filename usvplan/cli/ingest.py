@@ -133,8 +133,9 @@ def summary_lines(chart: Path, result: IngestResult) -> list[str]:
             f"{result.cell_px_x:.4g} x {result.cell_px_y:.4g} px, "
             f"{result.cell_size_m:.3f} m square"
         )
-    start = "none" if grid.default_start is None else f"{grid.default_start.row},{grid.default_start.col}"
-    goal = "none" if grid.default_goal is None else f"{grid.default_goal.row},{grid.default_goal.col}"
+    start, goal = (
+        "none" if c is None else f"{c.row},{c.col}" for c in (grid.default_start, grid.default_goal)
+    )
     return [
         f"ingested {chart} ({what})",
         f"  grid            {result.rows} rows x {result.cols} cols",

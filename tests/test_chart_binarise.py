@@ -1,0 +1,89 @@
+"""Water/land classification on synthetic charts whose truth is known (issue 2, item 2)."""
+
+import cv2
+import numpy as np
+import pytest
+from chart_synth import atlas_chart, enc_chart, grey_chart, iou
+
+from usvplan.chart.binarise import LAND, UNKNOWN, WATER, binarise, colour_class, parse_colour
+from usvplan.errors import ParameterError
+
+PALETTES = {"atlas": atlas_chart, "enc": enc_chart, "grey": grey_chart}
+
+
+@pytest.mark.parametrize("name", sorted(PALETTES))
+def test_water_iou_per_palette(name):
+    image, truth = PALETTES[name]()
+    result = binarise(image)
+    assert result.palette == ("greyscale" if name == "grey" else "colour")
+    assert iou(result.water, truth) >= 0.98
+    # the overprint was really there and was filled, not ignored
+    assert result.unknown_share > 0.01
+
+
+@pytest.mark.parametrize("name", sorted(PALETTES))
+def test_water_iou_survives_jpeg(name):
+    image, truth = PALETTES[name]()
+    bgr = image if image.ndim == 2 else image[:, :, ::-1]
+    ok, data = cv2.imencode(".jpg", bgr, [cv2.IMWRITE_JPEG_QUALITY, 92])
+    decoded = cv2.imdecode(data, cv2.IMREAD_UNCHANGED)
+    decoded = decoded if decoded.ndim == 2 else np.ascontiguousarray(decoded[:, :, ::-1])
+    assert iou(binarise(decoded).water, truth) >= 0.975
+
+
+def test_sixteen_bit_and_rgba_give_the_same_mask():
+    image, truth = atlas_chart()
+    base = binarise(image).water
+    sixteen = image.astype(np.uint16) * 257
+    assert (binarise(sixteen).water == base).all()
+    rgba = np.dstack([image, np.full(image.shape[:2], 255, np.uint8)])
+    assert (binarise(rgba).water == base).all()
+
+
+def test_transparent_pixels_are_land():
+    image, truth = atlas_chart()
+    rgba = np.dstack([image, np.full(image.shape[:2], 255, np.uint8)])
+    rgba[:, :100, 3] = 0
+    water = binarise(rgba).water
+    assert not water[:, :100].any()
+    assert iou(water[:, 110:], truth[:, 110:]) >= 0.98
+
+
+def test_named_colours_override_the_automatic_reading():
+    # a chart whose "water" is green and "land" is blue: automatic reading gets it backwards
+    image, truth = atlas_chart()
+    swapped = image[:, :, [0, 2, 1]].copy()  # swap G and B: water turns greenish
+    auto = binarise(swapped).water
+    assert iou(auto, truth) < 0.5
+    named = binarise(
+        swapped, water_colours=[(142, 232, 190), (240, 250, 246)], land_colours=[(178, 152, 214)]
+    ).water
+    assert iou(named, truth) >= 0.98
+
+
+def test_colour_rules():
+    assert colour_class((142, 190, 232)) == WATER  # atlas blue
+    assert colour_class((255, 255, 255)) == WATER  # ENC deep water
+    assert colour_class((196, 226, 246)) == WATER  # ENC shallows
+    assert colour_class((178, 214, 152)) == LAND  # atlas green
+    assert colour_class((246, 226, 172)) == LAND  # ENC buff
+    assert colour_class((0, 0, 0)) == UNKNOWN  # ink
+    assert colour_class((128, 128, 128)) == UNKNOWN  # graticule grey
+    assert colour_class((180, 0, 160)) == UNKNOWN  # magenta
+
+
+def test_parse_colour():
+    assert parse_colour("#8ebee8") == (142, 190, 232)
+    assert parse_colour("1,2,3") == (1, 2, 3)
+    for bad in ("blue", "#12345", "1,2", "300,0,0"):
+        with pytest.raises(ParameterError):
+            parse_colour(bad)
+
+
+def test_specks_are_removed():
+    image = np.full((60, 60, 3), (178, 214, 152), np.uint8)
+    image[10:50, 10:50] = (142, 190, 232)
+    image[30:32, 30:32] = (178, 214, 152)  # a 4-pixel land speck in the water
+    water = binarise(image).water
+    assert water[30, 30]
+    assert water[10:50, 10:50].all() and water.sum() == 1600
