@@ -167,3 +167,22 @@ def test_uneven_tick_schedule():
         time_tracks([m], tick_times_s=[0.0, 0.25, 3.0, 4.0])
     with pytest.raises(ParameterError, match="one per tick"):
         time_tracks([m], tick_times_s=[0.0, 1.0])
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.sampled_from([3.7, 10.0, 25.3]))
+def test_large_chart_coordinates_do_not_break_the_clock(seed, cell):
+    # shared sides split exactly between arcs must not leave a rounding-sized leg with no time
+    from usvplan.plan.smooth import smooth_track
+
+    rng = np.random.default_rng(seed)
+    n, k = 483, 8
+    occ = np.zeros((n, n), bool)
+    cells = np.column_stack([rng.integers(0, n, k), rng.integers(0, n, k)])
+    pts = cells_to_xy_m(cells, n, cell)
+    sm = smooth_track(occ, n, cell, pts)
+    kept = np.arange(k) * 10
+    fleet = time_tracks([VesselMotion("v", np.zeros((kept[-1] + 1, 2), np.int64), kept, sm)])
+    # arcs are never faster than the straight legs they join: the longest leg sets the period
+    longest = np.hypot(*np.diff(pts, axis=0).T).max()
+    assert fleet.dt_s == pytest.approx(longest / 10 / 1.2, rel=1e-9)

@@ -276,7 +276,7 @@ def smooth_track(
     used_at_start = 0.0  # length of the current incoming segment used by the previous arc
 
     def emit(p: NDArray[np.float64], u: float, src: int, inner: bool, r: float) -> None:
-        if abs(u - param[-1]) < 1e-12 and np.allclose(p, xy[-1], rtol=0.0, atol=1e-12):
+        if abs(u - param[-1]) < 1e-9 and np.array_equal(p, xy[-1]):
             return  # the same point at the same place on the input: one vertex
         xy.append(p)
         param.append(u)
@@ -305,13 +305,19 @@ def smooth_track(
             used_at_start = 0.0
             continue
         corner_radius[i] = arc.radius_m
+        points = arc.points.copy()
         u_p = (i - 1) + (l_in - d_used) / l_in
         u_s = i + d_used / l_out
-        k = arc.points.shape[0] - 1
-        emit(arc.points[0], u_p, i, False, math.inf)
+        # a tangent point at the far end of a side is that end, exactly (not a rounding away)
+        if used_at_start + d_used >= l_in * (1.0 - 1e-12):
+            points[0], u_p = xy[-1], param[-1]
+        if d_used >= l_out * (1.0 - 1e-12):
+            points[-1], u_s = pts[i + 1], float(i + 1)
+        k = points.shape[0] - 1
+        emit(points[0], u_p, i, False, math.inf)
         for j in range(1, k):
-            emit(arc.points[j], u_p + (u_s - u_p) * j / k, i, True, arc.radius_m)
-        emit(arc.points[k], u_s, i, False, arc.radius_m)
+            emit(points[j], u_p + (u_s - u_p) * j / k, i, True, arc.radius_m)
+        emit(points[k], u_s, i, False, arc.radius_m)
         used_at_start = d_used
     if n > 1:
         emit(pts[-1], float(n - 1), n - 1, False, math.inf)
