@@ -1,0 +1,81 @@
+"""``usvplan upload RUN --connect VESSEL=CONNECTION ...``: send missions over MAVLink.
+
+Each vessel gets its mission, fence and rally points over its own link (the
+MAVLink mission protocol, pymavlink). One line per vessel on stdout; exit 0
+when every upload was accepted (and read back identical), 1 when any failed,
+2 for a bad run folder, vessel name or connection string.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from usvplan.cli.options import non_negative_int, positive_float
+from usvplan.errors import ParameterError
+
+
+def _connect_arg(text: str) -> tuple[str, str]:
+    name, sep, connection = text.partition("=")
+    if not sep or not name or not connection:
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is not VESSEL=CONNECTION (e.g. leader=udpout:192.168.1.10:14550)")
+    return name, connection
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    """Register ``usvplan upload``."""
+    p = sub.add_parser(
+        "upload",
+        help="upload each vessel's mission and fence over MAVLink",
+        description="Send each named vessel its mission (VESSEL.waypoints), geofence and rally "
+        "points (VESSEL.plan) with the MAVLink mission protocol, one link per vessel, then read "
+        "the mission back to verify it.",
+    )
+    p.add_argument("run_dir", metavar="RUN", type=Path, help="a missions/RUN folder")
+    p.add_argument(
+        "--connect",
+        metavar="VESSEL=CONNECTION",
+        type=_connect_arg,
+        action="append",
+        required=True,
+        help="vessel name and pymavlink connection, e.g. leader=udpout:192.168.1.10:14550 "
+        "(repeat per vessel)",
+    )
+    p.add_argument("--timeout", type=positive_float, default=1.5, metavar="S",
+                   help="seconds to wait for each answer before re-sending (default 1.5)")
+    p.add_argument("--retries", type=non_negative_int, default=3, metavar="N",
+                   help="re-sends in a row before a transfer fails (default 3)")
+    p.add_argument("--heartbeat-timeout", type=positive_float, default=5.0, metavar="S",
+                   help="seconds to wait for a vehicle's first heartbeat (default 5)")
+    p.add_argument("--no-verify", action="store_true",
+                   help="do not read the mission back after the upload")
+    p.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Upload and print one line per vessel."""
+    from usvplan.export.upload import upload_missions
+
+    connections: dict[str, str] = {}
+    for name, connection in args.connect:
+        if name in connections:
+            raise ParameterError(f"--connect names vessel {name!r} twice")
+        connections[name] = connection
+    reports = upload_missions(
+        args.run_dir,
+        connections,
+        timeout_s=args.timeout,
+        retries=args.retries,
+        heartbeat_timeout_s=args.heartbeat_timeout,
+        verify=not args.no_verify,
+    )
+    for report in reports:
+        print(report.line())
+    failed = [r.vessel for r in reports if not r.ok]
+    if failed:
+        print(f"usvplan upload: {len(failed)} of {len(reports)} vessels failed: "
+              f"{', '.join(failed)}", file=sys.stderr)
+        return 1
+    return 0
