@@ -251,10 +251,13 @@ def _check_legs_clear(timed: _Timed, grid: Grid) -> None:
 
 
 def _leg_at(timed: _Timed, t: float) -> str:
-    if len(timed.t_s) < 2 or t <= timed.t_s[0]:
-        return "at its start"
+    """Where a vessel is at time ``t``, by leg."""
+    if len(timed.t_s) < 2:
+        return "at its start, it does not move"
+    if t < timed.t_s[0]:
+        return "waiting at its start"
     if t >= timed.t_s[-1]:
-        return "at its end"
+        return f"at its end, after {timed.leg_labels[-1]}"
     k = int(np.searchsorted(timed.t_s, t, side="right")) - 1
     return "on " + timed.leg_labels[min(k, len(timed.leg_labels) - 1)]
 
