@@ -19,7 +19,10 @@ Heuristic ``η`` (DESIGN.md, LF-ACO):
 - ``MODE_CLASSIC``: ``η = 1 / d(j, E)`` (eq. 5), the classic ant colony.
 
 ``d`` is whatever distance-to-goal array the caller passes (Euclidean as in the
-paper, or geodesic); distances are in cell units and ``Lgrid = 1``. When the goal
+paper, or geodesic), in cell units with ``Lgrid = 1``; or a per-heading
+cost-to-go ``V[row, col, k]`` of the index ``a L + b T`` (eq. 13), in which case
+the move in direction ``k`` is rated by ``d = a step_k + b [k turns] + V[j, k]``,
+the least index of the whole trip left if the ant takes that move. When the goal
 itself is an allowed candidate the ant steps onto it without a draw (for eq. 5,
 ``η`` is infinite there; for eq. 6 it is the largest).
 
@@ -44,7 +47,7 @@ import numba
 import numpy as np
 from numpy.typing import NDArray
 
-from usvplan.plan.moves import DIRECTIONS_RC, move_allowed
+from usvplan.plan.moves import DIRECTIONS_RC, STEP_LENGTH, move_allowed
 
 MODE_LFACO = 0
 MODE_CLASSIC = 1
@@ -79,6 +82,8 @@ class WalkSettings:
         Apply the T^h rule to diagonal moves.
     max_steps : int
         An ant that has made this many moves without arriving dies.
+    weight_length, weight_turns : float
+        a, b of eq. 13; used only with a per-heading cost-to-go field (below).
     """
 
     alpha: float
@@ -89,6 +94,8 @@ class WalkSettings:
     mode: int = MODE_LFACO
     use_coordination: bool = True
     max_steps: int = 1_000_000
+    weight_length: float = 1.0
+    weight_turns: float = 1.0
 
     def __post_init__(self) -> None:
         if self.mode not in (MODE_LFACO, MODE_CLASSIC):
@@ -167,6 +174,8 @@ def _walk_one(
     mode: int,
     use_coordination: bool,
     max_steps: int,
+    weight_length: float,
+    weight_turns: float,
     out_rc: NDArray[np.int32],
     out_start: int,
 ) -> tuple[int, bool, float, int]:
@@ -189,6 +198,7 @@ def _walk_one(
     cand_dir = np.empty(8, dtype=np.int64)
     cand_w = np.empty(8, dtype=np.float64)
     cand_d = np.empty(8, dtype=np.float64)
+    per_heading = dist.shape[2] == 8
     while True:
         if r == goal_r and c == goal_c:
             return n, True, length, turns
@@ -203,9 +213,17 @@ def _walk_one(
             c2 = c + DIRECTIONS_RC[d, 1]
             if stamp[r2, c2] == ant_mark or closed[r2, c2]:
                 continue
-            dj = dist[r2, c2]
-            if not math.isfinite(dj):
-                continue
+            if per_heading:
+                dj = dist[r2, c2, d]
+                if not math.isfinite(dj):
+                    continue
+                dj = dj + weight_length * STEP_LENGTH[d]
+                if prev_dir >= 0 and d != prev_dir:
+                    dj = dj + weight_turns
+            else:
+                dj = dist[r2, c2, 0]
+                if not math.isfinite(dj):
+                    continue
             if r2 == goal_r and c2 == goal_c:
                 goal_dir = d
             cand_dir[k] = d
@@ -288,6 +306,8 @@ def _walk_colony(
     mode: int,
     use_coordination: bool,
     max_steps: int,
+    weight_length: float,
+    weight_turns: float,
 ) -> tuple[
     NDArray[np.int32], NDArray[np.int64], NDArray[np.bool_], NDArray[np.float64], NDArray[np.int64]
 ]:
@@ -313,7 +333,8 @@ def _walk_colony(
         n, ok, length, nturn = _walk_one(
             occupancy, coordination, closed, dist, tau, stamp, mark0 + k,
             start_r, start_c, goal_r, goal_c, seeds[k], alpha, beta, xi, psi,
-            straight_bonus, mode, use_coordination, max_steps, buf, used,
+            straight_bonus, mode, use_coordination, max_steps, weight_length, weight_turns,
+            buf, used,
         )  # fmt: skip
         used += n
         offsets[k + 1] = used
@@ -326,6 +347,12 @@ def _walk_colony(
 # ---------------------------------------------------------------- public wrappers
 
 
+def _as_field(dist: NDArray[np.float64]) -> NDArray[np.float64]:
+    """A distance field as (rows, cols, K) float64, K = 1 (per cell) or 8 (per heading)."""
+    out = np.ascontiguousarray(dist, dtype=np.float64)
+    return out[:, :, None] if out.ndim == 2 else out
+
+
 def _check_arrays(
     occupancy: NDArray[np.bool_],
     coordination: NDArray[np.bool_],
@@ -336,7 +363,9 @@ def _check_arrays(
     shape = occupancy.shape
     if occupancy.ndim != 2:
         raise ValueError(f"occupancy must be 2-D, got shape {occupancy.shape}")
-    for name, arr in (("coordination", coordination), ("closed", closed), ("dist", dist)):
+    if dist.shape not in ((*shape, 1), (*shape, 8)):
+        raise ValueError(f"dist must have shape {shape} or {(*shape, 8)}, got {dist.shape}")
+    for name, arr in (("coordination", coordination), ("closed", closed)):
         if arr.shape != shape:
             raise ValueError(f"{name} has shape {arr.shape}, occupancy {shape}")
     if tau.shape != (*shape, 8):
@@ -363,8 +392,11 @@ def walk_colony(
     ----------
     occupancy, coordination, closed : (rows, cols) bool
         Obstacles, T^h cells, and free cells closed to ants (proven dead ends).
-    dist : (rows, cols) float64
-        d(j, E), distance from each cell to the goal in cell units; ``inf`` = never entered.
+    dist : (rows, cols) or (rows, cols, 8) float64
+        d(j, E), distance from each cell to the goal in cell units; ``inf`` = never
+        entered. With a heading axis it is the cost-to-go ``V[j, k]`` of
+        :func:`usvplan.plan.heuristic.index_to_go`, and a move in direction ``k``
+        is rated by ``d = a step_k + b [k turns] + V[j, k]``.
     tau : (rows, cols, 8) float64
         Pheromone on the directed edge leaving ``(row, col)`` in each direction.
     start_rc, goal_rc : (int, int)
@@ -388,7 +420,7 @@ def walk_colony(
     occ = np.ascontiguousarray(occupancy, dtype=np.bool_)
     coord = np.ascontiguousarray(coordination, dtype=np.bool_)
     clo = np.ascontiguousarray(closed, dtype=np.bool_)
-    dst = np.ascontiguousarray(dist, dtype=np.float64)
+    dst = _as_field(dist)
     if not (tau.dtype == np.float64 and tau.flags.c_contiguous):
         raise ValueError("tau must be a C-contiguous float64 array")
     _check_arrays(occ, coord, clo, dst, tau)
@@ -402,7 +434,7 @@ def walk_colony(
         int(start_rc[0]), int(start_rc[1]), int(goal_rc[0]), int(goal_rc[1]), seeds,
         float(settings.alpha), float(settings.beta), float(settings.xi), float(settings.psi),
         float(settings.straight_bonus), int(settings.mode), bool(settings.use_coordination),
-        int(settings.max_steps),
+        int(settings.max_steps), float(settings.weight_length), float(settings.weight_turns),
     )  # fmt: skip
     return ColonyWalk(cells, offsets, arrived, lengths, turns)
 
@@ -467,6 +499,8 @@ def walk_ant_reference(
         Whether it reached the goal (False: it died in a dead end or ran out of steps).
     """
     s = settings
+    field = _as_field(dist)
+    per_heading = field.shape[2] == 8
     state = int(seed) & _MASK64
     r, c = int(start_rc[0]), int(start_rc[1])
     visited = {(r, c)}
@@ -485,9 +519,17 @@ def walk_ant_reference(
             r2, c2 = r + int(DIRECTIONS_RC[d, 0]), c + int(DIRECTIONS_RC[d, 1])
             if (r2, c2) in visited or closed[r2, c2]:
                 continue
-            dj = float(dist[r2, c2])
-            if not math.isfinite(dj):
-                continue
+            if per_heading:
+                dj = float(field[r2, c2, d])
+                if not math.isfinite(dj):
+                    continue
+                dj = dj + s.weight_length * float(STEP_LENGTH[d])
+                if prev_dir >= 0 and d != prev_dir:
+                    dj = dj + s.weight_turns
+            else:
+                dj = float(field[r2, c2, 0])
+                if not math.isfinite(dj):
+                    continue
             if (r2, c2) == (int(goal_rc[0]), int(goal_rc[1])):
                 goal_dir = d
             cands.append((d, dj))

@@ -173,6 +173,123 @@ def geodesic_distance(
     return _dijkstra(occ, coord, gr, gc, bool(use_coordination))
 
 
+@numba.njit(cache=True, nogil=True)
+def _index_dijkstra(
+    occupancy: NDArray[np.bool_],
+    coordination: NDArray[np.bool_],
+    goal_r: int,
+    goal_c: int,
+    weight_length: float,
+    weight_turns: float,
+    use_coordination: bool,
+) -> NDArray[np.float64]:
+    rows, cols = occupancy.shape
+    n = rows * cols
+    # state s = cell * 9 + k: k < 8 "arrived heading k", k = 8 "heading still free"
+    value = np.full(n * 9, np.inf)
+    done = np.zeros(n * 9, dtype=np.bool_)
+    cap = 4 * n + 64
+    keys = np.empty(cap, dtype=np.float64)
+    items = np.empty(cap, dtype=np.int64)
+    size = 0
+    g = goal_r * cols + goal_c
+    for k in range(9):
+        value[g * 9 + k] = 0.0
+        size = heap_push(keys, items, size, 0.0, g * 9 + k)
+    while size > 0:
+        key, item, size = heap_pop(keys, items, size)
+        if done[item]:
+            continue
+        done[item] = True
+        cell = item // 9
+        k = item - cell * 9
+        r = cell // cols
+        c = cell - r * cols
+        if k == 8:
+            # W(j) = min over first moves; an arrival heading k may turn here for b
+            for kk in range(8):
+                s2 = cell * 9 + kk
+                nv = key + weight_turns
+                if nv < value[s2]:
+                    value[s2] = nv
+                    if size + 1 >= keys.shape[0]:
+                        keys2 = np.empty(2 * keys.shape[0], dtype=np.float64)
+                        items2 = np.empty(2 * keys.shape[0], dtype=np.int64)
+                        keys2[:size] = keys[:size]
+                        items2[:size] = items[:size]
+                        keys = keys2
+                        items = items2
+                    size = heap_push(keys, items, size, nv, s2)
+            continue
+        # state (j', k) is reached from j = j' - step(k) by moving in direction k
+        pr = r - DIRECTIONS_RC[k, 0]
+        pc = c - DIRECTIONS_RC[k, 1]
+        if pr < 0 or pc < 0 or pr >= rows or pc >= cols or occupancy[pr, pc]:
+            continue
+        if not move_allowed(occupancy, coordination, pr, pc, k, use_coordination):
+            continue
+        pcell = pr * cols + pc
+        nv = key + weight_length * STEP_LENGTH[k]
+        for s2 in (pcell * 9 + k, pcell * 9 + 8):
+            if nv < value[s2]:
+                value[s2] = nv
+                if size + 1 >= keys.shape[0]:
+                    keys2 = np.empty(2 * keys.shape[0], dtype=np.float64)
+                    items2 = np.empty(2 * keys.shape[0], dtype=np.int64)
+                    keys2[:size] = keys[:size]
+                    items2[:size] = items[:size]
+                    keys = keys2
+                    items = items2
+                size = heap_push(keys, items, size, nv, s2)
+    out = np.empty((rows, cols, 8), dtype=np.float64)
+    for cell in range(n):
+        r = cell // cols
+        c = cell - r * cols
+        for k in range(8):
+            out[r, c, k] = value[cell * 9 + k]
+    return out
+
+
+def index_to_go(
+    occupancy: NDArray[np.bool_],
+    coordination: NDArray[np.bool_],
+    goal_rc: tuple[int, int],
+    *,
+    weight_length: float = 1.0,
+    weight_turns: float = 1.0,
+    use_coordination: bool = True,
+) -> NDArray[np.float64]:
+    """Least remaining comprehensive index ``a L + b T`` (eq. 13) to the goal, per heading.
+
+    ``V[r, c, k]`` is the smallest ``a L + b T`` of a path from cell ``(r, c)`` to
+    the goal for a vessel that arrived at ``(r, c)`` moving in direction ``k``
+    (a first move in another direction is a turn and costs ``b``). Moves are the
+    ants' (no corner cutting, the T^h rule when ``use_coordination``). Computed
+    once by Dijkstra backwards from the goal over (cell, heading) states, plus a
+    "heading free" state per cell that makes a turn one transition, not eight.
+
+    Returns
+    -------
+    (rows, cols, 8) float64
+        ``inf`` on obstacles and cells that cannot reach the goal.
+
+    Examples
+    --------
+    >>> occ = np.zeros((1, 4), dtype=bool)
+    >>> v = index_to_go(occ, np.zeros_like(occ), (0, 3))
+    >>> float(v[0, 0, 2]), float(v[0, 0, 0])  # heading east: 3 steps; north: a turn too
+    (3.0, 4.0)
+    """
+    occ = np.ascontiguousarray(occupancy, dtype=np.bool_)
+    coord = np.ascontiguousarray(coordination, dtype=np.bool_)
+    gr, gc = int(goal_rc[0]), int(goal_rc[1])
+    if not (0 <= gr < occ.shape[0] and 0 <= gc < occ.shape[1]) or occ[gr, gc]:
+        raise ValueError(f"goal {goal_rc} is off the {occ.shape} grid or on an obstacle")
+    return _index_dijkstra(
+        occ, coord, gr, gc, float(weight_length), float(weight_turns), bool(use_coordination)
+    )
+
+
 # ---------------------------------------------------------------- dead ends
 
 
@@ -202,8 +319,13 @@ def _peel_dead_ends(
                     if not closed[r + DIRECTIONS_RC[d, 0], c + DIRECTIONS_RC[d, 1]]:
                         n += 1
             degree[r, c] = n
+    # close only after every degree is known, so each closing is counted once
+    for r in range(rows):
+        for c in range(cols):
+            if occupancy[r, c] or closed[r, c]:
+                continue
             is_end = (r == start_r and c == start_c) or (r == goal_r and c == goal_c)
-            if n <= 1 and not is_end:
+            if degree[r, c] <= 1 and not is_end:
                 closed[r, c] = True
                 queue[tail] = r * cols + c
                 tail += 1
@@ -308,5 +430,6 @@ __all__ = [
     "heap_pop",
     "heap_push",
     "heuristic_field",
+    "index_to_go",
     "unreachable_cells",
 ]

@@ -18,12 +18,17 @@ start (:mod:`usvplan.plan.ant`), then the pheromone on directed edges
 5. clamp to ``[τmin, τmax]`` (MMAS, eq. 17).
 
 MMAS bounds (our choice, after Stützle and Hoos 2000): unless given,
-``τmax = Q / (ρ S_gb)`` with ``S_gb`` the best index found so far (before any
-arrival: ``a`` times the start's geodesic distance, a lower bound), and
-``τmin = τmax / (2 n)`` with ``n`` the number of cells of that best path
-(before any arrival: the geodesic distance + 1). ``τ0 = τmax`` at the start, so
-early iterations explore. Both bounds are recomputed whenever a better path is
-found.
+``τmax = m Q / (ρ S_gb)`` with ``S_gb`` the best index found so far (before any
+arrival: ``a`` times the start's geodesic distance, a lower bound). Stützle and
+Hoos's ``τmax = 1 / (ρ f_gb)`` is the steady state of an edge that the one
+depositing ant uses every iteration; here every arrived ant deposits (eq. 10),
+so the steady state of an edge all ``m`` ants use is ``m Q / (ρ S)``. Measured
+on the Table 3 maps this finds the optimal index on every seed, while the
+unscaled ``Q / (ρ S_gb)`` saturates every used edge and stalls (see
+``docs/benchmarks.md``). ``τmin = τmax / (2 n)`` with ``n`` the number of cells of
+the best path (before any arrival: the geodesic distance + 1), a simple form of
+their ``p_best`` rule. ``τ0 = τmax`` at the start, so early iterations explore.
+Both bounds are recomputed whenever a better path is found.
 
 Iterations are numbered from 1 (the paper's "iteration times" of Table 3).
 
@@ -48,13 +53,18 @@ from numpy.typing import NDArray
 
 from usvplan.errors import ParameterError, PlanningError
 from usvplan.plan.ant import MODE_LFACO, ColonyWalk, WalkSettings, walk_colony
-from usvplan.plan.heuristic import dead_end_cells, heuristic_field, unreachable_cells
+from usvplan.plan.heuristic import (
+    dead_end_cells,
+    heuristic_field,
+    index_to_go,
+    unreachable_cells,
+)
 from usvplan.plan.moves import DIRECTIONS_RC
 from usvplan.types import Cell, CellPath, IterationRecord
 
 logger = logging.getLogger(__name__)
 
-HeuristicKind = Literal["geodesic", "paper"]
+HeuristicKind = Literal["index", "geodesic", "paper"]
 FollowerIndex = Callable[[NDArray[np.int64]], float | None]
 _INDEX_TOL = 1e-9
 
@@ -85,8 +95,11 @@ class AcoParams:
         a, b of the comprehensive index S = a L + b T (eq. 13).
     tau0, tau_min, tau_max : float or None
         Initial pheromone and MMAS bounds (eq. 17); None = automatic (module docstring).
-    heuristic : {"geodesic", "paper"}
-        d(j, E) through water (default) or the paper's Euclidean distance.
+    heuristic : {"index", "geodesic", "paper"}
+        d(j, E) of eq. 7: ``"paper"`` the Euclidean distance (for reproduction),
+        ``"geodesic"`` the 8-grid distance through water, ``"index"`` (default,
+        best in ``docs/benchmarks.md``) the least remaining ``a L + b T`` through
+        water per heading (:func:`usvplan.plan.heuristic.index_to_go`).
     close_dead_ends : bool
         Close cells proven to be dead ends (and cells that cannot reach the goal).
     use_coordination : bool
@@ -110,7 +123,7 @@ class AcoParams:
     tau0: float | None = None
     tau_min: float | None = None
     tau_max: float | None = None
-    heuristic: HeuristicKind = "geodesic"
+    heuristic: HeuristicKind = "index"
     close_dead_ends: bool = True
     use_coordination: bool = True
     max_steps: int | None = None
@@ -146,9 +159,9 @@ class AcoParams:
             raise ParameterError(
                 f"tau_min {self.tau_min} must be below tau_max {self.tau_max} (eq. 17)"
             )
-        if self.heuristic not in ("geodesic", "paper"):
+        if self.heuristic not in ("index", "geodesic", "paper"):
             raise ParameterError(
-                f"heuristic {self.heuristic!r} is not one of 'geodesic', 'paper'"
+                f"heuristic {self.heuristic!r} is not one of 'index', 'geodesic', 'paper'"
             )
 
     def as_dict(self) -> dict[str, object]:
@@ -230,7 +243,7 @@ class ColonyRule:
     tau0, tau_min, tau_max : float or None
         Fixed values; None = automatic (module docstring). Without ``mmas``
         ``tau0`` None means 1.
-    heuristic : {"geodesic", "paper"}
+    heuristic : {"index", "geodesic", "paper"}
         Which d(j, E).
     close_dead_ends : bool
         Close proven dead ends before the run.
@@ -261,6 +274,8 @@ def lfaco_rule(params: AcoParams, max_steps: int) -> ColonyRule:
         mode=MODE_LFACO,
         use_coordination=params.use_coordination,
         max_steps=max_steps,
+        weight_length=params.weight_length,
+        weight_turns=params.weight_turns,
     )
     return ColonyRule(
         walk=walk,
@@ -423,9 +438,15 @@ def run_colony(
             f"goal cell ({goal.row}, {goal.col}) cannot be reached from start cell "
             f"({start.row}, {start.col}) through water; pick both in the same water region"
         )
-    dist = geo if first.heuristic == "geodesic" else heuristic_field(
-        "paper", occ, coord, goal_rc, use_coordination=use_coord
-    )
+    if first.heuristic == "geodesic":
+        dist = geo
+    elif first.heuristic == "index":
+        dist = index_to_go(
+            occ, coord, goal_rc, weight_length=first.weight_length,
+            weight_turns=first.weight_turns, use_coordination=use_coord,
+        )  # fmt: skip
+    else:
+        dist = heuristic_field("paper", occ, coord, goal_rc, use_coordination=use_coord)
     if first.close_dead_ends:
         closed = dead_end_cells(
             occ, coord, start_rc, goal_rc, use_coordination=use_coord,
@@ -445,7 +466,7 @@ def run_colony(
     def bounds(s_best: float, n_cells: int) -> tuple[float, float]:
         if not rule.mmas:
             return 0.0, math.inf
-        tmax = rule.tau_max if rule.tau_max is not None else q_dep / (rho * s_best)
+        tmax = rule.tau_max if rule.tau_max is not None else ants * q_dep / (rho * s_best)
         tmin = rule.tau_min if rule.tau_min is not None else tmax / (2.0 * n_cells)
         return (min(tmin, 0.5 * tmax), tmax) if rule.tau_min is None else (tmin, tmax)
 
