@@ -55,11 +55,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run ``usvplan`` with ``argv`` (default ``sys.argv[1:]``) and return the exit code."""
     parser = build_parser()
     args = parser.parse_args(argv)
-    logging.basicConfig(
-        level=logging.WARNING - 10 * min(args.verbose, 2),
-        format="usvplan: %(message)s",
-        stream=sys.stderr,
-    )
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setFormatter(logging.Formatter("usvplan: %(message)s"))
+    package_log = logging.getLogger("usvplan")
+    package_log.addHandler(handler)
+    package_log.setLevel(logging.WARNING - 10 * min(args.verbose, 2))
+    try:
+        return _dispatch(args)
+    finally:
+        package_log.removeHandler(handler)
+
+
+def _dispatch(args: argparse.Namespace) -> int:
+    """Run the chosen command and map what it raises to an exit code."""
     try:
         code: int = args.run(args)
     except UsvplanError as exc:

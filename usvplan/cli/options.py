@@ -1,0 +1,93 @@
+"""Option parsers shared by the commands (argparse ``type=`` callables).
+
+Each raises ``argparse.ArgumentTypeError`` with a message that quotes the value,
+which the parser prints as one line and exits 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+from usvplan.types import Cell, LatLon
+
+
+def _numbers(text: str, count: int, what: str) -> list[float]:
+    parts = [p.strip() for p in text.split(",")]
+    if len(parts) != count:
+        raise argparse.ArgumentTypeError(
+            f"{what} needs {count} comma-separated numbers, got {text!r}"
+        )
+    try:
+        values = [float(p) for p in parts]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{what} needs numbers, got {text!r}") from None
+    if not all(math.isfinite(v) for v in values):
+        raise argparse.ArgumentTypeError(f"{what} needs finite numbers, got {text!r}")
+    return values
+
+
+def cell_arg(text: str) -> Cell:
+    """Parse ``ROW,COL`` (zero-based integers)."""
+    row, col = _numbers(text, 2, "a cell ROW,COL")
+    if row != int(row) or col != int(col):
+        raise argparse.ArgumentTypeError(f"a cell ROW,COL needs integers, got {text!r}")
+    return Cell(int(row), int(col))
+
+
+def latlon_arg(text: str) -> LatLon:
+    """Parse ``LAT,LON`` in degrees WGS84."""
+    lat, lon = _numbers(text, 2, "a position LAT,LON")
+    try:
+        return LatLon(lat, lon)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(f"position {text!r}: {exc}") from None
+
+
+def positive_int(text: str) -> int:
+    """Parse an integer >= 1."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"needs a whole number >= 1, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"needs a whole number >= 1, got {text!r}")
+    return value
+
+
+def non_negative_int(text: str) -> int:
+    """Parse an integer >= 0."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"needs a whole number >= 0, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"needs a whole number >= 0, got {text!r}")
+    return value
+
+
+def finite_float(text: str) -> float:
+    """Parse a finite number."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"needs a number, got {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"needs a finite number, got {text!r}")
+    return value
+
+
+def positive_float(text: str) -> float:
+    """Parse a finite number > 0."""
+    value = finite_float(text)
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"needs a number > 0, got {text!r}")
+    return value
+
+
+def non_negative_float(text: str) -> float:
+    """Parse a finite number >= 0."""
+    value = finite_float(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"needs a number >= 0, got {text!r}")
+    return value

@@ -1,0 +1,164 @@
+"""``usvplan plan``: plan a fleet on a grid and export one mission per vessel."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from usvplan.cli.options import cell_arg, latlon_arg, non_negative_int
+
+ACO_HELP = {
+    "ants": "ants per iteration, m",
+    "iterations": "iterations, N_max",
+    "alpha": "pheromone weight α (eq. 4)",
+    "beta": "heuristic weight β (eq. 4)",
+    "evaporation": "pheromone evaporation ρ (eq. 9)",
+    "deposit": "pheromone intensity Q (eq. 11-12)",
+    "xi": "distance factor ξ (eq. 7)",
+    "psi": "distance correction ψ (eq. 7)",
+    "straight_bonus": "straight-move bonus U (eq. 8)",
+    "enhancement": "enhancement δ (eq. 9)",
+    "weight_length": "length weight a (eq. 13)",
+    "weight_turns": "turns weight b (eq. 13)",
+    "heuristic": "distance in the heuristic: geodesic (through water) or paper (Euclidean)",
+}
+FLEET_HELP = {
+    "spacing_m": "formation spacing, metres (overrides --spacing-cells)",
+    "spacing_cells": "formation spacing, cells",
+    "frame": "formation frame: heading (turns with the leader) or chart (fixed offsets)",
+    "min_separation_m": "minimum distance between vessels, metres",
+    "lam": "tangent-point step λ of the arc smoothing (eq. 25)",
+    "arc_spacing_m": "spacing of the points that discretise an arc, metres",
+}
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    """Register ``usvplan plan``."""
+    from usvplan.cli.params import add_dataclass_options
+    from usvplan.plan.fleet import FleetParams
+    from usvplan.plan.lfaco import AcoParams
+
+    p = sub.add_parser(
+        "plan",
+        help="plan a fleet route (LF-ACO) and export missions, log and figures",
+        description="Plan the leader's route with LF-ACO, generate the followers' tracks, smooth "
+        "and time them, check them, and write missions/RUN/ (summary.json, VESSEL.waypoints, "
+        "VESSEL.plan, run.mcap, route.png, convergence.png, formation.png).",
+    )
+    p.add_argument(
+        "grid",
+        nargs="?",
+        metavar="GRID",
+        type=Path,
+        help="a .grid.npz from `usvplan ingest`, or a chart or text map (ingested with default "
+        "settings); default: the newest charts/*.grid.npz here, else the bundled default chart",
+    )
+    p.add_argument(
+        "--fleet",
+        default="single",
+        help="bundled formation name (see `usvplan fleets`) or a fleet JSON file (default: single)",
+    )
+    start = p.add_mutually_exclusive_group()
+    start.add_argument(
+        "--start",
+        type=latlon_arg,
+        metavar="LAT,LON",
+        help="leader start, degrees WGS84 (geo-referenced grids)",
+    )
+    start.add_argument(
+        "--start-cell",
+        type=cell_arg,
+        metavar="ROW,COL",
+        help="leader start cell (default: the chart's default start)",
+    )
+    goal = p.add_mutually_exclusive_group()
+    goal.add_argument(
+        "--goal",
+        type=latlon_arg,
+        metavar="LAT,LON",
+        help="leader goal, degrees WGS84 (geo-referenced grids)",
+    )
+    goal.add_argument(
+        "--goal-cell",
+        type=cell_arg,
+        metavar="ROW,COL",
+        help="leader goal cell (default: the chart's default goal)",
+    )
+    p.add_argument("--seed", type=non_negative_int, default=0, help="random seed (default: 0)")
+    p.add_argument(
+        "--out",
+        type=Path,
+        metavar="DIR",
+        help="run folder (default: missions/STEM-FLEET-seedN, numbered if taken)",
+    )
+    p.add_argument("--force", action="store_true", help="replace an existing --out folder")
+    p.add_argument("--no-log", action="store_true", help="do not write run.mcap")
+    p.add_argument("--no-simulate", action="store_true", help="skip the kinematic simulation")
+    p.add_argument("--no-figures", action="store_true", help="do not draw the PNG figures")
+    p.add_argument("--quiet", "-q", action="store_true", help="no progress bar")
+    add_dataclass_options(
+        p.add_argument_group("colony (LF-ACO) parameters, paper Table 2"),
+        AcoParams,
+        help_by_field=ACO_HELP,
+        prefix="aco_",
+    )
+    add_dataclass_options(
+        p.add_argument_group("formation and smoothing"),
+        FleetParams,
+        help_by_field=FLEET_HELP,
+        prefix="fleet_",
+    )
+    p.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``usvplan plan``."""
+    from usvplan.cli.params import dataclass_from_args
+    from usvplan.cli.progress import IterationProgress
+    from usvplan.cli.resolve import (
+        default_run_dir,
+        load_formation,
+        resolve_endpoints,
+        resolve_grid,
+    )
+    from usvplan.errors import ParameterError
+    from usvplan.export.run import RunRequest, execute_run
+    from usvplan.plan.fleet import FleetParams
+    from usvplan.plan.lfaco import AcoParams
+
+    resolved = resolve_grid(args.grid)
+    if resolved.note:
+        print(resolved.note, file=sys.stderr)
+    grid = resolved.grid
+    formation = load_formation(args.fleet)
+    start, goal = resolve_endpoints(grid, args.start, args.start_cell, args.goal, args.goal_cell)
+    try:
+        aco = dataclass_from_args(AcoParams, args, prefix="aco_")
+        fleet = dataclass_from_args(FleetParams, args, prefix="fleet_")
+    except (TypeError, ValueError) as exc:
+        raise ParameterError(str(exc)) from None
+    out_dir = args.out or default_run_dir(
+        Path("missions"), resolved.stem, formation.name, args.seed
+    )
+    request = RunRequest(
+        grid=grid,
+        formation=formation,
+        start=start,
+        goal=goal,
+        aco=aco,
+        fleet=fleet,
+        seed=args.seed,
+        out_dir=out_dir,
+        force=args.force,
+        write_log=not args.no_log,
+        simulate=not args.no_simulate,
+        figures=not args.no_figures,
+        chart_path=resolved.chart_path,
+    )
+    with IterationProgress(aco.iterations, enabled=not args.quiet) as progress:
+        outcome = execute_run(request, on_iteration=progress.update)
+    from usvplan.cli.report import plan_table
+
+    print(plan_table(outcome))
+    return 0

@@ -1,0 +1,55 @@
+"""Plain-text tables of a run's results for the terminal."""
+
+from __future__ import annotations
+
+from usvplan.export.run import RunOutcome
+
+
+def _m(value: float | None) -> str:
+    return "-" if value is None else f"{value:.2f}"
+
+
+def plan_table(outcome: RunOutcome) -> str:
+    """Per-vessel lengths and turns (paper Table 4 columns), then the fleet's metrics."""
+    plan = outcome.plan
+    rows = [("vessel", "role", "length raw m", "length m", "turns raw", "turns", "arrive s")]
+    for t in plan.tracks:
+        arrive = t.waypoints[-1].t_s if t.waypoints else float(t.times_s[-1])
+        rows.append(
+            (
+                t.name,
+                t.role,
+                f"{t.length_raw_m:.2f}",
+                f"{t.length_m:.2f}",
+                str(t.turns_raw),
+                str(t.turns),
+                f"{arrive:.1f}",
+            )
+        )
+    widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
+    lines = [
+        "  ".join(
+            cell.rjust(w) if i > 1 else cell.ljust(w)
+            for i, (cell, w) in enumerate(zip(row, widths, strict=True))
+        )
+        for row in rows
+    ]
+    m = plan.metrics
+    lines += [
+        "",
+        f"runtime {m.runtime_s:.2f} s, {m.iterations} iterations, best at iteration "
+        f"{m.best_iteration}, {m.arrival_rate:.0%} of ants arrived in the last",
+        f"min separation {_m(m.min_separation_m)} m, min clearance {m.min_clearance_m:.2f} m, "
+        f"formation error mean {m.formation_error_mean_m:.2f} m / max "
+        f"{m.formation_error_max_m:.2f} m, out of formation {m.out_of_formation_share:.0%}",
+    ]
+    if outcome.simulation is not None:
+        s = outcome.simulation
+        lines.append(
+            f"simulated: min separation {_m(s.min_separation_m)} m, "
+            f"min clearance {s.min_clearance_m:.2f} m, no violations"
+        )
+    if plan.interrupted:
+        lines.append("interrupted: this is the best plan found before Ctrl-C")
+    lines.append(f"wrote {outcome.run_dir}/: " + ", ".join(p.name for p in outcome.files))
+    return "\n".join(lines)

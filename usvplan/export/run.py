@@ -1,0 +1,240 @@
+"""One planning run, end to end, into a run folder that appears whole or not at all.
+
+The run is built in a hidden sibling folder and renamed into place once every
+file is written and checked, so two runs never mix and a reader never sees half
+a run. If the run fails (bad plan, safety check, Ctrl-C during export), the
+folder that appears holds only the finished ``run.mcap`` log, for inspection.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+import os
+import shutil
+import time
+from collections.abc import Callable, Iterator
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+
+from usvplan import __version__
+from usvplan.chart.store import save_grid
+from usvplan.errors import OutputError, SafetyError
+from usvplan.export.check import check_run
+from usvplan.export.figures import convergence_figure, formation_figure, route_figure
+from usvplan.export.mcap_log import RunLog
+from usvplan.export.missions import write_missions
+from usvplan.export.summary import write_summary
+from usvplan.plan.fleet import FleetParams, plan_fleet
+from usvplan.plan.lfaco import AcoParams
+from usvplan.plan.simulate import simulate_fleet
+from usvplan.types import Cell, FleetPlan, Formation, Grid, IterationRecord, SimulationResult
+
+LOG = logging.getLogger(__name__)
+
+GRID_COPY = "grid.npz"
+LOG_FILE = "run.mcap"
+
+
+@dataclass(frozen=True, slots=True)
+class RunRequest:
+    """Everything one ``usvplan plan`` run needs."""
+
+    grid: Grid
+    formation: Formation
+    start: Cell
+    goal: Cell
+    aco: AcoParams
+    fleet: FleetParams
+    seed: int
+    out_dir: Path
+    force: bool = False
+    write_log: bool = True
+    simulate: bool = True
+    figures: bool = True
+    chart_path: Path | None = None
+
+
+@dataclass(frozen=True, slots=True)
+class RunOutcome:
+    """What a run produced."""
+
+    plan: FleetPlan
+    simulation: SimulationResult | None
+    run_dir: Path
+    files: tuple[Path, ...]
+
+
+def _versions() -> dict[str, str]:
+    import importlib.metadata as md
+
+    out = {"usvplan": __version__}
+    for name in ("numpy", "numba", "opencv-python-headless", "pyproj", "pymavlink", "mcap"):
+        with contextlib.suppress(md.PackageNotFoundError):
+            out[name] = md.version(name)
+    return out
+
+
+def _parameters(req: RunRequest) -> dict[str, object]:
+    return {
+        "fleet": req.formation.name,
+        "vessels": [req.formation.leader_name, *(f.name for f in req.formation.followers)],
+        "start_cell": [req.start.row, req.start.col],
+        "goal_cell": [req.goal.row, req.goal.col],
+        "seed": req.seed,
+        "aco": asdict(req.aco),
+        "fleet_params": asdict(req.fleet),
+    }
+
+
+def _claim_run_dir(out_dir: Path, force: bool) -> Path:
+    """Check ``out_dir`` may be written and return the hidden folder to build it in."""
+    if out_dir.exists() and not force:
+        raise OutputError(
+            f"{out_dir}: run folder already exists; "
+            "choose another --out or pass --force to replace it"
+        )
+    try:
+        out_dir.parent.mkdir(parents=True, exist_ok=True)
+        staging = out_dir.parent / f".{out_dir.name}.partial-{os.getpid()}"
+        shutil.rmtree(staging, ignore_errors=True)
+        staging.mkdir()
+    except OSError as exc:
+        raise OutputError(
+            f"{out_dir}: cannot create the run folder ({exc.strerror or exc})"
+        ) from None
+    return staging
+
+
+def _publish(staging: Path, out_dir: Path) -> None:
+    """Move the finished staging folder to ``out_dir`` (replacing an old run)."""
+    try:
+        if out_dir.exists():
+            old = out_dir.parent / f".{out_dir.name}.old-{os.getpid()}"
+            out_dir.rename(old)
+            staging.rename(out_dir)
+            shutil.rmtree(old, ignore_errors=True)
+        else:
+            staging.rename(out_dir)
+    except OSError as exc:
+        raise OutputError(
+            f"{out_dir}: cannot finish the run folder ({exc.strerror or exc})"
+        ) from None
+
+
+def _keep_only_log(staging: Path, out_dir: Path) -> None:
+    """After a failure: leave ``out_dir`` holding just the finished log, if there is one."""
+    log = staging / LOG_FILE
+    for path in staging.iterdir():
+        if path != log:
+            if path.is_dir():
+                shutil.rmtree(path, ignore_errors=True)
+            else:
+                path.unlink(missing_ok=True)
+    if log.exists() and not out_dir.exists():
+        with contextlib.suppress(OSError):
+            staging.rename(out_dir)
+            return
+    shutil.rmtree(staging, ignore_errors=True)
+
+
+@contextlib.contextmanager
+def _optional_log(req: RunRequest, staging: Path) -> Iterator[RunLog | None]:
+    if not req.write_log:
+        yield None
+        return
+    with RunLog.create(
+        staging / LOG_FILE,
+        grid=req.grid,
+        parameters=_parameters(req),
+        seed=req.seed,
+        versions=_versions(),
+        chart_path=req.chart_path,
+        preview_png=None,
+    ) as log:
+        yield log
+
+
+def execute_run(
+    req: RunRequest, *, on_iteration: Callable[[IterationRecord], None] | None = None
+) -> RunOutcome:
+    """Plan, simulate, check and export one run into ``req.out_dir``.
+
+    Raises
+    ------
+    UsvplanError
+        Bad input (start on land, unreachable goal, unwritable folder): exit 2.
+    SafetyError
+        The plan or its simulation breaks a safety rule: nothing is exported.
+    """
+    staging = _claim_run_dir(req.out_dir, req.force)
+    started = time.perf_counter()
+    try:
+        with _optional_log(req, staging) as log:
+
+            def _iteration(record: IterationRecord) -> None:
+                if log is not None:
+                    log.iteration(record)
+                if on_iteration is not None:
+                    on_iteration(record)
+
+            plan = plan_fleet(
+                req.grid,
+                req.formation,
+                req.start,
+                req.goal,
+                aco=req.aco,
+                fleet=req.fleet,
+                rng=np.random.default_rng(req.seed),
+                on_iteration=_iteration,
+            )
+            if log is not None:
+                log.fleet_plan(plan)
+                if plan.interrupted:
+                    log.log(3, "colony interrupted: exporting the best path found so far")
+            simulation = simulate_fleet(req.grid, plan) if req.simulate else None
+            if log is not None and simulation is not None:
+                log.simulation(simulation)
+            if simulation is not None and not simulation.ok:
+                if log is not None:
+                    for line in simulation.violations:
+                        log.log(4, line)
+                raise SafetyError(simulation.violations[0])
+            files = _write_outputs(req, staging, plan, simulation)
+            check_run(staging, req.grid)
+            if log is not None:
+                log.log(2, f"run finished in {time.perf_counter() - started:.2f} s")
+        _publish(staging, req.out_dir)
+    except BaseException:
+        _keep_only_log(staging, req.out_dir)
+        raise
+    files = tuple(req.out_dir / p.name for p in files)
+    if req.write_log:
+        files = (*files, req.out_dir / LOG_FILE)
+    return RunOutcome(plan, simulation, req.out_dir, files)
+
+
+def _write_outputs(
+    req: RunRequest, staging: Path, plan: FleetPlan, simulation: SimulationResult | None
+) -> tuple[Path, ...]:
+    """Write grid copy, summary, missions and figures into ``staging``."""
+    written: list[Path] = []
+    save_grid(req.grid, staging / GRID_COPY)
+    written.append(staging / GRID_COPY)
+    written.append(write_summary(staging, req.grid, plan))
+    if req.grid.georef is not None:
+        written.extend(write_missions(staging, req.grid, plan))
+    else:
+        LOG.info("text grid without geo-reference: no mission files written")
+    if req.figures:
+        route_figure(staging / "route.png", req.grid, plan, sim=simulation)
+        convergence_figure(
+            staging / "convergence.png", plan.convergence, title=f"{req.formation.name} fleet"
+        )
+        written += [staging / "route.png", staging / "convergence.png"]
+        if simulation is not None and len(plan.tracks) > 1:
+            formation_figure(staging / "formation.png", simulation)
+            written.append(staging / "formation.png")
+    return tuple(written)
