@@ -71,3 +71,25 @@ def test_default_run_dir_numbers_taken_folders(tmp_path):
     assert default_run_dir(tmp_path, "yangtze", "triangle", 0).name == "yangtze-triangle-seed0-2"
     odd = default_run_dir(tmp_path, "../x", "a/b", 1)
     assert odd.parent == tmp_path and "/" not in odd.name
+
+
+def test_every_parameter_field_is_an_option_with_help():
+    import argparse as ap
+
+    from usvplan.cli.params import add_dataclass_options, dataclass_from_args
+    from usvplan.plan.fleet import FleetParams
+    from usvplan.plan.lfaco import AcoParams
+
+    parser = ap.ArgumentParser()
+    add_dataclass_options(parser, AcoParams, prefix="aco_")
+    add_dataclass_options(parser, FleetParams, prefix="fleet_")
+    helps = {a.dest: a.help for a in parser._actions}
+    import dataclasses
+
+    for cls, prefix in ((AcoParams, "aco_"), (FleetParams, "fleet_")):
+        for f in dataclasses.fields(cls):
+            text = helps[prefix + f.name]
+            assert "(default:" in text and not text.startswith(f.name.replace("_", " ") + " (")
+    args = parser.parse_args(["--ants", "7", "--beta", "2.5", "--no-close-dead-ends"])
+    aco = dataclass_from_args(AcoParams, args, prefix="aco_")
+    assert (aco.ants, aco.beta, aco.close_dead_ends, aco.alpha) == (7, 2.5, False, 1.0)

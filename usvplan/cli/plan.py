@@ -8,30 +8,6 @@ from pathlib import Path
 
 from usvplan.cli.options import cell_arg, latlon_arg, non_negative_int
 
-ACO_HELP = {
-    "ants": "ants per iteration, m",
-    "iterations": "iterations, N_max",
-    "alpha": "pheromone weight α (eq. 4)",
-    "beta": "heuristic weight β (eq. 4)",
-    "evaporation": "pheromone evaporation ρ (eq. 9)",
-    "deposit": "pheromone intensity Q (eq. 11-12)",
-    "xi": "distance factor ξ (eq. 7)",
-    "psi": "distance correction ψ (eq. 7)",
-    "straight_bonus": "straight-move bonus U (eq. 8)",
-    "enhancement": "enhancement δ (eq. 9)",
-    "weight_length": "length weight a (eq. 13)",
-    "weight_turns": "turns weight b (eq. 13)",
-    "heuristic": "distance in the heuristic: geodesic (through water) or paper (Euclidean)",
-}
-FLEET_HELP = {
-    "spacing_m": "formation spacing, metres (overrides --spacing-cells)",
-    "spacing_cells": "formation spacing, cells",
-    "frame": "formation frame: heading (turns with the leader) or chart (fixed offsets)",
-    "min_separation_m": "minimum distance between vessels, metres",
-    "lam": "tangent-point step λ of the arc smoothing (eq. 25)",
-    "arc_spacing_m": "spacing of the points that discretise an arc, metres",
-}
-
 
 def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     """Register ``usvplan plan``."""
@@ -100,13 +76,11 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     add_dataclass_options(
         p.add_argument_group("colony (LF-ACO) parameters, paper Table 2"),
         AcoParams,
-        help_by_field=ACO_HELP,
         prefix="aco_",
     )
     add_dataclass_options(
         p.add_argument_group("formation and smoothing"),
         FleetParams,
-        help_by_field=FLEET_HELP,
         prefix="fleet_",
     )
     p.set_defaults(run=run)
