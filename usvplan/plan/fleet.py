@@ -28,7 +28,7 @@ import logging
 import math
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from typing import Literal
 
 import numpy as np
@@ -52,7 +52,7 @@ from usvplan.plan.formation import (
 from usvplan.plan.lfaco import AcoParams, plan_leader
 from usvplan.plan.moves import count_turns, path_length_cells
 from usvplan.plan.prune import timing_keep_mask
-from usvplan.plan.safety import check_fleet, separation_along
+from usvplan.plan.safety import check_fleet, min_clearance_m, separation_along
 from usvplan.plan.smooth import smooth_cells
 from usvplan.types import (
     Cell,
@@ -103,7 +103,14 @@ class FleetParams:
         (bounded by its top speed over the cruise speed); >= 1.
     cruise_speed_mps : float or None
         The leader's speed while it moves; default the slowest top speed of the
-        fleet divided by ``catch_up_ratio`` (the leader's top speed for one vessel).
+        fleet divided by ``catch_up_ratio`` (the leader's top speed for one vessel),
+        capped so that the turning radius at that speed, ``u / max_turn_rate``, is
+        at most ``turn_radius_cells`` of a cell (0.15 m/s on the paper's 1 m grids;
+        no cap on a real chart), so a unicycle can follow the grid's turns.
+    max_turn_rate_rad_s : float
+        The vessels' top turn rate (paper 6.5: 1.5 rad/s), for that cap.
+    turn_radius_cells : float
+        Largest turning radius at the cruise speed, in cells.
     smooth : bool
         Prune and arc-smooth the tracks (paper 5); off keeps the tick motion.
     lam : float
@@ -113,6 +120,13 @@ class FleetParams:
     formation_tolerance_m : float or None
         A follower farther than this from its ideal point is out of formation;
         default the larger of one cell and half the spacing.
+    separation_margin_cells : float
+        The follower stage and the smoothing keep this much (cells) more than
+        ``min_separation_m``, room for the vessels' tracking error (the final
+        check and the simulation use ``min_separation_m`` itself).
+    track_clearance_cells : float
+        A smoothed track passing closer than this (cells) to an obstacle cell is
+        stepped back to less smoothing (the raw tick motion keeps half a cell).
     """
 
     spacing_m: float | None = None
@@ -120,18 +134,23 @@ class FleetParams:
     frame: FrameName = "heading"
     chart_heading_deg: float | None = None
     min_separation_m: float | None = None
-    heading_window: int = 3
+    heading_window: int = 6
     follower_feedback: bool = True
     catch_up_ratio: float = 2.0
     cruise_speed_mps: float | None = None
+    max_turn_rate_rad_s: float = 1.5
+    turn_radius_cells: float = 0.1
     smooth: bool = True
     lam: float = 0.95
     arc_spacing_m: float | None = None
     formation_tolerance_m: float | None = None
+    separation_margin_cells: float = 0.05
+    track_clearance_cells: float = 0.1
 
     def __post_init__(self) -> None:
-        for name in ("spacing_m", "spacing_cells", "cruise_speed_mps", "arc_spacing_m",
-                     "formation_tolerance_m"):  # fmt: skip
+        positive = ("spacing_m", "spacing_cells", "cruise_speed_mps", "arc_spacing_m",
+                    "formation_tolerance_m", "max_turn_rate_rad_s", "turn_radius_cells")
+        for name in positive:
             value = getattr(self, name)
             if value is not None and not (math.isfinite(value) and value > 0):
                 raise ParameterError(f"{name} {value!r} must be a positive number")
@@ -139,6 +158,10 @@ class FleetParams:
             math.isfinite(self.min_separation_m) and self.min_separation_m >= 0
         ):
             raise ParameterError(f"min_separation_m {self.min_separation_m!r} must be >= 0")
+        for name in ("separation_margin_cells", "track_clearance_cells"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and 0 <= value < 0.5):
+                raise ParameterError(f"{name} {value!r} must be in [0, 0.5) cells")
         if self.frame not in ("heading", "chart"):
             raise ParameterError(f"frame {self.frame!r} is not 'heading' or 'chart'")
         if self.chart_heading_deg is not None and not math.isfinite(self.chart_heading_deg):
@@ -163,6 +186,7 @@ class _Setup:
     cell_m: float
     spacing_cells: float
     sep_cells: float
+    plan_sep_cells: float
     cruise_mps: float
     ratios: NDArray[np.float64]
     chart_heading_rad: float
@@ -250,6 +274,8 @@ def _resolve(grid: Grid, formation: Formation, start: Cell, goal: Cell,
         cruise = min(speeds) / fleet.catch_up_ratio
     else:
         cruise = formation.leader_max_speed_mps
+    if fleet.cruise_speed_mps is None:
+        cruise = min(cruise, fleet.max_turn_rate_rad_s * fleet.turn_radius_cells * cell_m)
     if cruise > formation.leader_max_speed_mps + 1e-12:
         raise ParameterError(
             f"cruise_speed_mps {cruise:g} exceeds the leader's top speed "
@@ -272,7 +298,9 @@ def _resolve(grid: Grid, formation: Formation, start: Cell, goal: Cell,
     tol = fleet.formation_tolerance_m
     if tol is None:
         tol = max(cell_m, 0.5 * spacing_m)
-    return _Setup(cell_m, spacing_cells, sep_m / cell_m, cruise, np.array(ratios, float),
+    sep_cells = sep_m / cell_m
+    plan_sep = sep_cells + fleet.separation_margin_cells if formation.followers else 0.0
+    return _Setup(cell_m, spacing_cells, sep_cells, plan_sep, cruise, np.array(ratios, float),
                   heading, tol)  # fmt: skip
 
 
@@ -335,13 +363,13 @@ def _followers_for(
         chart_heading_rad=setup.chart_heading_rad,
     )  # fmt: skip
     slots = slot_offsets_rc(formation, headings, setup.spacing_cells)
-    starts = _ends(occ, labels, leader_rc[0], slots[0], setup.sep_cells)
-    goals = _ends(occ, labels, leader_rc[-1], slots[-1], setup.sep_cells)
+    starts = _ends(occ, labels, leader_rc[0], slots[0], setup.plan_sep_cells)
+    goals = _ends(occ, labels, leader_rc[-1], slots[-1], setup.plan_sep_cells)
     if starts is None or goals is None:
         return None
     run = run_followers(
         occ, leader_rc, slots, starts, goals, speed_ratio=setup.ratios,
-        min_separation_cells=setup.sep_cells,
+        min_separation_cells=setup.plan_sep_cells,
     )  # fmt: skip
     return run, headings
 
@@ -397,7 +425,14 @@ def _timed_tracks(
             )
         return cache[key]
 
-    sep_m = setup.sep_cells * setup.cell_m
+    sep_m = setup.plan_sep_cells * setup.cell_m
+    obstacles = replace(
+        grid, land_fraction=np.asarray(grid.occupancy, dtype=np.float32), expansion_rate=1.0
+    )
+    need = fleet.track_clearance_cells * setup.cell_m
+    for v in range(nv):
+        while levels[v] < SMOOTH_LEVELS - 1 and min_clearance_m(obstacles, get(v)[0]) < need:
+            levels[v] += 1
     for _ in range(SMOOTH_LEVELS * nv * nv + 1):
         timed = [_Timed(names[v], get(v)[1], get(v)[0]) for v in range(nv)]
         bumped = False
@@ -571,7 +606,7 @@ def plan_fleet(
         headings = np.zeros(len(leader_rc))
     if formation.followers:
         tick_sep = min_tick_separation(run)
-        if tick_sep < setup.sep_cells - 1e-9:
+        if tick_sep < setup.plan_sep_cells - 1e-9:
             raise PlanningError(
                 f"internal: followers came {tick_sep * setup.cell_m:.3f} m apart, below the "
                 f"minimum separation {setup.sep_cells * setup.cell_m:g} m"
@@ -642,6 +677,7 @@ def plan_fleet(
             "spacing_m": setup.spacing_cells * setup.cell_m,
             "spacing_cells": setup.spacing_cells,
             "min_separation_m": setup.sep_cells * setup.cell_m,
+            "planned_separation_m": setup.plan_sep_cells * setup.cell_m,
             "cruise_speed_mps": setup.cruise_mps,
             "chart_heading_rad": setup.chart_heading_rad,
             "formation_tolerance_m": setup.tolerance_m,

@@ -42,7 +42,9 @@ follower (staying), so the fleet never deadlocks on a single tick; a fleet that
 makes no progress for ``max_ticks`` ticks is reported as a failure.
 
 After the leader reaches its goal the followers go to their goals (their slots
-at the leader's goal, or the nearest free cells; chosen by the caller).
+at the leader's goal, or the nearest free cells; chosen by the caller). When
+they stall there because one parked on its goal blocks the way of a neighbour,
+the two swap goals.
 
 The kernel is compiled with numba; the whole procedure is deterministic.
 """
@@ -373,6 +375,8 @@ def _run_followers(
     lidx[0] = 0
     t = 0
     blocked = 0
+    stall = 0
+    goals = goals.copy()
     while True:
         done = li == n - 1
         if done:
@@ -433,6 +437,29 @@ def _run_followers(
             blocked += 1
         else:
             blocked = 0
+        if li == n - 1:
+            moved = False
+            for v in range(1, nv):
+                if nxt[v, 0] != cur[v, 0] or nxt[v, 1] != cur[v, 1]:
+                    moved = True
+            stall = 0 if moved else stall + 1
+            if stall >= 3:
+                # a follower parked on its goal may block another's way in: swap their goals
+                stall = 0
+                for g in range(nf):
+                    if nxt[g + 1, 0] == goals[g, 0] and nxt[g + 1, 1] == goals[g, 1]:
+                        continue
+                    for f in range(nf):
+                        if f == g or nxt[f + 1, 0] != goals[f, 0] or nxt[f + 1, 1] != goals[f, 1]:
+                            continue
+                        dr = nxt[f + 1, 0] - nxt[g + 1, 0]
+                        dc = nxt[f + 1, 1] - nxt[g + 1, 1]
+                        if dr * dr + dc * dc <= 2:
+                            for q in range(2):
+                                tmp = goals[f, q]
+                                goals[f, q] = goals[g, q]
+                                goals[g, q] = tmp
+                            break
         budgets[t] = budget_len
         li = lnext
         for v in range(nv):

@@ -1,0 +1,415 @@
+"""Kinematic check of a fleet plan: unicycles with line-of-sight guidance (paper 6.5).
+
+Every vessel is a unicycle ``x' = u cos ψ, y' = u sin ψ, ψ' = r`` with
+``0 <= u <= min(max_speed_mps, its own top speed)`` and ``|r| <= max_turn_rate``,
+integrated with explicit Euler steps of ``dt_s`` (paper 6.5: 1.2 m/s, 1.5 rad/s,
+0.01 s). It follows its own timed waypoints:
+
+- **heading**: standard line-of-sight guidance on the current leg,
+  ``ψ_d = α − atan(e / Δ)`` with α the leg's bearing, e the cross-track error
+  and Δ the lookahead distance; ``r = clip(k_ψ · wrap(ψ_d − ψ), ±r_max)``. The
+  next leg starts when the vessel's projection passes the end of the current one;
+  zero-length legs (waits) are skipped geometrically;
+- **speed**: the plan's speed at the current time (the leg speeds on the common
+  clock) plus a schedule correction ``k_s (s_plan(t) − s)`` on the arc length
+  ``s``, so the vessel keeps to the clock; reduced while the heading error is
+  large (``cos`` of it) and before sharp turns (so a unicycle can make them), and
+  clipped to the speed limits.
+
+Checked at every step, in the compiled loop: position inside an obstacle cell
+or off the grid (a grounding), distance between every two vessels against the
+plan's minimum separation, and clearance to land (to the nearest raw land cell,
+exact for the candidate cells of the current and neighbouring cells). The
+formation error is each follower's distance from its ideal eq. 19 point next to
+the *simulated* leader, with the plan's heading at that time.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+from numpy.typing import NDArray
+from scipy import ndimage
+
+from usvplan.plan.formation import slot_offsets
+from usvplan.types import FleetPlan, Grid, SimulationResult, VesselTrace
+
+_K_HEADING = 3.0  # 1/s, heading-error gain
+_K_SCHEDULE = 0.5  # 1/s, arc-length schedule gain
+
+
+@numba.njit(cache=True, nogil=True)
+def _wrap(a: float) -> float:
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+@numba.njit(cache=True, nogil=True)
+def _interp_s(t: float, wt: NDArray[np.float64], ws: NDArray[np.float64], n: int) -> float:
+    if t <= wt[0]:
+        return ws[0]
+    if t >= wt[n - 1]:
+        return ws[n - 1]
+    lo = 0
+    hi = n - 1
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if wt[mid] <= t:
+            lo = mid
+        else:
+            hi = mid
+    span = wt[hi] - wt[lo]
+    if span <= 0.0:
+        return ws[hi]
+    return ws[lo] + (t - wt[lo]) / span * (ws[hi] - ws[lo])
+
+
+@numba.njit(cache=True, nogil=True)
+def _square_dist(x: float, y: float, r: int, c: int, rows: int, cell: float) -> float:
+    """Distance (m) from plane point (x, y) to the square of cell (r, c)."""
+    x0 = c * cell
+    x1 = x0 + cell
+    y1 = (rows - r) * cell
+    y0 = y1 - cell
+    dx = max(x0 - x, 0.0, x - x1)
+    dy = max(y0 - y, 0.0, y - y1)
+    return math.sqrt(dx * dx + dy * dy)
+
+
+@numba.njit(cache=True, nogil=True)
+def _simulate(
+    wxy: NDArray[np.float64], wt: NDArray[np.float64], ws: NDArray[np.float64],
+    wn: NDArray[np.int64], vmax: NDArray[np.float64], rmax: float, dt: float, look: float,
+    t_end: float, occ: NDArray[np.bool_], cell: float, near: NDArray[np.int64], has_land: bool,
+    sep: float, every: int,
+) -> tuple[
+    NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64],
+    NDArray[np.float64], NDArray[np.float64],
+]:  # fmt: skip
+    nv = wxy.shape[0]
+    rows, cols = occ.shape
+    steps = int(math.ceil(t_end / dt))
+    n_rec = steps // every + 2
+    rec = np.zeros((n_rec, nv, 4))
+    rec_t = np.zeros(n_rec)
+    rec_sep = np.full(n_rec, np.inf)
+    # per vessel: grounding time, x, y (nan if none); min clearance
+    ground = np.full((nv, 3), np.nan)
+    clear = np.full(nv, np.inf)
+    # first separation breach: t, a, b, d, ax, ay, bx, by ; and overall min: d, t, a, b
+    breach = np.full(8, np.nan)
+    best = np.array([np.inf, np.nan, -1.0, -1.0])
+    x = np.zeros(nv)
+    y = np.zeros(nv)
+    psi = np.zeros(nv)
+    u = np.zeros(nv)
+    leg = np.zeros(nv, dtype=np.int64)
+    for v in range(nv):
+        x[v] = wxy[v, 0, 0]
+        y[v] = wxy[v, 0, 1]
+        psi[v] = 0.0
+        for k in range(wn[v] - 1):
+            dx = wxy[v, k + 1, 0] - wxy[v, k, 0]
+            dy = wxy[v, k + 1, 1] - wxy[v, k, 1]
+            if dx * dx + dy * dy > 1e-18:
+                psi[v] = math.atan2(dy, dx)
+                break
+    k_rec = 0
+    for step in range(steps + 1):
+        t = step * dt
+        # --- checks at this instant
+        min_here = np.inf
+        for a in range(nv):
+            # grounding
+            col = int(math.floor(x[a] / cell))
+            row = int(math.floor(rows - y[a] / cell))
+            off = row < 0 or col < 0 or row >= rows or col >= cols
+            if (off or occ[row, col]) and np.isnan(ground[a, 0]):
+                ground[a, 0] = t
+                ground[a, 1] = x[a]
+                ground[a, 2] = y[a]
+            if has_land and not off:
+                for dr in range(-1, 2):
+                    for dc in range(-1, 2):
+                        rr = min(max(row + dr, 0), rows - 1)
+                        cc = min(max(col + dc, 0), cols - 1)
+                        d = _square_dist(x[a], y[a], near[rr, cc, 0], near[rr, cc, 1], rows, cell)
+                        if d < clear[a]:
+                            clear[a] = d
+            for b in range(a + 1, nv):
+                d = math.sqrt((x[a] - x[b]) ** 2 + (y[a] - y[b]) ** 2)
+                if d < min_here:
+                    min_here = d
+                if d < best[0]:
+                    best[0] = d
+                    best[1] = t
+                    best[2] = a
+                    best[3] = b
+                if d < sep - 1e-9 and np.isnan(breach[0]):
+                    breach[0] = t
+                    breach[1] = a
+                    breach[2] = b
+                    breach[3] = d
+                    breach[4] = x[a]
+                    breach[5] = y[a]
+                    breach[6] = x[b]
+                    breach[7] = y[b]
+        if step % every == 0 or step == steps:
+            for v in range(nv):
+                rec[k_rec, v, 0] = x[v]
+                rec[k_rec, v, 1] = y[v]
+                rec[k_rec, v, 2] = psi[v]
+                rec[k_rec, v, 3] = u[v]
+            rec_t[k_rec] = t
+            rec_sep[k_rec] = min_here
+            k_rec += 1
+        if step == steps:
+            break
+        # --- guidance and motion
+        for v in range(nv):
+            n = wn[v]
+            # advance past finished legs
+            while leg[v] < n - 1:
+                i = leg[v]
+                lx = wxy[v, i + 1, 0] - wxy[v, i, 0]
+                ly = wxy[v, i + 1, 1] - wxy[v, i, 1]
+                ll = math.sqrt(lx * lx + ly * ly)
+                if ll < 1e-9:
+                    leg[v] += 1
+                    continue
+                along = ((x[v] - wxy[v, i, 0]) * lx + (y[v] - wxy[v, i, 1]) * ly) / ll
+                if along >= ll:
+                    leg[v] += 1
+                    continue
+                break
+            i = leg[v]
+            if i >= n - 1:
+                # past the last leg: head for the final point and stop there
+                gx = wxy[v, n - 1, 0] - x[v]
+                gy = wxy[v, n - 1, 1] - y[v]
+                gd = math.sqrt(gx * gx + gy * gy)
+                s_act = ws[v, n - 1] - gd
+                alpha = math.atan2(gy, gx) if gd > 1e-6 else psi[v]
+                psi_d = alpha
+                dist_end = gd
+                turn_next = 0.0
+                l_next = 1e9
+            else:
+                lx = wxy[v, i + 1, 0] - wxy[v, i, 0]
+                ly = wxy[v, i + 1, 1] - wxy[v, i, 1]
+                ll = math.sqrt(lx * lx + ly * ly)
+                alpha = math.atan2(ly, lx)
+                ex = x[v] - wxy[v, i, 0]
+                ey = y[v] - wxy[v, i, 1]
+                along = (ex * lx + ey * ly) / ll
+                e = (-ex * ly + ey * lx) / ll
+                psi_d = alpha - math.atan2(e, look)
+                s_act = ws[v, i] + max(min(along, ll), 0.0)
+                dist_end = max(ll - along, 0.0)
+                # the turn at the end of this leg
+                turn_next = 0.0
+                l_next = ll
+                for k in range(i + 1, n - 1):
+                    mx = wxy[v, k + 1, 0] - wxy[v, k, 0]
+                    my = wxy[v, k + 1, 1] - wxy[v, k, 1]
+                    ml = math.sqrt(mx * mx + my * my)
+                    if ml > 1e-9:
+                        turn_next = abs(_wrap(math.atan2(my, mx) - alpha))
+                        l_next = min(ll, ml)
+                        break
+            # speed on the clock
+            s_plan = _interp_s(t, wt[v], ws[v], n)
+            s_ahead = _interp_s(t + dt, wt[v], ws[v], n)
+            v_plan = (s_ahead - s_plan) / dt
+            cmd = v_plan + _K_SCHEDULE * (s_plan - s_act)
+            err = _wrap(psi_d - psi[v])
+            cmd *= max(math.cos(err), 0.0)
+            if turn_next > 1e-6:
+                # slow for a sharp turn: arrive no faster than lets the turn be made
+                v_turn = max(rmax * l_next / turn_next, 0.05 * vmax[v])
+                v_turn = max(v_turn, vmax[v] * max(math.cos(turn_next), 0.0))
+                cmd = min(cmd, v_turn + 1.0 * dist_end)
+            cmd = min(max(cmd, 0.0), vmax[v])
+            if i >= n - 1 and dist_end < 1e-3:
+                cmd = 0.0
+            r = min(max(_K_HEADING * err, -rmax), rmax)
+            u[v] = cmd
+            psi[v] = _wrap(psi[v] + r * dt)
+            x[v] += cmd * math.cos(psi[v]) * dt
+            y[v] += cmd * math.sin(psi[v]) * dt
+    info = np.concatenate((breach, best))
+    return rec[:k_rec], rec_t[:k_rec], rec_sep[:k_rec], ground, clear, info
+
+
+def _heading_at(plan: FleetPlan, t: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The plan's formation heading at times ``t`` (held from tick to tick)."""
+    lead = plan.tracks[0]
+    resolved = plan.parameters.get("resolved", {})
+    raw = resolved.get("heading_rad") if isinstance(resolved, dict) else None
+    if raw is None or len(raw) != len(lead.times_s):
+        return np.zeros(t.shape)
+    heads = np.asarray(raw, dtype=np.float64)
+    k = np.clip(np.searchsorted(lead.times_s, t, side="right") - 1, 0, len(heads) - 1)
+    return heads[k]
+
+
+def _spacing_m(plan: FleetPlan) -> float:
+    resolved = plan.parameters.get("resolved", {})
+    if isinstance(resolved, dict) and "spacing_m" in resolved:
+        return float(resolved["spacing_m"])  # type: ignore[arg-type]
+    return 1.0
+
+
+def _min_separation_m(plan: FleetPlan) -> float:
+    resolved = plan.parameters.get("resolved", {})
+    if isinstance(resolved, dict) and resolved.get("min_separation_m") is not None:
+        return float(resolved["min_separation_m"])  # type: ignore[arg-type]
+    return 0.0
+
+
+def simulate_fleet(
+    grid: Grid,
+    plan: FleetPlan,
+    *,
+    dt_s: float = 0.01,
+    max_speed_mps: float = 1.2,
+    max_turn_rate_rad_s: float = 1.5,
+    lookahead_m: float | None = None,
+    min_separation_m: float | None = None,
+    settle_s: float = 20.0,
+    max_samples: int = 20000,
+) -> SimulationResult:
+    """Fly the plan's vessels as unicycles and check grounding and separation (paper 6.5).
+
+    Parameters
+    ----------
+    grid : Grid
+        The chart grid the plan was made on (obstacles, raw land, cell size).
+    plan : FleetPlan
+        The plan; each vessel follows its own ``waypoints`` on the common clock.
+    dt_s : float
+        Integration step, seconds (paper: 0.01 s).
+    max_speed_mps, max_turn_rate_rad_s : float
+        Unicycle limits (paper: 1.2 m/s, 1.5 rad/s); each vessel is further
+        limited to its own top speed.
+    lookahead_m : float, optional
+        Line-of-sight lookahead Δ, metres; default the larger of half a cell
+        and twice the turning radius at the cruise speed.
+    min_separation_m : float, optional
+        The separation rule; default the plan's.
+    settle_s : float
+        Seconds simulated after the last waypoint time.
+    max_samples : int
+        At most this many instants are kept in the traces (every step is checked).
+
+    Returns
+    -------
+    SimulationResult
+        Traces, formation error and separation over time, the minima, and one
+        violation sentence per grounding or first separation breach.
+    """
+    if not (dt_s > 0 and max_speed_mps > 0 and max_turn_rate_rad_s > 0):
+        raise ValueError("dt_s, max_speed_mps and max_turn_rate_rad_s must be > 0")
+    tracks = plan.tracks
+    nv = len(tracks)
+    wmax = max(len(tr.waypoints) for tr in tracks)
+    wxy = np.zeros((nv, wmax, 2))
+    wt = np.zeros((nv, wmax))
+    ws = np.zeros((nv, wmax))
+    wn = np.zeros(nv, dtype=np.int64)
+    vmax = np.zeros(nv)
+    t_last = 0.0
+    cruise = 0.0
+    for v, tr in enumerate(tracks):
+        pts = np.array([[w.xy.x_m, w.xy.y_m] for w in tr.waypoints])
+        ts = np.array([w.t_s for w in tr.waypoints])
+        n = len(pts)
+        wxy[v, :n] = pts
+        wxy[v, n:] = pts[-1]
+        wt[v, :n] = ts
+        wt[v, n:] = ts[-1]
+        s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(pts, axis=0).T))])
+        ws[v, :n] = s
+        ws[v, n:] = s[-1]
+        wn[v] = n
+        vmax[v] = min(max_speed_mps, tr.max_speed_mps)
+        t_last = max(t_last, float(ts[-1]))
+        cruise = max(cruise, max((w.speed_mps for w in tr.waypoints), default=0.0))
+    cell = float(grid.cell_size_m)
+    if lookahead_m is None:
+        lookahead_m = max(0.5 * cell, 2.0 * min(cruise, max_speed_mps) / max_turn_rate_rad_s)
+    occ = np.ascontiguousarray(grid.occupancy, dtype=np.bool_)
+    land = np.asarray(grid.land_fraction >= np.float32(grid.expansion_rate), dtype=bool)
+    has_land = bool(land.any())
+    if has_land:
+        _, idx = ndimage.distance_transform_edt(~land, return_indices=True)
+        near = np.ascontiguousarray(np.stack([idx[0], idx[1]], axis=-1).astype(np.int64))
+    else:
+        near = np.zeros((*land.shape, 2), dtype=np.int64)
+    sep = _min_separation_m(plan) if min_separation_m is None else float(min_separation_m)
+    t_end = t_last + settle_s
+    steps = int(math.ceil(t_end / dt_s))
+    every = max(1, int(math.ceil(steps / max_samples)))
+    rec, rec_t, rec_sep, ground, clear, info = _simulate(
+        wxy, wt, ws, wn, vmax, float(max_turn_rate_rad_s), float(dt_s), float(lookahead_m),
+        float(t_end), occ, cell, near, has_land, sep if nv > 1 else -1.0, every,
+    )  # fmt: skip
+    names = [tr.name for tr in tracks]
+    traces = tuple(
+        VesselTrace(names[v], rec_t.copy(), rec[:, v, :2].copy(), rec[:, v, 2].copy(),
+                    rec[:, v, 3].copy())  # fmt: skip
+        for v in range(nv)
+    )
+    violations: list[str] = []
+    for v in range(nv):
+        if not math.isnan(ground[v, 0]):
+            gx, gy = ground[v, 1], ground[v, 2]
+            row = int(math.floor(grid.rows - gy / cell))
+            col = int(math.floor(gx / cell))
+            where = (
+                f"obstacle cell (row {row}, col {col})"
+                if 0 <= row < grid.rows and 0 <= col < grid.cols
+                else "off the chart"
+            )
+            violations.append(
+                f"vessel {names[v]!r} runs aground at t = {ground[v, 0]:.2f} s at "
+                f"({gx:.2f}, {gy:.2f}) m, entering {where}"
+            )
+    breach, best = info[:8], info[8:]
+    if nv > 1 and not math.isnan(breach[0]):
+        a, b = int(breach[1]), int(breach[2])
+        violations.append(
+            f"vessels {names[a]!r} and {names[b]!r} come {breach[3]:.2f} m apart at "
+            f"t = {breach[0]:.2f} s ({names[a]} at ({breach[4]:.2f}, {breach[5]:.2f}) m, "
+            f"{names[b]} at ({breach[6]:.2f}, {breach[7]:.2f}) m), closer than the minimum "
+            f"separation {sep:g} m"
+        )
+    if nv > 1:
+        lead = rec[:, 0, :2]
+        foll = rec[:, 1:, :2]
+        ideal = lead[:, None, :] + slot_offsets(plan.formation, _heading_at(plan, rec_t)) * (
+            _spacing_m(plan)
+        )
+        d = foll - ideal
+        ferr = np.hypot(d[..., 0], d[..., 1]).max(axis=1)
+        min_sep: float | None = float(best[0])
+    else:
+        ferr = np.zeros(rec_t.shape)
+        rec_sep = np.full(rec_t.shape, np.inf)
+        min_sep = None
+    if has_land:
+        min_clear = float(clear.min())
+    else:  # no land on the chart: the grid's edge is the only boundary
+        w, h = grid.cols * cell, grid.rows * cell
+        xs, ys = rec[..., 0], rec[..., 1]
+        min_clear = float(np.min(np.minimum.reduce([xs, ys, w - xs, h - ys])))
+    return SimulationResult(
+        traces=traces,
+        t_s=rec_t,
+        formation_error_m=ferr,
+        separation_m=rec_sep,
+        min_separation_m=min_sep,
+        min_clearance_m=min_clear,
+        violations=tuple(violations),
+    )
