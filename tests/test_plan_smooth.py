@@ -195,3 +195,58 @@ def test_smoothing_properties(seed, density, cell):
     on_arc = np.isfinite(st_.leg_radius_m)
     chords = np.hypot(*np.diff(st_.track_xy_m, axis=0).T)[on_arc[1:]]
     assert np.all(chords <= st_.arc_spacing_m + 1e-9)
+
+
+def test_tighten_pulls_a_cell_centre_turn_onto_the_obstacle_corner():
+    from usvplan.plan.taut import tighten_polyline
+
+    occ = np.zeros((5, 5), bool)
+    occ[2, 2] = True
+    pts = np.array([[0.5, 2.5], [2.5, 3.5], [4.5, 2.5]])
+    xy, src = tighten_polyline(occ, 5, 1.0, pts)
+    # one vertex: the best is where both legs graze the block's top corners, at (2.5, 2 + 5/6)
+    assert _length(xy) == pytest.approx(2 * math.hypot(2.0, 2.0 / 3.0), abs=1e-5)
+    assert _length(xy) < _length(pts)
+    assert src.tolist() == [0, 1, 2] and _clear(occ, xy)
+    pinned, _ = tighten_polyline(occ, 5, 1.0, pts, fixed=[False, True, False])
+    assert np.array_equal(pinned, pts)
+
+
+def test_tightened_paper_20x20_beats_its_theta_star_bound():
+    from usvplan.plan.baselines import theta_star
+    from usvplan.types import Cell
+
+    occ = _read_text_grid(CHARTS / "paper_20x20.txt")
+    raw = _shortest_8_path(occ, (0, 0), (19, 19))
+    kept, st_ = smooth_cells(occ, 1.0, raw, tighten=True)
+    plain_kept, plain = smooth_cells(occ, 1.0, raw)
+    assert st_.length_m < plain.length_m
+    assert st_.length_m <= theta_star(occ, Cell(0, 0), Cell(19, 19)).length_cells
+    assert _clear(occ, st_.track_xy_m)
+    assert set(kept.tolist()) <= set(plain_kept.tolist())
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.floats(0.05, 0.35), st.sampled_from([1.0, 9.5]))
+def test_tighten_properties(seed, density, cell):
+    from usvplan.plan.taut import tighten_polyline
+
+    rng = np.random.default_rng(seed)
+    occ = rng.random((16, 16)) < density
+    free = np.argwhere(~occ)
+    if len(free) < 2:
+        return
+    a, b = free[rng.choice(len(free), 2, replace=False)]
+    try:
+        raw = _shortest_8_path(occ, tuple(a), tuple(b))
+    except KeyError:
+        return
+    pts = cells_to_xy_m(raw[tpoa_prune(occ, raw)], 16, cell)
+    xy, src = tighten_polyline(occ, 16, cell, pts)
+    assert _clear(occ, xy, cell)
+    assert _length(xy) <= _length(pts) + 1e-9
+    assert np.array_equal(xy[0], pts[0]) and np.array_equal(xy[-1], pts[-1])
+    assert src[0] == 0 and src[-1] == len(pts) - 1 and np.all(np.diff(src) > 0)
+    # and what smooth_track builds on it stays clear and no longer
+    st_ = smooth_track(occ, 16, cell, xy)
+    assert _clear(occ, st_.track_xy_m, cell) and st_.length_m <= _length(xy) + 1e-9

@@ -183,6 +183,12 @@ def test_large_chart_coordinates_do_not_break_the_clock(seed, cell):
     sm = smooth_track(occ, n, cell, pts)
     kept = np.arange(k) * 10
     fleet = time_tracks([VesselMotion("v", np.zeros((kept[-1] + 1, 2), np.int64), kept, sm)])
-    # arcs are never faster than the straight legs they join: the longest leg sets the period
+    # arcs are never faster than the straight legs they join, so the period is at most what
+    # the longest input leg needs (less when arcs took all of it)
     longest = np.hypot(*np.diff(pts, axis=0).T).max()
-    assert fleet.dt_s == pytest.approx(longest / 10 / 1.2, rel=1e-9)
+    assert 0 < fleet.dt_s <= longest / 10 / 1.2 * (1 + 1e-9)
+    tr = fleet.tracks[0]
+    assert tr.speed_mps.max() == pytest.approx(1.2)
+    straight = np.isinf(sm.leg_radius_m[1:]) & (np.diff(sm.s_m) > 0)
+    if straight.any():
+        assert np.all(tr.speed_mps[1:][straight] <= 1.2 * (1 + 1e-9))

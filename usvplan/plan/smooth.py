@@ -52,6 +52,7 @@ from usvplan.errors import SafetyError
 from usvplan.frames import cells_to_xy_m, xy_m_to_grid_f
 from usvplan.plan.moves import count_turns, first_blocked_segment
 from usvplan.plan.prune import tpoa_prune
+from usvplan.plan.taut import tighten_polyline
 
 _STRAIGHT_RAD = 1e-9  # turns below this are no corner
 _REVERSAL_RAD = math.pi - 1e-6  # turns above this (going back) get no arc
@@ -146,6 +147,43 @@ class _Arc:
 
     points: NDArray[np.float64]  # (N + 1, 2) from P to S
     radius_m: float
+    u_p: float = 0.0  # input parameter of P and of S (see SmoothedTrack.input_param)
+    u_s: float = 0.0
+    d: float = 0.0  # tangent distance, metres
+
+
+@dataclass(frozen=True, slots=True)
+class _Corner:
+    """Corner ``i`` of the input with what the arcs before it left of its sides."""
+
+    i: int
+    corner: NDArray[np.float64]
+    e_in: NDArray[np.float64]
+    e_out: NDArray[np.float64]
+    turn_rad: float
+    l_in: float
+    l_out: float
+    used_at_start: float  # of the incoming side, by the previous arc, metres
+    prev_pt: NDArray[np.float64]  # the last vertex emitted before this corner
+    prev_u: float
+    next_pt: NDArray[np.float64]  # input vertex i + 1
+
+    def arc(self, d: float, spacing_m: float) -> _Arc:
+        """The tangent arc at distance ``d``, its ends snapped onto side ends it reaches."""
+        base = _tangent_arc(self.corner, self.e_in, self.e_out, self.turn_rad, d, spacing_m)
+        points = base.points
+        u_p = (self.i - 1) + (self.l_in - d) / self.l_in
+        u_s = self.i + d / self.l_out
+        # a tangent point at the far end of a side is that end, exactly (not a rounding away)
+        if self.used_at_start + d >= self.l_in * (1.0 - 1e-12):
+            points[0], u_p = self.prev_pt, self.prev_u
+        if d >= self.l_out * (1.0 - 1e-12):
+            points[-1], u_s = self.next_pt, float(self.i + 1)
+        return _Arc(points, base.radius_m, u_p, u_s, d)
+
+    def legs(self, arc: _Arc) -> NDArray[np.float64]:
+        """Every leg this arc puts on the track: in from the last vertex, out to the next."""
+        return np.vstack([self.prev_pt, arc.points, self.next_pt])
 
 
 def _tangent_arc(
@@ -287,7 +325,6 @@ def smooth_track(
     for i in range(1, n - 1):
         l_in, l_out = float(seg_len[i - 1]), float(seg_len[i])
         arc: _Arc | None = None
-        d_used = 0.0
         if l_in > 0.0 and l_out > 0.0:
             e_in, e_out = seg[i - 1] / l_in, seg[i] / l_out
             turn = math.atan2(
@@ -296,29 +333,22 @@ def smooth_track(
             if _STRAIGHT_RAD < abs(turn) < _REVERSAL_RAD:
                 avail_out = l_out if i + 1 == n - 1 else 0.5 * l_out
                 d = min(l_in - used_at_start, avail_out)  # Step 1: the shorter side
-                arc, d_used = _fit_arc(
-                    occ, rows, cell_size_m, pts[i], e_in, e_out, turn, d, spacing, lam,
-                    refine_steps, d_min,
-                )
+                here = _Corner(
+                    i, pts[i], e_in, e_out, turn, l_in, l_out, used_at_start, xy[-1],
+                    param[-1], pts[i + 1],
+                )  # fmt: skip
+                arc = _fit_arc(occ, rows, cell_size_m, here, d, spacing, lam, refine_steps, d_min)
         if arc is None:
             emit(pts[i], float(i), i, False, math.inf)
             used_at_start = 0.0
             continue
         corner_radius[i] = arc.radius_m
-        points = arc.points.copy()
-        u_p = (i - 1) + (l_in - d_used) / l_in
-        u_s = i + d_used / l_out
-        # a tangent point at the far end of a side is that end, exactly (not a rounding away)
-        if used_at_start + d_used >= l_in * (1.0 - 1e-12):
-            points[0], u_p = xy[-1], param[-1]
-        if d_used >= l_out * (1.0 - 1e-12):
-            points[-1], u_s = pts[i + 1], float(i + 1)
-        k = points.shape[0] - 1
-        emit(points[0], u_p, i, False, math.inf)
+        k = arc.points.shape[0] - 1
+        emit(arc.points[0], arc.u_p, i, False, math.inf)
         for j in range(1, k):
-            emit(points[j], u_p + (u_s - u_p) * j / k, i, True, arc.radius_m)
-        emit(points[k], u_s, i, False, arc.radius_m)
-        used_at_start = d_used
+            emit(arc.points[j], arc.u_p + (arc.u_s - arc.u_p) * j / k, i, True, arc.radius_m)
+        emit(arc.points[k], arc.u_s, i, False, arc.radius_m)
+        used_at_start = arc.d
     if n > 1:
         emit(pts[-1], float(n - 1), n - 1, False, math.inf)
 
@@ -346,37 +376,37 @@ def _fit_arc(
     occ: NDArray[np.bool_],
     rows: int,
     cell_size_m: float,
-    corner: NDArray[np.float64],
-    e_in: NDArray[np.float64],
-    e_out: NDArray[np.float64],
-    turn: float,
+    here: _Corner,
     d: float,
     spacing: float,
     lam: float,
     refine_steps: int,
     d_min: float,
-) -> tuple[_Arc | None, float]:
-    """Steps 1-4: the largest clear arc found from tangent distance ``d`` down by eq. 25."""
+) -> _Arc | None:
+    """Steps 1-4: the largest clear arc found from tangent distance ``d`` down by eq. 25.
+
+    An arc counts as clear when the legs into it, along it and out of it to the
+    next input vertex all are: what is checked is exactly what is emitted.
+    """
     blocked_d: float | None = None
     while d >= d_min:
-        arc = _tangent_arc(corner, e_in, e_out, turn, d, spacing)
-        if _clear(occ, rows, cell_size_m, arc.points):  # Step 3
+        arc = here.arc(d, spacing)
+        if _clear(occ, rows, cell_size_m, here.legs(arc)):  # Step 3
             break
         blocked_d = d
         d = (1.0 - lam) * d  # Step 4, eq. 25: P2 = P + λ (A_i - P)
     else:
-        return None, 0.0  # Step 5 with the corner kept
+        return None  # Step 5 with the corner kept
     if blocked_d is not None:
         lo, hi = d, blocked_d
         for _ in range(refine_steps):
             mid = 0.5 * (lo + hi)
-            trial = _tangent_arc(corner, e_in, e_out, turn, mid, spacing)
-            if _clear(occ, rows, cell_size_m, trial.points):
+            trial = here.arc(mid, spacing)
+            if _clear(occ, rows, cell_size_m, here.legs(trial)):
                 lo, arc = mid, trial
             else:
                 hi = mid
-        d = lo
-    return arc, d
+    return arc
 
 
 def smooth_cells(
@@ -388,6 +418,7 @@ def smooth_cells(
     lam: float = 0.95,
     arc_spacing_m: float | None = None,
     refine_steps: int = 4,
+    tighten: bool = False,
 ) -> tuple[NDArray[np.int64], SmoothedTrack]:
     """Prune a cell path by TPOA and round its corners: the whole of paper section 5.
 
@@ -403,11 +434,17 @@ def smooth_cells(
         Points pruning may not drop (:func:`usvplan.plan.prune.timing_keep_mask`).
     lam, arc_spacing_m, refine_steps
         As in :func:`smooth_track`.
+    tighten : bool
+        Pull the pruned polyline taut before rounding it
+        (:func:`usvplan.plan.taut.tighten_polyline`, ours): shorter, but its
+        vertices leave the cell centres, so the vessel is no longer at its tick
+        cell at the kept ticks. For a single vessel; off by default.
 
     Returns
     -------
     kept : (k,) int
-        Indices (ticks) of the cells kept by :func:`usvplan.plan.prune.tpoa_prune`.
+        Indices (ticks) of the cells kept by :func:`usvplan.plan.prune.tpoa_prune`
+        (and by tightening, which may drop more), one per input vertex of ``smoothed``.
     smoothed : SmoothedTrack
         The kept cell centres (plane metres) with their corners rounded.
     """
@@ -415,6 +452,10 @@ def smooth_cells(
     cells = np.asarray(cells_rc)
     kept = tpoa_prune(occ, cells, must_keep=must_keep)
     pts = cells_to_xy_m(cells[kept], occ.shape[0], cell_size_m)
+    if tighten:
+        fixed = None if must_keep is None else np.asarray(must_keep, dtype=bool)[kept]
+        pts, source = tighten_polyline(occ, occ.shape[0], cell_size_m, pts, fixed=fixed)
+        kept = kept[source]
     smoothed = smooth_track(
         occ, occ.shape[0], cell_size_m, pts, lam=lam, arc_spacing_m=arc_spacing_m,
         refine_steps=refine_steps,

@@ -1,0 +1,168 @@
+"""Pulling a pruned polyline taut around the obstacles (ours, between paper 5.1 and 5.2).
+
+TPOA (paper eq. 20) keeps its turning points at cell centres, so a pruned path
+turns up to half a cell short of the obstacle corner it wraps. Here each inner
+vertex slides toward a point where the path through it is shorter, as far as
+the two legs at the vertex stay clear of obstacle cells (closed squares,
+:func:`usvplan.plan.moves.segment_clear_f`), and is dropped when its
+neighbours see each other. Every move shortens the path, since
+``f(v) = |a - v| + |v - b|`` is convex and smallest on the segment ``ab``: moving
+``v`` straight toward any point of ``ab`` (the foot of ``v`` on it, or ``a``, or
+``b``) never lengthens it.
+
+Vertices move off the cell centres, so a tightened track no longer passes the
+planner's tick cells: use it for a single vessel (or a leader whose followers
+are re-timed), not where the formation must hold at the tick positions.
+
+Frames: plane metres ``(x_m, y_m)``; the checks run in fractional grid
+coordinates ``(col_f, row_f)`` (:mod:`usvplan.frames`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from usvplan.frames import xy_m_to_grid_f
+from usvplan.plan.moves import first_blocked_segment, segment_clear_f
+
+
+@dataclass(frozen=True, slots=True)
+class _Sight:
+    """Leg checks on plane points, converted exactly as :func:`xy_m_to_grid_f` does.
+
+    Checking the very numbers that are returned keeps a vertex that ends a hair
+    from an obstacle on the clear side for every later check of the same track.
+    """
+
+    occ: NDArray[np.bool_]
+    rows: int
+    cell_size_m: float
+
+    def seg(self, a: NDArray[np.float64], b: NDArray[np.float64]) -> bool:
+        s, r = self.cell_size_m, self.rows
+        return bool(segment_clear_f(self.occ, a[0] / s, r - a[1] / s, b[0] / s, r - b[1] / s))
+
+    def legs(self, a: NDArray[np.float64], v: NDArray[np.float64],
+             b: NDArray[np.float64]) -> bool:
+        return self.seg(a, v) and self.seg(v, b)
+
+
+def _slide(sight: _Sight, a: NDArray[np.float64], v: NDArray[np.float64],
+           b: NDArray[np.float64], target: NDArray[np.float64], steps: int) -> NDArray[np.float64]:
+    """``v`` moved toward ``target`` as far as bisection finds the legs clear."""
+    if sight.legs(a, target, b):
+        return target
+    lo, hi = 0.0, 1.0
+    best = v
+    for _ in range(steps):
+        mid = 0.5 * (lo + hi)
+        trial = v + mid * (target - v)
+        if sight.legs(a, trial, b):
+            lo, best = mid, trial
+        else:
+            hi = mid
+    return best
+
+
+def tighten_polyline(
+    occupancy: NDArray[np.bool_],
+    rows: int,
+    cell_size_m: float,
+    points_xy_m: ArrayLike,
+    *,
+    fixed: ArrayLike | None = None,
+    max_passes: int = 30,
+    bisection_steps: int = 24,
+    tol_m: float | None = None,
+) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
+    """Shorten a clear polyline by sliding its inner vertices toward the taut path.
+
+    Parameters
+    ----------
+    occupancy : (rows, cols) bool
+        True on obstacle cells.
+    rows : int
+        Number of grid rows.
+    cell_size_m : float
+        Cell edge, metres.
+    points_xy_m : (n, 2) float
+        A clear polyline in plane metres (e.g. the TPOA-pruned cell centres).
+    fixed : (n,) bool, optional
+        Vertices never moved or dropped (e.g. where a vessel waits or changes
+        speed). Repeated points (waits) are never moved anyway.
+    max_passes : int
+        At most this many sweeps over the vertices.
+    bisection_steps : int
+        Bisection steps per slide (the gap left to an obstacle is about
+        ``2**-steps`` of the slide).
+    tol_m : float, optional
+        Stop when a sweep shortens the path by less than this; default 1e-6 cell.
+
+    Returns
+    -------
+    points_xy_m : (k, 2) float
+        The tightened polyline, plane metres, same endpoints, clear of obstacles,
+        never longer than the input.
+    source : (k,) int
+        For each output vertex the index of the input vertex it was moved from
+        (strictly increasing; dropped vertices are missing).
+
+    Raises
+    ------
+    ValueError
+        When the input polyline is not clear.
+
+    Examples
+    --------
+    >>> occ = np.zeros((5, 5), dtype=bool); occ[2, 2] = True
+    >>> pts = [[0.5, 2.5], [2.5, 3.5], [4.5, 2.5]]  # over the block through a cell centre
+    >>> xy, src = tighten_polyline(occ, 5, 1.0, pts)
+    >>> round(float(np.hypot(*np.diff(xy, axis=0).T).sum()), 3), src.tolist()
+    (4.216, [0, 1, 2])
+    """
+    occ = np.ascontiguousarray(occupancy, dtype=np.bool_)
+    if occ.ndim != 2 or occ.shape[0] != rows:
+        raise ValueError(f"occupancy shape {occ.shape} does not have rows = {rows}")
+    xy = np.asarray(points_xy_m, dtype=np.float64).reshape(-1, 2)
+    if first_blocked_segment(occ, xy_m_to_grid_f(xy, rows, cell_size_m)) is not None:
+        raise ValueError("tighten_polyline needs a clear polyline; the input touches an obstacle")
+    sight = _Sight(occ, rows, cell_size_m)
+    pts = [p.copy() for p in xy]
+    src = list(range(len(pts)))
+    pinned = np.zeros(len(pts), dtype=bool)
+    if fixed is not None:
+        pinned = np.asarray(fixed, dtype=bool)
+        if pinned.shape != (len(pts),):
+            raise ValueError(f"fixed must have shape ({len(pts)},), got {pinned.shape}")
+    tol = 1e-6 * cell_size_m if tol_m is None else tol_m
+
+    def length() -> float:
+        arr = np.array(pts)
+        return float(np.hypot(*np.diff(arr, axis=0).T).sum()) if len(arr) > 1 else 0.0
+
+    before = length()
+    for _ in range(max_passes):
+        i = 1
+        while i < len(pts) - 1:
+            a, v, b = pts[i - 1], pts[i], pts[i + 1]
+            if pinned[src[i]] or np.array_equal(v, a) or np.array_equal(v, b):
+                i += 1  # pinned, or a wait: leave it
+                continue
+            if sight.seg(a, b):
+                del pts[i]
+                del src[i]
+                continue
+            ab = b - a
+            t = float(np.clip((v - a) @ ab / (ab @ ab), 0.0, 1.0)) if ab @ ab > 0 else 0.0
+            for target in (a + t * ab, a, b):
+                v = _slide(sight, a, v, b, target, bisection_steps)
+            pts[i] = v
+            i += 1
+        after = length()
+        if before - after < tol:
+            break
+        before = after
+    return np.array(pts).reshape(-1, 2), np.array(src, dtype=np.int64)
