@@ -195,11 +195,11 @@ def _is_grey(rgb: NDArray[np.uint8]) -> bool:
 
 def _bin_index(rgb: NDArray[np.uint8]) -> NDArray[np.uint16]:
     """The 15-bit histogram bin of every pixel (5 bits per channel)."""
-    shift = 8 - _BITS
-    r = (rgb[:, :, 0] >> shift).astype(np.uint16)
-    g = (rgb[:, :, 1] >> shift).astype(np.uint16)
-    b = (rgb[:, :, 2] >> shift).astype(np.uint16)
-    return (r << (2 * _BITS)) | (g << _BITS) | b
+    q = (rgb >> (8 - _BITS)).astype(np.uint16)
+    index = q[:, :, 0] << (2 * _BITS)
+    index |= q[:, :, 1] << _BITS
+    index |= q[:, :, 2]
+    return index
 
 
 def _bin_colours() -> NDArray[np.uint8]:
@@ -310,7 +310,7 @@ def _classify_colour(
         lut[used] = np.where(near_enough, np.array(classes, dtype=np.uint8)[nearest], UNKNOWN)
     water_c = [c for c, k in zip(centres, classes, strict=True) if k == WATER]
     land_c = [c for c, k in zip(centres, classes, strict=True) if k == LAND]
-    return lut[index], water_c, land_c
+    return lut.take(index), water_c, land_c
 
 
 # --- greyscale charts ---------------------------------------------------------------------------
@@ -381,8 +381,9 @@ def _fill_unknown(classes: NDArray[np.uint8]) -> NDArray[np.uint8]:
         return np.where(classes == UNKNOWN, LAND, classes).astype(np.uint8)
     if not land.any():
         return np.where(classes == UNKNOWN, WATER, classes).astype(np.uint8)
-    to_water = cv2.distanceTransform((~water).view(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
-    to_land = cv2.distanceTransform((~land).view(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+    # the 5x5 chamfer distance is within 2 % of Euclidean: enough to pick the nearer class
+    to_water = cv2.distanceTransform((~water).view(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_5)
+    to_land = cv2.distanceTransform((~land).view(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_5)
     unknown = classes == UNKNOWN
     out = classes.copy()
     out[unknown & (to_water < to_land)] = WATER
