@@ -121,3 +121,35 @@ def test_grid_of_another_chart_is_refused(tmp_path):
     other = make_grid(geo=False)
     with pytest.raises(InputFileError, match="not the chart this run was planned on"):
         check_run(run, other)
+
+
+def test_holds_are_driven_on_the_clock(tmp_path):
+    import math
+
+    from usvplan.types import LatLon, PlaneXY, Waypoint
+
+    grid = make_grid()
+    leader = make_track(grid, "leader", "leader", [(25.0, 145.0), (275.0, 145.0)], 1.0)
+    base = make_track(grid, "f1", "follower", [(25.0, 55.0), (125.0, 55.0), (125.0, 55.0),
+                                               (275.0, 55.0)], 1.0)
+    times = [0.0, 100.0, 130.0, 250.0]
+    wps = []
+    for k, w in enumerate(base.waypoints):
+        speed = 0.0 if k == 0 else math.hypot(w.xy.x_m - base.waypoints[k - 1].xy.x_m, 0) / (
+            times[k] - times[k - 1])
+        wps.append(Waypoint(PlaneXY(w.xy.x_m, w.xy.y_m), times[k], speed,
+                            LatLon(w.latlon.lat_deg, w.latlon.lon_deg)))
+    f1 = dataclasses.replace(base, waypoints=tuple(wps))
+    run = write_run(tmp_path / "hold", grid, make_plan((leader, f1)))
+    report = check_run(run)
+    assert report.vessels[1].legs == 2 and report.vessels[1].duration_s == pytest.approx(250.0, abs=0.01)
+    text = (run / "f1.waypoints").read_text()
+    assert "\t30.00000000\t2.00000000\t" in text  # the 30 s wait is a hold at the middle waypoint
+
+    def shorter_hold(items):
+        return [dataclasses.replace(i, params=(5.0, *i.params[1:])) if i.params[0] == 30.0
+                else i for i in items]
+
+    _edit(run / "f1.waypoints", shorter_hold)
+    with pytest.raises(SafetyError, match="f1.*off the common clock"):
+        check_run(run)

@@ -218,3 +218,50 @@ def test_comma_decimal_locale_cannot_leak_into_the_file(tmp_path):
         text = (tmp_path / f"{name}.waypoints").read_text()
         assert "," not in text and " " not in text.split("\n", 1)[1]
         assert "\n\n" not in text
+
+
+def _timed_track(grid, pts_t):
+    """A track through (x, y, t) points: speeds from the times."""
+    from usvplan.types import LatLon, PlaneXY, Waypoint
+
+    base = make_track(grid, "w", "follower", [(x, y) for x, y, _ in pts_t], 1.0)
+    wps = []
+    for k, ((x, y, t), w) in enumerate(zip(pts_t, base.waypoints, strict=True)):
+        speed = 0.0
+        if k:
+            px, py, pt = pts_t[k - 1]
+            speed = math.hypot(x - px, y - py) / (t - pt)
+        wps.append(Waypoint(PlaneXY(x, y), t, speed, LatLon(w.latlon.lat_deg, w.latlon.lon_deg)))
+    import dataclasses
+
+    return dataclasses.replace(base, waypoints=tuple(wps))
+
+
+def test_waits_become_whole_second_holds_and_keep_the_clock(grid):
+    # A -> B in 10 s, wait 20.6 s at B, B -> C in 10 s, wait at C
+    t = _timed_track(grid, [(55.0, 145.0, 0.0), (75.0, 145.0, 10.0), (75.0, 145.0, 30.6),
+                            (95.0, 145.0, 40.6), (95.0, 145.0, 70.0)])
+    items = mission_items(t)
+    navs = [i for i in items[1:] if i.command == MAV_CMD_NAV_WAYPOINT]
+    assert len(navs) == 3  # A, B, C: the repeated points are holds, not waypoints
+    assert [n.params[0] for n in navs] == [0.0, 20.0, 29.0]
+    legs = mission_legs(items)
+    assert legs[0].speed_mps == pytest.approx(2.0)
+    assert legs[1].hold_s == 20.0
+    assert legs[1].speed_mps == pytest.approx(20.0 / 10.6)  # the 0.6 s left over slows the leg
+    # arrival at C on the planned clock: 10 + 20 + 20 / (20 / 10.6) = 40.6
+    assert 10.0 + legs[1].hold_s + 20.0 / legs[1].speed_mps == pytest.approx(40.6)
+
+
+def test_a_wait_at_the_start_is_a_hold_there(grid):
+    t = _timed_track(grid, [(55.0, 145.0, 0.0), (55.0, 145.0, 5.0), (75.0, 145.0, 15.0)])
+    items = mission_items(t)
+    assert items[1].command == MAV_CMD_NAV_WAYPOINT and items[1].params[0] == 5.0
+    assert mission_legs(items)[0].speed_mps == pytest.approx(2.0)
+
+
+def test_a_vessel_that_never_moves(grid):
+    t = _timed_track(grid, [(55.0, 145.0, 0.0), (55.0, 145.0, 30.0)])
+    items = mission_items(t)
+    assert [i.command for i in items] == [16, 16]
+    assert mission_legs(items) == []

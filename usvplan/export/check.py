@@ -33,7 +33,7 @@ from numpy.typing import NDArray
 
 from usvplan.chart.store import load_grid
 from usvplan.errors import InputFileError, SafetyError
-from usvplan.export.mission import MissionItem, mission_legs
+from usvplan.export.mission import MAV_CMD_NAV_WAYPOINT, MissionItem, mission_legs
 from usvplan.export.missions import WAYPOINTS_SUFFIX, vessel_stems
 from usvplan.export.summary import SUMMARY_FILE, read_summary
 from usvplan.export.waypoints import read_waypoints
@@ -120,25 +120,30 @@ class _Timed:
     leg_labels: tuple[str, ...]
 
 
-def _find_value(parameters: dict[str, Any], key: str) -> Any:
-    """``parameters[key]``, or the same key one level down (e.g. in ``fleet_params``)."""
-    if key in parameters:
-        return parameters[key]
-    for value in parameters.values():
-        if isinstance(value, dict) and key in value:
-            return value[key]
+def _find_value(parameters: dict[str, Any], key: str) -> float | None:
+    """The first finite number under ``key``: at the top, in ``resolved``, then one level down.
+
+    The planner records the option as given (``fleet_params``, maybe null) and
+    the value it used (``resolved``); the used one wins.
+    """
+    nested = [v for k, v in parameters.items() if isinstance(v, dict) and k != "resolved"]
+    resolved = parameters.get("resolved")
+    places = [parameters, *([resolved] if isinstance(resolved, dict) else []), *nested]
+    for place in places:
+        value = place.get(key)
+        if isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(
+                value):
+            return float(value)
     return None
 
 
 def _required_separation(summary: dict[str, Any], cell_size_m: float) -> float | None:
     params = summary["parameters"]
     metres = _find_value(params, "min_separation_m")
-    if isinstance(metres, int | float) and math.isfinite(metres):
-        return float(metres)
+    if metres is not None:
+        return metres
     cells = _find_value(params, "min_separation_cells")
-    if isinstance(cells, int | float) and math.isfinite(cells):
-        return float(cells) * cell_size_m
-    return None
+    return None if cells is None else cells * cell_size_m
 
 
 def _load_grid(run_dir: Path, grid: Grid | None, summary: dict[str, Any]) -> Grid:
@@ -180,58 +185,82 @@ def _timed_from_summary(vessel: dict[str, Any]) -> _Timed:
     return _Timed(vessel["name"], t, xy, labels)
 
 
+@dataclass(frozen=True, slots=True)
+class _Stop:
+    """A mission waypoint as driven: position (deg), arrival and departure (s), its label."""
+
+    lat_deg: float
+    lon_deg: float
+    arrive_s: float
+    leave_s: float
+    label: str
+
+
 def _timed_from_mission(path: Path, items: list[MissionItem], vessel: dict[str, Any],
-                        frame: GeoFrame) -> tuple[_Timed, list[float]]:
-    """The motion the autopilot will drive, and each leg's speed (m/s)."""
+                        frame: GeoFrame) -> tuple[_Timed, list[tuple[str, float]], list[_Stop]]:
+    """The motion the autopilot will drive, with each leg's label and speed and each stop.
+
+    Returns the timed breakpoints (holds included), ``(label, speed m/s)`` per
+    leg, and per NAV_WAYPOINT its arrival and departure on the common clock.
+    """
     if not items or items[0].seq != 0:
         raise InputFileError(path, "mission has no home item")
     try:
         legs = mission_legs(items)
     except ValueError as exc:
         raise InputFileError(path, str(exc)) from None
-    first_nav = next(i for i in items[1:] if i.command == 16)
-    positions = [(first_nav.lat_deg, first_nav.lon_deg)] + [leg.end_deg for leg in legs]
-    xy = frame.latlon_to_xy_m(np.array(positions, dtype=np.float64))
+    navs = [i for i in items[1:] if i.command == MAV_CMD_NAV_WAYPOINT]
+    xy = frame.latlon_to_xy_m(np.array([[n.lat_deg, n.lon_deg] for n in navs]))
     t_summary, _ = _summary_times(vessel)
-    t = [float(t_summary[0])]
-    speeds = []
-    for leg, a, b in zip(legs, xy[:-1], xy[1:], strict=True):
-        length = float(np.hypot(*(b - a)))
-        speeds.append(leg.speed_mps)
-        t.append(t[-1] + length / leg.speed_mps)
-    labels = tuple(
-        f"leg {leg.index} (mission items {_prev_nav_seq(items, leg.end_seq)}-{leg.end_seq})"
-        for leg in legs
-    )
-    return _Timed(vessel["name"], np.array(t), xy, labels), speeds
+    times = [float(t_summary[0])]
+    points = [xy[0]]
+    labels: list[str] = []
+    stops: list[_Stop] = []
+    arrive = times[0]
+    for k, nav in enumerate(navs):
+        leave = arrive + float(nav.params[0])
+        if leave > arrive:
+            times.append(leave)
+            points.append(xy[k])
+            labels.append(f"the hold at mission item {nav.seq}")
+        stops.append(_Stop(nav.lat_deg, nav.lon_deg, arrive, leave,
+                           "the start" if k == 0 else f"the end of leg {k}"))
+        if k == len(legs):
+            break
+        leg = legs[k]
+        length = float(np.hypot(*(xy[k + 1] - xy[k])))
+        arrive = leave + length / leg.speed_mps
+        times.append(arrive)
+        points.append(xy[k + 1])
+        labels.append(f"leg {leg.index} (mission items {leg.start_seq}-{leg.end_seq})")
+    timed = _Timed(vessel["name"], np.array(times), np.array(points), tuple(labels))
+    speeds = [(f"leg {leg.index} (mission items {leg.start_seq}-{leg.end_seq})", leg.speed_mps)
+              for leg in legs]
+    return timed, speeds, stops
 
 
-def _prev_nav_seq(items: list[MissionItem], seq: int) -> int:
-    for item in reversed(items[:seq]):
-        if item.command == 16 and item.seq > 0:
-            return item.seq
-    return 0
+def _check_clock(name: str, stops: list[_Stop], vessel: dict[str, Any]) -> None:
+    """Mission waypoints that are summary waypoints must be there at the summary's time.
 
-
-def _check_clock(timed: _Timed, vessel: dict[str, Any], positions_deg: NDArray[np.float64]
-                 ) -> None:
-    """Mission waypoints that are summary waypoints must be reached at the summary's time."""
+    A summary waypoint's time must lie within the vessel's stay at the matching
+    mission waypoint (arrival to departure), give or take CLOCK_TOLERANCE_S.
+    """
     wps = vessel["waypoints"]
     j = 0
-    for k, (lat, lon) in enumerate(positions_deg):
-        while j < len(wps) and not (
-            abs(wps[j]["lat"] - lat) <= _MATCH_DEG and abs(wps[j]["lon"] - lon) <= _MATCH_DEG
-        ):
+    for stop in stops:
+        while j < len(wps) and not (abs(wps[j]["lat"] - stop.lat_deg) <= _MATCH_DEG
+                                    and abs(wps[j]["lon"] - stop.lon_deg) <= _MATCH_DEG):
             j += 1
         if j == len(wps):
-            return  # an edited mission: only land and separation can be checked
+            return  # an edited mission: only land, speed and separation can be checked
         planned = float(wps[j]["t_s"])
-        if abs(timed.t_s[k] - planned) > CLOCK_TOLERANCE_S:
-            where = "the start" if k == 0 else timed.leg_labels[k - 1]
+        if not stop.arrive_s - CLOCK_TOLERANCE_S <= planned <= stop.leave_s + CLOCK_TOLERANCE_S:
             raise SafetyError(
-                f"vessel {timed.name!r}: the end of {where} is reached at "
-                f"{timed.t_s[k]:.2f} s, not at the planned {planned:.2f} s (off the common clock)"
+                f"vessel {name!r}: {stop.label} is reached at {stop.arrive_s:.2f} s"
+                + (f" and left at {stop.leave_s:.2f} s" if stop.leave_s > stop.arrive_s else "")
+                + f", but the plan is there at {planned:.2f} s (off the common clock)"
             )
+        j += 1
 
 
 def _check_legs_clear(timed: _Timed, grid: Grid) -> None:
@@ -303,34 +332,34 @@ def check_run(run_dir: str | os.PathLike[str], grid: Grid | None = None) -> Chec
         if frame is not None:
             path = folder / f"{stems[name]}{WAYPOINTS_SUFFIX}"
             items = read_waypoints(path)
-            timed, speeds = _timed_from_mission(path, items, vessel, frame)
-            source = path.name
             if any(w["lat"] is None for w in vessel["waypoints"]):
                 raise InputFileError(folder / SUMMARY_FILE,
                                      f"vessel {name!r} has no lat/lon on a geo-referenced grid")
-            positions = frame.xy_m_to_latlon(timed.xy_m)
-            _check_clock(timed, vessel, positions)
+            timed, speeds, stops = _timed_from_mission(path, items, vessel, frame)
+            source = path.name
+            _check_clock(name, stops, vessel)
         else:
             timed = _timed_from_summary(vessel)
             spans = np.diff(timed.t_s)
             lengths = np.hypot(*np.diff(timed.xy_m, axis=0).T)
             with np.errstate(divide="ignore", invalid="ignore"):
-                speeds = [float(s) for s in np.where(spans > 0, lengths / spans,
-                                                     np.where(lengths > 0, np.inf, 0.0))]
+                leg_speeds = np.where(spans > 0, lengths / spans,
+                                      np.where(lengths > 0, np.inf, 0.0))
+            speeds = list(zip(timed.leg_labels, (float(v) for v in leg_speeds), strict=True))
             source = SUMMARY_FILE
         _check_legs_clear(timed, grid)
         top = float(vessel["max_speed_mps"])
-        for k, speed in enumerate(speeds):
+        for label, speed in speeds:
             if speed > top * (1 + SPEED_SLACK):
                 raise SafetyError(
-                    f"vessel {name!r}: {timed.leg_labels[k]} needs {speed:.3f} m/s, more than "
+                    f"vessel {name!r}: {label} needs {speed:.3f} m/s, more than "
                     f"its top speed {top:g} m/s"
                 )
         length = float(np.sum(np.hypot(*np.diff(timed.xy_m, axis=0).T))) if len(
             timed.xy_m) > 1 else 0.0
-        checks.append(VesselCheck(name, len(timed.leg_labels), length,
+        checks.append(VesselCheck(name, len(speeds), length,
                                   float(timed.t_s[-1] - timed.t_s[0]),
-                                  max(speeds, default=0.0), source))
+                                  max((v for _, v in speeds), default=0.0), source))
         timed_all.append(timed)
     required = _required_separation(summary, grid.cell_size_m)
     best: tuple[float, float, int, int] | None = None

@@ -6,7 +6,9 @@ Both ``.waypoints`` and ``.plan`` writers and the uploader take their items from
 - seq 0: home, the vessel's start (ArduPilot reserves slot 0 for home);
 - seq 1: MAV_CMD_NAV_WAYPOINT at the start;
 - then, for every leg, MAV_CMD_DO_CHANGE_SPEED when its speed differs from the
-  previous leg's, followed by the MAV_CMD_NAV_WAYPOINT that ends the leg.
+  previous leg's, followed by the MAV_CMD_NAV_WAYPOINT that ends the leg;
+- a NAV_WAYPOINT's param1 is the whole seconds the vessel holds there before
+  the next leg (where the planner makes it wait), param2 the acceptance radius.
 
 ArduPilot's AP_Mission starts the DO commands that lie between two navigation
 commands when it advances to the second one, so a DO_CHANGE_SPEED written just
@@ -16,8 +18,9 @@ Waypoints closer together than the acceptance radius are thinned (keeping the
 first and last): a vessel counts a waypoint as reached within that radius, so
 closer ones would be skipped or make it weave. Every leg gets the speed that
 keeps its arrival time on the common clock: its straight length over its
-planned duration (a leg that spans several planned legs, or a wait, is driven
-at their mean speed).
+planned duration less any hold (a leg that spans several planned legs is driven
+at their mean speed). The waypoints' own ``speed_mps`` is not used: it is the
+planner's speed along its track, while the vessel drives straight chords.
 """
 
 from __future__ import annotations
@@ -102,15 +105,19 @@ class MissionItem:
 class MissionLeg:
     """A straight leg of a mission as the vessel will drive it.
 
-    ``start_deg``/``end_deg`` are (lat, lon) degrees; ``speed_mps`` the ground
-    speed set for it; ``end_seq`` the mission index of its NAV_WAYPOINT.
+    ``start_deg``/``end_deg`` are (lat, lon) degrees; ``hold_s`` the whole
+    seconds the vessel holds at the start before it leaves (param1 of the
+    NAV_WAYPOINT there); ``speed_mps`` the ground speed set for the leg;
+    ``start_seq``/``end_seq`` the mission indices of its NAV_WAYPOINTs.
     """
 
     index: int
     start_deg: tuple[float, float]
     end_deg: tuple[float, float]
     speed_mps: float
+    start_seq: int
     end_seq: int
+    hold_s: float = 0.0
 
 
 def thin_waypoints(waypoints: Sequence[Waypoint], radius_m: float) -> list[int]:
@@ -132,7 +139,8 @@ def thin_waypoints(waypoints: Sequence[Waypoint], radius_m: float) -> list[int]:
     -------
     list of int
         Increasing indices into ``waypoints``, starting with 0 and ending with
-        ``len(waypoints) - 1`` (just ``[0]`` for a vessel that never moves).
+        the last waypoint or one at the same place (just ``[0]`` for a vessel
+        that never moves).
     """
     if not waypoints:
         raise ValueError("a track needs at least one waypoint")
@@ -148,36 +156,86 @@ def thin_waypoints(waypoints: Sequence[Waypoint], radius_m: float) -> list[int]:
         if d >= radius_m and d > 0:
             kept.append(i)
     final = len(waypoints) - 1
-    if kept[-1] != final:
-        if len(kept) > 1 and (gap(kept[-1], final) < radius_m or gap(kept[-1], final) == 0):
+    if kept[-1] != final and gap(kept[-1], final) > 0:
+        if len(kept) > 1 and gap(kept[-1], final) < radius_m:
             kept[-1] = final
-            if gap(kept[-2], final) == 0:
-                kept.pop()
-        elif gap(kept[-1], final) > 0:
+        else:
             kept.append(final)
     return kept
 
 
-def _leg_speeds(waypoints: Sequence[Waypoint], kept: Sequence[int], name: str) -> list[float]:
-    """Ground speed (m/s) of each leg between consecutive kept waypoints.
+#: Longest hold (s) of a NAV_WAYPOINT: ArduPilot stores param1 as uint16.
+MAX_HOLD_S = 65535
+#: A planned sub-leg shorter than this (metres) is a wait, not a move.
+WAIT_LENGTH_M = 1e-6
 
-    The vessel drives each leg straight, so the speed that keeps the common
-    clock is the leg's straight length over its planned duration (for a leg that
-    is one planned straight leg this is the planner's ``speed_mps``).
+
+def _schedule(waypoints: Sequence[Waypoint], kept: Sequence[int], radius_m: float, name: str
+              ) -> tuple[list[float], list[float]]:
+    """Whole-second holds at each kept waypoint and the speed (m/s) of each leg after it.
+
+    The planner makes a vessel wait by repeating a position (a zero-length
+    sub-leg with time). A wait becomes a hold (NAV_WAYPOINT param1, whole
+    seconds; boats keep station) at the start of the mission leg it falls in,
+    which lies within ``radius_m`` of it (thinning dropped only waypoints that
+    close to the leg's start), or else at the leg's end (the last leg, whose
+    end replaced a close last waypoint). Every leg then gets the speed that
+    brings the vessel to its end at the planned time: straight length over the
+    planned time left for moving, so never faster than planned. Holds are
+    rounded down, so rounding only ever slows the next leg a little and the
+    clock never drifts (paper: common clock of the fleet, DESIGN.md Smoothing).
+
+    Returns
+    -------
+    holds_s : list of float
+        Per kept waypoint, whole seconds to hold there after arriving.
+    speeds_mps : list of float
+        Per leg between consecutive kept waypoints.
     """
+    def gap(i: int, j: int) -> float:
+        a, b = waypoints[i].xy, waypoints[j].xy
+        return math.hypot(b.x_m - a.x_m, b.y_m - a.y_m)
+
+    count = len(kept)
+    wait_after = [0.0] * count  # planned waiting at kept waypoint g after arriving
+    early = [0.0] * count  # planned arrival at kept g is its time minus this
+    for g in range(count - 1):
+        a, b = kept[g], kept[g + 1]
+        for k in range(a, b):
+            if gap(k, k + 1) <= WAIT_LENGTH_M:
+                dt = waypoints[k + 1].t_s - waypoints[k].t_s
+                if gap(k, a) <= radius_m:
+                    wait_after[g] += dt
+                else:
+                    wait_after[g + 1] += dt
+                    early[g + 1] += dt
+    final = len(waypoints) - 1
+    if kept[-1] != final:  # the goal repeated at the end: a wait there
+        wait_after[-1] += waypoints[final].t_s - waypoints[kept[-1]].t_s
+    holds: list[float] = []
     speeds: list[float] = []
-    for leg, (a, b) in enumerate(zip(kept[:-1], kept[1:], strict=True), start=1):
-        wa, wb = waypoints[a], waypoints[b]
-        length = math.hypot(wb.xy.x_m - wa.xy.x_m, wb.xy.y_m - wa.xy.y_m)
-        duration = wb.t_s - wa.t_s
-        speed = length / duration if duration > 0 else math.inf
+    clock = waypoints[kept[0]].t_s
+    for g in range(count):
+        leave_planned = waypoints[kept[g]].t_s - early[g] + wait_after[g]
+        hold = float(math.floor(max(0.0, leave_planned - clock) + 1e-9))
+        if hold > MAX_HOLD_S:
+            raise ValueError(f"vessel {name!r} waits {hold:.0f} s at waypoint {kept[g]}, longer "
+                             f"than a NAV_WAYPOINT can hold ({MAX_HOLD_S} s)")
+        holds.append(hold)
+        if g == count - 1:
+            break
+        arrive = waypoints[kept[g + 1]].t_s - early[g + 1]
+        moving = arrive - (clock + hold)
+        length = gap(kept[g], kept[g + 1])
+        speed = length / moving if moving > 0 else math.inf
         if not math.isfinite(speed) or speed <= 0:
             raise ValueError(
-                f"vessel {name!r}, leg {leg}: {length:.3f} m in {duration:.3f} s gives no "
+                f"vessel {name!r}, leg {g + 1}: {length:.3f} m in {moving:.3f} s gives no "
                 "usable speed (waypoint times must increase along the track)"
             )
         speeds.append(speed)
-    return speeds
+        clock = arrive
+    return holds, speeds
 
 
 def mission_items(track: Track, *, acceptance_radius_m: float = 2.0) -> tuple[MissionItem, ...]:
@@ -215,7 +273,7 @@ def mission_items(track: Track, *, acceptance_radius_m: float = 2.0) -> tuple[Mi
             "need a geo-referenced chart (ingest it with a world file or --bounds)"
         )
     kept = thin_waypoints(wps, acceptance_radius_m)
-    speeds = _leg_speeds(wps, kept, track.name)
+    holds, speeds = _schedule(wps, kept, acceptance_radius_m, track.name)
     home = wps[0].latlon
     assert home is not None
     items = [
@@ -223,23 +281,23 @@ def mission_items(track: Track, *, acceptance_radius_m: float = 2.0) -> tuple[Mi
                     home.lat_deg, home.lon_deg, 0.0)
     ]
 
-    def nav(index: int) -> MissionItem:
-        pos = wps[index].latlon
+    def nav(g: int) -> MissionItem:
+        pos = wps[kept[g]].latlon
         assert pos is not None
         return MissionItem(len(items), 0, MAV_FRAME_GLOBAL_RELATIVE_ALT, MAV_CMD_NAV_WAYPOINT,
-                           (0.0, float(acceptance_radius_m), 0.0, 0.0),
+                           (holds[g], float(acceptance_radius_m), 0.0, 0.0),
                            pos.lat_deg, pos.lon_deg, 0.0)
 
-    items.append(nav(kept[0]))
+    items.append(nav(0))
     previous: float | None = None
-    for index, speed in zip(kept[1:], speeds, strict=True):
+    for g, speed in enumerate(speeds, start=1):
         if previous is None or abs(speed - previous) > SPEED_TOLERANCE_MPS:
             items.append(MissionItem(len(items), 0, MAV_FRAME_GLOBAL_RELATIVE_ALT,
                                      MAV_CMD_DO_CHANGE_SPEED,
                                      (SPEED_TYPE_GROUND, float(speed), THROTTLE_NO_CHANGE, 0.0),
                                      0.0, 0.0, 0.0))
             previous = speed
-        items.append(nav(index))
+        items.append(nav(g))
     return tuple(items)
 
 
@@ -247,7 +305,8 @@ def mission_legs(items: Sequence[MissionItem]) -> list[MissionLeg]:
     """The straight legs a vessel drives through ``items`` (as :func:`mission_items` lays out).
 
     The first NAV_WAYPOINT after home is the start; every later one ends a leg
-    driven at the speed of the last DO_CHANGE_SPEED before it.
+    driven at the speed of the last DO_CHANGE_SPEED before it, after holding
+    param1 seconds at the NAV_WAYPOINT that starts it.
 
     Raises
     ------
@@ -255,19 +314,22 @@ def mission_legs(items: Sequence[MissionItem]) -> list[MissionLeg]:
         When there is no NAV_WAYPOINT after home, or a leg has no speed set.
     """
     navs_seen = 0
-    position: tuple[float, float] | None = None
+    previous: MissionItem | None = None
     speed: float | None = None
     legs: list[MissionLeg] = []
     for item in items[1:]:
         if item.command == MAV_CMD_DO_CHANGE_SPEED:
             speed = item.params[1]
         elif item.command == MAV_CMD_NAV_WAYPOINT:
-            here = (item.lat_deg, item.lon_deg)
-            if position is not None:
+            if item.params[0] < 0:
+                raise ValueError(f"mission item {item.seq}: negative hold time")
+            if previous is not None:
                 if speed is None or speed <= 0:
                     raise ValueError(f"mission item {item.seq}: leg has no positive speed set")
-                legs.append(MissionLeg(len(legs) + 1, position, here, speed, item.seq))
-            position = here
+                legs.append(MissionLeg(len(legs) + 1, (previous.lat_deg, previous.lon_deg),
+                                       (item.lat_deg, item.lon_deg), speed, previous.seq,
+                                       item.seq, previous.params[0]))
+            previous = item
             navs_seen += 1
     if navs_seen == 0:
         raise ValueError("the mission has no NAV_WAYPOINT after home")
