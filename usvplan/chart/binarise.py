@@ -22,7 +22,7 @@ import logging
 import re
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Any, Literal
 
 import cv2
 import numpy as np
@@ -196,8 +196,8 @@ def _is_grey(rgb: NDArray[np.uint8]) -> bool:
 def _bin_index(rgb: NDArray[np.uint8]) -> NDArray[np.uint16]:
     """The 15-bit histogram bin of every pixel (5 bits per channel)."""
     q = (rgb >> (8 - _BITS)).astype(np.uint16)
-    index = q[:, :, 0] << (2 * _BITS)
-    index |= q[:, :, 1] << _BITS
+    index: NDArray[np.uint16] = q[:, :, 0] << np.uint16(2 * _BITS)
+    index |= q[:, :, 1] << np.uint16(_BITS)
     index |= q[:, :, 2]
     return index
 
@@ -212,7 +212,8 @@ def _bin_colours() -> NDArray[np.uint8]:
 def _lab(rgb: NDArray[np.uint8]) -> NDArray[np.float32]:
     """CIE L*a*b* (D65) of ``(n, 3)`` RGB colours."""
     as_image = (rgb.reshape(1, -1, 3).astype(np.float32)) / 255.0
-    return cv2.cvtColor(as_image, cv2.COLOR_RGB2Lab).reshape(-1, 3)
+    lab: Any = cv2.cvtColor(as_image, cv2.COLOR_RGB2Lab)
+    return np.asarray(lab, dtype=np.float32).reshape(-1, 3)
 
 
 def colour_class(rgb: RGB) -> int:
@@ -291,14 +292,15 @@ def _classify_colour(
     both_named = bool(water_named) and bool(land_named)
     named_lab = _lab(np.array(centres, dtype=np.uint8)) if centres else None
     for index_bin in _dominant_bins(counts, lab):
-        colour = tuple(int(c) for c in colours[index_bin])
+        r, g, b = (int(c) for c in colours[index_bin])
+        found: RGB = (r, g, b)
         if named_lab is not None:
             if np.min(np.linalg.norm(named_lab - lab[index_bin], axis=1)) < 12.0:
                 continue
-        kind = UNKNOWN if both_named else colour_class(colour)  # type: ignore[arg-type]
+        kind = UNKNOWN if both_named else colour_class(found)
         if kind == WATER and water_named or kind == LAND and land_named:
             kind = UNKNOWN  # the user named this side's colours; others are overprint
-        centres.append(colour)  # type: ignore[arg-type]
+        centres.append(found)
         classes.append(kind)
     lut = np.full(_LEVELS**3, UNKNOWN, dtype=np.uint8)
     if centres:
@@ -357,7 +359,9 @@ def _classify_grey(grey: NDArray[np.uint8]) -> tuple[NDArray[np.uint8], list[RGB
         round((land_part * levels[ink_below if three_level else 0 : t + 1]).sum()
               / max(land_part.sum(), 1))
     )
-    return classes, [(water_level,) * 3], [(land_level,) * 3]  # type: ignore[list-item]
+    water_rgb: RGB = (water_level, water_level, water_level)
+    land_rgb: RGB = (land_level, land_level, land_level)
+    return classes, [water_rgb], [land_rgb]
 
 
 # --- clean-up -----------------------------------------------------------------------------------

@@ -180,7 +180,8 @@ def _integer_fractions(
     sums = padded.reshape(rows, sy, cols, sx).sum(axis=(1, 3), dtype=np.int64)
     in_rows = np.minimum(sy, height - np.arange(rows) * sy)
     in_cols = np.minimum(sx, width - np.arange(cols) * sx)
-    return sums / np.outer(in_rows, in_cols).astype(np.float64)
+    fractions: NDArray[np.float64] = sums / np.outer(in_rows, in_cols).astype(np.float64)
+    return fractions
 
 
 def apply_rate(land_share: NDArray[np.float64], expansion_rate: float) -> NDArray[np.bool_]:
@@ -204,7 +205,8 @@ def coordination_cells(occupancy: NDArray[np.bool_]) -> NDArray[np.bool_]:
     near[:-1, :] |= occ[1:, :]
     near[:, 1:] |= occ[:, :-1]
     near[:, :-1] |= occ[:, 1:]
-    return near & ~occ
+    coordination: NDArray[np.bool_] = near & ~occ
+    return coordination
 
 
 def water_regions(occupancy: NDArray[np.bool_]) -> WaterRegions:

@@ -13,6 +13,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import cv2
 import numpy as np
@@ -159,7 +160,7 @@ def ingest_chart(
                 f"{chart.path}: the geo-reference ({source}) gives zero-size pixels; check it"
             )
     else:
-        log.warning("%s: no world file or --bounds; taking 1 pixel as 1 m", chart.path)
+        log.info("%s: no world file or --bounds; taking 1 pixel as 1 m", chart.path)
         pixel_w_m = pixel_h_m = 1.0
     layout, cell_size_m = _layout(chart.path, width, height, pixel_w_m, pixel_h_m, cell_px, cell_m)
     binary = binarise(image, water_colours=water_colours, land_colours=land_colours)
@@ -441,7 +442,7 @@ def _nearest_free(grid: Grid, cell: Cell, chart_path: Path) -> Cell:
 
 def _thumbnail(image: NDArray[np.uint8] | NDArray[np.uint16]) -> NDArray[np.uint8]:
     """The chart as 8-bit RGB, at most PREVIEW_MAX_PX a side."""
-    img = (image >> 8).astype(np.uint8) if image.dtype == np.uint16 else image
+    img: NDArray[Any] = (image >> 8).astype(np.uint8) if image.dtype == np.uint16 else image
     if img.ndim == 2:
         img = np.repeat(img[:, :, None], 3, axis=2)
     elif img.shape[2] == 4:

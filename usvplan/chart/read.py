@@ -26,7 +26,7 @@ import sys
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Literal
+from typing import Any, Literal
 
 import cv2
 import numpy as np
@@ -282,7 +282,8 @@ def decode_image(
             image = cv2.cvtColor(image, cv2.COLOR_BGRA2RGBA)
         else:
             raise InputFileError(path, f"{channels} colour channels are not supported")
-    return np.ascontiguousarray(image), header
+    pixels: Any = np.ascontiguousarray(image)
+    return pixels, header
 
 
 @contextlib.contextmanager
@@ -511,13 +512,13 @@ def read_sidecar(chart_path: Path) -> tuple[SidecarPoint | None, SidecarPoint | 
 
 
 def _sidecar_point(data: dict[str, object], name: str) -> SidecarPoint | None:
-    cell = data.get(f"{name}_cell")
+    cell: Any = data.get(f"{name}_cell")
     if cell is not None:
-        row, col = cell  # type: ignore[misc]
+        row, col = cell
         return SidecarPoint(cell=(int(row), int(col)))
-    pixel = data.get(f"{name}_px")
+    pixel: Any = data.get(f"{name}_px")
     if pixel is not None:
-        x, y = pixel  # type: ignore[misc]
+        x, y = pixel
         return SidecarPoint(pixel=(float(x), float(y)))
     geo = data.get(name)
     if isinstance(geo, dict):
