@@ -38,23 +38,28 @@ def test_route_figure_with_and_without_simulation(tmp_path: Path) -> None:
     assert sorted(p.name for p in tmp_path.iterdir()) == ["route.png", "route_plain.png"]
 
 
-def test_route_figure_keeps_the_chart_shape(tmp_path: Path) -> None:
-    wide = make_grid(rows=16, cols=70)
-    tall = make_grid(rows=40, cols=26)
-    plan = make_plan(wide)
-    w1, h1 = png_size(figures.route_figure(tmp_path / "wide.png", wide, plan))
+@pytest.mark.parametrize(("rows", "cols"), [(16, 70), (40, 26), (20, 30)])
+def test_route_figure_draws_the_chart_at_true_scale(rows: int, cols: int) -> None:
+    grid = make_grid(rows=rows, cols=cols, cell_m=7.5)
     from log_fakes import make_track, straight_cells
 
-    tall_plan = type(plan)(
+    plan = make_plan(make_grid())
+    plan = type(plan)(
         plan.formation,
-        (make_track("leader", "leader", straight_cells(20, 1, 10), tall),),
+        (make_track("leader", "leader", straight_cells(5, 1, 20), grid),),
         plan.metrics,
         plan.convergence,
         {},
         1,
     )
-    w2, h2 = png_size(figures.route_figure(tmp_path / "tall.png", tall, tall_plan))
-    assert w1 / h1 > 2.0 and h2 > w2 * 0.9
+    fig = figures.route_canvas(grid, plan)
+    fig.canvas.draw()
+    ax = fig.axes[0]
+    assert ax.get_xlim() == (0.0, cols * 7.5) and ax.get_ylim() == (0.0, rows * 7.5)
+    box = ax.get_window_extent()
+    # Equal metres per pixel along x and y: the drawn box has the chart's proportions.
+    assert box.width / box.height == pytest.approx(cols / rows, rel=0.02)
+    assert box.width >= 300 and box.height >= 150
 
 
 def test_route_figure_is_reproducible(tmp_path: Path) -> None:

@@ -468,28 +468,35 @@ def test_483_grid_50_iterations_and_a_long_simulation_stay_under_20_mb(tmp_path:
         walk = np.cumsum(steps[rng.integers(0, len(steps), 3000)], axis=0) + [n // 2, 0]
         walk = np.clip(walk, 0, n - 1)
         history.append(IterationRecord(k, 3000.0 - k, 3500.0, 2900.0, 1500, 40, 10, 50, walk))
-    t = np.arange(0.0, 600.0, 0.01)
-    traces = tuple(
-        VesselTrace(
-            f"usv{i}",
-            t,
-            np.stack([t * 3.0, np.full_like(t, 1200.0 + 10 * i)], axis=1),
-            np.zeros_like(t),
-            np.full_like(t, 3.0),
+
+    def fleet(t: np.ndarray, speed: float) -> SimulationResult:
+        traces = tuple(
+            VesselTrace(
+                f"usv{i}",
+                t,
+                np.stack([t * speed, np.full_like(t, 1200.0 + 10 * i)], axis=1),
+                np.zeros_like(t),
+                np.full_like(t, speed),
+            )
+            for i in range(3)
         )
-        for i in range(3)
-    )
-    sim = SimulationResult(traces, t, np.zeros_like(t), np.full_like(t, 10.0), 10.0, 5.0, ())
+        return SimulationResult(traces, t, np.zeros_like(t), np.full_like(t, 10.0), 10.0, 5.0, ())
+
     out = tmp_path / "run.mcap"
     with RunLog.create(
         out, grid=grid, parameters={}, seed=0, versions={}, chart_path=None, preview_png=None
     ) as log:
         for record in history:
             log.iteration(record)
-        log.simulation(sim)
+        log.simulation(fleet(np.arange(0.0, 600.0, 0.01), 3.0))  # 60 000 samples a vessel
+        log.simulation(fleet(np.arange(0.0, 22_500.0, 0.38), 0.1))  # a 6 h run, 59 000 samples
     size = out.stat().st_size
     assert size <= 20 * 1024 * 1024, size
     with out.open("rb") as f:
-        stats = make_reader(f).get_summary().statistics
-    counts = stats.channel_message_counts
-    assert sum(counts.values()) > 50 * 2 + 3 * 600  # nothing silently dropped
+        summary = make_reader(f).get_summary()
+    topics = {c.id: c.topic for c in summary.channels.values()}
+    counts = {topics[k]: v for k, v in summary.statistics.channel_message_counts.items()}
+    assert counts["/aco/best_path"] == counts["/aco/convergence"] == 50
+    for i in range(3):
+        # Both runs are capped at 5000 positions a vessel (600 s at 10 Hz would be 6001).
+        assert 2 * 5000 <= counts[f"/fleet/usv{i}/fix"] <= 2 * 5001

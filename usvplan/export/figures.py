@@ -14,10 +14,11 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
+from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
-from matplotlib.patches import Patch
+from matplotlib.patches import Patch, Rectangle
 from mpl_toolkits.axes_grid1.anchored_artists import (  # type: ignore[import-untyped]
     AnchoredSizeBar,
 )
@@ -59,40 +60,96 @@ def route_figure(
     Path
         ``path``.
     """
+    # An equal-aspect axes defeats constrained layout's margins: crop to the drawn artists.
+    return _save(route_canvas(grid, plan, sim=sim), path, tight=True)
+
+
+def route_canvas(grid: Grid, plan: FleetPlan, *, sim: SimulationResult | None = None) -> Figure:
+    """The figure :func:`route_figure` writes; its first axes is the chart in plane metres."""
     width_m = grid.cols * grid.cell_size_m
     height_m = grid.rows * grid.cell_size_m
     aspect = height_m / width_m
     axes_w = 7.0 if aspect <= 1.2 else max(3.0, 8.5 / aspect)
-    fig = Figure(figsize=(axes_w + 2.9, min(10.0, axes_w * aspect + 1.1)), layout="constrained")
+    # Height such that the equal-aspect chart fills its column (y label ~0.7 in, titles ~1 in).
+    fig_h = max(5.6, min(10.5, (axes_w - 0.7) * aspect + 1.0))
+    fig = Figure(figsize=(axes_w + 3.0, fig_h), layout="constrained")
     FigureCanvasAgg(fig)
-    ax = fig.add_subplot()
+    layout = fig.add_gridspec(2, 2, width_ratios=(axes_w, 2.7), height_ratios=(1.2, 1.0))
+    ax = fig.add_subplot(layout[:, 0])
+    chart = _chart_rgb(grid)
+    snapshots = _snapshots(grid, plan, sim)
+    _draw_fleet(ax, grid, chart, plan, [p for _, p in snapshots], marker_size=3.5)
+    ax.set_xlim(0.0, width_m)
+    ax.set_ylim(0.0, height_m)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x east (m)")
+    ax.set_ylabel("y north (m)")
+    ax.set_title(
+        f"{grid.source_name}: {plan.formation.name} formation, {len(plan.tracks)} vessel(s)",
+        fontsize=10,
+    )
+    ax.tick_params(labelsize=8)
+    _scale_bar(ax, width_m, height_m)
+    legend_ax = fig.add_subplot(layout[0, 1])
+    legend_ax.axis("off")
+    legend_ax.legend(
+        handles=_legend_handles(plan, snapshots, sim),
+        loc="upper left",
+        fontsize=8,
+        frameon=False,
+        borderaxespad=0.0,
+    )
+    if snapshots:
+        _zoom(fig.add_subplot(layout[1, 1]), ax, grid, chart, plan, snapshots)
+    return fig
+
+
+def _draw_fleet(
+    ax: Axes,
+    grid: Grid,
+    chart: NDArray[np.float64],
+    plan: FleetPlan,
+    snapshots: list[NDArray[np.float64]],
+    *,
+    marker_size: float,
+) -> None:
+    """Chart, raw and smoothed tracks, formation snapshots, start and goal on ``ax``."""
     ax.imshow(
-        _chart_rgb(grid),
-        extent=(0.0, width_m, 0.0, height_m),
+        chart,
+        extent=(0.0, grid.cols * grid.cell_size_m, 0.0, grid.rows * grid.cell_size_m),
         origin="upper",
         interpolation="nearest",
         zorder=0,
     )
-    handles: list[Line2D | Patch] = [
-        Patch(facecolor=WATER_RGB, edgecolor="0.6", label="water"),
-        Patch(facecolor=LAND_RGB, edgecolor="0.6", label="obstacle"),
-        Patch(facecolor=COORDINATION_RGB, edgecolor="0.6", label="$T^h$ cells"),
-    ]
     for i, track in enumerate(plan.tracks):
         rgb = vessel_rgb(i)
         raw = cells_to_xy_m(track.cells.cells_rc, grid.rows, grid.cell_size_m)
         ax.plot(raw[:, 0], raw[:, 1], color=rgb, lw=0.8, ls=":", alpha=0.9, zorder=2)
         xy = track.track_xy_m
         ax.plot(xy[:, 0], xy[:, 1], color=rgb, lw=1.8, zorder=3)
-        label = track.name if track.name == track.role else f"{track.name} ({track.role})"
-        handles.append(Line2D([], [], color=rgb, lw=1.8, label=label))
-    handles.append(Line2D([], [], color="0.3", lw=0.8, ls=":", label="raw cell paths"))
-    snapshots = _snapshots(grid, plan, sim)
     for points in snapshots:
         closed = np.vstack([points, points[:1]])
         ax.plot(closed[:, 0], closed[:, 1], color="0.25", lw=0.6, zorder=4)
         for i, (x, y) in enumerate(points):
-            ax.plot(x, y, "o", ms=3.5, color=vessel_rgb(i), mec="0.1", mew=0.4, zorder=5)
+            ax.plot(x, y, "o", ms=marker_size, color=vessel_rgb(i), mec="0.1", mew=0.4, zorder=5)
+    leader = plan.tracks[0].track_xy_m
+    ax.plot(*leader[0], marker="^", ms=10, color="#2ca02c", mec="k", zorder=6, ls="none")
+    ax.plot(*leader[-1], marker="*", ms=14, color="#d62728", mec="k", zorder=6, ls="none")
+
+
+def _legend_handles(
+    plan: FleetPlan, snapshots: list[tuple[str, NDArray[np.float64]]], sim: SimulationResult | None
+) -> list[Line2D | Patch]:
+    """Legend entries of the route figure."""
+    handles: list[Line2D | Patch] = [
+        Patch(facecolor=WATER_RGB, edgecolor="0.6", label="water"),
+        Patch(facecolor=LAND_RGB, edgecolor="0.6", label="obstacle"),
+        Patch(facecolor=COORDINATION_RGB, edgecolor="0.6", label="$T^h$ cells"),
+    ]
+    for i, track in enumerate(plan.tracks):
+        label = track.name if track.name == track.role else f"{track.name} ({track.role})"
+        handles.append(Line2D([], [], color=vessel_rgb(i), lw=1.8, label=label))
+    handles.append(Line2D([], [], color="0.3", lw=0.8, ls=":", label="raw cell paths"))
     if snapshots:
         source = "simulated" if sim is not None else "planned"
         handles.append(
@@ -108,13 +165,46 @@ def route_figure(
                 label=f"formation ({source})",
             )
         )
-    leader = plan.tracks[0].track_xy_m
-    ax.plot(*leader[0], marker="^", ms=10, color="#2ca02c", mec="k", zorder=6, ls="none")
-    ax.plot(*leader[-1], marker="*", ms=14, color="#d62728", mec="k", zorder=6, ls="none")
     handles += [
         Line2D([], [], marker="^", ms=9, color="#2ca02c", mec="k", ls="none", label="start"),
         Line2D([], [], marker="*", ms=12, color="#d62728", mec="k", ls="none", label="goal"),
     ]
+    return handles
+
+
+def _zoom(
+    zoom: Axes,
+    main: Axes,
+    grid: Grid,
+    chart: NDArray[np.float64],
+    plan: FleetPlan,
+    snapshots: list[tuple[str, NDArray[np.float64]]],
+) -> None:
+    """A close-up of the middle formation snapshot, with its cells; framed on ``main``."""
+    label, points = snapshots[len(snapshots) // 2]
+    centre = points.mean(axis=0)
+    s = grid.cell_size_m
+    half = max(1.6 * float(np.max(np.abs(points - centre))), 3.0 * s)
+    _draw_fleet(zoom, grid, chart, plan, [p for _, p in snapshots], marker_size=6.0)
+    x0, x1 = centre[0] - half, centre[0] + half
+    y0, y1 = centre[1] - half, centre[1] + half
+    if 2 * half / s <= 60:  # cell edges, as in the paper's grid figures
+        xs = np.arange(math.ceil(x0 / s), math.floor(x1 / s) + 1) * s
+        ys = np.arange(math.ceil(y0 / s), math.floor(y1 / s) + 1) * s
+        zoom.vlines(xs, y0, y1, colors="0.5", lw=0.3, alpha=0.6, zorder=1)
+        zoom.hlines(ys, x0, x1, colors="0.5", lw=0.3, alpha=0.6, zorder=1)
+    zoom.set_xlim(x0, x1)
+    zoom.set_ylim(y0, y1)
+    zoom.set_aspect("equal")
+    zoom.set_xticks([])
+    zoom.set_yticks([])
+    zoom.set_title(f"close-up: formation at {label}", fontsize=8)
+    _scale_bar(zoom, 2 * half, 2 * half)
+    main.add_patch(Rectangle((x0, y0), 2 * half, 2 * half, fill=False, ec="k", lw=0.9, zorder=7))
+
+
+def _scale_bar(ax: Axes, width_m: float, height_m: float) -> None:
+    """A 1-2-5 scale bar about a fifth of ``width_m`` long in the lower-left corner."""
     length = _nice_length(width_m / 5.0)
     bar = AnchoredSizeBar(
         ax.transData,
@@ -130,19 +220,6 @@ def route_figure(
     )
     bar.patch.set_alpha(0.8)
     ax.add_artist(bar)
-    ax.set_xlim(0.0, width_m)
-    ax.set_ylim(0.0, height_m)
-    ax.set_aspect("equal")
-    ax.set_xlabel("x east (m)")
-    ax.set_ylabel("y north (m)")
-    ax.set_title(
-        f"{grid.source_name}: {plan.formation.name} formation, {len(plan.tracks)} vessel(s)",
-        fontsize=10,
-    )
-    ax.tick_params(labelsize=8)
-    fig.legend(handles=handles, loc="outside right upper", fontsize=8, frameon=False)
-    # An equal-aspect axes defeats constrained layout's margins: crop to the drawn artists.
-    return _save(fig, path, tight=True)
 
 
 def convergence_figure(path: str | Path, history: Sequence[IterationRecord], *, title: str) -> Path:
@@ -199,7 +276,13 @@ def formation_figure(path: str | Path, sim: SimulationResult) -> Path:
     FigureCanvasAgg(fig)
     ax_err, ax_sep = fig.subplots(2, 1, sharex=True)
     n = min(len(t), len(err))
-    ax_err.plot(t[:n], err[:n], color="#0072B2", lw=1.2)
+    err_ok = np.isfinite(err[:n])
+    label = None
+    if err_ok.any():
+        label = f"mean {np.mean(err[:n][err_ok]):.2f} m, max {np.max(err[:n][err_ok]):.2f} m"
+    ax_err.plot(t[:n], np.where(err_ok, err[:n], np.nan), color="#0072B2", lw=1.2, label=label)
+    if label:
+        ax_err.legend(fontsize=8, loc="best")
     ax_err.set_ylabel("formation error (m)")
     ax_err.set_title("formation keeping (simulated)", fontsize=10)
     m = min(len(t), len(sep))
@@ -230,10 +313,12 @@ def formation_figure(path: str | Path, sim: SimulationResult) -> Path:
         )
     ax_sep.set_ylabel("min separation (m)")
     ax_sep.set_xlabel("time (s)")
-    for a in (ax_err, ax_sep):
+    for a, values in ((ax_err, err[:n]), (ax_sep, sep[:m])):
         a.grid(alpha=0.3)
         a.tick_params(labelsize=8)
-        a.set_ylim(bottom=0.0)
+        ok = values[np.isfinite(values)]
+        top = float(ok.max()) if ok.size else 0.0
+        a.set_ylim(0.0, max(top * 1.15, 1e-3) if top > 0 else 1.0)  # room above a flat line
     return _save(fig, path)
 
 
@@ -267,8 +352,8 @@ def _chart_rgb(grid: Grid) -> NDArray[np.float64]:
 
 def _snapshots(
     grid: Grid, plan: FleetPlan, sim: SimulationResult | None
-) -> list[NDArray[np.float64]]:
-    """Positions ``(vessels, 2)`` of the whole fleet at about :data:`SNAPSHOTS` ticks."""
+) -> list[tuple[str, NDArray[np.float64]]]:
+    """``(label, (vessels, 2) positions)`` of the whole fleet at about :data:`SNAPSHOTS` ticks."""
     leader = plan.tracks[0]
     ticks = len(leader.cells)
     if len(plan.tracks) < 2 or ticks < 2:
@@ -277,23 +362,23 @@ def _snapshots(
     chosen = list(range(0, ticks, step))
     if chosen[-1] != ticks - 1:
         chosen.append(ticks - 1)
+    use_sim = sim is not None and len(sim.traces) == len(plan.tracks)
     out = []
     for k in chosen:
-        if sim is not None and len(sim.traces) == len(plan.tracks):
-            t = float(leader.times_s[k])
+        t = float(leader.times_s[k])
+        if use_sim:
+            assert sim is not None
             points = [_trace_at(trace.t_s, trace.xy_m, t) for trace in sim.traces]
         else:
             points = [
                 cells_to_xy_m(
-                    track.cells.cells_rc[min(k, len(track.cells) - 1)],
-                    grid.rows,
-                    grid.cell_size_m,
+                    track.cells.cells_rc[min(k, len(track.cells) - 1)], grid.rows, grid.cell_size_m
                 )[0]
                 for track in plan.tracks
             ]
         arr = np.asarray(points, dtype=float)
         if np.isfinite(arr).all():
-            out.append(arr)
+            out.append((f"tick {k}, t = {t:.0f} s", arr))
     return out
 
 

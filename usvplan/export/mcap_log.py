@@ -179,6 +179,7 @@ class RunLog:
         t0_ns: int,
         iteration_step_ns: int,
         fix_rate_hz: float,
+        max_fixes_per_vessel: int,
     ) -> None:
         self._path = path
         self._output = output
@@ -188,6 +189,7 @@ class RunLog:
         self._cursor_ns = t0_ns
         self._step_ns = iteration_step_ns
         self._fix_rate_hz = fix_rate_hz
+        self._max_fixes = max_fixes_per_vessel
         self._geo: GeoFrame | None = None
         self._schemas: dict[str, int] = {}
         self._channels: dict[str, int] = {}
@@ -214,6 +216,7 @@ class RunLog:
         t0_ns: int | None = None,
         iteration_step_s: float = 1.0,
         fix_rate_hz: float = 10.0,
+        max_fixes_per_vessel: int = 5000,
     ) -> RunLog:
         """Open ``path`` and log the chart, the run's metadata and attachments.
 
@@ -238,7 +241,12 @@ class RunLog:
         iteration_step_s : float
             Clock step per logged iteration, seconds (> 0).
         fix_rate_hz : float
-            Highest rate of logged simulated positions per vessel, Hz (<= 0: every sample).
+            Highest rate of logged simulated positions per vessel, Hz (<= 0: no limit).
+        max_fixes_per_vessel : int
+            At most this many positions per vessel and simulation (<= 0: no limit):
+            a long run is logged at a lower rate, all vessels at the same instants.
+            The default keeps a 483 x 483 run far under 20 MB (about 40 bytes per
+            compressed position message).
 
         Raises
         ------
@@ -257,7 +265,14 @@ class RunLog:
         stream = output.__enter__()
         try:
             log = cls(
-                target, output, stream, grid, start, round(iteration_step_s * _NS), fix_rate_hz
+                target,
+                output,
+                stream,
+                grid,
+                start,
+                round(iteration_step_s * _NS),
+                fix_rate_hz,
+                max_fixes_per_vessel,
             )
             log._start(parameters, seed, versions, chart_path, preview_png)
         except BaseException as exc:
@@ -498,23 +513,38 @@ class RunLog:
     def simulation(self, sim: SimulationResult) -> None:
         """Log every vessel's simulated motion from the current point of the clock.
 
-        Positions are thinned to at most ``fix_rate_hz`` per vessel (the last sample
-        always kept); each kept sample gives a ``foxglove.LocationFix`` (when the
-        chart is geo-referenced) and a ``chart -> VESSEL`` ``foxglove.FrameTransform``.
+        Positions are thinned to at most ``fix_rate_hz`` and ``max_fixes_per_vessel``
+        per vessel (the last sample always kept); each kept sample gives a
+        ``foxglove.LocationFix`` (when the chart is geo-referenced) and a
+        ``chart -> VESSEL`` ``foxglove.FrameTransform``.
         Headings are the plane-frame course, counter-clockwise from east.
         """
         self._check_open()
         base = self._cursor_ns
         events: list[tuple[int, int, int]] = []  # (t_ns, trace, sample)
         latlon: list[NDArray[np.float64] | None] = []
-        for k, trace in enumerate(sim.traces):
+        valid_samples = []
+        for trace in sim.traces:
             t_s = np.asarray(trace.t_s, dtype=np.float64)
             xy = np.asarray(trace.xy_m, dtype=np.float64).reshape(-1, 2)
-            n = min(len(t_s), len(xy))
-            order = np.argsort(t_s[:n], kind="stable")
-            valid = order[np.isfinite(xy[order]).all(axis=1) & np.isfinite(t_s[order])]
-            keep = valid[_decimate(t_s[valid], self._fix_rate_hz)]
-            ll = self._geo.xy_m_to_latlon(xy) if self._geo is not None and n else None
+            order = np.argsort(t_s[: min(len(t_s), len(xy))], kind="stable")
+            valid_samples.append(
+                order[np.isfinite(xy[order]).all(axis=1) & np.isfinite(t_s[order])]
+            )
+        rate = self._fix_rate(
+            [
+                np.asarray(tr.t_s, dtype=np.float64)[v]
+                for tr, v in zip(sim.traces, valid_samples, strict=True)
+            ]
+        )
+        for k, (trace, valid) in enumerate(zip(sim.traces, valid_samples, strict=True)):
+            t_s = np.asarray(trace.t_s, dtype=np.float64)
+            xy = np.asarray(trace.xy_m, dtype=np.float64).reshape(-1, 2)
+            keep = valid[_decimate(t_s[valid], rate)]
+            ll = None
+            if self._geo is not None and len(keep):
+                ll = np.full((len(xy), 2), np.nan)
+                ll[keep] = self._geo.xy_m_to_latlon(xy[keep])
             latlon.append(ll)
             for idx in keep.tolist():
                 events.append((base + round(max(0.0, float(t_s[idx])) * _NS), k, idx))
@@ -539,6 +569,14 @@ class RunLog:
             self._write(TOPIC_TF, "foxglove.FrameTransform", t, tf)
         if events:
             self._cursor_ns = max(self._cursor_ns, events[-1][0])
+
+    def _fix_rate(self, times: list[NDArray[np.float64]]) -> float:
+        """Sampling rate (Hz, 0 = every sample) for traces sampled at sorted ``times``."""
+        rate = self._fix_rate_hz if self._fix_rate_hz > 0 else math.inf
+        longest = max((float(t[-1] - t[0]) for t in times if len(t)), default=0.0)
+        if self._max_fixes > 0 and longest > 0:
+            rate = min(rate, max(self._max_fixes - 1, 1) / longest)
+        return 0.0 if math.isinf(rate) else rate
 
     def log(self, level: int | str, message: str) -> None:
         """Log a message on ``/log`` at the current point of the clock.
