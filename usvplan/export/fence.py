@@ -110,7 +110,7 @@ def signed_distance_m(poly_xy_m: NDArray[np.float64], points_xy_m: NDArray[np.fl
     with np.errstate(divide="ignore", invalid="ignore"):
         x_cross = a[:, 0] + (py - ay) * (b[:, 0] - a[:, 0]) / (by - ay)
     inside = (np.count_nonzero(straddles & (px < x_cross), axis=1) % 2) == 1
-    return np.where(inside, dist, -dist)
+    return np.asarray(np.where(inside, dist, -dist), dtype=np.float64)
 
 
 def _segments_cross(a0: NDArray[np.float64], a1: NDArray[np.float64],
@@ -181,15 +181,15 @@ def _region_mask(grid: Grid, lines_xy: list[NDArray[np.float64]], s: int, corrid
     """Upsampled mask of the water component the route lies in, cut to the corridor."""
     water = (grid.land_fraction < grid.expansion_rate) | ~grid.occupancy
     water_up = np.kron(water.astype(np.uint8), np.ones((s, s), dtype=np.uint8))
-    route = np.zeros_like(water_up)
+    height, width = grid.rows * s, grid.cols * s
+    route = np.zeros((height, width), dtype=np.uint8)
     seeds: list[tuple[int, int]] = []
     for line in lines_xy:
         cr = xy_m_to_grid_f(line, grid.rows, grid.cell_size_m) * s - 0.5
         fixed = np.round(cr * 16).astype(np.int32).reshape(-1, 1, 2)
         cv2.polylines(route, [fixed], False, 1, thickness=1, lineType=cv2.LINE_8, shift=4)
         for x, y in np.round(cr).astype(int):
-            seeds.append((int(np.clip(y, 0, route.shape[0] - 1)),
-                          int(np.clip(x, 0, route.shape[1] - 1))))
+            seeds.append((int(np.clip(y, 0, height - 1)), int(np.clip(x, 0, width - 1))))
     corridor_px = corridor_m / grid.cell_size_m * s
     dist = cv2.distanceTransform((1 - route).astype(np.uint8), cv2.DIST_L2, 5)
     region = (water_up.astype(bool) & (dist <= corridor_px)).astype(np.uint8)
@@ -200,7 +200,8 @@ def _region_mask(grid: Grid, lines_xy: list[NDArray[np.float64]], s: int, corrid
             "the route's waypoints do not lie in one connected water region of the chart "
             f"({len(seed_labels)} regions); no fence can hold them"
         )
-    return (labels == seed_labels.pop()).astype(np.uint8)
+    mask: NDArray[np.uint8] = np.asarray(labels == seed_labels.pop(), dtype=np.uint8)
+    return mask
 
 
 def _candidate(contour: NDArray[np.int32], s: int, tol_cells: float, grid: Grid
@@ -291,17 +292,18 @@ def water_fence(
     lines = _track_polylines_xy(tracks)
     mask = _region_mask(grid, lines, s, corridor)
     contours, hierarchy = cv2.findContours(mask, cv2.RETR_CCOMP, cv2.CHAIN_APPROX_SIMPLE)
-    outer = [i for i in range(len(contours)) if hierarchy[0][i][3] == -1]
-    top = max(outer, key=lambda i: cv2.contourArea(contours[i]))
+    outlines = [np.asarray(c, dtype=np.int32) for c in contours]
+    outer = [i for i in range(len(outlines)) if hierarchy[0][i][3] == -1]
+    top = max(outer, key=lambda i: cv2.contourArea(outlines[i]))
     frame = GeoFrame.for_grid(grid)
-    inclusion = _simplified(contours[top], s, grid, frame, tracks, lines, margin_m, True)
+    inclusion = _simplified(outlines[top], s, grid, frame, tracks, lines, margin_m, True)
     polygons = [inclusion]
     water = (grid.land_fraction < grid.expansion_rate) | ~grid.occupancy
-    for i in range(len(contours)):
-        if hierarchy[0][i][3] == top and _is_island(contours[i], s, water):
+    for i in range(len(outlines)):
+        if hierarchy[0][i][3] == top and _is_island(outlines[i], s, water):
             try:
                 polygons.append(
-                    _simplified(contours[i], s, grid, frame, tracks, lines, margin_m, False))
+                    _simplified(outlines[i], s, grid, frame, tracks, lines, margin_m, False))
             except SafetyError as exc:
                 LOG.info("island outline left out of the fence: %s", exc)
     fence = Fence(tuple(polygons), margin_m)
