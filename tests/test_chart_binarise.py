@@ -87,3 +87,24 @@ def test_specks_are_removed():
     water = binarise(image).water
     assert water[30, 30]
     assert water[10:50, 10:50].all() and water.sum() == 1600
+
+
+def test_web_map_screenshot_with_named_colours():
+    # a web-map style screenshot: warm near-white land, wide yellow roads on land, green
+    # parks, labels; naming water and land makes roads, parks and labels overprint
+    image, truth = atlas_chart()
+    water_rgb, land_rgb = (170, 211, 223), (242, 239, 233)
+    web = np.where(truth[..., None], water_rgb, land_rgb).astype(np.uint8)
+    roads = np.zeros(truth.shape, np.uint8)
+    cv2.line(roads, (0, 330), (399, 300), 255, 7, cv2.LINE_AA)
+    cv2.line(roads, (300, 0), (399, 150), 255, 9, cv2.LINE_AA)
+    alpha = (roads / 255.0 * ~truth)[..., None]
+    web = np.round(web * (1 - alpha) + np.array([247, 250, 191]) * alpha).astype(np.uint8)
+    bgr = np.ascontiguousarray(web[:, :, ::-1])
+    cv2.rectangle(bgr, (20, 300), (60, 340), (200, 250, 204), -1)  # a park
+    cv2.putText(bgr, "Riverside", (200, 240), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (90, 90, 90), 1,
+                cv2.LINE_AA)
+    web = np.ascontiguousarray(bgr[:, :, ::-1])
+    assert colour_class(land_rgb) == LAND
+    named = binarise(web, water_colours=[water_rgb], land_colours=[land_rgb]).water
+    assert iou(named, truth) >= 0.98

@@ -219,8 +219,9 @@ def _lab(rgb: NDArray[np.uint8]) -> NDArray[np.float32]:
 def colour_class(rgb: RGB) -> int:
     """Call a dominant colour water, land or overprint by hue, saturation and value.
 
-    White and near-white, cyan and blue are water; yellow, buff, brown and green
-    are land; black, grey, red, magenta and purple are overprint (ink).
+    White, bluish white, cyan and blue are water; yellow, buff, brown, green and
+    warm-tinted near-white (web-map land) are land; black, grey, red, magenta
+    and purple are overprint (ink).
 
     Examples
     --------
@@ -235,9 +236,12 @@ def colour_class(rgb: RGB) -> int:
     saturation = 0.0 if high == 0 else (high - low) / high
     if value < 0.45:
         return UNKNOWN
-    if saturation < 0.10:
-        return WATER if value > 0.88 else UNKNOWN
     hue = _hue_deg(r, g, b, high, low)
+    if saturation < 0.10:
+        if value <= 0.88:
+            return UNKNOWN
+        # near-white with a warm tint (web-map land, e.g. 242,239,233) is land
+        return LAND if saturation >= 0.025 and 20.0 <= hue <= 90.0 else WATER
     if 165.0 <= hue <= 265.0:
         return WATER
     if 20.0 <= hue < 165.0:
