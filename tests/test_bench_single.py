@@ -1,0 +1,79 @@
+"""``usvplan bench`` on a tiny selection: the report is complete and honest."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from usvplan.bench.single import (
+    Problem,
+    bench_problem,
+    paper_problems,
+    render_markdown,
+    resampled_problem,
+    run_benchmark,
+    summarise,
+)
+from usvplan.chart.grid import coordination_cells
+from usvplan.plan.baselines import AcaParams
+from usvplan.plan.lfaco import AcoParams
+from usvplan.types import Cell
+
+
+def test_paper_problems_have_the_papers_start_and_goal() -> None:
+    p20, p40 = paper_problems()
+    assert p20.shape == (20, 20) and (p20.start, p20.goal) == (Cell(0, 0), Cell(19, 19))
+    assert p40.shape == (40, 40) and (p40.start, p40.goal) == (Cell(5, 5), Cell(34, 29))
+
+
+def test_bench_problem_runs_every_planner() -> None:
+    occ = np.zeros((8, 8), dtype=bool)
+    occ[2:6, 4] = True
+    prob = Problem("tiny", occ, coordination_cells(occ), Cell(4, 0), Cell(4, 7))
+    params = AcoParams(ants=6, iterations=4)
+    rep = bench_problem(prob, seeds=[0, 1], params=params,
+                        aca_params=AcaParams(ants=6, iterations=4), with_pmp=False)  # fmt: skip
+    names = [s.planner for s in summarise(rep)]
+    assert names == ["LF-ACO", "LF-ACO paper d(j,E)", "ACA"]
+    assert all(r.found for r in rep.runs)
+    assert rep.theta_star_length is not None
+    assert rep.theta_star_length <= rep.astar_length
+    for r in rep.runs:
+        assert r.length_raw >= rep.astar_length - 1e-9
+
+
+def test_resampled_problem_keeps_start_and_goal_in_water() -> None:
+    occ = np.zeros((10, 10), dtype=bool)
+    occ[:, 5] = True
+    occ[9, 5] = False
+    base = Problem("b", occ, coordination_cells(occ), Cell(0, 0), Cell(0, 9))
+    big = resampled_problem(base, 25, 30)
+    assert big.shape == (25, 30)
+    assert not big.occupancy[big.start.row, big.start.col]
+    assert not big.occupancy[big.goal.row, big.goal.col]
+
+
+def test_run_benchmark_and_markdown(tmp_path) -> None:
+    report = run_benchmark(maps=["paper_20x20"], seeds=1, quick=True, large=False,
+                           with_pmp=False, params=AcoParams(ants=10, iterations=5))  # fmt: skip
+    text = render_markdown(report, command="usvplan bench --test")
+    assert "| paper_20x20 | LF-ACO |" in text
+    assert "27.5622" in text and "32.6240" in text  # the paper's Table 3 beside ours
+    assert "Theta* 29.20" in text
+
+
+def test_cli_bench_writes_report(run_cli, tmp_path) -> None:
+    out = tmp_path / "bench.md"
+    res = run_cli("bench", "--maps", "paper_20x20", "--seeds", "1", "--no-pmp", "--no-large",
+                  "--ants", "8", "--iterations", "4", "--out", out)  # fmt: skip
+    assert res.code == 0, res.err
+    assert out.is_file() and "paper_20x20" in out.read_text()
+    assert "LF-ACO" in res.out and f"wrote {out}" in res.out
+
+
+def test_cli_bench_rejects_bad_parameter(run_cli, tmp_path) -> None:
+    from conftest import assert_one_line_error
+
+    res = run_cli("bench", "--maps", "paper_20x20", "--evaporation", "2", "--out",
+                  tmp_path / "x.md")  # fmt: skip
+    assert_one_line_error(res, "evaporation")
+    assert not (tmp_path / "x.md").exists()

@@ -1,0 +1,697 @@
+"""Single-vessel benchmark behind ``usvplan bench``: LF-ACO against baselines and the paper.
+
+For every benchmark problem (the paper-style Table 3 maps bundled in
+``charts/`` and several problems from each bundled Moving AI ``.scen`` file)
+and every seed, it runs LF-ACO (:func:`usvplan.plan.lfaco.plan_leader`), the
+classic ACA (:func:`usvplan.plan.baselines.plan_aca`) and, where installed and
+the map is small, python-motion-planning's ant colony at the same ants x
+iterations; and once per problem A* and Theta* (the length reference). Then it
+measures LF-ACO on large chart grids: the bundled chart at 1 px a cell and the
+same chart resampled to 1000 x 1000 cells.
+
+Lengths are in cell units (cell size 1). "Smoothed" is the paper's section 5
+(TPOA pruning then tangent arcs, :func:`usvplan.plan.smooth.smooth_cells`).
+Wall times are ``time.perf_counter`` around one plan call, after a warm-up run
+that compiles (or loads) the numba kernels.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import os
+import random
+import resource
+import statistics
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+from usvplan.chart.bundled import bundled_dir, bundled_map_path, default_chart_path
+from usvplan.chart.grid import coordination_cells
+from usvplan.chart.ingest import ingest_chart
+from usvplan.errors import ParameterError
+from usvplan.plan.baselines import AcaParams, astar, plan_aca, theta_star
+from usvplan.plan.lfaco import AcoParams, AcoResult, plan_leader
+from usvplan.plan.moves import count_turns, path_length_cells
+from usvplan.types import Cell
+
+logger = logging.getLogger(__name__)
+
+#: The paper's Table 3 (map, algorithm): (optimal length, iteration, seconds, turns).
+PAPER_TABLE3: dict[tuple[str, str], tuple[float, int, float, int]] = {
+    ("paper_20x20", "ACA"): (32.6240, 16, 6.86, 11),
+    ("paper_20x20", "LF-ACO"): (27.5622, 6, 2.63, 3),
+    ("paper_40x40", "ACA"): (60.5269, 29, 75.64, 21),
+    ("paper_40x40", "LF-ACO"): (49.1306, 10, 4.89, 7),
+}
+PAPER_MAPS: tuple[str, ...] = ("paper_20x20", "paper_40x40")
+MOVINGAI_MAPS: tuple[str, ...] = ("arena", "Berlin_0_256", "maze512-32-9")
+#: python-motion-planning's ACO is pure Python; beyond this many cells it would take hours.
+PMP_MAX_CELLS = 64 * 64
+#: ... and it takes seconds a plan even there: its medians use the first seeds only.
+PMP_MAX_SEEDS = 3
+
+
+@dataclass(frozen=True, slots=True)
+class Problem:
+    """One benchmark problem: a grid, a start and a goal (grid frame, cell size 1)."""
+
+    name: str
+    occupancy: NDArray[np.bool_]
+    coordination: NDArray[np.bool_]
+    start: Cell
+    goal: Cell
+    optimum_8grid: float | None = None
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """(rows, cols)."""
+        return (int(self.occupancy.shape[0]), int(self.occupancy.shape[1]))
+
+
+@dataclass(frozen=True, slots=True)
+class Run:
+    """One planner on one problem with one seed.
+
+    Lengths in cell units; ``None`` when no path was found.
+    """
+
+    planner: str
+    problem: str
+    seed: int
+    found: bool
+    length_raw: float | None
+    length_pruned: float | None
+    length_smoothed: float | None
+    turns_raw: int | None
+    turns_smoothed: int | None
+    best_iteration: int | None
+    arrival_rate: float
+    runtime_s: float
+
+
+@dataclass(frozen=True, slots=True)
+class ProblemReport:
+    """All runs on one problem, with its references."""
+
+    problem: str
+    shape: tuple[int, int]
+    theta_star_length: float | None
+    astar_length: float | None
+    optimum_8grid: float | None
+    runs: tuple[Run, ...]
+    notes: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True, slots=True)
+class LargeReport:
+    """LF-ACO on a large chart grid."""
+
+    name: str
+    shape: tuple[int, int]
+    seeds: int
+    arrival_rate_last: float
+    runtime_s: float
+    peak_rss_mb: float | None
+    length_raw: float | None
+    theta_star_length: float | None
+    found: int
+
+
+@dataclass(frozen=True, slots=True)
+class BenchReport:
+    """Everything ``usvplan bench`` measured."""
+
+    problems: tuple[ProblemReport, ...]
+    large: tuple[LargeReport, ...]
+    seeds: int
+    params: AcoParams
+    aca_params: AcaParams
+    pmp_available: bool
+    smoothing_available: bool
+    notes: tuple[str, ...] = field(default=())
+
+
+# ---------------------------------------------------------------- problems
+
+
+def _with_coordination(occ: NDArray[np.bool_]) -> NDArray[np.bool_]:
+    return coordination_cells(occ)
+
+
+def paper_problems(names: Sequence[str] = PAPER_MAPS) -> list[Problem]:
+    """The bundled Table 3-style maps with their sidecar start and goal."""
+    out = []
+    for name in names:
+        grid = ingest_chart(bundled_map_path(name)).grid
+        if grid.default_start is None or grid.default_goal is None:
+            raise ParameterError(f"bundled map {name!r} has no start/goal sidecar")
+        out.append(
+            Problem(name, grid.occupancy, grid.coordination, grid.default_start, grid.default_goal)
+        )
+    return out
+
+
+def _movingai_folder() -> Path:
+    return bundled_dir() / "movingai"
+
+
+def movingai_problems(
+    names: Sequence[str] = MOVINGAI_MAPS, *, per_map: int = 3
+) -> list[Problem]:
+    """``per_map`` problems from each Moving AI ``.scen``: spread over its longer half.
+
+    The problems are the scenario lines at evenly spaced positions between the
+    middle and the end of the file (``.scen`` files are sorted by bucket, i.e.
+    by optimal length), so each map contributes medium to long problems.
+    """
+    out = []
+    for name in names:
+        map_path = _movingai_folder() / f"{name}.map"
+        scen_path = _movingai_folder() / f"{name}.map.scen"
+        if not map_path.is_file() or not scen_path.is_file():
+            raise ParameterError(f"Moving AI map {name!r} is not bundled in {_movingai_folder()}")
+        grid = ingest_chart(map_path).grid
+        rows = [ln.split("\t") for ln in scen_path.read_text().splitlines()[1:] if ln.strip()]
+        picks = np.linspace(len(rows) // 2, len(rows) - 1, per_map).astype(int)
+        for i in picks:
+            sx, sy, gx, gy = (int(v) for v in rows[i][4:8])
+            out.append(
+                Problem(
+                    f"{name}#{i}", grid.occupancy, grid.coordination, Cell(sy, sx), Cell(gy, gx),
+                    optimum_8grid=float(rows[i][8]),
+                )  # fmt: skip
+            )
+    return out
+
+
+def chart_problem(cell_px: int = 1) -> Problem:
+    """The bundled default chart ingested at ``cell_px`` pixels a cell, default start/goal."""
+    grid = ingest_chart(default_chart_path(), cell_px=cell_px).grid
+    if grid.default_start is None or grid.default_goal is None:
+        raise ParameterError("the bundled default chart has no default start/goal")
+    rows, cols = grid.rows, grid.cols
+    return Problem(
+        f"chart {rows}x{cols}", grid.occupancy, grid.coordination, grid.default_start,
+        grid.default_goal,
+    )  # fmt: skip
+
+
+def resampled_problem(base: Problem, rows: int, cols: int) -> Problem:
+    """``base`` resampled (nearest cell) to ``rows x cols``, start and goal scaled.
+
+    Start and goal snap to the nearest free cell of the resampled grid.
+    """
+    r_idx = np.minimum((np.arange(rows) + 0.5) * base.shape[0] / rows, base.shape[0] - 1)
+    c_idx = np.minimum((np.arange(cols) + 0.5) * base.shape[1] / cols, base.shape[1] - 1)
+    occ = np.ascontiguousarray(base.occupancy[np.ix_(r_idx.astype(int), c_idx.astype(int))])
+
+    def scaled(cell: Cell) -> Cell:
+        r = int((cell.row + 0.5) * rows / base.shape[0])
+        c = int((cell.col + 0.5) * cols / base.shape[1])
+        free_r, free_c = np.nonzero(~occ)
+        k = int(np.argmin((free_r - r) ** 2 + (free_c - c) ** 2))
+        return Cell(int(free_r[k]), int(free_c[k]))
+
+    return Problem(
+        f"chart {rows}x{cols}", occ, _with_coordination(occ), scaled(base.start), scaled(base.goal)
+    )
+
+
+# ---------------------------------------------------------------- planners
+
+
+Smoother = Callable[[NDArray[np.bool_], NDArray[np.int64]], tuple[float, float, int]]
+
+
+def _smoother() -> Smoother | None:
+    """``f(occ, cells) -> (pruned length, smoothed length, turns)`` or None if not available."""
+    try:
+        from usvplan.plan.smooth import smooth_cells
+    except ImportError:  # the smoothing stage is not in this build
+        return None
+
+    def run(occ: NDArray[np.bool_], cells: NDArray[np.int64]) -> tuple[float, float, int]:
+        _, smoothed = smooth_cells(occ, 1.0, cells)
+        return smoothed.input_length_m, smoothed.length_m, smoothed.turns
+
+    return run
+
+
+def _run_from_result(
+    planner: str, problem: Problem, seed: int, res: AcoResult, runtime_s: float,
+    smoother: Smoother | None,
+) -> Run:  # fmt: skip
+    cells = None if res.cells is None else res.cells.cells_rc
+    pruned = smooth = None
+    turns_s = None
+    if cells is not None and smoother is not None:
+        try:
+            pruned, smooth, turns_s = smoother(problem.occupancy, cells)
+        except ValueError as exc:  # report, do not hide: a smoothing failure is a finding
+            logger.warning("%s on %s seed %d: smoothing failed: %s", planner, problem.name,
+                           seed, exc)  # fmt: skip
+    return Run(
+        planner=planner,
+        problem=problem.name,
+        seed=seed,
+        found=cells is not None,
+        length_raw=None if cells is None else path_length_cells(cells),
+        length_pruned=pruned,
+        length_smoothed=smooth,
+        turns_raw=None if cells is None else count_turns(cells),
+        turns_smoothed=turns_s,
+        best_iteration=res.best_iteration,
+        arrival_rate=res.arrival_rate,
+        runtime_s=runtime_s,
+    )
+
+
+def pmp_available() -> bool:
+    """Whether python-motion-planning (1.x, with its ACO) is importable."""
+    try:
+        from python_motion_planning.global_planner.evolutionary_search.aco import (  # noqa: F401
+            ACO,
+        )
+    except ImportError:
+        return False
+    return True
+
+
+def run_pmp_aco(
+    problem: Problem, *, ants: int, iterations: int, seed: int
+) -> tuple[NDArray[np.int64] | None, float]:
+    """python-motion-planning 1.1.1's ant colony on ``problem``; ``(cells or None, seconds)``.
+
+    Its ACO draws from Python's global ``random`` module, so this seeds that
+    module with ``seed`` (the library offers no generator argument). Its grid
+    adds a wall round the map, so our grid sits inside at offset (1, 1); it
+    uses the same 8 moves without corner cutting and no T^h rule. Its other
+    parameters keep that library's defaults (α 1, β 5, ρ 0.1, Q 1).
+    """
+    os.environ.setdefault("MPLBACKEND", "Agg")
+    from python_motion_planning.global_planner.evolutionary_search.aco import ACO
+    from python_motion_planning.utils import Grid as PmpGrid
+
+    rows, cols = problem.shape
+    env = PmpGrid(cols + 2, rows + 2)
+    obstacles = set(env.obstacles)
+    rr, cc = np.nonzero(problem.occupancy)
+    obstacles.update((int(c) + 1, int(r) + 1) for r, c in zip(rr, cc, strict=True))
+    env.update(obstacles)
+    start = (problem.start.col + 1, problem.start.row + 1)
+    goal = (problem.goal.col + 1, problem.goal.row + 1)
+    planner = ACO(start, goal, env, n_ants=ants, max_iter=iterations)
+    random.seed(seed)
+    t0 = time.perf_counter()
+    _, path, _ = planner.plan()
+    elapsed = time.perf_counter() - t0
+    if not path:
+        return None, elapsed
+    cells = np.array([(y - 1, x - 1) for x, y in path], dtype=np.int64)
+    if cells[0, 0] != problem.start.row or cells[0, 1] != problem.start.col:
+        cells = cells[::-1]
+    return cells, elapsed
+
+
+# ---------------------------------------------------------------- the benchmark
+
+
+def _warm_up(params: AcoParams, aca: AcaParams) -> None:
+    """Compile (or load from the on-disk cache) every kernel before timing anything."""
+    occ = np.zeros((6, 6), dtype=bool)
+    occ[1:5, 3] = True
+    small = replace(params, ants=2, iterations=2)
+    for h in ("index", "geodesic", "paper"):
+        plan_leader(occ, coordination_cells(occ), Cell(0, 0), Cell(5, 5),
+                    replace(small, heuristic=h), rng=0)  # fmt: skip
+    plan_aca(occ, Cell(0, 0), Cell(5, 5), replace(aca, ants=2, iterations=2), rng=0)
+    astar(occ, Cell(0, 0), Cell(5, 5))
+    theta_star(occ, Cell(0, 0), Cell(5, 5))
+    smoother = _smoother()
+    if smoother is not None:
+        smoother(occ, np.array([[0, 0], [1, 1], [2, 2]], dtype=np.int64))
+
+
+def bench_problem(
+    problem: Problem,
+    *,
+    seeds: Sequence[int],
+    params: AcoParams,
+    aca_params: AcaParams,
+    with_pmp: bool,
+    with_paper_heuristic: bool = True,
+) -> ProblemReport:
+    """Run every planner on ``problem`` for every seed."""
+    smoother = _smoother()
+    notes: list[str] = []
+    th = theta_star(problem.occupancy, problem.start, problem.goal)
+    a = astar(problem.occupancy, problem.start, problem.goal)
+    runs: list[Run] = []
+    variants = [("LF-ACO", params)]
+    if with_paper_heuristic and params.heuristic != "paper":
+        variants.append(("LF-ACO paper d(j,E)", replace(params, heuristic="paper")))
+    for seed in seeds:
+        for label, p in variants:
+            t0 = time.perf_counter()
+            res = plan_leader(problem.occupancy, problem.coordination, problem.start,
+                              problem.goal, p, rng=np.random.default_rng(seed))  # fmt: skip
+            runs.append(_run_from_result(label, problem, seed, res, time.perf_counter() - t0,
+                                         smoother))  # fmt: skip
+        t0 = time.perf_counter()
+        res = plan_aca(problem.occupancy, problem.start, problem.goal, aca_params,
+                       rng=np.random.default_rng(seed))  # fmt: skip
+        runs.append(_run_from_result("ACA", problem, seed, res, time.perf_counter() - t0,
+                                     smoother))  # fmt: skip
+    pmp_cells = problem.shape[0] * problem.shape[1]
+    if with_pmp and pmp_cells <= PMP_MAX_CELLS:
+        for seed in list(seeds)[:PMP_MAX_SEEDS]:
+            cells, elapsed = run_pmp_aco(problem, ants=params.ants,
+                                         iterations=params.iterations, seed=seed)  # fmt: skip
+            runs.append(
+                Run("pmp ACO", problem.name, seed, cells is not None,
+                    None if cells is None else path_length_cells(cells), None, None,
+                    None if cells is None else count_turns(cells), None, None, math.nan, elapsed)
+            )  # fmt: skip
+    elif with_pmp:
+        notes.append(f"pmp ACO skipped: {pmp_cells} cells > {PMP_MAX_CELLS} (pure Python)")
+    return ProblemReport(
+        problem=problem.name,
+        shape=problem.shape,
+        theta_star_length=None if th is None else th.length_cells,
+        astar_length=None if a is None else path_length_cells(a.cells_rc),
+        optimum_8grid=problem.optimum_8grid,
+        runs=tuple(runs),
+        notes=tuple(notes),
+    )
+
+
+def _peak_rss_reset() -> bool:
+    """Reset the kernel's peak-RSS mark of this process (Linux); False if not possible."""
+    try:
+        Path("/proc/self/clear_refs").write_text("5")
+    except OSError:
+        return False
+    return True
+
+
+def _peak_rss_mb() -> float | None:
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1]) / 1024.0
+    except OSError:
+        pass
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
+def bench_large(problem: Problem, *, seeds: Sequence[int], params: AcoParams) -> LargeReport:
+    """LF-ACO on a large grid: medians of last-iteration arrival share and time; peak RSS.
+
+    Peak memory is the process's peak resident set during the plans (reset
+    before them where Linux allows), so it includes the interpreter and the
+    grid itself: an upper bound on what a plan needs.
+    """
+    th = theta_star(problem.occupancy, problem.start, problem.goal)
+    reset = _peak_rss_reset()
+    arrivals, times, lengths = [], [], []
+    for seed in seeds:
+        t0 = time.perf_counter()
+        res = plan_leader(problem.occupancy, problem.coordination, problem.start, problem.goal,
+                          params, rng=np.random.default_rng(seed))  # fmt: skip
+        times.append(time.perf_counter() - t0)
+        arrivals.append(res.arrival_rate)
+        if res.length_cells is not None:
+            lengths.append(res.length_cells)
+    peak = _peak_rss_mb() if reset else None
+    return LargeReport(
+        name=problem.name,
+        shape=problem.shape,
+        seeds=len(seeds),
+        arrival_rate_last=statistics.median(arrivals),
+        runtime_s=statistics.median(times),
+        peak_rss_mb=peak,
+        length_raw=statistics.median(lengths) if lengths else None,
+        theta_star_length=None if th is None else th.length_cells,
+        found=len(lengths),
+    )
+
+
+def run_benchmark(
+    *,
+    maps: Sequence[str] | None = None,
+    seeds: int = 10,
+    quick: bool = False,
+    params: AcoParams | None = None,
+    aca_params: AcaParams | None = None,
+    large: bool = True,
+    with_pmp: bool = True,
+    progress: Callable[[str], None] | None = None,
+) -> BenchReport:
+    """Run the whole single-vessel benchmark.
+
+    Parameters
+    ----------
+    maps : sequence of str, optional
+        Map names: ``paper_20x20``, ``paper_40x40``, the Moving AI names
+        (``arena``, ``Berlin_0_256``, ``maze512-32-9``), ``chart`` (483 x 483)
+        and ``chart1000``. Default: all.
+    seeds : int
+        Seeds 0 .. seeds-1 per problem.
+    quick : bool
+        One Moving AI problem per map, at most 3 seeds, and 1 seed on the large grids.
+    params, aca_params : optional
+        LF-ACO and ACA parameters (defaults: Table 2).
+    large : bool
+        Include the large chart grids.
+    with_pmp : bool
+        Include python-motion-planning's ant colony where installed.
+    progress : callable, optional
+        Called with a short line before each problem.
+
+    Returns
+    -------
+    BenchReport
+        All measurements.
+    """
+    if seeds < 1:
+        raise ParameterError(f"seeds {seeds} must be >= 1")
+    params = params or AcoParams()
+    aca_params = aca_params or AcaParams(ants=params.ants, iterations=params.iterations)
+    known = (*PAPER_MAPS, *MOVINGAI_MAPS, "chart", "chart1000")
+    chosen = list(known) if not maps else list(maps)
+    for name in chosen:
+        if name not in known:
+            raise ParameterError(f"unknown benchmark map {name!r}; choose from {', '.join(known)}")
+    if not large:
+        chosen = [m for m in chosen if not m.startswith("chart")]
+    n_seeds = min(seeds, 3) if quick else seeds
+    seed_list = list(range(n_seeds))
+    have_pmp = with_pmp and pmp_available()
+    notes = []
+    if with_pmp and not have_pmp:
+        notes.append(
+            "python-motion-planning is not installed (pip install 'usvplan[bench]'); "
+            "its column is left out"
+        )
+    _warm_up(params, aca_params)
+    problems: list[Problem] = paper_problems([m for m in chosen if m in PAPER_MAPS])
+    problems += movingai_problems([m for m in chosen if m in MOVINGAI_MAPS],
+                                  per_map=1 if quick else 3)  # fmt: skip
+    reports = []
+    for problem in problems:
+        if progress is not None:
+            progress(f"{problem.name} ({problem.shape[0]}x{problem.shape[1]})")
+        reports.append(bench_problem(problem, seeds=seed_list, params=params,
+                                     aca_params=aca_params, with_pmp=have_pmp))  # fmt: skip
+    larges = []
+    if "chart" in chosen or "chart1000" in chosen:
+        base = chart_problem(cell_px=1)
+        large_seeds = list(range(1 if quick else n_seeds))
+        if "chart" in chosen:
+            if progress is not None:
+                progress(f"{base.name} (large)")
+            larges.append(bench_large(base, seeds=large_seeds, params=params))
+        if "chart1000" in chosen:
+            big = resampled_problem(base, 1000, 1000)
+            if progress is not None:
+                progress(f"{big.name} (large)")
+            larges.append(bench_large(big, seeds=large_seeds, params=params))
+    return BenchReport(
+        problems=tuple(reports),
+        large=tuple(larges),
+        seeds=n_seeds,
+        params=params,
+        aca_params=aca_params,
+        pmp_available=have_pmp,
+        smoothing_available=_smoother() is not None,
+        notes=tuple(notes),
+    )
+
+
+# ---------------------------------------------------------------- report
+
+
+def _median(values: Sequence[float | None]) -> float | None:
+    xs = [v for v in values if v is not None and not math.isnan(v)]
+    return statistics.median(xs) if xs else None
+
+
+def _fmt(value: float | None, digits: int = 2) -> str:
+    if value is None:
+        return "–"
+    return f"{value:.{digits}f}"
+
+
+@dataclass(frozen=True, slots=True)
+class PlannerSummary:
+    """Medians of one planner's runs on one problem."""
+
+    planner: str
+    found: int
+    runs: int
+    length_raw: float | None
+    length_smoothed: float | None
+    turns_raw: float | None
+    turns_smoothed: float | None
+    best_iteration: float | None
+    arrival_rate: float | None
+    runtime_s: float | None
+
+
+def summarise(report: ProblemReport) -> list[PlannerSummary]:
+    """Per-planner medians over seeds (of the runs that found a path, for lengths)."""
+    out = []
+    for planner in dict.fromkeys(r.planner for r in report.runs):
+        runs = [r for r in report.runs if r.planner == planner]
+        out.append(
+            PlannerSummary(
+                planner=planner,
+                found=sum(r.found for r in runs),
+                runs=len(runs),
+                length_raw=_median([r.length_raw for r in runs]),
+                length_smoothed=_median([r.length_smoothed for r in runs]),
+                turns_raw=_median([r.turns_raw for r in runs]),
+                turns_smoothed=_median([r.turns_smoothed for r in runs]),
+                best_iteration=_median([r.best_iteration for r in runs]),
+                arrival_rate=_median([r.arrival_rate for r in runs]),
+                runtime_s=_median([r.runtime_s for r in runs]),
+            )
+        )
+    return out
+
+
+def render_markdown(report: BenchReport, *, command: str = "usvplan bench") -> str:
+    """The benchmark as Markdown (``docs/benchmarks.md``)."""
+    p = report.params
+    lines = [
+        "# Benchmarks: single-vessel planning",
+        "",
+        f"Written by `{command}`. Medians over {report.seeds} seeds (0..{report.seeds - 1}) "
+        "after a JIT warm-up; lengths in cell units (cell size 1); wall time of one plan on "
+        "this machine. LF-ACO: "
+        f"{p.ants} ants x {p.iterations} iterations, heuristic `{p.heuristic}`, dead-end "
+        f"closure {'on' if p.close_dead_ends else 'off'}, T^h rule "
+        f"{'on' if p.use_coordination else 'off'}, other parameters Table 2. "
+        "`LF-ACO paper d(j,E)` is the same colony with the paper's Euclidean d(j, E). "
+        f"ACA: Table 2 row 1 (β {report.aca_params.beta}, Q {report.aca_params.deposit}), "
+        "same ants x iterations. `pmp ACO`: python-motion-planning 1.1.1's ant colony, "
+        f"same ants x iterations, its own defaults otherwise, on maps up to {PMP_MAX_CELLS} "
+        f"cells and the first {PMP_MAX_SEEDS} seeds (it is pure Python).",
+        "",
+    ]
+    if not report.smoothing_available:
+        lines += ["Smoothing (usvplan.plan.smooth) is not available: raw lengths only.", ""]
+    lines += list(report.notes) + ([""] if report.notes else [])
+    lines += [
+        "Columns: raw = the cell path; smoothed = TPOA pruning + tangent arcs (paper 5); "
+        "ratio = smoothed / Theta*; it = iteration of the best (from 1); arrive = share of "
+        "ants reaching the goal in the last iteration; found = seeds with a path.",
+        "",
+        "| problem | planner | found | raw | turns | smoothed | turns | ratio | it | arrive "
+        "| time s | time vs LF-ACO |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for pr in report.problems:
+        sums = summarise(pr)
+        ours = next((s for s in sums if s.planner == "LF-ACO"), None)
+        for s in sums:
+            ratio = (
+                s.length_smoothed / pr.theta_star_length
+                if s.length_smoothed is not None and pr.theta_star_length else None
+            )  # fmt: skip
+            speed = (
+                s.runtime_s / ours.runtime_s
+                if ours is not None and ours.runtime_s and s.runtime_s is not None else None
+            )  # fmt: skip
+            arrive = "–" if s.arrival_rate is None else f"{100 * s.arrival_rate:.0f} %"
+            lines.append(
+                f"| {pr.problem} | {s.planner} | {s.found}/{s.runs} | {_fmt(s.length_raw)} | "
+                f"{_fmt(s.turns_raw, 0)} | {_fmt(s.length_smoothed)} | "
+                f"{_fmt(s.turns_smoothed, 0)} | {_fmt(ratio, 3)} | {_fmt(s.best_iteration, 0)} | "
+                f"{arrive} | {_fmt(s.runtime_s, 3)} | {_fmt(speed, 1)}x |"
+            )
+        refs = f"Theta* {_fmt(pr.theta_star_length)}, A* {_fmt(pr.astar_length)}"
+        if pr.optimum_8grid is not None:
+            refs += f", .scen optimum {_fmt(pr.optimum_8grid)}"
+        lines.append(f"| {pr.problem} | *reference* | | {refs} | | | | | | | | |")
+        for note in pr.notes:
+            lines.append(f"| {pr.problem} | *note* | | {note} | | | | | | | | |")
+    lines += ["", "## Beside the paper's Table 3", ""]
+    lines += [
+        "The paper's maps are not published as files; `charts/paper_20x20.txt` and "
+        "`paper_40x40.txt` are our redrawings with the paper's start and goal, so lengths "
+        "compare only roughly. The paper's times are on an i5 at 2.3 GHz.",
+        "",
+        "| map | algorithm | paper length | paper it | paper s | paper turns | our raw "
+        "| our smoothed | our it | our s | our turns (smoothed) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    by_name = {pr.problem: pr for pr in report.problems}
+    pairs = [
+        (map_name, algo, ours)
+        for (map_name, algo) in PAPER_TABLE3
+        for ours in ((algo, "LF-ACO paper d(j,E)") if algo == "LF-ACO" else (algo,))
+    ]
+    for map_name, algo, ours_name in pairs:
+        length, it, secs, turns = PAPER_TABLE3[(map_name, algo)]
+        pr = by_name.get(map_name)
+        s = None
+        if pr is not None:
+            s = next((x for x in summarise(pr) if x.planner == ours_name), None)
+        ours = (
+            f"{_fmt(s.length_raw)} | {_fmt(s.length_smoothed)} | {_fmt(s.best_iteration, 0)} | "
+            f"{_fmt(s.runtime_s, 3)} | {_fmt(s.turns_raw, 0)} ({_fmt(s.turns_smoothed, 0)})"
+            if s is not None else "– | – | – | – | –"
+        )  # fmt: skip
+        label = algo if ours_name == algo else f"{algo} (ours: {ours_name})"
+        lines.append(
+            f"| {map_name} | {label} | {length:.4f} | {it} | {secs} | {turns} | {ours} |"
+        )
+    if report.large:
+        lines += [
+            "",
+            "## Large chart grids",
+            "",
+            "The bundled chart ingested at 1 px a cell, and resampled (nearest cell) to "
+            "1000 x 1000. Peak memory is the benchmark process's peak resident set during "
+            "the plans (interpreter and grids included).",
+            "",
+            "| grid | seeds | found | arrive (last it) | time s | peak RSS MB | raw length "
+            "| Theta* |",
+            "|---|---|---|---|---|---|---|---|",
+        ]
+        for lg in report.large:
+            lines.append(
+                f"| {lg.name} | {lg.seeds} | {lg.found}/{lg.seeds} | "
+                f"{100 * lg.arrival_rate_last:.0f} % | {lg.runtime_s:.2f} | "
+                f"{_fmt(lg.peak_rss_mb, 0)} | {_fmt(lg.length_raw)} | "
+                f"{_fmt(lg.theta_star_length)} |"
+            )
+    lines.append("")
+    return "\n".join(lines)
