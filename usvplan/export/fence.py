@@ -339,7 +339,10 @@ def _simplified(contour: NDArray[np.int32], s: int, grid: Grid, frame: GeoFrame,
             latlon = frame.xy_m_to_latlon(poly)
             return FencePolygon(tuple(LatLon(float(a), float(b)) for a, b in latlon), inclusion)
     kind = "inclusion" if inclusion else "exclusion"
-    raise SafetyError(f"no valid {kind} fence polygon holds the route: {problem}")
+    raise SafetyError(
+        f"no valid {kind} fence polygon holds the route: {problem} (re-ingest the chart with "
+        "a larger --clearance-m so routes keep off the water's edge)"
+    )
 
 
 def check_fence(fence: Fence, grid: Grid, tracks: Sequence[Track]) -> str | None:
