@@ -8,8 +8,11 @@ import sys
 import textwrap
 from pathlib import Path
 
+import numpy as np
 import pytest
 from export_fixtures import channel_tracks, make_grid, make_track
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from usvplan.errors import ChartError, InputFileError, OutputError
 from usvplan.export.mission import (
@@ -265,3 +268,39 @@ def test_a_vessel_that_never_moves(grid):
     items = mission_items(t)
     assert [i.command for i in items] == [16, 16]
     assert mission_legs(items) == []
+
+
+@st.composite
+def _random_tracks(draw):
+    from usvplan.types import CellPath, LatLon, PlaneXY, Track, Waypoint
+
+    n = draw(st.integers(2, 12))
+    lat0 = draw(st.floats(-80, 80))
+    lon0 = draw(st.floats(-179, 179))
+    steps = draw(st.lists(st.tuples(st.floats(-50, 50), st.floats(-50, 50), st.floats(0.5, 100)),
+                          min_size=n - 1, max_size=n - 1))
+    x, y, t = 0.0, 0.0, 0.0
+    wps = [Waypoint(PlaneXY(0.0, 0.0), 0.0, 0.0, LatLon(lat0, lon0))]
+    for dx, dy, dt in steps:
+        x, y, t = x + dx, y + dy, t + dt
+        lat = min(89.9, max(-89.9, lat0 + y * 9e-6))
+        lon = min(179.9, max(-179.9, lon0 + x * 9e-6))
+        wps.append(Waypoint(PlaneXY(x, y), t, math.hypot(dx, dy) / dt, LatLon(lat, lon)))
+    xy = np.array([[w.xy.x_m, w.xy.y_m] for w in wps])
+    return Track("r", "leader", CellPath(np.zeros((1, 2), dtype=int)), np.zeros(1), xy,
+                 tuple(wps), 1.0, 1.0, 0, 0)
+
+
+@settings(max_examples=60, deadline=None)
+@given(_random_tracks())
+def test_any_track_gives_a_strict_file_that_round_trips(tmp_path_factory, track):
+    text = waypoints_text(track)
+    lines = text[:-1].split("\n")
+    assert text.endswith("\n") and "" not in lines and lines[0] == "QGC WPL 110"
+    for line in lines[1:]:
+        fields = line.split("\t")
+        assert len(fields) == 12 and all(f and " " not in f and "," not in f for f in fields)
+        assert all(f.lstrip("-").replace(".", "", 1).isdigit() for f in fields)
+    path = tmp_path_factory.mktemp("wp") / "r.waypoints"
+    write_waypoints(path, track)  # raises if the mavwp re-read differs by more than 1e-7 deg
+    assert len(read_waypoints(path)) == len(lines) - 1
