@@ -142,7 +142,8 @@ def test_holds_are_driven_on_the_clock(tmp_path):
     f1 = dataclasses.replace(base, waypoints=tuple(wps))
     run = write_run(tmp_path / "hold", grid, make_plan((leader, f1)))
     report = check_run(run)
-    assert report.vessels[1].legs == 2 and report.vessels[1].duration_s == pytest.approx(250.0, abs=0.01)
+    assert report.vessels[1].legs == 2
+    assert report.vessels[1].duration_s == pytest.approx(250.0, abs=0.01)
     text = (run / "f1.waypoints").read_text()
     assert "\t30.00000000\t2.00000000\t" in text  # the 30 s wait is a hold at the middle waypoint
 
