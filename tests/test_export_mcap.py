@@ -6,6 +6,8 @@ import base64
 import json
 import logging
 import math
+import struct
+import zlib
 from pathlib import Path
 
 import jsonschema
@@ -28,8 +30,20 @@ def _reject_constant(name: str) -> float:
     raise AssertionError(f"non-strict JSON constant {name}")
 
 
+def check_footer(path: Path) -> None:
+    """The file ends in a Footer whose summary CRC matches (no Python reader checks it)."""
+    data = path.read_bytes()
+    assert data[:8] == data[-8:] == b"\x89MCAP0\r\n"
+    opcode, length = struct.unpack("<BQ", data[-37:-28])
+    assert (opcode, length) == (0x02, 20)  # Footer record
+    summary_start, _, summary_crc = struct.unpack("<QQI", data[-28:-8])
+    assert 0 < summary_start < len(data)
+    assert zlib.crc32(data[summary_start:-12]) == summary_crc
+
+
 def read_log(path: Path) -> dict:
     """Everything in an MCAP: messages (decoded JSON), schemas, summary, metadata, attachments."""
+    check_footer(path)
     with path.open("rb") as f:
         reader = make_reader(f, validate_crcs=True)
         summary = reader.get_summary()
@@ -500,3 +514,17 @@ def test_483_grid_50_iterations_and_a_long_simulation_stay_under_20_mb(tmp_path:
     for i in range(3):
         # Both runs are capped at 5000 positions a vessel (600 s at 10 Hz would be 6001).
         assert 2 * 5000 <= counts[f"/fleet/usv{i}/fix"] <= 2 * 5001
+
+
+def test_footer_check_rejects_an_unfinished_file(tmp_path: Path) -> None:
+    # What a crash without finish() leaves: header only, no summary, no footer.
+    from mcap.writer import Writer
+
+    path = tmp_path / "crashed.mcap"
+    with path.open("wb") as f:
+        writer = Writer(f)
+        writer.start()
+        channel = writer.register_channel("/x", "json", 0)
+        writer.add_message(channel, 1, b"{}", 1)
+    with pytest.raises(AssertionError):
+        check_footer(path)
