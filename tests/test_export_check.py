@@ -154,3 +154,26 @@ def test_holds_are_driven_on_the_clock(tmp_path):
     _edit(run / "f1.waypoints", shorter_hold)
     with pytest.raises(SafetyError, match="f1.*off the common clock"):
         check_run(run)
+
+
+def test_plan_file_must_match_and_fence_must_hold(tmp_path):
+    run = geo_run(tmp_path)
+    path = run / "leader.plan"
+    good = json.loads(path.read_text())
+    doc = json.loads(json.dumps(good))
+    doc["mission"]["items"][-1]["params"][4] += 1e-4
+    path.write_text(json.dumps(doc))
+    with pytest.raises(SafetyError, match="vessel 'leader': leader.plan item .* differs"):
+        check_run(run)
+    doc = json.loads(json.dumps(good))
+    inclusion = doc["geoFence"]["polygons"][0]["polygon"]
+    lats = [v[0] for v in inclusion]
+    # pull the fence's south edge north of the follower's channel
+    mid = (max(lats) + min(lats)) / 2
+    doc["geoFence"]["polygons"][0]["polygon"] = [[max(v[0], mid), v[1]] for v in inclusion]
+    path.write_text(json.dumps(doc))
+    with pytest.raises(SafetyError, match="geofence of leader.plan.*'f1'"):
+        check_run(run)
+    path.unlink()
+    with pytest.raises(InputFileError, match="leader.plan"):
+        check_run(run)

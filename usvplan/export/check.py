@@ -7,6 +7,8 @@ DO_CHANGE_SPEED); the clock starts at the vessel's first waypoint time in
 ``summary.json``. For a text grid (no mission files) the legs are the summary's
 timed waypoints. Then:
 
+0. each vessel's ``.plan`` carries the same mission as its ``.waypoints``, and
+   its geofence holds every vessel's waypoints and legs;
 1. every leg touches no obstacle cell of the grid's ``occupancy`` (which holds
    land grown by the clearance), corners included: the exact closed-square test
    of :func:`usvplan.plan.moves.segment_clear_f`;
@@ -33,10 +35,12 @@ from numpy.typing import NDArray
 
 from usvplan.chart.store import load_grid
 from usvplan.errors import InputFileError, SafetyError
+from usvplan.export.fence import fence_problem
 from usvplan.export.mission import MAV_CMD_NAV_WAYPOINT, MissionItem, mission_legs
-from usvplan.export.missions import WAYPOINTS_SUFFIX, vessel_stems
+from usvplan.export.missions import PLAN_SUFFIX, WAYPOINTS_SUFFIX, vessel_stems
+from usvplan.export.qgc_plan import fence_from_document, items_from_document, read_plan
 from usvplan.export.summary import SUMMARY_FILE, read_summary
-from usvplan.export.waypoints import read_waypoints
+from usvplan.export.waypoints import item_mismatch, read_waypoints
 from usvplan.frames import GeoFrame, xy_m_to_grid_f
 from usvplan.plan.moves import segment_clear_f
 from usvplan.plan.safety import separation_along
@@ -263,6 +267,23 @@ def _check_clock(name: str, stops: list[_Stop], vessel: dict[str, Any]) -> None:
         j += 1
 
 
+def _check_plan_matches(name: str, path: Path, doc: dict[str, Any],
+                        items: list[MissionItem]) -> None:
+    """The ``.plan`` must carry the same mission as the ``.waypoints`` (home aside)."""
+    planned = items_from_document(doc)
+    if len(planned) != len(items):
+        raise SafetyError(f"vessel {name!r}: {path.name} holds {len(planned) - 1} mission items, "
+                          f"its .waypoints {len(items) - 1}")
+    for a, b in zip(items[1:], planned[1:], strict=True):
+        mismatch = item_mismatch(a, b)
+        if mismatch is not None:
+            raise SafetyError(f"vessel {name!r}: {path.name} item {a.seq} differs from the "
+                              f".waypoints: {mismatch}")
+    home = items[0]
+    if item_mismatch(home, planned[0]) is not None:
+        raise SafetyError(f"vessel {name!r}: {path.name} has another home than its .waypoints")
+
+
 def _check_legs_clear(timed: _Timed, grid: Grid) -> None:
     cr = xy_m_to_grid_f(timed.xy_m, grid.rows, grid.cell_size_m)
     if len(cr) == 1 and not segment_clear_f(grid.occupancy, cr[0, 0], cr[0, 1], cr[0, 0],
@@ -327,6 +348,7 @@ def check_run(run_dir: str | os.PathLike[str], grid: Grid | None = None) -> Chec
     frame = GeoFrame.for_grid(grid) if grid.georef is not None else None
     timed_all: list[_Timed] = []
     checks: list[VesselCheck] = []
+    plans: dict[str, dict[str, Any]] = {}
     for vessel in vessels:
         name = vessel["name"]
         if frame is not None:
@@ -355,12 +377,23 @@ def check_run(run_dir: str | os.PathLike[str], grid: Grid | None = None) -> Chec
                     f"vessel {name!r}: {label} needs {speed:.3f} m/s, more than "
                     f"its top speed {top:g} m/s"
                 )
+        if frame is not None:
+            plan_path = folder / f"{stems[name]}{PLAN_SUFFIX}"
+            plans[name] = read_plan(plan_path)
+            _check_plan_matches(name, plan_path, plans[name], items)
         length = float(np.sum(np.hypot(*np.diff(timed.xy_m, axis=0).T))) if len(
             timed.xy_m) > 1 else 0.0
         checks.append(VesselCheck(name, len(speeds), length,
                                   float(timed.t_s[-1] - timed.t_s[0]),
                                   max((v for _, v in speeds), default=0.0), source))
         timed_all.append(timed)
+    if frame is not None:
+        routes = {t.name: t.xy_m for t in timed_all}
+        for name, doc in plans.items():
+            problem = fence_problem(fence_from_document(doc), frame, routes)
+            if problem is not None:
+                raise SafetyError(f"vessel {name!r}: the geofence of {stems[name]}{PLAN_SUFFIX} "
+                                  f"does not hold the fleet's missions: {problem}")
     required = _required_separation(summary, grid.cell_size_m)
     best: tuple[float, float, int, int] | None = None
     for i in range(len(timed_all)):

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import logging
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import cv2
@@ -37,6 +37,7 @@ __all__ = [
     "Fence",
     "FencePolygon",
     "check_fence",
+    "fence_problem",
     "polygon_self_intersects",
     "signed_distance_m",
     "water_fence",
@@ -222,8 +223,8 @@ def _candidate(contour: NDArray[np.int32], s: int, tol_cells: float, grid: Grid
     return grid_f_to_xy_m(colrow, grid.rows, grid.cell_size_m)
 
 
-def _problem(poly: NDArray[np.float64], tracks: Sequence[Track],
-             lines: list[NDArray[np.float64]], margin_m: float, inclusion: bool = True
+def _problem(poly: NDArray[np.float64], names: Sequence[str],
+             lines: Sequence[NDArray[np.float64]], margin_m: float, inclusion: bool = True
              ) -> str | None:
     """Why ``poly`` is not an acceptable fence polygon for the tracks, or None.
 
@@ -234,12 +235,12 @@ def _problem(poly: NDArray[np.float64], tracks: Sequence[Track],
         return f"it has {len(poly)} vertices (allowed 3-{MAX_VERTICES})"
     if polygon_self_intersects(poly):
         return "it intersects itself"
-    for track, line in zip(tracks, lines, strict=True):
+    for name, line in zip(names, lines, strict=True):
         depth = signed_distance_m(poly, line) * (1.0 if inclusion else -1.0)
         worst = int(np.argmin(depth))
         if depth[worst] < margin_m:
             side = "inside" if inclusion else "outside"
-            return (f"vessel {track.name!r} waypoint {worst} lies {depth[worst]:.2f} m {side} "
+            return (f"vessel {name!r} waypoint {worst} lies {depth[worst]:.2f} m {side} "
                     f"the polygon's edge, less than the margin {margin_m} m")
     if _legs_leave(poly, lines):
         return "a leg crosses its boundary"
@@ -334,7 +335,7 @@ def _simplified(contour: NDArray[np.int32], s: int, grid: Grid, frame: GeoFrame,
         poly = _candidate(contour, s, tol, grid)
         if poly is None:
             continue
-        problem = _problem(poly, tracks, lines, margin_m, inclusion) or ""
+        problem = _problem(poly, [t.name for t in tracks], lines, margin_m, inclusion) or ""
         if not problem:
             latlon = frame.xy_m_to_latlon(poly)
             return FencePolygon(tuple(LatLon(float(a), float(b)) for a, b in latlon), inclusion)
@@ -353,13 +354,29 @@ def check_fence(fence: Fence, grid: Grid, tracks: Sequence[Track]) -> str | None
     that far outside (measured in the grid's plane frame after converting the
     fence's WGS84 vertices back); no leg may cross any polygon's edge.
     """
-    frame = GeoFrame.for_grid(grid)
-    lines = _track_polylines_xy(tracks)
+    routes = dict(zip((t.name for t in tracks), _track_polylines_xy(tracks), strict=True))
+    return fence_problem(fence, GeoFrame.for_grid(grid), routes)
+
+
+def fence_problem(fence: Fence, frame: GeoFrame, routes: Mapping[str, NDArray[np.float64]]
+                  ) -> str | None:
+    """Why ``fence`` does not hold the routes, or None (see :func:`check_fence`).
+
+    Parameters
+    ----------
+    fence : Fence
+        Polygons in WGS84 degrees.
+    frame : GeoFrame
+        The grid's frame, to measure in plane metres.
+    routes : mapping of str to (n, 2) float
+        Vessel name -> its waypoints in plane metres, in driving order.
+    """
     if not fence.inclusions:
         return "the fence has no inclusion polygon"
+    names, lines = list(routes), [np.asarray(v, dtype=np.float64) for v in routes.values()]
     for k, polygon in enumerate(fence.polygons):
         poly = frame.latlon_to_xy_m([[v.lat_deg, v.lon_deg] for v in polygon.vertices])
-        problem = _problem(poly, tracks, lines, fence.margin_m, polygon.inclusion)
+        problem = _problem(poly, names, lines, fence.margin_m, polygon.inclusion)
         if problem:
             kind = "inclusion" if polygon.inclusion else "exclusion"
             return f"{kind} polygon {k}: {problem}"

@@ -14,17 +14,24 @@ from __future__ import annotations
 import json
 import math
 import os
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 from usvplan.errors import InputFileError, OutputError
-from usvplan.export.fence import Fence
+from usvplan.export.fence import Fence, FencePolygon
 from usvplan.export.mission import MissionItem, mission_items, mission_legs
 from usvplan.fileio import write_text_atomic
 from usvplan.types import LatLon, Track
 
-__all__ = ["plan_document", "read_plan", "validate_plan_document", "write_plan"]
+__all__ = [
+    "fence_from_document",
+    "items_from_document",
+    "plan_document",
+    "read_plan",
+    "validate_plan_document",
+    "write_plan",
+]
 
 MAV_AUTOPILOT_ARDUPILOTMEGA = 3
 MAV_TYPE_SURFACE_BOAT = 11
@@ -113,6 +120,30 @@ def plan_document(
             "points": [[p.lat_deg, p.lon_deg, 0.0] for p in rally_points],
         },
     }
+
+
+def fence_from_document(doc: Mapping[str, Any], *, margin_m: float = 0.0) -> Fence:
+    """The geofence polygons of a validated ``.plan`` document (margin as given)."""
+    return Fence(
+        tuple(
+            FencePolygon(tuple(LatLon(float(a), float(b)) for a, b in p["polygon"]),
+                         bool(p["inclusion"]))
+            for p in doc["geoFence"]["polygons"]
+        ),
+        margin_m,
+    )
+
+
+def items_from_document(doc: Mapping[str, Any]) -> list[MissionItem]:
+    """The mission of a validated ``.plan`` document as items, home (planned) at seq 0."""
+    lat, lon, _ = doc["mission"]["plannedHomePosition"]
+    items = [MissionItem(0, 1, 0, 16, (0.0, 0.0, 0.0, 0.0), float(lat), float(lon), 0.0)]
+    for item in doc["mission"]["items"]:
+        p = [float(v) for v in item["params"]]
+        items.append(MissionItem(len(items), 0, int(item["frame"]), int(item["command"]),
+                                 (p[0], p[1], p[2], p[3]), p[4], p[5], p[6],
+                                 1 if item["autoContinue"] else 0))
+    return items
 
 
 class _Invalid(Exception):

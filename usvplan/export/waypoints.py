@@ -26,6 +26,7 @@ from usvplan.types import Track
 __all__ = [
     "HEADER",
     "format_decimal",
+    "item_mismatch",
     "items_text",
     "read_waypoints",
     "verify_waypoints",
@@ -148,7 +149,7 @@ def read_waypoints(path: str | os.PathLike[str]) -> list[MissionItem]:
     return items
 
 
-def _item_mismatch(expected: MissionItem, got: MissionItem) -> str | None:
+def item_mismatch(expected: MissionItem, got: MissionItem) -> str | None:
     """A sentence naming the first difference between two items, or None."""
     for name in ("seq", "current", "frame", "command", "autocontinue"):
         if getattr(expected, name) != getattr(got, name):
@@ -187,7 +188,7 @@ def verify_waypoints(path: str | os.PathLike[str], items: Sequence[MissionItem])
                 problem = f"{len(got)} items re-read instead of {len(items)}"
             else:
                 for a, b in zip(items, got, strict=True):
-                    mismatch = _item_mismatch(a, b)
+                    mismatch = item_mismatch(a, b)
                     if mismatch:
                         problem = f"item {a.seq} re-reads with {mismatch}"
                         break
