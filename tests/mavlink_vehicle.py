@@ -6,7 +6,8 @@ MISSION_REQUEST_INT (or the legacy MISSION_REQUEST), ACKs, stores the items per
 mission_type and serves them back on MISSION_REQUEST_LIST. Modes make it
 misbehave: ``nack`` rejects the first item, ``silent`` ignores mission messages,
 ``dead`` sends nothing at all, ``drop_once`` ignores the first item it gets
-(so the station must re-send), ``mangle`` reads back a moved waypoint.
+(so the station must re-send), ``mangle`` reads back a moved waypoint,
+``mangle_fence`` a moved fence vertex.
 """
 
 from __future__ import annotations
@@ -110,8 +111,10 @@ class FakeVehicle(threading.Thread):
             x, y = item.x, item.y
             if msg.seq == 0 and mtype == 0:
                 x, y = x + 123, y - 456  # the vehicle reports its own home
-            if self.mode == "mangle" and msg.seq == len(stored) - 1:
+            if self.mode == "mangle" and msg.seq == len(stored) - 1 and mtype == 0:
                 x += 1000
+            if self.mode == "mangle_fence" and msg.seq == 0 and mtype == 1:
+                y += 1000
             link.mav.mission_item_int_send(
                 target[0], target[1], msg.seq, item.frame, item.command, item.current,
                 item.autocontinue, item.param1, item.param2, item.param3, item.param4, x, y,

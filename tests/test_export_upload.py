@@ -107,6 +107,20 @@ def test_read_back_mismatch_fails(tmp_path, vehicles):
     assert not report.ok and "read-back differs" in report.detail
 
 
+def test_fence_read_back_mismatch_fails(tmp_path, vehicles):
+    run = geo_run(tmp_path)
+    _, c = vehicles(mode="mangle_fence")
+    (report,) = upload_missions(run, {"leader": c}, **FAST)
+    assert not report.ok and "read-back differs" in report.detail and "fence" in report.detail
+
+
+def test_without_verification(tmp_path, vehicles):
+    run = geo_run(tmp_path)
+    _, c = vehicles(mode="mangle")
+    (report,) = upload_missions(run, {"leader": c}, verify=False, **FAST)
+    assert report.ok and report.detail == "accepted"
+
+
 def test_bad_requests(tmp_path):
     run = geo_run(tmp_path)
     with pytest.raises(ParameterError, match="not in the run"):

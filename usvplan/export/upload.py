@@ -10,8 +10,8 @@ most ``retries`` times in a row. The mission (type 0, home at seq 0) comes from
 ``VESSEL.waypoints``; the fence (type 1, one MAV_CMD_NAV_FENCE_POLYGON_VERTEX_*
 item per vertex, param1 = the polygon's vertex count) and rally points (type 2,
 MAV_CMD_NAV_RALLY_POINT) from ``VESSEL.plan``. After the upload the mission is
-read back (MISSION_REQUEST_LIST) and compared, because a failed upload can leave
-an old mission in place.
+read back (MISSION_REQUEST_LIST), and so are the fence and rally points, and
+compared, because a failed upload can leave an old mission in place.
 
 MAVLink 2 is needed for ``mission_type``: each link gets its own MAVLink 2
 encoder instead of switching pymavlink's process-wide dialect (the
@@ -314,23 +314,27 @@ def _result_name(code: int) -> str:
     return f"{entry.name} ({code})" if entry is not None else f"result {code}"
 
 
-def _compare_read_back(items: Sequence[MissionItem], got: Sequence[Any]) -> str | None:
-    """Why the read-back mission differs from the one sent, or None.
+def _compare_read_back(items: Sequence[MissionItem], got: Sequence[Any], mission_type: int
+                       ) -> str | None:
+    """Why the read-back items differ from the ones sent, or None.
 
-    Seq 0 is the vehicle's own home; of the other items the command and the
-    degE7 position must match, and a DO_CHANGE_SPEED's speed (param2). Other
-    params are not compared: ArduPilot keeps only some of them.
+    A mission's seq 0 is the vehicle's own home; of the other items the command
+    and the degE7 position must match, and a DO_CHANGE_SPEED's speed (param2).
+    Other params are not compared: ArduPilot keeps only some of them.
     """
+    kind = _KIND[mission_type]
     if len(got) != len(items):
-        return f"the vehicle holds {len(got)} mission items, {len(items)} were sent"
-    for item, back in zip(items[1:], got[1:], strict=True):
+        return f"the vehicle holds {len(got)} {kind} items, {len(items)} were sent"
+    first = 1 if mission_type == MISSION_TYPE_MISSION else 0
+    for item, back in zip(items[first:], got[first:], strict=True):
         if int(back.command) != item.command:
-            return f"item {item.seq} reads back as command {back.command}, not {item.command}"
+            return (f"{kind} item {item.seq} reads back as command {back.command}, not "
+                    f"{item.command}")
         if (int(back.x), int(back.y)) != (to_degE7(item.lat_deg), to_degE7(item.lon_deg)):
-            return f"item {item.seq} reads back at another position"
+            return f"{kind} item {item.seq} reads back at another position"
         if item.command == MAV_CMD_DO_CHANGE_SPEED and not math.isclose(
                 float(back.param2), item.params[1], rel_tol=1e-5, abs_tol=1e-4):
-            return f"item {item.seq} reads back with speed {back.param2} m/s"
+            return f"{kind} item {item.seq} reads back with speed {back.param2} m/s"
     return None
 
 
@@ -394,9 +398,15 @@ def _upload_one(files: _VesselFiles, connection: str, *, timeout_s: float, retri
             session.upload(files.rally, MISSION_TYPE_RALLY)
         detail = "accepted"
         if verify:
-            problem = _compare_read_back(files.mission, session.download(MISSION_TYPE_MISSION))
-            if problem is not None:
-                raise _TransferFailed(f"read-back differs: {problem}")
+            sent = ((MISSION_TYPE_MISSION, files.mission), (MISSION_TYPE_FENCE, files.fence),
+                    (MISSION_TYPE_RALLY, files.rally))
+            for mission_type, items in sent:
+                if not items and mission_type != MISSION_TYPE_MISSION:
+                    continue
+                problem = _compare_read_back(items, session.download(mission_type),
+                                             mission_type)
+                if problem is not None:
+                    raise _TransferFailed(f"read-back differs: {problem}")
             detail = "accepted and read back identical"
         ok = True
     except _TransferFailed as exc:
