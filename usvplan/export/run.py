@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from usvplan import __version__
+from usvplan.chart.preview import preview_png, render_preview
 from usvplan.chart.store import save_grid
 from usvplan.errors import OutputError, SafetyError
 from usvplan.export.check import check_run
@@ -27,6 +28,7 @@ from usvplan.export.figures import convergence_figure, formation_figure, route_f
 from usvplan.export.mcap_log import RunLog
 from usvplan.export.missions import write_missions
 from usvplan.export.summary import write_summary
+from usvplan.fileio import write_bytes_atomic
 from usvplan.plan.fleet import FleetParams, plan_fleet
 from usvplan.plan.lfaco import AcoParams
 from usvplan.plan.simulate import simulate_fleet
@@ -35,6 +37,7 @@ from usvplan.types import Cell, FleetPlan, Formation, Grid, IterationRecord, Sim
 LOG = logging.getLogger(__name__)
 
 GRID_COPY = "grid.npz"
+GRID_PREVIEW = "grid.png"
 LOG_FILE = "run.mcap"
 
 
@@ -145,6 +148,8 @@ def _optional_log(req: RunRequest, staging: Path) -> Iterator[RunLog | None]:
     if not req.write_log:
         yield None
         return
+    preview = staging / GRID_PREVIEW
+    write_bytes_atomic(preview, preview_png(render_preview(req.grid, None)))
     with RunLog.create(
         staging / LOG_FILE,
         grid=req.grid,
@@ -152,7 +157,7 @@ def _optional_log(req: RunRequest, staging: Path) -> Iterator[RunLog | None]:
         seed=req.seed,
         versions=_versions(),
         chart_path=req.chart_path,
-        preview_png=None,
+        preview_png=preview,
     ) as log:
         yield log
 
@@ -223,6 +228,8 @@ def _write_outputs(
     written: list[Path] = []
     save_grid(req.grid, staging / GRID_COPY)
     written.append(staging / GRID_COPY)
+    if (staging / GRID_PREVIEW).exists():
+        written.append(staging / GRID_PREVIEW)
     written.append(write_summary(staging, req.grid, plan))
     if req.grid.georef is not None:
         written.extend(write_missions(staging, req.grid, plan))
