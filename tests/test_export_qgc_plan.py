@@ -119,3 +119,20 @@ def test_odd_names_stay_in_the_folder(tmp_path):
 def test_case_clash_is_refused():
     with pytest.raises(ParameterError, match="case-insensitive"):
         vessel_stems(["Boat", "boat"])
+
+
+def test_a_failing_vessel_leaves_no_missions(tmp_path):
+    import dataclasses
+
+    from usvplan.types import Waypoint
+
+    grid = make_grid()
+    leader, f1 = channel_tracks(grid)
+    # the follower's last waypoint comes before the one it follows: no usable speed
+    wps = list(f1.waypoints)
+    last = wps[-1]
+    wps[-1] = Waypoint(last.xy, wps[-2].t_s, last.speed_mps, last.latlon)
+    bad = dataclasses.replace(f1, waypoints=tuple(wps))
+    with pytest.raises(ValueError, match="no usable speed"):
+        write_missions(tmp_path, grid, make_plan((leader, bad)))
+    assert list(tmp_path.iterdir()) == []

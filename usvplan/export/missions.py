@@ -3,7 +3,8 @@
 For each vessel ``V`` (file stem from :func:`usvplan.export.names.safe_vessel_filename`):
 ``V.waypoints`` (QGC WPL 110) and ``V.plan`` (QGroundControl JSON with the
 fleet's water geofence and rally points at the vessel's start and end). Each
-file is written atomically and verified by re-reading. A text grid has no
+file is written atomically and verified by re-reading; if any vessel's files
+fail, the ones already written are removed. A text grid has no
 geo-reference, so it gets no mission files (the summary still holds the tracks).
 """
 
@@ -95,12 +96,17 @@ def write_missions(
     fence = water_fence(grid, plan.tracks, margin_m=fence_margin_m)
     folder = Path(run_dir)
     written: list[Path] = []
-    for track in plan.tracks:
-        stem = stems[track.name]
-        written.append(write_waypoints(folder / f"{stem}{WAYPOINTS_SUFFIX}", track,
-                                       acceptance_radius_m=acceptance_radius_m))
-        ends = [track.waypoints[0].latlon, track.waypoints[-1].latlon]
-        rally = [p for p in ends if isinstance(p, LatLon)]
-        written.append(write_plan(folder / f"{stem}{PLAN_SUFFIX}", track, fence, rally,
-                                  acceptance_radius_m=acceptance_radius_m))
+    try:
+        for track in plan.tracks:
+            stem = stems[track.name]
+            written.append(write_waypoints(folder / f"{stem}{WAYPOINTS_SUFFIX}", track,
+                                           acceptance_radius_m=acceptance_radius_m))
+            ends = [track.waypoints[0].latlon, track.waypoints[-1].latlon]
+            rally = [p for p in ends if isinstance(p, LatLon)]
+            written.append(write_plan(folder / f"{stem}{PLAN_SUFFIX}", track, fence, rally,
+                                      acceptance_radius_m=acceptance_radius_m))
+    except BaseException:
+        for path in written:  # no fleet with only some of its missions
+            path.unlink(missing_ok=True)
+        raise
     return written
