@@ -6,7 +6,6 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from usvplan.chart.grid import (
-    CellLayout,
     apply_rate,
     area_fractions,
     build_cells,
@@ -88,13 +87,23 @@ def test_area_fractions_conserve_land_area(h, w, sx, sy, seed):
     assert ((frac >= 0) & (frac <= 1)).all()
 
 
-def test_integer_and_general_paths_agree():
+@pytest.mark.parametrize("sx, sy", [(2.5, 2.5), (1.5, 3.5), (4.0, 2.5), (3.0, 3.0)])
+def test_fractional_cells_match_a_supersampled_count(sx, sy):
+    # repeat every pixel twice along each axis: then cells of 2*s pixels are whole pixels
     rng = np.random.default_rng(3)
     land = rng.random((37, 41)) < 0.4
-    layout = cell_layout(41, 37, 4, 4)
-    fast = area_fractions(land, layout)
-    nudged = CellLayout(4.0 + 1e-12, 4.0, layout.rows, layout.cols)  # forces the sparse path
-    assert np.allclose(fast, area_fractions(land, nudged))
+    frac = area_fractions(land, cell_layout(41, 37, sx, sy))
+    big = np.repeat(np.repeat(land, 2, axis=0), 2, axis=1)
+    bx, by = int(2 * sx), int(2 * sy)
+    rows, cols = -(-big.shape[0] // by), -(-big.shape[1] // bx)
+    padded = np.zeros((rows * by, cols * bx))
+    inside = np.zeros_like(padded)
+    padded[: big.shape[0], : big.shape[1]] = big
+    inside[: big.shape[0], : big.shape[1]] = 1
+    count = padded.reshape(rows, by, cols, bx).sum(axis=(1, 3))
+    area = inside.reshape(rows, by, cols, bx).sum(axis=(1, 3))
+    assert frac.shape == (rows, cols)
+    assert np.allclose(frac, count / area, atol=1e-12)
 
 
 def test_cell_bigger_than_chart_or_smaller_than_pixel_is_refused():

@@ -18,11 +18,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import cv2
 import numpy as np
 from numpy.typing import NDArray
-from scipy import ndimage, sparse
 
 from usvplan.errors import ParameterError
 
@@ -129,28 +129,20 @@ def grow_land(
         dist_px = cv2.distanceTransform((~land).view(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
         dist_m = dist_px * (0.5 * (pixel_w_m + pixel_h_m))
     else:
+        # exact anisotropic Euclidean distance; scipy is imported only on this rare path
+        from scipy import ndimage
+
         dist_m = ndimage.distance_transform_edt(~land, sampling=(pixel_h_m, pixel_w_m))
     # a tiny tolerance so a margin of exactly k pixels reaches the k-th pixel
     return land | (dist_m <= clearance_m * (1 + 1e-9) + 1e-9)
 
 
-def _overlap_matrix(n_px: int, n_cells: int, cell_px: float) -> sparse.csr_matrix:
-    """(n_cells, n_px) lengths of overlap between pixel i = [i, i+1) and cell j's span."""
-    edges = np.arange(n_px + 1, dtype=np.float64)
-    cell_edges = np.arange(n_cells + 1, dtype=np.float64) * cell_px
-    cuts = np.unique(np.concatenate([edges, cell_edges[cell_edges < n_px]]))
-    lengths = np.diff(cuts)
-    mids = cuts[:-1] + 0.5 * lengths
-    pixel = np.minimum(np.floor(mids).astype(np.int64), n_px - 1)
-    cell = np.minimum(np.floor(mids / cell_px).astype(np.int64), n_cells - 1)
-    keep = lengths > 1e-12
-    return sparse.csr_matrix(
-        (lengths[keep], (cell[keep], pixel[keep])), shape=(n_cells, n_px), dtype=np.float64
-    )
-
-
 def area_fractions(mask: NDArray[np.bool_], layout: CellLayout) -> NDArray[np.float64]:
     """Share of each cell's in-chart area covered by ``mask`` (exact overlaps).
+
+    Uses the summed-area table of the mask: over a pixel square the covered
+    area ``S(x, y)`` of ``[0, x) x [0, y)`` is bilinear, so bilinear reads of the
+    table at fractional cell edges give exact areas for any cell size.
 
     Returns
     -------
@@ -159,29 +151,34 @@ def area_fractions(mask: NDArray[np.bool_], layout: CellLayout) -> NDArray[np.fl
         their in-chart part only.
     """
     height, width = mask.shape
-    sx, sy = layout.cell_px_x, layout.cell_px_y
-    if sx.is_integer() and sy.is_integer():
-        return _integer_fractions(mask, int(sx), int(sy), layout.rows, layout.cols)
-    over_y = _overlap_matrix(height, layout.rows, sy)
-    over_x = _overlap_matrix(width, layout.cols, sx)
-    per_row = over_y @ mask.astype(np.float32)  # (rows, W)
-    covered = np.asarray((over_x @ per_row.T).T)  # (rows, cols)
-    area = np.outer(np.asarray(over_y.sum(axis=1)).ravel(), np.asarray(over_x.sum(axis=1)).ravel())
-    return np.clip(covered / area, 0.0, 1.0)
-
-
-def _integer_fractions(
-    mask: NDArray[np.bool_], sx: int, sy: int, rows: int, cols: int
-) -> NDArray[np.float64]:
-    """Area fractions for whole-pixel cells: block sums over the padded mask."""
-    height, width = mask.shape
-    padded = np.zeros((rows * sy, cols * sx), dtype=np.uint8)
-    padded[:height, :width] = mask
-    sums = padded.reshape(rows, sy, cols, sx).sum(axis=(1, 3), dtype=np.int64)
-    in_rows = np.minimum(sy, height - np.arange(rows) * sy)
-    in_cols = np.minimum(sx, width - np.arange(cols) * sx)
-    fractions: NDArray[np.float64] = sums / np.outer(in_rows, in_cols).astype(np.float64)
+    table: NDArray[Any] = cv2.integral(
+        np.ascontiguousarray(mask, dtype=np.uint8), sdepth=cv2.CV_32S
+    )
+    xs = np.minimum(np.arange(layout.cols + 1) * layout.cell_px_x, width)
+    ys = np.minimum(np.arange(layout.rows + 1) * layout.cell_px_y, height)
+    xs[-1], ys[-1] = width, height
+    covered_to = _bilinear(table, ys, xs)  # (rows+1, cols+1) areas of [0, x) x [0, y)
+    covered = covered_to[1:, 1:] - covered_to[:-1, 1:] - covered_to[1:, :-1] + covered_to[:-1, :-1]
+    area = np.outer(np.diff(ys), np.diff(xs))
+    fractions: NDArray[np.float64] = np.clip(covered / area, 0.0, 1.0)
     return fractions
+
+
+def _bilinear(
+    table: NDArray[Any], ys: NDArray[np.float64], xs: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """Bilinear reads of a summed-area table at every (y, x) of two edge lists."""
+    iy = np.minimum(np.floor(ys).astype(np.int64), table.shape[0] - 2)
+    ix = np.minimum(np.floor(xs).astype(np.int64), table.shape[1] - 2)
+    fy, fx = (ys - iy)[:, None], (xs - ix)[None, :]
+    t00 = table[iy[:, None], ix[None, :]].astype(np.float64)
+    t01 = table[iy[:, None], ix[None, :] + 1].astype(np.float64)
+    t10 = table[iy[:, None] + 1, ix[None, :]].astype(np.float64)
+    t11 = table[iy[:, None] + 1, ix[None, :] + 1].astype(np.float64)
+    out: NDArray[np.float64] = (
+        t00 * (1 - fy) * (1 - fx) + t01 * (1 - fy) * fx + t10 * fy * (1 - fx) + t11 * fy * fx
+    )
+    return out
 
 
 def apply_rate(land_share: NDArray[np.float64], expansion_rate: float) -> NDArray[np.bool_]:

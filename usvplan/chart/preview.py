@@ -55,14 +55,16 @@ def render_preview(
     -------
     (H, W, 3) uint8
     """
+    base: NDArray[np.uint8]
     if chart_rgb is None or chart_size_px is None or cell_px is None:
         scale = max(1, min(TEXT_CELL_PX, MAX_SIDE_PX // max(grid.rows, grid.cols)))
         width, height = grid.cols * scale, grid.rows * scale
         cell_w = cell_h = float(scale)
         land = np.asarray(grid.land_fraction, np.float32)[:, :, None]
-        base_cells = _WATER_RGB * (1 - land) + _LAND_RGB * land
-        base = cv2.resize(base_cells, (width, height), interpolation=cv2.INTER_NEAREST)
-        inside_w, inside_h = width, height
+        base_cells = np.round(_WATER_RGB * (1 - land) + _LAND_RGB * land).astype(np.uint8)
+        base = np.asarray(
+            cv2.resize(base_cells, (width, height), interpolation=cv2.INTER_NEAREST), np.uint8
+        )
     else:
         src_w, src_h = chart_size_px
         extent_w, extent_h = grid.cols * cell_px[0], grid.rows * cell_px[1]
@@ -70,27 +72,28 @@ def render_preview(
         width, height = max(1, math.ceil(extent_w * k)), max(1, math.ceil(extent_h * k))
         inside_w, inside_h = min(width, round(src_w * k)), min(height, round(src_h * k))
         cell_w, cell_h = cell_px[0] * k, cell_px[1] * k
-        base = np.full((height, width, 3), 200.0, np.float32)
-        yy, xx = np.mgrid[0:height, 0:width]
-        base[((xx + yy) // 4) % 2 == 0] = 170.0  # hatch beyond the chart edge
+        base = np.full((height, width, 3), 200, np.uint8)
+        if inside_w < width or inside_h < height:  # hatch the part of the grid past the chart
+            yy, xx = np.mgrid[0:height, 0:width]
+            base[((xx + yy) // 4) % 2 == 0] = 170
         interp = cv2.INTER_AREA if inside_w < chart_rgb.shape[1] else cv2.INTER_NEAREST
         chart = cv2.resize(chart_rgb, (inside_w, inside_h), interpolation=interp)
         base[:inside_h, :inside_w] = chart
     rows_idx = np.minimum((np.arange(height) / cell_h).astype(np.int64), grid.rows - 1)
     cols_idx = np.minimum((np.arange(width) / cell_w).astype(np.int64), grid.cols - 1)
-    occupied = grid.occupancy[rows_idx[:, None], cols_idx[None, :]]
-    coordination = grid.coordination[rows_idx[:, None], cols_idx[None, :]]
-    out = base.astype(np.float32)
-    out[occupied] = 0.55 * out[occupied] + 0.45 * _OBSTACLE_RGB
-    out[coordination] = 0.55 * out[coordination] + 0.45 * _COORDINATION_RGB
+    for cells, colour in ((grid.occupancy, _OBSTACLE_RGB), (grid.coordination, _COORDINATION_RGB)):
+        mask = cells.view(np.uint8).take(rows_idx, axis=0).take(cols_idx, axis=1)
+        tint = np.empty_like(base)
+        tint[:] = np.round(colour).astype(np.uint8)
+        tinted = cv2.addWeighted(base, 0.55, tint, 0.45, 0.0)
+        cv2.copyTo(tinted, np.ascontiguousarray(mask), base)
     if min(cell_w, cell_h) >= MIN_LINE_CELL_PX:
-        line = np.array([90, 90, 90], np.float32)
         xs = np.unique(np.round(np.arange(grid.cols + 1) * cell_w).astype(np.int64))
         ys = np.unique(np.round(np.arange(grid.rows + 1) * cell_h).astype(np.int64))
         xs, ys = xs[xs < width], ys[ys < height]
-        out[:, xs] = 0.5 * out[:, xs] + 0.5 * line
-        out[ys, :] = 0.5 * out[ys, :] + 0.5 * line
-    return np.clip(np.round(out), 0, 255).astype(np.uint8)
+        base[:, xs] = base[:, xs] // 2 + 45
+        base[ys, :] = base[ys, :] // 2 + 45
+    return base
 
 
 def preview_png(rgb: NDArray[np.uint8]) -> bytes:
