@@ -108,3 +108,17 @@ def test_web_map_screenshot_with_named_colours():
     assert colour_class(land_rgb) == LAND
     named = binarise(web, water_colours=[water_rgb], land_colours=[land_rgb]).water
     assert iou(named, truth) >= 0.98
+
+
+def test_overprint_takes_the_nearest_known_class():
+    from usvplan.chart.binarise import _fill_unknown
+
+    classes = np.full((5, 9), UNKNOWN, np.uint8)
+    classes[:, :2] = WATER
+    classes[:, 7:] = LAND
+    classes[0, 0] = LAND  # a known land pixel far up-left
+    filled = _fill_unknown(classes)
+    assert filled[2].tolist() == [WATER] * 4 + [LAND] * 5 or filled[2].tolist() == (
+        [WATER] * 5 + [LAND] * 4)
+    assert (filled != UNKNOWN).all()
+    assert filled[0, 1] == WATER and filled[0, 0] == LAND

@@ -7,8 +7,8 @@ are each called water, land or ink by hue, saturation and value, and every
 pixel takes the class of the nearest dominant colour in CIE L*a*b*. Pixels far
 from every dominant colour (anti-aliased blends with text, coast strokes, depth
 contours, graticule lines, scale bars, labels) and ink pixels are *unknown*;
-each takes the class of the nearer of water and land (two Euclidean distance
-transforms), so thin overprint vanishes and a coast stroke splits down its
+each takes the class of the nearest known pixel (one distance
+transform with labels), so thin overprint vanishes and a coast stroke splits down its
 middle. Greyscale charts are split by Otsu's threshold, lighter side water, with
 dark overprint treated as ink when the rest of the image holds two grey levels.
 Water structures narrower than a few pixels (label halos, white scale-bar
@@ -195,10 +195,11 @@ def _is_grey(rgb: NDArray[np.uint8]) -> bool:
 
 def _bin_index(rgb: NDArray[np.uint8]) -> NDArray[np.uint16]:
     """The 15-bit histogram bin of every pixel (5 bits per channel)."""
-    q = (rgb >> (8 - _BITS)).astype(np.uint16)
-    index: NDArray[np.uint16] = q[:, :, 0] << np.uint16(2 * _BITS)
-    index |= q[:, :, 1] << np.uint16(_BITS)
-    index |= q[:, :, 2]
+    top = np.arange(256, dtype=np.uint16) >> (8 - _BITS)
+    table = np.stack([top << (2 * _BITS), top << _BITS, top], axis=1).reshape(1, 256, 3)
+    parts: Any = cv2.LUT(np.ascontiguousarray(rgb), np.ascontiguousarray(table))  # (H, W, 3)
+    index: NDArray[np.uint16] = parts[:, :, 0] | parts[:, :, 1]
+    index |= parts[:, :, 2]
     return index
 
 
@@ -382,20 +383,21 @@ def _drop_thin(classes: NDArray[np.uint8], kind: int, size: int) -> NDArray[np.u
 
 
 def _fill_unknown(classes: NDArray[np.uint8]) -> NDArray[np.uint8]:
-    """Give each UNKNOWN pixel the class of the nearer known water or land pixel."""
-    water = classes == WATER
-    land = classes == LAND
-    if not water.any():
-        return np.where(classes == UNKNOWN, LAND, classes).astype(np.uint8)
-    if not land.any():
-        return np.where(classes == UNKNOWN, WATER, classes).astype(np.uint8)
-    # the 5x5 chamfer distance is within 2 % of Euclidean: enough to pick the nearer class
-    to_water = cv2.distanceTransform((~water).view(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_5)
-    to_land = cv2.distanceTransform((~land).view(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_5)
+    """Give each UNKNOWN pixel the class of the nearest known (water or land) pixel.
+
+    One distance transform labels every pixel with its nearest known pixel
+    (5x5 chamfer metric, within 2 % of Euclidean); OpenCV numbers the known
+    pixels in raster order, so a label indexes the known classes in that order.
+    """
     unknown = classes == UNKNOWN
+    known = classes[~unknown]  # raster order
+    if known.size == 0:
+        return np.full_like(classes, LAND)
+    _, labels = cv2.distanceTransformWithLabels(
+        unknown.view(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_5, labelType=cv2.DIST_LABEL_PIXEL
+    )
     out = classes.copy()
-    out[unknown & (to_water < to_land)] = WATER
-    out[unknown & (to_water >= to_land)] = LAND
+    out[unknown] = known[labels[unknown] - 1]
     return out
 
 
