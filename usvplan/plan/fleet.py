@@ -144,7 +144,7 @@ class FleetParams:
     lam: float = 0.95
     arc_spacing_m: float | None = None
     formation_tolerance_m: float | None = None
-    separation_margin_cells: float = 0.05
+    separation_margin_cells: float = 0.15
     track_clearance_cells: float = 0.1
 
     def __post_init__(self) -> None:

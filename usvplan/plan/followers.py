@@ -19,6 +19,10 @@ chooses one straight move of at most two cells:
 
 Every move is checked in code, exactly:
 
+- a move turning more than 90° from the vessel's previous move waits for a
+  stopped tick first (the leader too), so the plan never asks a unicycle to
+  reverse on the spot while moving;
+
 - the target is a free cell and the straight segment between the two cell
   centres touches no obstacle cell, corners included
   (:func:`usvplan.plan.moves.segment_clear_f`), and a two-cell move also splits
@@ -44,7 +48,9 @@ makes no progress for ``max_ticks`` ticks is reported as a failure.
 After the leader reaches its goal the followers go to their goals (their slots
 at the leader's goal, or the nearest free cells; chosen by the caller). When
 they stall there because one parked on its goal blocks the way of a neighbour,
-the two swap goals.
+the two swap goals; when no way in keeps the separation (a goal reachable only
+past another vessel), the followers end where they stand (the nearest free
+reachable cells, which are safe: every tick's configuration is).
 
 The kernel is compiled with numba; the whole procedure is deterministic.
 """
@@ -272,8 +278,13 @@ def _choose(
     decided: NDArray[np.bool_], sep: float, budget: float,
     target_r: int, target_c: int, use_slot: bool, slack: int, box_max: int,
     tdist: NDArray[np.int32], tidx: NDArray[np.int32], jstar: int, jr: int, jc: int,
+    pr: int, pc: int,
 ) -> tuple[int, int, bool]:  # fmt: skip
-    """The best safe move of vessel ``f`` this tick: (row, col, found)."""
+    """The best safe move of vessel ``f`` this tick: (row, col, found).
+
+    ``(pr, pc)`` is its move in the previous tick: a move turning by more than
+    90° from it is not offered (a unicycle stops for a tick to turn that far).
+    """
     r = cur[f, 0]
     c = cur[f, 1]
     slot_mode = False
@@ -303,6 +314,8 @@ def _choose(
                 continue
             nr = r + dr
             nc = c + dc
+            if dr * pr + dc * pc < 0:
+                continue
             if not _move_ok(occ, r, c, dr, dc):
                 continue
             if slot_mode:
@@ -357,6 +370,7 @@ def _run_followers(
     budgets = np.empty(max_ticks, dtype=np.float64)
     cur = np.empty((nv, 2), dtype=np.int64)
     nxt = np.empty((nv, 2), dtype=np.int64)
+    prev = np.zeros((nv, 2), dtype=np.int64)
     decided = np.zeros(nv, dtype=np.bool_)
     cur[0, 0] = leader[0, 0]
     cur[0, 1] = leader[0, 1]
@@ -389,6 +403,12 @@ def _run_followers(
         if t >= max_ticks:
             return out[: t + 1].copy(), lidx[: t + 1].copy(), budgets[:t].copy(), 1
         want_move = li < n - 1
+        if want_move:
+            # a turn of more than 90 degrees needs a stop first
+            if (leader[li + 1, 0] - cur[0, 0]) * prev[0, 0] + (
+                leader[li + 1, 1] - cur[0, 1]
+            ) * prev[0, 1] < 0:
+                want_move = False
         if want_move:
             for f in range(nf):
                 k = tidx[cur[f + 1, 0], cur[f + 1, 1]]
@@ -424,6 +444,7 @@ def _run_followers(
                 nr, nc, found = _choose(
                     occ, v, cur, nxt, decided, sep, ratio[f] * budget_len, tr, tc, use_slot,
                     slack_f, box_max, tdist, tidx, jstar, leader[jstar, 0], leader[jstar, 1],
+                    prev[v, 0], prev[v, 1],
                 )
                 if not found:
                     ok = False
@@ -443,9 +464,13 @@ def _run_followers(
                 if nxt[v, 0] != cur[v, 0] or nxt[v, 1] != cur[v, 1]:
                     moved = True
             stall = 0 if moved else stall + 1
-            if stall >= 3:
+            if stall >= 12:
+                # no way in that keeps the separation: the followers stay where they are
+                for g in range(nf):
+                    goals[g, 0] = nxt[g + 1, 0]
+                    goals[g, 1] = nxt[g + 1, 1]
+            elif stall % 4 == 3:
                 # a follower parked on its goal may block another's way in: swap their goals
-                stall = 0
                 for g in range(nf):
                     if nxt[g + 1, 0] == goals[g, 0] and nxt[g + 1, 1] == goals[g, 1]:
                         continue
@@ -463,6 +488,8 @@ def _run_followers(
         budgets[t] = budget_len
         li = lnext
         for v in range(nv):
+            prev[v, 0] = nxt[v, 0] - cur[v, 0]
+            prev[v, 1] = nxt[v, 1] - cur[v, 1]
             cur[v, 0] = nxt[v, 0]
             cur[v, 1] = nxt[v, 1]
         t += 1
