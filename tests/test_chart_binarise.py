@@ -122,3 +122,21 @@ def test_overprint_takes_the_nearest_known_class():
         [WATER] * 5 + [LAND] * 4)
     assert (filled != UNKNOWN).all()
     assert filled[0, 1] == WATER and filled[0, 0] == LAND
+
+
+def test_speck_removal_matches_a_direct_component_count():
+    from usvplan.chart.binarise import _remove_specks
+
+    rng = np.random.default_rng(7)
+    water = rng.random((120, 130)) < 0.5
+    water = cv2.morphologyEx(water.view(np.uint8), cv2.MORPH_OPEN, np.ones((2, 2), np.uint8))
+    water = water.astype(bool) ^ (rng.random((120, 130)) < 0.01)  # sprinkle specks
+    got = _remove_specks(water, 8)
+    expected = water.copy()
+    for value in (True, False):
+        n, labels, stats, _ = cv2.connectedComponentsWithStats(
+            (expected == value).view(np.uint8), connectivity=8)
+        small = stats[:, cv2.CC_STAT_AREA] <= 8
+        small[0] = False
+        expected[small[labels]] = not value
+    assert (got == expected).all()

@@ -19,6 +19,7 @@ pixels) are flipped.
 from __future__ import annotations
 
 import logging
+import math
 import re
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -402,13 +403,28 @@ def _fill_unknown(classes: NDArray[np.uint8]) -> NDArray[np.uint8]:
 
 
 def _remove_specks(water: NDArray[np.bool_], speck_px: int) -> NDArray[np.bool_]:
-    """Flip water and land components of at most ``speck_px`` pixels."""
+    """Flip water and land components (8-connected) of at most ``speck_px`` pixels.
+
+    A component that small holds no k x k square (k*k > speck_px), so an opening
+    with that square removes it whole: only the removed pixels are labelled, and
+    a removed piece that touches a kept pixel belongs to a bigger component.
+    """
+    size = math.isqrt(speck_px) + 1
+    kernel = np.ones((size, size), np.uint8)
     out = water.copy()
     for value in (True, False):
         part = (out == value).view(np.uint8)
-        count, labels, stats, _ = cv2.connectedComponentsWithStats(part, connectivity=8)
+        kept = cv2.morphologyEx(
+            part, cv2.MORPH_OPEN, kernel, borderType=cv2.BORDER_CONSTANT, borderValue=0
+        )
+        candidates = cv2.subtract(part, kept)
+        if not candidates.any():
+            continue
+        count, labels, stats, _ = cv2.connectedComponentsWithStats(candidates, connectivity=8)
         small = stats[:, cv2.CC_STAT_AREA] <= speck_px
         small[0] = False  # background label
-        if count > 1 and small.any():
+        touching = cv2.dilate(kept, np.ones((3, 3), np.uint8)).view(bool) & candidates.view(bool)
+        small[np.unique(labels[touching])] = False
+        if small.any():
             out[small[labels]] = not value
     return out
