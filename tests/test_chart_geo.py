@@ -101,3 +101,47 @@ def test_affine_invert_is_the_inverse():
     t = world_file_to_affine(0.5, 0.1, 0.2, -0.5, 100.0, 200.0)
     c, r = affine_invert(t, *affine_apply(t, 12.25, 7.5))
     assert (float(c), float(r)) == pytest.approx((12.25, 7.5))
+
+
+def _geotiff(path, image, tags):
+    from PIL import Image, TiffImagePlugin
+
+    ifd = TiffImagePlugin.ImageFileDirectory_v2()
+    for tag, (kind, values) in tags.items():
+        ifd[tag] = values
+        ifd.tagtype[tag] = kind
+    Image.fromarray(image).save(path, tiffinfo=ifd)
+    return path
+
+
+def test_geotiff_tags_in_utm(tmp_path):
+    image, _ = atlas_chart(200)
+    x, y = Transformer.from_crs("EPSG:4326", "EPSG:32650", always_xy=True).transform(LON, LAT)
+    path = _geotiff(tmp_path / "utm.tif", image, {
+        33550: (12, (5.0, 5.0, 0.0)),
+        33922: (12, (0.0, 0.0, 0.0, x, y, 0.0)),
+        34735: (3, (1, 1, 0, 3, 1024, 0, 1, 1, 1025, 0, 1, 1, 3072, 0, 1, 32650)),
+    })
+    result = ingest_chart(path, cell_m=10.0)  # the CRS comes from the file, not --crs
+    assert result.georef_source == "GeoTIFF tags"
+    assert result.grid.georef.crs == "EPSG:32650"
+    lat, lon = GeoFrame.for_grid(result.grid).grid_f_to_latlon(0.0, 0.0)
+    assert (float(lat), float(lon)) == pytest.approx((LAT, LON), abs=1e-7)
+
+
+def test_geotiff_pixel_is_point_and_transformation_matrix(tmp_path):
+    image, _ = atlas_chart(200)
+    step = 5.0 / 110_850.0
+    point = _geotiff(tmp_path / "point.tif", image, {
+        33550: (12, (step, step, 0.0)),
+        33922: (12, (0.0, 0.0, 0.0, LON, LAT, 0.0)),
+        34735: (3, (1, 1, 0, 3, 1024, 0, 1, 2, 1025, 0, 1, 2, 2048, 0, 1, 4326)),
+    })
+    matrix = _geotiff(tmp_path / "matrix.tif", image, {
+        34264: (12, (step, 0.0, 0.0, LON - step / 2, 0.0, -step, 0.0, LAT + step / 2,
+                     0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0)),
+    })
+    a = ingest_chart(point, cell_px=4).grid.georef.transform
+    b = ingest_chart(matrix, cell_px=4).grid.georef.transform
+    assert a == pytest.approx(b)
+    assert a[0] == pytest.approx(LON - step / 2) and a[3] == pytest.approx(LAT + step / 2)

@@ -117,7 +117,8 @@ def ingest_chart(
     clearance_m : float
         Land grows by this many metres at pixel resolution before aggregation.
     world_file : path, optional
-        World file to use instead of the one found beside the image.
+        World file to use instead of the one found beside the image (without
+        either, a GeoTIFF's own tags are used, with their EPSG code).
     bounds : (S, W, N, E), optional
         North-up extent in ``crs`` coordinates (degrees for EPSG:4326).
     crs : str
@@ -152,6 +153,12 @@ def ingest_chart(
     image, header = read.decode_image(chart, max_megapixels=max_megapixels)
     height, width = image.shape[:2]
     transform, source = _pixel_transform(chart.path, world_file, bounds, crs, width, height)
+    if transform is None and header.format == "tiff":
+        geotiff = read.read_geotiff(chart.path, chart.data)
+        if geotiff is not None:
+            transform, source = geotiff.transform, "GeoTIFF tags"
+            if geotiff.epsg is not None:
+                parse = _crs_checked(f"EPSG:{geotiff.epsg}")
     if transform is not None:
         _check_corners(chart.path, source, parse, transform, width, height)
         pixel_w_m, pixel_h_m = pixel_size_m(parse, transform, width / 2.0, height / 2.0)

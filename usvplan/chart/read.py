@@ -205,6 +205,86 @@ def _tiff_size(data: bytes) -> tuple[int, int]:
     return found[256], found[257]
 
 
+@dataclass(frozen=True, slots=True)
+class GeoTiffRef:
+    """The geo-reference a GeoTIFF carries in its tags (GeoTIFF 1.1, OGC 19-008r4).
+
+    Attributes
+    ----------
+    transform : Affine6
+        Pixel transform (GDAL order, pixel corners).
+    epsg : int or None
+        The EPSG code from ProjectedCSTypeGeoKey / GeographicTypeGeoKey, if given.
+    """
+
+    transform: Affine6
+    epsg: int | None
+
+
+_TIFF_TYPES = {3: ("H", 2), 4: ("I", 4), 12: ("d", 8), 16: ("Q", 8)}
+
+
+def _tiff_tags(data: bytes, wanted: set[int]) -> dict[int, tuple[float, ...]]:
+    """The values of ``wanted`` tags of the first TIFF directory (SHORT, LONG, DOUBLE)."""
+    endian = "<" if data[:2] == b"II" else ">"
+    (ifd,) = struct.unpack(endian + "I", data[4:8])
+    (count,) = struct.unpack(endian + "H", data[ifd : ifd + 2])
+    tags: dict[int, tuple[float, ...]] = {}
+    for i in range(count):
+        entry = data[ifd + 2 + 12 * i : ifd + 14 + 12 * i]
+        tag, kind, n = struct.unpack(endian + "HHI", entry[:8])
+        if tag not in wanted or kind not in _TIFF_TYPES:
+            continue
+        code, size = _TIFF_TYPES[kind]
+        if n * size <= 4:
+            raw = entry[8 : 8 + n * size]
+        else:
+            (offset,) = struct.unpack(endian + "I", entry[8:12])
+            raw = data[offset : offset + n * size]
+        tags[tag] = struct.unpack(endian + code * n, raw)
+    return tags
+
+
+def read_geotiff(path: Path, data: bytes) -> GeoTiffRef | None:
+    """The geo-reference in a TIFF's GeoTIFF tags, or None when it has none.
+
+    Reads ModelTransformationTag (34264), or ModelTiepointTag (33922) with
+    ModelPixelScaleTag (33550), and the GeoKeyDirectoryTag (34735) for the EPSG
+    code and the raster type (PixelIsPoint shifts the tie point by half a pixel).
+
+    Raises
+    ------
+    InputFileError
+        When the tags are present but malformed.
+    """
+    try:
+        tags = _tiff_tags(data, {33550, 33922, 34264, 34735})
+    except (struct.error, IndexError) as exc:
+        raise InputFileError(path, f"corrupt TIFF directory ({exc})") from None
+    keys: dict[int, int] = {}
+    directory = tags.get(34735, ())
+    for k in range(4, len(directory) - 3, 4):
+        key, location, _count, value = (int(v) for v in directory[k : k + 4])
+        if location == 0:
+            keys[key] = value
+    half = 0.5 if keys.get(1025) == 2 else 0.0  # RasterPixelIsPoint: ties name pixel centres
+    transform: Affine6
+    if 34264 in tags and len(tags[34264]) == 16:
+        m = tags[34264]
+        a, b, x0, d, e, y0 = m[0], m[1], m[3], m[4], m[5], m[7]
+        transform = (x0 - half * (a + b), a, b, y0 - half * (d + e), d, e)
+    elif 33922 in tags and 33550 in tags and len(tags[33922]) >= 6 and len(tags[33550]) >= 2:
+        i, j, _, x, y, _ = tags[33922][:6]
+        sx, sy = tags[33550][:2]
+        transform = (x - (i + half) * sx, sx, 0.0, y + (j + half) * sy, 0.0, -sy)
+    else:
+        return None
+    if not all(math.isfinite(v) for v in transform) or transform[1] * transform[5] == 0:
+        raise InputFileError(path, "malformed GeoTIFF tags (zero or non-finite pixel size)")
+    epsg = keys.get(3072) or keys.get(2048)
+    return GeoTiffRef(transform, epsg if epsg and 1024 <= epsg < 32767 else None)
+
+
 # --- image decoding -----------------------------------------------------------------------------
 
 
