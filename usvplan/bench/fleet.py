@@ -45,7 +45,7 @@ TABLE4_MAPS = (
 )
 # paper Table 4: (leader raw, leader optimised, follower1 raw, opt, follower2 raw, opt,
 #                 turns in formation, iteration, runtime s)
-PAPER_TABLE4 = {
+PAPER_TABLE4: dict[str, tuple[float, ...]] = {
     "formation_1_open": (25.4558, 25.4558, 25.4558, 25.4558, 25.4558, 25.4558, 0, 1, 11.6934),
     "formation_2_obstacle": (26.0416, 25.9341, 26.0416, 25.9341, 26.0416, 25.9341, 2, 4, 15.6042),
     "formation_3_follower_obstacles": (
@@ -54,12 +54,12 @@ PAPER_TABLE4 = {
     "formation_4_narrow": (27.7960, 27.4256, 27.7990, 27.5393, 27.7990, 27.4286, 4, 10, 14.9257),
 }
 # paper Table 5: (leader raw, opt, f1 raw, opt, f2 raw, opt, turns, runtime s)
-PAPER_TABLE5 = {
+PAPER_TABLE5: dict[str, tuple[float, ...]] = {
     "defaults": (11.8980, 11.7663, 11.7214, 11.6450, 11.8995, 11.7678, 3, 7.0497),
     "U=15, b=5": (16.0000, 15.7961, 16.0000, 15.7961, 16.0000, 15.7961, 1, 24.5374),
 }
 # paper Table 6: (cell px, rate) -> (leader length, f1, f2, turns, runtime s, grid)
-PAPER_TABLE6 = {
+PAPER_TABLE6: dict[tuple[int, float], tuple[float, float, float, int, float, str] | None] = {
     (10, 0.20): (63.8894, 63.8595, 63.8268, 18, 6.1803, "48x48"),
     (10, 0.05): (66.9142, 66.8997, 66.3180, 12, 5.7537, "48x48"),
     (5, 0.05): (136.3940, 135.8450, 135.4780, 24, 14.7877, "97x97"),
@@ -177,6 +177,12 @@ def _safety_line(all_runs: list[FleetRun]) -> str:
     )
 
 
+def _ends_of(grid: Grid) -> tuple[Cell, Cell]:
+    if grid.default_start is None or grid.default_goal is None:
+        raise PlanningError(f"{grid.source_name} has no default start and goal")
+    return grid.default_start, grid.default_goal
+
+
 def _chart(px: int, rate: float) -> Grid:
     return ingest_chart(default_chart_path(), cell_px=px, expansion_rate=rate).grid
 
@@ -213,8 +219,8 @@ def run_fleet_bench(
 
     # JIT warm-up (compiled kernels load from numba's cache once per process)
     warm = ingest_chart(bundled_map_path("formation_4_narrow")).grid
-    run_problem("warm-up", warm, tri, warm.default_start, warm.default_goal, aco=aco,
-                fleet=FleetParams(), seeds=[0])  # fmt: skip
+    run_problem("warm-up", warm, tri, *_ends_of(warm), aco=aco, fleet=FleetParams(),
+                seeds=[0])  # fmt: skip
 
     lines = [
         "## Fleet formation planning (paper 6.2-6.5)",
@@ -240,10 +246,9 @@ def run_fleet_bench(
     for name in TABLE4_MAPS:
         g = ingest_chart(bundled_map_path(name)).grid
         fleet = FleetParams(frame="chart")
-        runs = run_problem(name, g, tri, g.default_start, g.default_goal, aco=aco, fleet=fleet,
-                           seeds=seed_list)  # fmt: skip
+        runs = run_problem(name, g, tri, *_ends_of(g), aco=aco, fleet=fleet, seeds=seed_list)
         everything += runs
-        fk_problems.append((name, g, g.default_start, g.default_goal, fleet))
+        fk_problems.append((name, g, *_ends_of(g), fleet))
         paper = PAPER_TABLE4[name]
         for v, vessel in enumerate(("leader", "follower1", "follower2")):
             raw, smooth, turns = _vessel_cols(runs, v)
@@ -278,21 +283,20 @@ def run_fleet_bench(
     ]
     for label, params in (("defaults", aco),
                           ("U=15, b=5", replace(aco, straight_bonus=15.0, weight_turns=5.0))):
-        runs = run_problem(f"10x10 {label}", g10, tri, g10.default_start, g10.default_goal,
-                           aco=params, fleet=FleetParams(frame="chart"), seeds=seed_list)
+        runs = run_problem(f"10x10 {label}", g10, tri, *_ends_of(g10), aco=params,
+                           fleet=FleetParams(frame="chart"), seeds=seed_list)
         everything += runs
         paper = PAPER_TABLE5[label]
-        secs = _f(_med([r.runtime_s for r in _ok(runs)]), 3)
+        t5 = _f(_med([r.runtime_s for r in _ok(runs)]), 3)
         for v, vessel in enumerate(("leader", "follower1", "follower2")):
             raw, smooth, turns = _vessel_cols(runs, v)
             lines.append(
-                f"| {label} | {vessel} | {raw} | {smooth} | {turns} | {secs if v == 0 else ''} "
+                f"| {label} | {vessel} | {raw} | {smooth} | {turns} | {t5 if v == 0 else ''} "
                 f"| {paper[2 * v]:.4f} | {paper[2 * v + 1]:.4f} | "
                 f"{paper[6] if v == 0 else ''} | {paper[7] if v == 0 else ''} |"
             )
         say(f"table 5 {label}: {len(_ok(runs))}/{len(runs)} planned")
-    fk_problems.append(("paper_10x10", g10, g10.default_start, g10.default_goal,
-                        FleetParams(frame="chart")))  # fmt: skip
+    fk_problems.append(("paper_10x10", g10, *_ends_of(g10), FleetParams(frame="chart")))
     lines.append("")
 
     # --- Table 6
@@ -309,15 +313,13 @@ def run_fleet_bench(
         if px == 1 and not large:
             continue
         g = _chart(px, rate)
-        assert g.default_start is not None and g.default_goal is not None
         these = [0] if (px == 1 and quick) else seed_list
         fleet = FleetParams()
-        runs = run_problem(f"chart {px}px {rate:.0%}", g, tri, g.default_start, g.default_goal,
-                           aco=aco, fleet=fleet, seeds=these)  # fmt: skip
+        runs = run_problem(f"chart {px}px {rate:.0%}", g, tri, *_ends_of(g), aco=aco,
+                           fleet=fleet, seeds=these)  # fmt: skip
         everything += runs
         if px == 3 and rate == 0.05:
-            fk_problems.append((f"chart 3px {rate:.0%}", g, g.default_start, g.default_goal,
-                                fleet))  # fmt: skip
+            fk_problems.append((f"chart 3px {rate:.0%}", g, *_ends_of(g), fleet))
         ok = _ok(runs)
         secs = [r.runtime_s for r in ok]
         timing[f"{g.rows}x{g.cols}"] = (_med(secs), max(secs) if secs else float("nan"))

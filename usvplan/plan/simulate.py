@@ -48,9 +48,9 @@ def _wrap(a: float) -> float:
 @numba.njit(cache=True, nogil=True)
 def _interp_s(t: float, wt: NDArray[np.float64], ws: NDArray[np.float64], n: int) -> float:
     if t <= wt[0]:
-        return ws[0]
+        return float(ws[0])
     if t >= wt[n - 1]:
-        return ws[n - 1]
+        return float(ws[n - 1])
     lo = 0
     hi = n - 1
     while hi - lo > 1:
@@ -61,8 +61,8 @@ def _interp_s(t: float, wt: NDArray[np.float64], ws: NDArray[np.float64], n: int
             hi = mid
     span = wt[hi] - wt[lo]
     if span <= 0.0:
-        return ws[hi]
-    return ws[lo] + (t - wt[lo]) / span * (ws[hi] - ws[lo])
+        return float(ws[hi])
+    return float(ws[lo] + (t - wt[lo]) / span * (ws[hi] - ws[lo]))
 
 
 @numba.njit(cache=True, nogil=True)
@@ -257,14 +257,14 @@ def _heading_at(plan: FleetPlan, t: NDArray[np.float64]) -> NDArray[np.float64]:
 def _spacing_m(plan: FleetPlan) -> float:
     resolved = plan.parameters.get("resolved", {})
     if isinstance(resolved, dict) and "spacing_m" in resolved:
-        return float(resolved["spacing_m"])  # type: ignore[arg-type]
+        return float(resolved["spacing_m"])
     return 1.0
 
 
 def _min_separation_m(plan: FleetPlan) -> float:
     resolved = plan.parameters.get("resolved", {})
     if isinstance(resolved, dict) and resolved.get("min_separation_m") is not None:
-        return float(resolved["min_separation_m"])  # type: ignore[arg-type]
+        return float(resolved["min_separation_m"])
     return 0.0
 
 
