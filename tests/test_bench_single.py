@@ -33,7 +33,7 @@ def test_bench_problem_runs_every_planner() -> None:
     rep = bench_problem(prob, seeds=[0, 1], params=params,
                         aca_params=AcaParams(ants=6, iterations=4), with_pmp=False)  # fmt: skip
     names = [s.planner for s in summarise(rep)]
-    assert names == ["LF-ACO", "LF-ACO paper d(j,E)", "ACA"]
+    assert names == ["LF-ACO", "LF-ACO geodesic d(j,E)", "LF-ACO paper d(j,E)", "ACA"]
     assert all(r.found for r in rep.runs)
     assert rep.theta_star_length is not None
     assert rep.theta_star_length <= rep.astar_length

@@ -11,6 +11,7 @@ from usvplan.plan.ant import (
     MODE_CLASSIC,
     MODE_LFACO,
     WalkSettings,
+    ant_walk,
     walk_ant_reference,
     walk_colony,
 )
@@ -55,6 +56,20 @@ def test_kernel_matches_reference_step_for_step(mode: int, case: int) -> None:
         )
         np.testing.assert_array_equal(walk.path(k), ref_cells)
         assert bool(walk.arrived[k]) == ref_arrived
+
+
+def test_per_heading_field_and_single_ant_wrapper_match_reference() -> None:
+    from usvplan.plan.heuristic import index_to_go
+
+    occ, coord, start, goal, tau, seeds = _random_case(21)
+    field = index_to_go(occ, coord, goal, weight_length=1.0, weight_turns=0.7)
+    s = WalkSettings(alpha=1.0, beta=3.0, weight_turns=0.7, max_steps=200)
+    closed = np.zeros_like(occ)
+    for seed in seeds[:8]:
+        cells, ok = ant_walk(occ, coord, closed, field, tau, start, goal, int(seed), s)
+        ref, ref_ok = walk_ant_reference(occ, coord, closed, field, tau, start, goal, int(seed), s)
+        np.testing.assert_array_equal(cells, ref)
+        assert ok == ref_ok
 
 
 def test_same_seed_same_walk_and_reused_tabu_store() -> None:

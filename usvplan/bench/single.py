@@ -36,7 +36,7 @@ from usvplan.chart.grid import coordination_cells
 from usvplan.chart.ingest import ingest_chart
 from usvplan.errors import ParameterError
 from usvplan.plan.baselines import AcaParams, astar, plan_aca, theta_star
-from usvplan.plan.lfaco import AcoParams, AcoResult, plan_leader
+from usvplan.plan.lfaco import AcoParams, AcoResult, HeuristicKind, plan_leader
 from usvplan.plan.moves import count_turns, path_length_cells
 from usvplan.types import Cell
 
@@ -106,6 +106,7 @@ class ProblemReport:
     optimum_8grid: float | None
     runs: tuple[Run, ...]
     notes: tuple[str, ...] = ()
+    closed_cells: int = 0
 
 
 @dataclass(frozen=True, slots=True)
@@ -275,7 +276,7 @@ def _run_from_result(
 def pmp_available() -> bool:
     """Whether python-motion-planning (1.x, with its ACO) is importable."""
     try:
-        from python_motion_planning.global_planner.evolutionary_search.aco import (  # noqa: F401
+        from python_motion_planning.global_planner.evolutionary_search.aco import (  # type: ignore[import-untyped]  # noqa: F401, E501
             ACO,
         )
     except ImportError:
@@ -296,7 +297,7 @@ def run_pmp_aco(
     """
     os.environ.setdefault("MPLBACKEND", "Agg")
     from python_motion_planning.global_planner.evolutionary_search.aco import ACO
-    from python_motion_planning.utils import Grid as PmpGrid
+    from python_motion_planning.utils import Grid as PmpGrid  # type: ignore[import-untyped]
 
     rows, cols = problem.shape
     env = PmpGrid(cols + 2, rows + 2)
@@ -353,14 +354,23 @@ def bench_problem(
     th = theta_star(problem.occupancy, problem.start, problem.goal)
     a = astar(problem.occupancy, problem.start, problem.goal)
     runs: list[Run] = []
+    closed = 0
     variants = [("LF-ACO", params)]
-    if with_paper_heuristic and params.heuristic != "paper":
-        variants.append(("LF-ACO paper d(j,E)", replace(params, heuristic="paper")))
+    if with_paper_heuristic:
+        others: tuple[tuple[HeuristicKind, str], ...] = (
+            ("geodesic", "LF-ACO geodesic d(j,E)"),
+            ("paper", "LF-ACO paper d(j,E)"),
+        )
+        for kind, label in others:
+            if params.heuristic != kind:
+                variants.append((label, replace(params, heuristic=kind)))
     for seed in seeds:
         for label, p in variants:
             t0 = time.perf_counter()
             res = plan_leader(problem.occupancy, problem.coordination, problem.start,
                               problem.goal, p, rng=np.random.default_rng(seed))  # fmt: skip
+            if label == "LF-ACO":
+                closed = res.closed_cells
             runs.append(_run_from_result(label, problem, seed, res, time.perf_counter() - t0,
                                          smoother))  # fmt: skip
         t0 = time.perf_counter()
@@ -388,6 +398,7 @@ def bench_problem(
         optimum_8grid=problem.optimum_8grid,
         runs=tuple(runs),
         notes=tuple(notes),
+        closed_cells=closed,
     )
 
 
@@ -598,7 +609,8 @@ def render_markdown(report: BenchReport, *, command: str = "usvplan bench") -> s
         f"{p.ants} ants x {p.iterations} iterations, heuristic `{p.heuristic}`, dead-end "
         f"closure {'on' if p.close_dead_ends else 'off'}, T^h rule "
         f"{'on' if p.use_coordination else 'off'}, other parameters Table 2. "
-        "`LF-ACO paper d(j,E)` is the same colony with the paper's Euclidean d(j, E). "
+        "`LF-ACO geodesic d(j,E)` and `LF-ACO paper d(j,E)` are the same colony with the "
+        "8-grid distance through water and with the paper's Euclidean d(j, E). "
         f"ACA: Table 2 row 1 (β {report.aca_params.beta}, Q {report.aca_params.deposit}), "
         "same ants x iterations. `pmp ACO`: python-motion-planning 1.1.1's ant colony, "
         f"same ants x iterations, its own defaults otherwise, on maps up to {PMP_MAX_CELLS} "
@@ -639,6 +651,7 @@ def render_markdown(report: BenchReport, *, command: str = "usvplan bench") -> s
         refs = f"Theta* {_fmt(pr.theta_star_length)}, A* {_fmt(pr.astar_length)}"
         if pr.optimum_8grid is not None:
             refs += f", .scen optimum {_fmt(pr.optimum_8grid)}"
+        refs += f"; {pr.closed_cells} cells closed (dead ends, unreachable)"
         lines.append(f"| {pr.problem} | *reference* | | {refs} | | | | | | | | |")
         for note in pr.notes:
             lines.append(f"| {pr.problem} | *note* | | {note} | | | | | | | | |")
@@ -660,18 +673,19 @@ def render_markdown(report: BenchReport, *, command: str = "usvplan bench") -> s
     ]
     for map_name, algo, ours_name in pairs:
         length, it, secs, turns = PAPER_TABLE3[(map_name, algo)]
-        pr = by_name.get(map_name)
-        s = None
-        if pr is not None:
-            s = next((x for x in summarise(pr) if x.planner == ours_name), None)
-        ours = (
-            f"{_fmt(s.length_raw)} | {_fmt(s.length_smoothed)} | {_fmt(s.best_iteration, 0)} | "
-            f"{_fmt(s.runtime_s, 3)} | {_fmt(s.turns_raw, 0)} ({_fmt(s.turns_smoothed, 0)})"
-            if s is not None else "– | – | – | – | –"
+        found = by_name.get(map_name)
+        mine = None
+        if found is not None:
+            mine = next((x for x in summarise(found) if x.planner == ours_name), None)
+        cells_text = (
+            f"{_fmt(mine.length_raw)} | {_fmt(mine.length_smoothed)} | "
+            f"{_fmt(mine.best_iteration, 0)} | {_fmt(mine.runtime_s, 3)} | "
+            f"{_fmt(mine.turns_raw, 0)} ({_fmt(mine.turns_smoothed, 0)})"
+            if mine is not None else "– | – | – | – | –"
         )  # fmt: skip
         label = algo if ours_name == algo else f"{algo} (ours: {ours_name})"
         lines.append(
-            f"| {map_name} | {label} | {length:.4f} | {it} | {secs} | {turns} | {ours} |"
+            f"| {map_name} | {label} | {length:.4f} | {it} | {secs} | {turns} | {cells_text} |"
         )
     if report.large:
         lines += [

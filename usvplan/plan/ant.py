@@ -439,6 +439,44 @@ def walk_colony(
     return ColonyWalk(cells, offsets, arrived, lengths, turns)
 
 
+def ant_walk(
+    occupancy: NDArray[np.bool_],
+    coordination: NDArray[np.bool_],
+    closed: NDArray[np.bool_],
+    dist: NDArray[np.float64],
+    tau: NDArray[np.float64],
+    start_rc: tuple[int, int],
+    goal_rc: tuple[int, int],
+    seed: int,
+    settings: WalkSettings,
+) -> tuple[NDArray[np.int64], bool]:
+    """One ant's walk with the compiled kernel; the twin of :func:`walk_ant_reference`.
+
+    Arguments as :func:`walk_colony` with a single ``seed`` (an unsigned 64-bit integer).
+
+    Returns
+    -------
+    cells_rc : (n, 2) int64
+        The ant's cells, start first.
+    arrived : bool
+        Whether it reached the goal.
+
+    Examples
+    --------
+    >>> occ = np.zeros((3, 3), dtype=bool); occ[1, 1] = True
+    >>> cells, ok = ant_walk(occ, np.zeros_like(occ), np.zeros_like(occ),
+    ...                      np.zeros((3, 3)), np.ones((3, 3, 8)), (0, 0), (2, 2), 7,
+    ...                      WalkSettings(alpha=1.0, beta=3.0))
+    >>> ok, len(cells)
+    (True, 5)
+    """
+    walk = walk_colony(
+        occupancy, coordination, closed, dist, tau, start_rc, goal_rc,
+        np.array([seed], dtype=np.uint64), settings,
+    )  # fmt: skip
+    return walk.path(0).astype(np.int64), bool(walk.arrived[0])
+
+
 # ---------------------------------------------------------------- reference walk
 
 
