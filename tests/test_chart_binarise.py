@@ -140,3 +140,14 @@ def test_speck_removal_matches_a_direct_component_count():
         small[0] = False
         expected[small[labels]] = not value
     assert (got == expected).all()
+
+
+def test_a_small_island_in_its_own_green_is_kept():
+    image, truth = atlas_chart()
+    truth = truth.copy()
+    # a 12x12 px island (0.09 % of the chart) in a green no dominant colour matches
+    cv2.rectangle(image, (150, 130), (161, 141), (110, 190, 90), -1)
+    truth[130:142, 150:162] = False
+    water = binarise(image).water
+    assert not water[131:141, 151:161].any()
+    assert iou(water, truth) >= 0.98

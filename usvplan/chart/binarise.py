@@ -5,7 +5,8 @@ pale-blue shallows, buff land) are read through their *dominant colours*: the
 most frequent colours of the image (found on a 5-bit-per-channel histogram)
 are each called water, land or ink by hue, saturation and value, and every
 pixel takes the class of the nearest dominant colour in CIE L*a*b*. Pixels far
-from every dominant colour (anti-aliased blends with text, coast strokes, depth
+from every dominant colour are land when their hue says land (a small island in
+its own green); the others (anti-aliased blends with text, coast strokes, depth
 contours, graticule lines, scale bars, labels) and ink pixels are *unknown*;
 each takes the class of the nearest known pixel (one distance
 transform with labels), so thin overprint vanishes and a coast stroke splits down its
@@ -316,6 +317,13 @@ def _classify_colour(
         nearest = np.argmin(dist, axis=1)
         near_enough = dist[np.arange(used.size), nearest] <= 20.0
         lut[used] = np.where(near_enough, np.array(classes, dtype=np.uint8)[nearest], UNKNOWN)
+        if not both_named:
+            # a colour near no dominant one but land by its hue (a small island in its own
+            # green, say) stays land: losing land is unsafe, losing water only costs room
+            for bin_index in used[~near_enough]:
+                r, g, b = (int(c) for c in colours[bin_index])
+                if colour_class((r, g, b)) == LAND:
+                    lut[bin_index] = LAND
     water_c = [c for c, k in zip(centres, classes, strict=True) if k == WATER]
     land_c = [c for c, k in zip(centres, classes, strict=True) if k == LAND]
     return lut.take(index), water_c, land_c
