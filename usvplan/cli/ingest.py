@@ -58,7 +58,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     parser.add_argument(
         "-o", "--output", metavar="OUT.grid.npz", type=Path, default=None,
         help="grid file to write (default: charts/STEM.grid.npz under the current folder); "
-        "the preview goes beside it as OUT.grid.png",
+        "the preview goes beside it, .npz replaced by .png (OUT.grid.png)",
     )
     size = parser.add_mutually_exclusive_group()
     size.add_argument(
@@ -84,7 +84,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     geo.add_argument(
         "--world-file", metavar="F", type=Path, default=None,
         help="world file (A D B E C F) to use (default: CHART's .pgw/.pngw/.jgw/.tfw/.wld beside "
-        "it, if any)",
+        "it, else a GeoTIFF's own tags with their EPSG code, else none: 1 px = 1 m)",
     )
     geo.add_argument(
         "--bounds", metavar="S,W,N,E", type=_bounds, default=None,
