@@ -325,9 +325,9 @@ def decode_image(
             f"megapixels, over the {max_megapixels:g} megapixel limit (raise --max-megapixels "
             "or crop the chart)",
         )
-    if header.format == "jpeg" and b"\xff\xd9" not in chart.data[-64:]:
+    if header.format == "jpeg" and b"\xff\xd9" not in chart.data[-4096:]:
         raise InputFileError(path, "truncated JPEG (no end-of-image marker); re-export the chart")
-    if header.format == "png" and b"IEND" not in chart.data[-32:]:
+    if header.format == "png" and b"IEND" not in chart.data[-1024:]:
         raise InputFileError(path, "truncated PNG (no IEND chunk); re-export the chart")
     buffer = np.frombuffer(chart.data, dtype=np.uint8)
     try:
