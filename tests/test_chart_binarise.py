@@ -151,3 +151,12 @@ def test_a_small_island_in_its_own_green_is_kept():
     water = binarise(image).water
     assert not water[131:141, 151:161].any()
     assert iou(water, truth) >= 0.98
+
+
+def test_greyscale_with_dark_water_needs_and_takes_named_levels():
+    image, truth = grey_chart()
+    inverted = (255 - image).astype(np.uint8)  # water now dark grey (19), land light (105)
+    assert iou(binarise(inverted).water, truth) < 0.5  # automatic: lighter side is water
+    named = binarise(inverted, water_colours=[(19, 19, 19)], land_colours=[(105, 105, 105)])
+    assert named.palette == "colour"
+    assert iou(named.water, truth) >= 0.97
