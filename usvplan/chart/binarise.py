@@ -285,7 +285,9 @@ def _classify_colour(
 ) -> tuple[NDArray[np.uint8], list[RGB], list[RGB]]:
     """Per-pixel class (LAND, WATER, UNKNOWN) of a colour chart, via a per-bin lookup."""
     index = _bin_index(rgb)
-    counts = np.bincount(index.ravel(), minlength=_LEVELS**3)
+    # OpenCV's histogram is ~2x faster than bincount; float32 counts only rank colours
+    hist: Any = cv2.calcHist([index], [0], None, [_LEVELS**3], [0, _LEVELS**3])
+    counts = np.rint(np.asarray(hist, dtype=np.float64).ravel()).astype(np.int64)
     colours = _bin_colours()
     lab = _lab(colours)
     centres: list[RGB] = []
