@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 
 from usvplan.cli.options import cell_arg, latlon_arg, non_negative_int
@@ -103,7 +102,7 @@ def run(args: argparse.Namespace) -> int:
 
     resolved = resolve_grid(args.grid)
     if resolved.note:
-        print(resolved.note, file=sys.stderr)
+        print(resolved.note)
     grid = resolved.grid
     formation = load_formation(args.fleet)
     start, goal = resolve_endpoints(grid, args.start, args.start_cell, args.goal, args.goal_cell)

@@ -46,13 +46,13 @@ def resolve_grid(path: Path | None, *, search_dir: Path = Path("charts")) -> Res
     found = sorted(search_dir.glob(f"*{GRID_SUFFIX}"), key=lambda p: p.stat().st_mtime)
     if found:
         newest = found[-1]
-        return ResolvedGrid(load_grid(newest), _stem(newest), None, f"usvplan: using {newest}")
+        return ResolvedGrid(load_grid(newest), _stem(newest), None, f"using {newest}")
     chart = default_chart_path()
     return ResolvedGrid(
         default_grid(),
         _stem(chart),
         chart,
-        f"usvplan: using the bundled default chart {chart.name}",
+        f"using the bundled default chart {chart.name}",
     )
 
 

@@ -2,8 +2,9 @@
 
 The run is built in a hidden sibling folder and renamed into place once every
 file is written and checked, so two runs never mix and a reader never sees half
-a run. If the run fails (bad plan, safety check, Ctrl-C during export), the
-folder that appears holds only the finished ``run.mcap`` log, for inspection.
+a run. If the run fails on bad input, nothing is left; if it fails a safety check,
+is interrupted during export or hits an internal error, the folder that
+appears holds only the finished ``run.mcap`` log, for inspection.
 """
 
 from __future__ import annotations
@@ -22,14 +23,14 @@ import numpy as np
 from usvplan import __version__
 from usvplan.chart.preview import preview_png, render_preview
 from usvplan.chart.store import save_grid
-from usvplan.errors import OutputError, SafetyError
+from usvplan.errors import OutputError, SafetyError, UsvplanError
 from usvplan.export.check import check_run
 from usvplan.export.figures import convergence_figure, formation_figure, route_figure
 from usvplan.export.mcap_log import RunLog
 from usvplan.export.missions import write_missions
 from usvplan.export.summary import write_summary
 from usvplan.fileio import write_bytes_atomic
-from usvplan.plan.fleet import FleetParams, plan_fleet
+from usvplan.plan.fleet import FleetParams, plan_fleet, validate_endpoints
 from usvplan.plan.lfaco import AcoParams
 from usvplan.plan.simulate import simulate_fleet
 from usvplan.types import Cell, FleetPlan, Formation, Grid, IterationRecord, SimulationResult
@@ -174,6 +175,7 @@ def execute_run(
     SafetyError
         The plan or its simulation breaks a safety rule: nothing is exported.
     """
+    validate_endpoints(req.grid, req.start, req.goal)  # bad input fails before any file
     staging = _claim_run_dir(req.out_dir, req.force)
     started = time.perf_counter()
     try:
@@ -212,6 +214,9 @@ def execute_run(
             if log is not None:
                 log.log(2, f"run finished in {time.perf_counter() - started:.2f} s")
         _publish(staging, req.out_dir)
+    except UsvplanError:
+        shutil.rmtree(staging, ignore_errors=True)  # bad input: leave nothing behind
+        raise
     except BaseException:
         _keep_only_log(staging, req.out_dir)
         raise
