@@ -160,3 +160,11 @@ def test_greyscale_with_dark_water_needs_and_takes_named_levels():
     named = binarise(inverted, water_colours=[(19, 19, 19)], land_colours=[(105, 105, 105)])
     assert named.palette == "colour"
     assert iou(named.water, truth) >= 0.97
+
+
+def test_bin_index_is_five_bits_per_channel_across_row_blocks():
+    from usvplan.chart.binarise import _bin_index
+
+    rgb = np.random.default_rng(0).integers(0, 256, (2500, 70, 3)).astype(np.uint8)
+    q = (rgb >> 3).astype(np.uint16)
+    assert (_bin_index(rgb) == (q[:, :, 0] << 10) | (q[:, :, 1] << 5) | q[:, :, 2]).all()

@@ -198,10 +198,16 @@ def _is_grey(rgb: NDArray[np.uint8]) -> bool:
 def _bin_index(rgb: NDArray[np.uint8]) -> NDArray[np.uint16]:
     """The 15-bit histogram bin of every pixel (5 bits per channel)."""
     top = np.arange(256, dtype=np.uint16) >> (8 - _BITS)
-    table = np.stack([top << (2 * _BITS), top << _BITS, top], axis=1).reshape(1, 256, 3)
-    parts: Any = cv2.LUT(np.ascontiguousarray(rgb), np.ascontiguousarray(table))  # (H, W, 3)
-    index: NDArray[np.uint16] = parts[:, :, 0] | parts[:, :, 1]
-    index |= parts[:, :, 2]
+    table = np.ascontiguousarray(
+        np.stack([top << (2 * _BITS), top << _BITS, top], axis=1).reshape(1, 256, 3)
+    )
+    index: NDArray[np.uint16] = np.empty(rgb.shape[:2], dtype=np.uint16)
+    step = 1024  # rows at a time: the (rows, W, 3) uint16 temporary stays small
+    for r0 in range(0, rgb.shape[0], step):
+        parts: Any = cv2.LUT(np.ascontiguousarray(rgb[r0 : r0 + step]), table)
+        block = index[r0 : r0 + step]
+        np.bitwise_or(parts[:, :, 0], parts[:, :, 1], out=block)
+        block |= parts[:, :, 2]
     return index
 
 
