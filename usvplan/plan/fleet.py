@@ -13,10 +13,12 @@
    lasts ``budget_k * cell_size / cruise_speed`` (the leader's move length,
    one cell when it waits), so no vessel exceeds its top speed; each smoothed
    vertex is timed where it lies along the pruned legs.
-5. Exact separation check of the timed tracks; where two vessels would come too
-   close, their smoothing is stepped back (waits and speed changes kept, then
-   the raw tick motion, which the follower stage checked exactly), so the
-   rules hold by construction; then :func:`usvplan.plan.safety.check_fleet` as
+5. Exact separation and clearance checks of the timed tracks; where two
+   vessels would come too close, or a track would graze an obstacle, the
+   smoothing of that vessel is stepped back (:data:`SMOOTH_LEVELS`: a pruning
+   that keeps a clearance, speed changes kept, no arcs, and finally the raw
+   tick motion, which the follower stage checked exactly), so the rules hold
+   by construction; then :func:`usvplan.plan.safety.check_fleet` as
    the final gate (raises :class:`~usvplan.errors.SafetyError`).
 6. Metrics: formation error is the distance of each follower from its ideal
    eq. 19 point (unrounded) next to the leader's timed position, at every tick.
@@ -37,6 +39,7 @@ from scipy import ndimage
 
 from usvplan.errors import ParameterError, PlanningError
 from usvplan.frames import GeoFrame, cells_to_xy_m
+from usvplan.plan.clearance import MAX_CLEARANCE_CELLS, prune_with_clearance
 from usvplan.plan.followers import (
     FollowerRun,
     follower_index_of,
@@ -53,7 +56,7 @@ from usvplan.plan.lfaco import AcoParams, plan_leader
 from usvplan.plan.moves import count_turns, path_length_cells
 from usvplan.plan.prune import timing_keep_mask
 from usvplan.plan.safety import check_fleet, min_clearance_m, separation_along
-from usvplan.plan.smooth import smooth_cells
+from usvplan.plan.smooth import smooth_cells, smooth_track
 from usvplan.types import (
     Cell,
     CellPath,
@@ -71,8 +74,15 @@ from usvplan.types import (
 LOG = logging.getLogger(__name__)
 
 FrameName = Literal["heading", "chart"]
-SMOOTH_LEVELS = 3
-"""Smoothing levels tried per vessel: 0 full, 1 speed changes kept, 2 raw tick motion."""
+SMOOTH_LEVELS = 5
+"""Smoothing levels tried per vessel, most smoothing first.
+
+0. TPOA as the paper (eq. 20) + tangent arcs (eq. 21-25), waits kept;
+1. clearance-keeping TPOA (:mod:`usvplan.plan.clearance`) + arcs, waits kept;
+2. as 1, and every speed change kept as a waypoint;
+3. as 2 without arcs;
+4. the raw tick motion (what the follower stage checked exactly).
+"""
 
 
 @dataclass(frozen=True, slots=True)
@@ -160,8 +170,8 @@ class FleetParams:
             raise ParameterError(f"min_separation_m {self.min_separation_m!r} must be >= 0")
         for name in ("separation_margin_cells", "track_clearance_cells"):
             value = getattr(self, name)
-            if not (math.isfinite(value) and 0 <= value < 0.5):
-                raise ParameterError(f"{name} {value!r} must be in [0, 0.5) cells")
+            if not (math.isfinite(value) and 0 <= value <= 0.3):
+                raise ParameterError(f"{name} {value!r} must be in [0, 0.3] cells")
         if self.frame not in ("heading", "chart"):
             raise ParameterError(f"frame {self.frame!r} is not 'heading' or 'chart'")
         if self.chart_heading_deg is not None and not math.isfinite(self.chart_heading_deg):
@@ -393,11 +403,21 @@ def _smooth_vessel(
     if level >= SMOOTH_LEVELS - 1 or not fleet.smooth:
         xy = cells_to_xy_m(cells, grid.rows, setup.cell_m)
         return xy, tick_t.copy(), count_turns(cells)
-    keep = timing_keep_mask(cells, speed_ratio_tol=None if level == 0 else 1.01)
-    kept, smoothed = smooth_cells(
-        occ, setup.cell_m, cells, must_keep=keep, lam=fleet.lam,
-        arc_spacing_m=fleet.arc_spacing_m,
-    )  # fmt: skip
+    keep = timing_keep_mask(cells, speed_ratio_tol=None if level <= 1 else 1.01)
+    if level == 0:
+        kept, smoothed = smooth_cells(
+            occ, setup.cell_m, cells, must_keep=keep, lam=fleet.lam,
+            arc_spacing_m=fleet.arc_spacing_m,
+        )  # fmt: skip
+    else:
+        band = min(1.05 * fleet.track_clearance_cells, MAX_CLEARANCE_CELLS)
+        kept = prune_with_clearance(occ, cells, clearance_cells=band, must_keep=keep)
+        pts = cells_to_xy_m(cells[kept], grid.rows, setup.cell_m)
+        if level == 3:
+            return pts, tick_t[kept].copy(), count_turns(pts)
+        smoothed = smooth_track(
+            occ, grid.rows, setup.cell_m, pts, lam=fleet.lam, arc_spacing_m=fleet.arc_spacing_m
+        )
     kt = tick_t[kept]
     p = np.asarray(smoothed.input_param, dtype=np.float64)
     i = np.clip(np.floor(p).astype(np.int64), 0, len(kept) - 1)
@@ -430,26 +450,23 @@ def _timed_tracks(
         grid, land_fraction=np.asarray(grid.occupancy, dtype=np.float32), expansion_rate=1.0
     )
     need = fleet.track_clearance_cells * setup.cell_m
-    for v in range(nv):
-        while levels[v] < SMOOTH_LEVELS - 1 and min_clearance_m(obstacles, get(v)[0]) < need:
-            levels[v] += 1
-    for _ in range(SMOOTH_LEVELS * nv * nv + 1):
+
+    def fine() -> bool:
+        for v in range(nv):
+            if levels[v] < SMOOTH_LEVELS - 1 and min_clearance_m(obstacles, get(v)[0]) < need:
+                return False
         timed = [_Timed(names[v], get(v)[1], get(v)[0]) for v in range(nv)]
-        bumped = False
         for a in range(nv):
             for b in range(a + 1, nv):
-                dist, _t = separation_along(timed[a], timed[b])
-                if dist >= sep_m - 1e-9:
-                    continue
-                # step back the less-smoothed one; at a tie the later vessel (a follower)
-                v = b if levels[b] <= levels[a] else a
-                if levels[v] >= SMOOTH_LEVELS - 1:
-                    v = a if v == b else b
-                if levels[v] < SMOOTH_LEVELS - 1:
-                    levels[v] += 1
-                    bumped = True
-        if not bumped:
-            return timed, levels, [get(v)[2] for v in range(nv)]
+                if separation_along(timed[a], timed[b])[0] < sep_m - 1e-9:
+                    return False
+        return True
+
+    # one smoothing level for the whole fleet, so the vessels stay in step
+    for level in range(SMOOTH_LEVELS):
+        levels[:] = [level] * nv
+        if level == SMOOTH_LEVELS - 1 or fine():
+            break
     timed = [_Timed(names[v], get(v)[1], get(v)[0]) for v in range(nv)]
     return timed, levels, [get(v)[2] for v in range(nv)]
 
