@@ -316,12 +316,13 @@ def _resolve(grid: Grid, formation: Formation, start: Cell, goal: Cell,
 
 def _place(
     occ: NDArray[np.bool_], labels: NDArray[np.int32], region: int, ideal: NDArray[np.int64],
-    taken: list[tuple[int, int]], sep_cells: float,
+    taken: list[tuple[int, int]], sep_cells: float, avoid: NDArray[np.int64],
 ) -> tuple[int, int] | None:  # fmt: skip
     """The free cell of ``region`` nearest to ``ideal`` and at least ``sep`` from ``taken``.
 
-    Ties go to the smaller row, then column. Searched in a window first, then in
-    the whole region.
+    Cells within ``max(sep, 1)`` of a cell of ``avoid`` (the leader's way out of
+    its start, or into its goal) are not used. Ties go to the smaller row, then
+    column. Searched in a window first, then in the whole region.
     """
     rows, cols = occ.shape
     r0, c0 = int(ideal[0]), int(ideal[1])
@@ -337,6 +338,9 @@ def _place(
         cand = np.stack([rr + rl, cc + cl], axis=1)
         gap = cand[:, None, :].astype(np.float64) - taken_a[None, :, :]
         ok = (np.hypot(gap[..., 0], gap[..., 1]) >= max(sep_cells, 0.5) - 1e-9).all(axis=1)
+        if avoid.shape[0]:
+            gap = cand[:, None, :].astype(np.float64) - avoid[None, :, :].astype(np.float64)
+            ok &= (np.hypot(gap[..., 0], gap[..., 1]) >= max(sep_cells, 1.0) - 1e-9).all(axis=1)
         cand = cand[ok]
         if cand.shape[0] == 0:
             continue
@@ -349,17 +353,26 @@ def _place(
 
 
 def _ends(occ: NDArray[np.bool_], labels: NDArray[np.int32], leader_cell: NDArray[np.int64],
-          offsets: NDArray[np.int64], sep_cells: float) -> NDArray[np.int64] | None:  # fmt: skip
+          offsets: NDArray[np.int64], sep_cells: float,
+          way: NDArray[np.int64]) -> NDArray[np.int64] | None:  # fmt: skip
+    """Follower cells around ``leader_cell``: the slots, or the nearest free cells.
+
+    The followers keep off ``way`` (the leader's next or last moves) when they
+    can, so they do not stand in its way out of the start or into the goal.
+    """
     region = int(labels[leader_cell[0], leader_cell[1]])
-    taken = [(int(leader_cell[0]), int(leader_cell[1]))]
-    out = np.zeros((offsets.shape[0], 2), dtype=np.int64)
-    for f in range(offsets.shape[0]):
-        got = _place(occ, labels, region, leader_cell + offsets[f], taken, sep_cells)
-        if got is None:
-            return None
-        out[f] = got
-        taken.append(got)
-    return out
+    for avoid in (way, np.zeros((0, 2), dtype=np.int64)):
+        taken = [(int(leader_cell[0]), int(leader_cell[1]))]
+        out = np.zeros((offsets.shape[0], 2), dtype=np.int64)
+        for f in range(offsets.shape[0]):
+            got = _place(occ, labels, region, leader_cell + offsets[f], taken, sep_cells, avoid)
+            if got is None:
+                break
+            out[f] = got
+            taken.append(got)
+        else:
+            return out
+    return None
 
 
 def _followers_for(
@@ -373,8 +386,10 @@ def _followers_for(
         chart_heading_rad=setup.chart_heading_rad,
     )  # fmt: skip
     slots = slot_offsets_rc(formation, headings, setup.spacing_cells)
-    starts = _ends(occ, labels, leader_rc[0], slots[0], setup.plan_sep_cells)
-    goals = _ends(occ, labels, leader_rc[-1], slots[-1], setup.plan_sep_cells)
+    k = int(math.ceil(setup.plan_sep_cells)) + 3
+    starts = _ends(occ, labels, leader_rc[0], slots[0], setup.plan_sep_cells, leader_rc[1 : k + 1])
+    goals = _ends(occ, labels, leader_rc[-1], slots[-1], setup.plan_sep_cells,
+                  leader_rc[-k - 1 : -1])  # fmt: skip
     if starts is None or goals is None:
         return None
     run = run_followers(

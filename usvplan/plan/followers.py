@@ -37,10 +37,15 @@ Every move is checked in code, exactly:
   against the leader's move, the moves of the followers already decided in this
   tick, and the current cells of those still to decide.
 
-The leader waits (our choice, documented): when a follower cannot keep the
-separation whatever it does while the leader moves (its only safe choice would
-be gone), and when a follower lags more than ``max_lag`` trail cells behind the
-leader, so no follower is stranded. Because the configuration at each tick is
+The followers decide one after another; when one of them finds no safe
+choice while the leader moves, the tick is retried with the followers in
+reverse order and then farthest-from-the-leader first (the outer ones make
+room); after three ticks in which the leader could not move, the followers
+move away from its next cells to make way. The leader waits (our choice,
+documented): when a follower still cannot
+keep the separation whatever it does while the leader moves, and when a
+follower lags more than ``max_lag`` trail cells behind the leader, so no
+follower is stranded. Because the configuration at each tick is
 safe, a tick in which the leader waits always has a safe choice for every
 follower (staying), so the fleet never deadlocks on a single tick; a fleet that
 makes no progress for ``max_ticks`` ticks is reported as a failure.
@@ -49,7 +54,8 @@ After the leader reaches its goal the followers go to their goals (their slots
 at the leader's goal, or the nearest free cells; chosen by the caller). When
 they stall there because one parked on its goal blocks the way of a neighbour,
 the two swap goals; when no way in keeps the separation (a goal reachable only
-past another vessel), the followers end where they stand (the nearest free
+past another vessel), or they have not settled within 100 ticks of the
+leader's arrival, the followers end where they stand (the nearest free
 reachable cells, which are safe: every tick's configuration is).
 
 The kernel is compiled with numba; the whole procedure is deterministic.
@@ -75,6 +81,7 @@ _STATUS_TEXT = {
     STATUS_BAD_START: "the fleet's start cells break the separation rule",
 }
 _INF = 1e18
+_SETTLE_TICKS = 100  # followers not at their goals this long after the leader's arrival stop
 _SEP_TOL = 1e-9
 
 
@@ -278,12 +285,14 @@ def _choose(
     decided: NDArray[np.bool_], sep: float, budget: float,
     target_r: int, target_c: int, use_slot: bool, slack: int, box_max: int,
     tdist: NDArray[np.int32], tidx: NDArray[np.int32], jstar: int, jr: int, jc: int,
-    pr: int, pc: int,
+    pr: int, pc: int, yield_mode: bool, ahead: NDArray[np.int64],
 ) -> tuple[int, int, bool]:  # fmt: skip
     """The best safe move of vessel ``f`` this tick: (row, col, found).
 
     ``(pr, pc)`` is its move in the previous tick: a move turning by more than
     90° from it is not offered (a unicycle stops for a tick to turn that far).
+    In ``yield_mode`` (the leader is blocked) the follower moves as far as it
+    can from the leader's next cells ``ahead``, making way.
     """
     r = cur[f, 0]
     c = cur[f, 1]
@@ -318,7 +327,14 @@ def _choose(
                 continue
             if not _move_ok(occ, r, c, dr, dc):
                 continue
-            if slot_mode:
+            if yield_mode:
+                near = 1e9
+                for a in range(ahead.shape[0]):
+                    d2 = (nr - ahead[a, 0]) ** 2 + (nc - ahead[a, 1]) ** 2
+                    if d2 < near:
+                        near = d2
+                cost = -math.sqrt(near) * 1000.0 + length * 0.01
+            elif slot_mode:
                 lr = nr - br0
                 lc = nc - bc0
                 if lr < 0 or lc < 0 or lr >= box.shape[0] or lc >= box.shape[1] or box[lr, lc] < 0:
@@ -371,6 +387,8 @@ def _run_followers(
     cur = np.empty((nv, 2), dtype=np.int64)
     nxt = np.empty((nv, 2), dtype=np.int64)
     prev = np.zeros((nv, 2), dtype=np.int64)
+    order = np.zeros(max(nf, 1), dtype=np.int64)
+    dist_o = np.zeros(max(nf, 1), dtype=np.float64)
     decided = np.zeros(nv, dtype=np.bool_)
     cur[0, 0] = leader[0, 0]
     cur[0, 1] = leader[0, 1]
@@ -390,6 +408,7 @@ def _run_followers(
     t = 0
     blocked = 0
     stall = 0
+    end_ticks = 0
     goals = goals.copy()
     while True:
         done = li == n - 1
@@ -415,9 +434,15 @@ def _run_followers(
                 if k >= 0 and li - k > max_lag:
                     want_move = False
                     break
-        force_trail = blocked >= 3
-        for attempt in range(2):
-            move = want_move and attempt == 0
+        make_way = blocked >= 3 and li < n - 1
+        ahead = leader[li + 1 : min(n, li + 2 + 2 * gap + 4)]
+        for attempt in range(4):
+            # attempts 0-2: the leader moves, followers deciding in formation order, in
+            # reverse, and farthest from the leader's next cell first (so the outer ones
+            # make room); attempt 3: the leader waits (always has a safe choice)
+            if attempt < 3 and not want_move:
+                continue
+            move = attempt < 3
             lnext = li + 1 if move else li
             nxt[0, 0] = leader[lnext, 0]
             nxt[0, 1] = leader[lnext, 1]
@@ -430,7 +455,16 @@ def _run_followers(
             decided[0] = True
             ok = True
             jstar = max(lnext - gap, 0)
-            for f in range(nf):
+            for k in range(nf):
+                order[k] = k if attempt != 1 else nf - 1 - k
+            if attempt == 2:
+                for k in range(nf):
+                    er = cur[k + 1, 0] - nxt[0, 0]
+                    ec = cur[k + 1, 1] - nxt[0, 1]
+                    dist_o[k] = -(er * er + ec * ec)
+                order[:] = np.argsort(dist_o, kind="mergesort")
+            for k in range(nf):
+                f = order[k]
                 v = f + 1
                 if lnext == n - 1:
                     tr = goals[f, 0]
@@ -440,11 +474,10 @@ def _run_followers(
                     tr = leader[lnext, 0] + slots[lnext, f, 0]
                     tc = leader[lnext, 1] + slots[lnext, f, 1]
                     slack_f = slack
-                use_slot = not force_trail or lnext == n - 1
                 nr, nc, found = _choose(
-                    occ, v, cur, nxt, decided, sep, ratio[f] * budget_len, tr, tc, use_slot,
+                    occ, v, cur, nxt, decided, sep, ratio[f] * budget_len, tr, tc, True,
                     slack_f, box_max, tdist, tidx, jstar, leader[jstar, 0], leader[jstar, 1],
-                    prev[v, 0], prev[v, 1],
+                    prev[v, 0], prev[v, 1], make_way, ahead,
                 )
                 if not found:
                     ok = False
@@ -464,7 +497,8 @@ def _run_followers(
                 if nxt[v, 0] != cur[v, 0] or nxt[v, 1] != cur[v, 1]:
                     moved = True
             stall = 0 if moved else stall + 1
-            if stall >= 12:
+            end_ticks += 1
+            if stall >= 12 or end_ticks >= _SETTLE_TICKS:
                 # no way in that keeps the separation: the followers stay where they are
                 for g in range(nf):
                     goals[g, 0] = nxt[g + 1, 0]
@@ -542,7 +576,8 @@ def run_followers(
         A slot counts as reachable when the water path to it is at most this many
         moves longer than the straight Chebyshev distance.
     max_ticks : int, optional
-        Give up after this many ticks (default: ``3 n + 200``).
+        Give up after this many ticks (default: ``3 n + 300``, beyond the 100
+        ticks the followers get to settle after the leader's arrival).
 
     Returns
     -------
@@ -563,7 +598,7 @@ def run_followers(
         raise ValueError(f"min_separation_cells must be >= 0, got {min_separation_cells}")
     gap = int(math.ceil(min_separation_cells)) + 1 if trail_gap is None else int(trail_gap)
     lag = 4 * gap + 8 if max_lag is None else int(max_lag)
-    ticks = 3 * n + 200 if max_ticks is None else int(max_ticks)
+    ticks = 3 * n + 300 if max_ticks is None else int(max_ticks)
     cells, lidx, budgets, status = _run_followers(
         occ, leader, slots, starts, goals, ratio, float(min_separation_cells), max(gap, 1),
         lag, int(detour_slack), 64, ticks,
