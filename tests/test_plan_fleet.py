@@ -156,3 +156,41 @@ def test_formation_too_wide_for_a_closed_pond():
     with pytest.raises(PlanningError, match="triangle"):
         plan_fleet(g, formation_by_name("triangle"), Cell(1, 1), Cell(1, 5), aco=FAST,
                    fleet=FleetParams(), rng=0)
+
+
+def random_case(case):
+    from scipy import ndimage
+
+    from usvplan.plan.formation import BUNDLED_FORMATIONS
+
+    rng = np.random.default_rng(case)
+    n = int(rng.integers(15, 45))
+    occ = rng.random((n, n)) < 0.06
+    if rng.random() < 0.5:
+        occ = ndimage.binary_dilation(occ)
+    coord = ndimage.binary_dilation(occ, structure=[[0, 1, 0], [1, 1, 1], [0, 1, 0]]) & ~occ
+    cell = float(rng.choice([1.0, 5.0, 20.0]))
+    g = Grid(occ, occ.astype(np.float32), coord, cell, None, 0.5, 0.0, None, f"r{case}", "")
+    free = np.argwhere(~occ)
+    s = Cell(*map(int, free[rng.integers(len(free))]))
+    e = Cell(*map(int, free[rng.integers(len(free))]))
+    form = formation_by_name(str(rng.choice(BUNDLED_FORMATIONS)))
+    fleet = FleetParams(frame=str(rng.choice(["heading", "chart"])),
+                        spacing_cells=float(rng.choice([1.0, 1.5, 2.0])))  # fmt: skip
+    return g, form, s, e, fleet
+
+
+# 64, 96 and 196 deadlocked before the followers learned to make way and to settle
+@pytest.mark.parametrize("case", [3, 11, 27, 40, 64, 96, 133, 196])
+def test_random_charts_plan_and_fly_safely(case):
+    from usvplan.plan.simulate import simulate_fleet
+
+    g, form, s, e, fleet = random_case(case)
+    try:
+        plan = plan_fleet(g, form, s, e, aco=FAST, fleet=fleet, rng=case)
+    except PlanningError as exc:
+        assert "different water regions" in str(exc)
+        return
+    sim = simulate_fleet(g, plan)
+    assert sim.ok, sim.violations
+    assert [t.cells.end for t in plan.tracks][0] == e
