@@ -72,6 +72,40 @@ def test_per_heading_field_and_single_ant_wrapper_match_reference() -> None:
         assert ok == ref_ok
 
 
+@pytest.mark.parametrize("budget", [3, 1000])
+@pytest.mark.parametrize("case", range(8))
+def test_trap_test_kernel_matches_reference(case: int, budget: int) -> None:
+    occ, coord, start, goal, tau, seeds = _random_case(100 + case, (13, 15), 0.27)
+    dist = euclidean_distance(occ.shape, goal)
+    s = WalkSettings(alpha=1.0, beta=2.0, trap_budget=budget, max_steps=300,
+                     use_coordination=case % 2 == 0)  # fmt: skip
+    walk = walk_colony(occ, coord, np.zeros_like(occ), dist, tau, start, goal, seeds, s)
+    for k in range(len(seeds)):
+        ref, ok = walk_ant_reference(occ, coord, np.zeros_like(occ), dist, tau, start, goal,
+                                     int(seeds[k]), s)  # fmt: skip
+        np.testing.assert_array_equal(walk.path(k), ref)
+        assert bool(walk.arrived[k]) == ok
+
+
+def test_trap_test_keeps_ants_out_of_a_sealed_pocket() -> None:
+    # the start (1, 3) is a gap in a wall; once the ant leaves it (tabu), the south
+    # row is cut off from the goal. Euclidean d(j, E) does not know that.
+    occ = np.zeros((3, 7), dtype=bool)
+    occ[1, :] = True
+    occ[1, 3] = False
+    dist = euclidean_distance(occ.shape, (0, 6))
+    tau = np.ones((3, 7, 8))
+    seeds = np.arange(40, dtype=np.uint64)
+    base = dict(alpha=1.0, beta=0.0)  # heuristic-blind: without the test half go south
+    blind = walk_colony(occ, _coordination(occ), np.zeros_like(occ), dist, tau, (1, 3), (0, 6),
+                        seeds, WalkSettings(**base))  # fmt: skip
+    safe = walk_colony(occ, _coordination(occ), np.zeros_like(occ), dist, tau, (1, 3), (0, 6),
+                       seeds, WalkSettings(**base, trap_budget=100))  # fmt: skip
+    assert not blind.arrived.all()
+    assert safe.arrived.all()
+    assert 2 not in safe.cells_rc[:, 0]
+
+
 def test_same_seed_same_walk_and_reused_tabu_store() -> None:
     occ, coord, start, goal, tau, seeds = _random_case(11)
     dist = euclidean_distance(occ.shape, goal)

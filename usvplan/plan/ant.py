@@ -26,6 +26,15 @@ the least index of the whole trip left if the ant takes that move. When the goal
 itself is an allowed candidate the ant steps onto it without a draw (for eq. 5,
 ``η`` is infinite there; for eq. 6 it is the largest).
 
+Trap test (optional, ``trap_budget > 0``): when the open neighbours of the
+ant's cell (water, not closed, not tabu) fall into separate runs around it, the
+runs holding candidates are flood-filled in turn, one cell each; runs that meet
+are one region, and a region whose flood ends without reaching the goal is a
+pocket the tabu list has sealed: its moves are dropped. The flood stops when a
+single region is left or after ``trap_budget`` cells. Ants then die only where
+the budget ran out (these are the cells "from which the goal is unreachable
+without revisiting tabu cells", found as the ant walks).
+
 Randomness: each ant gets one ``uint64`` seed drawn by the caller from its
 ``numpy.random.Generator``. Inside the walk a splitmix64 counter generator
 (Steele, Lea and Flood, "Fast splittable pseudorandom number generators",
@@ -84,6 +93,10 @@ class WalkSettings:
         An ant that has made this many moves without arriving dies.
     weight_length, weight_turns : float
         a, b of eq. 13; used only with a per-heading cost-to-go field (below).
+    trap_budget : int
+        0: no trap test. Otherwise, when the ant's open neighbours fall into
+        separate runs, drop the moves into regions its tabu list has sealed off
+        from the goal (flood fill of at most this many cells a step; module docstring).
     """
 
     alpha: float
@@ -96,8 +109,11 @@ class WalkSettings:
     max_steps: int = 1_000_000
     weight_length: float = 1.0
     weight_turns: float = 1.0
+    trap_budget: int = 0
 
     def __post_init__(self) -> None:
+        if self.trap_budget < 0:
+            raise ValueError(f"trap_budget must be >= 0, got {self.trap_budget}")
         if self.mode not in (MODE_LFACO, MODE_CLASSIC):
             raise ValueError(f"walk mode must be {MODE_LFACO} or {MODE_CLASSIC}, got {self.mode}")
         if self.max_steps < 1:
@@ -153,6 +169,188 @@ def _splitmix_next(state: np.uint64) -> tuple[np.uint64, float]:
 
 
 @numba.njit(cache=True, nogil=True)
+def _is_open(
+    occupancy: NDArray[np.bool_],
+    closed: NDArray[np.bool_],
+    dist: NDArray[np.float64],
+    stamp: NDArray[np.int64],
+    ant_mark: int,
+    r: int,
+    c: int,
+) -> bool:
+    """A cell an ant may still use: on the grid, water, not closed, not tabu, reaches the goal."""
+    rows, cols = occupancy.shape
+    if r < 0 or c < 0 or r >= rows or c >= cols:
+        return False
+    if occupancy[r, c] or closed[r, c] or stamp[r, c] == ant_mark:
+        return False
+    return math.isfinite(dist[r, c, 0])
+
+
+@numba.njit(cache=True, nogil=True)
+def _find(parent: NDArray[np.int64], g: int) -> int:
+    while parent[g] != g:
+        g = parent[g]
+    return g
+
+
+@numba.njit(cache=True, nogil=True)
+def _trap_filter(
+    occupancy: NDArray[np.bool_],
+    coordination: NDArray[np.bool_],
+    closed: NDArray[np.bool_],
+    dist: NDArray[np.float64],
+    stamp: NDArray[np.int64],
+    ant_mark: int,
+    r: int,
+    c: int,
+    goal_r: int,
+    goal_c: int,
+    use_coordination: bool,
+    cand_dir: NDArray[np.int64],
+    cand_d: NDArray[np.float64],
+    k: int,
+    seen: NDArray[np.int64],
+    epoch: NDArray[np.int64],
+    queues: NDArray[np.int64],
+    budget: int,
+) -> int:
+    """Drop candidates that lead into a pocket the ant's tabu list has sealed off.
+
+    The open neighbours of ``(r, c)`` form runs around it; runs holding
+    candidates are flooded in turn, one cell each, through open cells. Runs
+    that meet are one region. A region whose flood ends without the goal is a
+    pocket: its candidates are dropped. Stops when one region is left, or
+    after ``budget`` flooded cells (then no further candidate is dropped).
+    Returns the new number of candidates (kept in their order).
+    """
+    rows, cols = occupancy.shape
+    ring_open = np.zeros(8, dtype=np.bool_)
+    group = np.full(8, -1, dtype=np.int64)
+    first_shut = -1
+    for p in range(8):
+        ring_open[p] = _is_open(occupancy, closed, dist, stamp, ant_mark,
+                                r + DIRECTIONS_RC[p, 0], c + DIRECTIONS_RC[p, 1])  # fmt: skip
+        if not ring_open[p] and first_shut < 0:
+            first_shut = p
+    if first_shut < 0:
+        return k
+    ng = 0
+    for i in range(1, 9):
+        p = (first_shut + i) % 8
+        if ring_open[p]:
+            q = (p + 7) % 8
+            if ring_open[q] and group[q] >= 0:
+                group[p] = group[q]
+            else:
+                group[p] = ng
+                ng += 1
+    has_cand = np.zeros(4, dtype=np.bool_)
+    for i in range(k):
+        has_cand[group[cand_dir[i]]] = True
+    n_cand_groups = 0
+    for g in range(ng):
+        if has_cand[g]:
+            n_cand_groups += 1
+    if n_cand_groups <= 1:
+        return k
+    epoch[0] += 1
+    base = epoch[0] * 4
+    parent = np.arange(4, dtype=np.int64)
+    has_goal = np.zeros(4, dtype=np.bool_)
+    head = np.zeros(4, dtype=np.int64)
+    tail = np.zeros(4, dtype=np.int64)
+    cap = queues.shape[1]
+    for p in range(8):
+        if ring_open[p] and has_cand[group[p]]:
+            g = group[p]
+            rr = r + DIRECTIONS_RC[p, 0]
+            cc = c + DIRECTIONS_RC[p, 1]
+            seen[rr, cc] = base + g
+            queues[g, tail[g]] = rr * cols + cc
+            tail[g] += 1
+            if rr == goal_r and cc == goal_c:
+                has_goal[g] = True
+    pops = 0
+    exhausted = np.zeros(4, dtype=np.bool_)
+    roots = np.zeros(4, dtype=np.int64)
+    while True:
+        # regions: roots of the candidate runs; a pocket is exhausted and goal-free
+        for g in range(4):
+            exhausted[g] = True
+        for g in range(ng):
+            if has_cand[g] and head[g] < tail[g]:
+                exhausted[_find(parent, g)] = False
+        live = 0
+        n_roots = 0
+        for g in range(ng):
+            if not has_cand[g]:
+                continue
+            root = _find(parent, g)
+            duplicate = False
+            for j in range(n_roots):
+                if roots[j] == root:
+                    duplicate = True
+            if not duplicate:
+                roots[n_roots] = root
+                n_roots += 1
+                if has_goal[root] or not exhausted[root]:
+                    live += 1
+        if live <= 1 or pops >= budget:
+            break
+        progressed = False
+        for g in range(ng):
+            if not has_cand[g] or head[g] >= tail[g]:
+                continue
+            item = queues[g, head[g]]
+            head[g] += 1
+            pops += 1
+            progressed = True
+            xr = item // cols
+            xc = item - xr * cols
+            for d in range(8):
+                if not move_allowed(occupancy, coordination, xr, xc, d, use_coordination):
+                    continue
+                yr = xr + DIRECTIONS_RC[d, 0]
+                yc = xc + DIRECTIONS_RC[d, 1]
+                if not _is_open(occupancy, closed, dist, stamp, ant_mark, yr, yc):
+                    continue
+                label = seen[yr, yc]
+                if label >= base:
+                    a = _find(parent, g)
+                    b = _find(parent, label - base)
+                    if a != b:
+                        parent[b] = a
+                        has_goal[a] = has_goal[a] or has_goal[b]
+                    continue
+                seen[yr, yc] = base + g
+                if tail[g] < cap:
+                    queues[g, tail[g]] = yr * cols + yc
+                    tail[g] += 1
+                else:
+                    pops = budget
+                if yr == goal_r and yc == goal_c:
+                    root = _find(parent, g)
+                    has_goal[root] = True
+        if not progressed:
+            break
+    for g in range(4):
+        exhausted[g] = True
+    for g in range(ng):
+        if has_cand[g] and head[g] < tail[g]:
+            exhausted[_find(parent, g)] = False
+    kept = 0
+    for i in range(k):
+        root = _find(parent, group[cand_dir[i]])
+        if exhausted[root] and not has_goal[root]:
+            continue
+        cand_dir[kept] = cand_dir[i]
+        cand_d[kept] = cand_d[i]
+        kept += 1
+    return kept
+
+
+@numba.njit(cache=True, nogil=True)
 def _walk_one(
     occupancy: NDArray[np.bool_],
     coordination: NDArray[np.bool_],
@@ -176,6 +374,10 @@ def _walk_one(
     max_steps: int,
     weight_length: float,
     weight_turns: float,
+    trap_budget: int,
+    seen: NDArray[np.int64],
+    epoch: NDArray[np.int64],
+    queues: NDArray[np.int64],
     out_rc: NDArray[np.int32],
     out_start: int,
 ) -> tuple[int, bool, float, int]:
@@ -229,6 +431,11 @@ def _walk_one(
             cand_dir[k] = d
             cand_d[k] = dj
             k += 1
+        if k >= 2 and goal_dir < 0 and trap_budget > 0:
+            k = _trap_filter(
+                occupancy, coordination, closed, dist, stamp, ant_mark, r, c, goal_r, goal_c,
+                use_coordination, cand_dir, cand_d, k, seen, epoch, queues, trap_budget,
+            )  # fmt: skip
         if k == 0:
             return n, False, length, turns
         if goal_dir >= 0:
@@ -308,6 +515,7 @@ def _walk_colony(
     max_steps: int,
     weight_length: float,
     weight_turns: float,
+    trap_budget: int,
 ) -> tuple[
     NDArray[np.int32], NDArray[np.int64], NDArray[np.bool_], NDArray[np.float64], NDArray[np.int64]
 ]:
@@ -325,6 +533,13 @@ def _walk_colony(
         cap = max_steps + 1
     buf = np.empty((cap, 2), dtype=np.int32)
     used = 0
+    if trap_budget > 0:
+        seen = np.zeros(occupancy.shape, dtype=np.int64)
+        queues = np.empty((4, trap_budget + 16), dtype=np.int64)
+    else:
+        seen = np.zeros((1, 1), dtype=np.int64)
+        queues = np.empty((4, 1), dtype=np.int64)
+    epoch = np.zeros(1, dtype=np.int64)
     for k in range(m):
         if used + max_steps + 1 > buf.shape[0]:
             bigger = np.empty((max(2 * buf.shape[0], used + max_steps + 1), 2), dtype=np.int32)
@@ -334,7 +549,7 @@ def _walk_colony(
             occupancy, coordination, closed, dist, tau, stamp, mark0 + k,
             start_r, start_c, goal_r, goal_c, seeds[k], alpha, beta, xi, psi,
             straight_bonus, mode, use_coordination, max_steps, weight_length, weight_turns,
-            buf, used,
+            trap_budget, seen, epoch, queues, buf, used,
         )  # fmt: skip
         used += n
         offsets[k + 1] = used
@@ -435,6 +650,7 @@ def walk_colony(
         float(settings.alpha), float(settings.beta), float(settings.xi), float(settings.psi),
         float(settings.straight_bonus), int(settings.mode), bool(settings.use_coordination),
         int(settings.max_steps), float(settings.weight_length), float(settings.weight_turns),
+        int(settings.trap_budget),
     )  # fmt: skip
     return ColonyWalk(cells, offsets, arrived, lengths, turns)
 
@@ -514,6 +730,120 @@ def _move_allowed_ref(
     return True
 
 
+def _trap_filter_ref(
+    occupancy: NDArray[np.bool_],
+    coordination: NDArray[np.bool_],
+    closed: NDArray[np.bool_],
+    field: NDArray[np.float64],
+    visited: set[tuple[int, int]],
+    r: int,
+    c: int,
+    goal: tuple[int, int],
+    use_coordination: bool,
+    cands: list[tuple[int, float]],
+    budget: int,
+) -> list[tuple[int, float]]:
+    """Plain-Python twin of the kernel's trap test (same order, same result)."""
+    rows, cols = occupancy.shape
+
+    def is_open(rr: int, cc: int) -> bool:
+        if not (0 <= rr < rows and 0 <= cc < cols):
+            return False
+        if occupancy[rr, cc] or closed[rr, cc] or (rr, cc) in visited:
+            return False
+        return math.isfinite(float(field[rr, cc, 0]))
+
+    ring = [is_open(r + int(DIRECTIONS_RC[p, 0]), c + int(DIRECTIONS_RC[p, 1])) for p in range(8)]
+    if all(ring):
+        return cands
+    first_shut = ring.index(False)
+    group = [-1] * 8
+    ng = 0
+    for i in range(1, 9):
+        p = (first_shut + i) % 8
+        if ring[p]:
+            q = (p + 7) % 8
+            if ring[q] and group[q] >= 0:
+                group[p] = group[q]
+            else:
+                group[p] = ng
+                ng += 1
+    has_cand = [False] * 4
+    for d, _ in cands:
+        has_cand[group[d]] = True
+    if sum(has_cand[:ng]) <= 1:
+        return cands
+    parent = list(range(4))
+
+    def find(g: int) -> int:
+        while parent[g] != g:
+            g = parent[g]
+        return g
+
+    has_goal = [False] * 4
+    queues: list[list[tuple[int, int]]] = [[] for _ in range(4)]
+    head = [0] * 4
+    cap = budget + 16
+    label: dict[tuple[int, int], int] = {}
+    for p in range(8):
+        if ring[p] and has_cand[group[p]]:
+            g = group[p]
+            cell = (r + int(DIRECTIONS_RC[p, 0]), c + int(DIRECTIONS_RC[p, 1]))
+            label[cell] = g
+            queues[g].append(cell)
+            if cell == goal:
+                has_goal[g] = True
+    pops = 0
+
+    def exhausted_roots() -> set[int]:
+        busy = {find(g) for g in range(ng) if has_cand[g] and head[g] < len(queues[g])}
+        return {g for g in range(4) if g not in busy}
+
+    while True:
+        exhausted = exhausted_roots()
+        roots: list[int] = []
+        for g in range(ng):
+            if has_cand[g] and find(g) not in roots:
+                roots.append(find(g))
+        live = sum(1 for root in roots if has_goal[root] or root not in exhausted)
+        if live <= 1 or pops >= budget:
+            break
+        progressed = False
+        for g in range(ng):
+            if not has_cand[g] or head[g] >= len(queues[g]):
+                continue
+            xr, xc = queues[g][head[g]]
+            head[g] += 1
+            pops += 1
+            progressed = True
+            for d in range(8):
+                if not _move_allowed_ref(occupancy, coordination, xr, xc, d, use_coordination):
+                    continue
+                y = (xr + int(DIRECTIONS_RC[d, 0]), xc + int(DIRECTIONS_RC[d, 1]))
+                if not is_open(*y):
+                    continue
+                if y in label:
+                    a, b = find(g), find(label[y])
+                    if a != b:
+                        parent[b] = a
+                        has_goal[a] = has_goal[a] or has_goal[b]
+                    continue
+                label[y] = g
+                if len(queues[g]) < cap:
+                    queues[g].append(y)
+                else:
+                    pops = budget
+                if y == goal:
+                    has_goal[find(g)] = True
+        if not progressed:
+            break
+    exhausted = exhausted_roots()
+    return [
+        (d, dj) for d, dj in cands
+        if not (find(group[d]) in exhausted and not has_goal[find(group[d])])
+    ]  # fmt: skip
+
+
 def walk_ant_reference(
     occupancy: NDArray[np.bool_],
     coordination: NDArray[np.bool_],
@@ -571,6 +901,11 @@ def walk_ant_reference(
             if (r2, c2) == (int(goal_rc[0]), int(goal_rc[1])):
                 goal_dir = d
             cands.append((d, dj))
+        if len(cands) >= 2 and goal_dir < 0 and s.trap_budget > 0:
+            cands = _trap_filter_ref(
+                occupancy, coordination, closed, field, visited, r, c,
+                (int(goal_rc[0]), int(goal_rc[1])), s.use_coordination, cands, s.trap_budget,
+            )  # fmt: skip
         if not cands:
             return np.array(path, dtype=np.int64), False
         if goal_dir >= 0:

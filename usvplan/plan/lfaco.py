@@ -106,6 +106,15 @@ class AcoParams:
         Apply the T^h rule (DESIGN.md) to diagonal moves.
     max_steps : int or None
         Moves after which an ant dies; None = the number of open cells (never binding).
+    trap_budget : int
+        0 (default): off. Otherwise an ant never steps into a region its own tabu
+        list has sealed off from the goal, tested by a flood fill of at most this
+        many cells per step (:mod:`usvplan.plan.ant`). Measured with budget 2000
+        on the Table 3 maps, a Berlin_0_256 problem and the 483 x 483 chart (3
+        seeds): every ant arrives from the first iteration (instead of 37-43 of
+        50), the final index is the same or 0.2 % better, but plans take 2-10x
+        longer; with the Euclidean d(j, E) on maze512 ants roam for minutes.
+        Hence off by default.
     """
 
     ants: int = 50
@@ -127,9 +136,11 @@ class AcoParams:
     close_dead_ends: bool = True
     use_coordination: bool = True
     max_steps: int | None = None
+    trap_budget: int = 0
 
     def __post_init__(self) -> None:
         _check_int("ants", self.ants, 1)
+        _check_int("trap_budget", self.trap_budget, 0)
         _check_int("iterations", self.iterations, 1)
         if self.max_steps is not None:
             _check_int("max_steps", self.max_steps, 1)
@@ -276,6 +287,7 @@ def lfaco_rule(params: AcoParams, max_steps: int) -> ColonyRule:
         max_steps=max_steps,
         weight_length=params.weight_length,
         weight_turns=params.weight_turns,
+        trap_budget=params.trap_budget,
     )
     return ColonyRule(
         walk=walk,
