@@ -22,7 +22,6 @@ Every move is checked in code, exactly:
 - a move turning more than 90° from the vessel's previous move waits for a
   stopped tick first (the leader too), so the plan never asks a unicycle to
   reverse on the spot while moving;
-
 - the target is a free cell and the straight segment between the two cell
   centres touches no obstacle cell, corners included
   (:func:`usvplan.plan.moves.segment_clear_f`), and a two-cell move also splits
@@ -42,13 +41,12 @@ choice while the leader moves, the tick is retried with the followers in
 reverse order and then farthest-from-the-leader first (the outer ones make
 room); after three ticks in which the leader could not move, the followers
 move away from its next cells to make way. The leader waits (our choice,
-documented): when a follower still cannot
-keep the separation whatever it does while the leader moves, and when a
-follower lags more than ``max_lag`` trail cells behind the leader, so no
-follower is stranded. Because the configuration at each tick is
-safe, a tick in which the leader waits always has a safe choice for every
-follower (staying), so the fleet never deadlocks on a single tick; a fleet that
-makes no progress for ``max_ticks`` ticks is reported as a failure.
+documented): when a follower still cannot keep the separation whatever it does
+while the leader moves, and when a follower lags more than ``max_lag`` trail
+cells behind the leader, so no follower is stranded. Because the configuration
+at each tick is safe, a tick in which the leader waits always has a safe choice
+for every follower (staying), so the fleet never deadlocks on a single tick; a
+fleet that has not arrived after ``max_ticks`` ticks is reported as a failure.
 
 After the leader reaches its goal the followers go to their goals (their slots
 at the leader's goal, or the nearest free cells; chosen by the caller). When
