@@ -194,3 +194,9 @@ def test_random_charts_plan_and_fly_safely(case):
     sim = simulate_fleet(g, plan)
     assert sim.ok, sim.violations
     assert [t.cells.end for t in plan.tracks][0] == e
+
+
+def test_start_equals_goal():
+    g = text_grid(["....", "....", "...."])
+    with pytest.raises(PlanningError, match="same cell"):
+        validate_endpoints(g, Cell(1, 1), Cell(1, 1))

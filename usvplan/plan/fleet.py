@@ -231,8 +231,8 @@ def validate_endpoints(grid: Grid, start: Cell, goal: Cell) -> NDArray[np.int32]
     Raises
     ------
     PlanningError
-        A cell off the grid, on an obstacle (naming the nearest water cell), or
-        start and goal in different water regions.
+        A cell off the grid, on an obstacle (naming the nearest water cell),
+        start and goal the same cell, or in different water regions.
     """
     occ = np.asarray(grid.occupancy, dtype=bool)
     for what, cell in (("start", start), ("goal", goal)):
@@ -250,6 +250,10 @@ def validate_endpoints(grid: Grid, start: Cell, goal: Cell) -> NDArray[np.int32]
             raise PlanningError(
                 f"{what} cell ({cell.row}, {cell.col}) is on land or an obstacle; {hint}"
             )
+    if start == goal:
+        raise PlanningError(
+            f"start and goal are the same cell ({start.row}, {start.col}); pick a different goal"
+        )
     labels = water_regions(occ)
     if labels[start.row, start.col] != labels[goal.row, goal.col]:
         raise PlanningError(
