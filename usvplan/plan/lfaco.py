@@ -67,6 +67,8 @@ logger = logging.getLogger(__name__)
 HeuristicKind = Literal["index", "geodesic", "paper"]
 FollowerIndex = Callable[[NDArray[np.int64]], float | None]
 _INDEX_TOL = 1e-9
+MAX_ANTS = 10_000  # one iteration keeps every ant's walk in memory
+MAX_ITERATIONS = 100_000
 
 
 @dataclass(frozen=True, slots=True)
@@ -139,9 +141,9 @@ class AcoParams:
     trap_budget: int = 0
 
     def __post_init__(self) -> None:
-        _check_int("ants", self.ants, 1)
+        _check_int("ants", self.ants, 1, upper=MAX_ANTS)
         _check_int("trap_budget", self.trap_budget, 0)
-        _check_int("iterations", self.iterations, 1)
+        _check_int("iterations", self.iterations, 1, upper=MAX_ITERATIONS)
         if self.max_steps is not None:
             _check_int("max_steps", self.max_steps, 1)
         for name in ("alpha", "beta", "xi", "psi", "straight_bonus", "enhancement"):
@@ -180,9 +182,14 @@ class AcoParams:
         return {f.name: getattr(self, f.name) for f in fields(self)}
 
 
-def _check_int(name: str, value: object, lower: int) -> None:
+def _check_int(name: str, value: object, lower: int, *, upper: int | None = None) -> None:
     if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < lower:
         raise ParameterError(f"{name} {value!r} must be an integer >= {lower}")
+    if upper is not None and value > upper:
+        raise ParameterError(
+            f"{name} {value!r} is more than {upper}, the most one run takes (memory and time "
+            "grow with it); use fewer"
+        )
 
 
 def _check_real(name: str, value: object, *, lower: float, strict: bool = False) -> None:
