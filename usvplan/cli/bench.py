@@ -73,7 +73,7 @@ def run(args: argparse.Namespace) -> int:
     text = render_markdown(report, command=command.strip())
     args.out.parent.mkdir(parents=True, exist_ok=True)
     write_text_atomic(args.out, text)
-    header = f"{'problem':<22} {'planner':<20} {'found':>6} {'raw':>8} {'smooth':>8} " \
+    header = f"{'problem':<22} {'planner':<24} {'found':>6} {'raw':>8} {'smooth':>8} " \
         f"{'turns':>5} {'it':>4} {'arrive':>7} {'time s':>8}"  # fmt: skip
     print(header)
     for pr in report.problems:
@@ -84,12 +84,12 @@ def run(args: argparse.Namespace) -> int:
             it = "-" if s.best_iteration is None else f"{s.best_iteration:.0f}"
             arr = "-" if s.arrival_rate is None else f"{100 * s.arrival_rate:.0f}%"
             secs = "-" if s.runtime_s is None else f"{s.runtime_s:.3f}"
-            print(f"{pr.problem:<22} {s.planner:<20} {s.found:>3}/{s.runs:<2} {raw:>8} "
+            print(f"{pr.problem:<22} {s.planner:<24} {s.found:>3}/{s.runs:<2} {raw:>8} "
                   f"{smooth:>8} {turns:>5} {it:>4} {arr:>7} {secs:>8}")  # fmt: skip
         th = "-" if pr.theta_star_length is None else f"{pr.theta_star_length:.2f}"
-        print(f"{pr.problem:<22} {'Theta*':<20} {'':>6} {th:>8}")
+        print(f"{pr.problem:<22} {'Theta*':<24} {'':>6} {th:>8}")
     for lg in report.large:
-        print(f"{lg.name:<22} {'LF-ACO (large)':<20} {lg.found:>3}/{lg.seeds:<2} "
+        print(f"{lg.name:<22} {'LF-ACO (large)':<24} {lg.found:>3}/{lg.seeds:<2} "
               f"{'-' if lg.length_raw is None else f'{lg.length_raw:.1f}':>8} "
               f"arrive {100 * lg.arrival_rate_last:.0f}%  {lg.runtime_s:.2f} s  "
               f"peak {'-' if lg.peak_rss_mb is None else f'{lg.peak_rss_mb:.0f}'} MB")  # fmt: skip
