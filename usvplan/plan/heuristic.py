@@ -17,6 +17,20 @@ end (paper 6.4). Two fixes, measured in ``docs/benchmarks.md``:
   themselves in open water with their own tabu list, which the geodesic field
   makes rare.
 
+- :func:`index_to_go`: per heading, the least remaining comprehensive index
+  ``a L + b T`` (eq. 13) through water, so the heuristic sees turns too. The
+  colony's default (``AcoParams.heuristic = "index"``).
+
+Measured by ``usvplan bench`` (``docs/benchmarks.md``, 10 seeds): the
+Euclidean d(j, E) loses every ant (0-7 of 10 seeds find any path) on the Moving
+AI street and maze maps, the geodesic and index fields find a path on every
+seed with 100 % of the last iteration's ants arriving; the index field gives the
+fewest turns (e.g. 3 vs 6-7 on the 40 x 40 map, 264 vs 690 on a 512 x 512 maze
+problem). Dead-end peeling closes next to nothing on these maps (the cells it
+reports there are whole water regions that cannot reach the goal), because
+their dead ends are wider than one cell; with a goal-aware field ants do not
+enter them anyway.
+
 All distances are in cell units (Lgrid = 1): 1 for orthogonal and √2 for
 diagonal moves.
 """
