@@ -22,9 +22,10 @@ end (paper 6.4). Two fixes, measured in ``docs/benchmarks.md``:
   colony's default (``AcoParams.heuristic = "index"``).
 
 Measured by ``usvplan bench`` (``docs/benchmarks.md``, 10 seeds): the
-Euclidean d(j, E) loses every ant (0-7 of 10 seeds find any path) on the Moving
-AI street and maze maps, the geodesic and index fields find a path on every
-seed with 100 % of the last iteration's ants arriving; the index field gives the
+Euclidean d(j, E) fails on the Moving AI street and maze maps (0-7 of 10 seeds
+find any path, 0 % of the last iteration's ants arrive); the geodesic and index
+fields find a path on every seed with 100 % of the last iteration's ants
+arriving; the index field gives the
 fewest turns (e.g. 3 vs 6-7 on the 40 x 40 map, 264 vs 690 on a 512 x 512 maze
 problem). Dead-end peeling closes next to nothing on these maps (the cells it
 reports there are whole water regions that cannot reach the goal), because
