@@ -9,17 +9,24 @@
    (eq. 12) when ``follower_feedback`` is on.
 3. The followers of the final best leader path, tick by tick.
 4. Every vessel's tick path pruned (TPOA, eq. 20) and smoothed (tangent arcs,
-   eq. 21-25), keeping its waits, then timed on the common clock: tick ``k``
-   lasts ``budget_k * cell_size / cruise_speed`` (the leader's move length,
-   one cell when it waits), so no vessel exceeds its top speed; each smoothed
-   vertex is timed where it lies along the pruned legs.
-5. Exact separation and clearance checks of the timed tracks; where two
-   vessels would come too close, or a track would graze an obstacle, the
-   smoothing of that vessel is stepped back (:data:`SMOOTH_LEVELS`: a pruning
-   that keeps a clearance, speed changes kept, no arcs, and finally the raw
-   tick motion, which the follower stage checked exactly), so the rules hold
-   by construction; then :func:`usvplan.plan.safety.check_fleet` as
-   the final gate (raises :class:`~usvplan.errors.SafetyError`).
+   eq. 21-25), keeping its waits, then timed on the common clock by
+   :func:`usvplan.plan.timing.time_tracks`: tick ``k`` lasts
+   ``budget_k * cell_size / cruise_speed`` (the leader's move length, one cell
+   when it waits), so every tick move is within its vessel's top speed
+   (followers move at most ``ratio`` times the leader's move); between kept
+   waypoints a vessel runs at constant speed (a pruned leg is no longer than
+   the tick moves it replaces, so no faster than their mean), and an arc is
+   flown at constant speed between its tangent points (no longer than the
+   corner it cuts, in the same time).
+5. Exact separation, clearance and speed checks of the timed tracks; where two
+   vessels would come too close, a track would graze an obstacle, or a leg
+   would need more than the top speed, the smoothing is stepped back
+   (:data:`SMOOTH_LEVELS`: a pruning that keeps a clearance, speed changes
+   kept, no arcs, and finally the raw tick motion, which the follower stage
+   checked exactly), so the rules hold by construction; then
+   :func:`usvplan.plan.safety.check_fleet` and
+   :func:`usvplan.plan.timing.check_leg_speeds` as the final gate (raise
+   :class:`~usvplan.errors.SafetyError`).
 6. Metrics: formation error is the distance of each follower from its ideal
    eq. 19 point (unrounded) next to the leader's timed position, at every tick.
 """
@@ -37,7 +44,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy import ndimage
 
-from usvplan.errors import ParameterError, PlanningError
+from usvplan.errors import ParameterError, PlanningError, SafetyError
 from usvplan.frames import GeoFrame, cells_to_xy_m
 from usvplan.plan.clearance import MAX_CLEARANCE_CELLS, prune_with_clearance
 from usvplan.plan.followers import (
@@ -56,7 +63,8 @@ from usvplan.plan.lfaco import AcoParams, plan_leader
 from usvplan.plan.moves import count_turns, path_length_cells
 from usvplan.plan.prune import timing_keep_mask
 from usvplan.plan.safety import check_fleet, min_clearance_m, separation_along
-from usvplan.plan.smooth import smooth_cells, smooth_track
+from usvplan.plan.smooth import SmoothedTrack, smooth_cells, smooth_track
+from usvplan.plan.timing import TimedTrack, VesselMotion, check_leg_speeds, time_tracks
 from usvplan.types import (
     Cell,
     CellPath,
@@ -406,22 +414,35 @@ def _followers_for(
 # --- timing and smoothing ----------------------------------------------------------------------
 
 
-@dataclass(frozen=True, slots=True)
-class _Timed:
-    name: str
-    t_s: NDArray[np.float64]
-    xy_m: NDArray[np.float64]
+def _polyline_track(xy_m: NDArray[np.float64], arc_spacing_m: float) -> SmoothedTrack:
+    """A polyline flown as it is (no arcs), in the form the clock takes."""
+    n = xy_m.shape[0]
+    steps = np.hypot(*np.diff(xy_m, axis=0).T) if n > 1 else np.zeros(0)
+    return SmoothedTrack(
+        track_xy_m=xy_m.copy(),
+        input_xy_m=xy_m.copy(),
+        input_param=np.arange(n, dtype=np.float64),
+        source_index=np.arange(n, dtype=np.int64),
+        arc_interior=np.zeros(n, dtype=bool),
+        leg_radius_m=np.full(n, np.inf),
+        corner_radius_m=np.full(n, np.nan),
+        s_m=np.concatenate([[0.0], np.cumsum(steps)]),
+        arc_spacing_m=arc_spacing_m,
+    )
 
 
 def _smooth_vessel(
-    grid: Grid, cells: NDArray[np.int64], tick_t: NDArray[np.float64], level: int,
+    grid: Grid, name: str, cells: NDArray[np.int64], max_speed_mps: float, level: int,
     fleet: FleetParams, setup: _Setup,
-) -> tuple[NDArray[np.float64], NDArray[np.float64], int]:  # fmt: skip
-    """Track vertices (metres), their times (s) and turns at smoothing ``level``."""
+) -> tuple[VesselMotion, int]:  # fmt: skip
+    """The vessel's kept ticks and track at smoothing ``level``, and its turns."""
     occ = np.asarray(grid.occupancy, dtype=bool)
+    spacing = fleet.arc_spacing_m if fleet.arc_spacing_m is not None else 0.5 * setup.cell_m
     if level >= SMOOTH_LEVELS - 1 or not fleet.smooth:
         xy = cells_to_xy_m(cells, grid.rows, setup.cell_m)
-        return xy, tick_t.copy(), count_turns(cells)
+        kept = np.arange(cells.shape[0], dtype=np.int64)
+        motion = VesselMotion(name, cells, kept, _polyline_track(xy, spacing), max_speed_mps)
+        return motion, count_turns(cells)
     keep = timing_keep_mask(cells, speed_ratio_tol=None if level <= 1 else 1.01)
     if level == 0:
         kept, smoothed = smooth_cells(
@@ -433,35 +454,44 @@ def _smooth_vessel(
         kept = prune_with_clearance(occ, cells, clearance_cells=band, must_keep=keep)
         pts = cells_to_xy_m(cells[kept], grid.rows, setup.cell_m)
         if level == 3:
-            return pts, tick_t[kept].copy(), count_turns(pts)
+            motion = VesselMotion(name, cells, kept, _polyline_track(pts, spacing), max_speed_mps)
+            return motion, count_turns(pts)
         smoothed = smooth_track(
             occ, grid.rows, setup.cell_m, pts, lam=fleet.lam, arc_spacing_m=fleet.arc_spacing_m
         )
-    kt = tick_t[kept]
-    p = np.asarray(smoothed.input_param, dtype=np.float64)
-    i = np.clip(np.floor(p).astype(np.int64), 0, len(kept) - 1)
-    frac = p - i
-    nxt = np.minimum(i + 1, len(kept) - 1)
-    times = kt[i] + frac * (kt[nxt] - kt[i])
-    times = np.maximum.accumulate(times)
-    return np.asarray(smoothed.track_xy_m, dtype=np.float64), times, smoothed.turns
+    return VesselMotion(name, cells, kept, smoothed, max_speed_mps), smoothed.turns
 
 
 def _timed_tracks(
-    grid: Grid, names: list[str], run: FollowerRun, tick_t: NDArray[np.float64],
-    fleet: FleetParams, setup: _Setup,
-) -> tuple[list[_Timed], list[int], list[int]]:  # fmt: skip
-    """Smoothed, timed tracks that keep the separation; with the level and turns used."""
+    grid: Grid, names: list[str], speeds: list[float], run: FollowerRun,
+    tick_t: NDArray[np.float64], fleet: FleetParams, setup: _Setup,
+) -> tuple[list[TimedTrack], list[int], list[int]]:  # fmt: skip
+    """Smoothed, timed tracks that keep the separation; with the level and turns used.
+
+    Every vessel is timed by :func:`usvplan.plan.timing.time_tracks` on the
+    fleet's tick schedule ``tick_t`` (constant speed between kept waypoints,
+    arcs in arc length), so the times are those of the exported geometry. A
+    level whose timing would ask a vessel for more than its top speed is
+    stepped back like one that breaks the separation or the clearance.
+    """
     nv = len(names)
     levels = [0] * nv
-    cache: dict[tuple[int, int], tuple[NDArray[np.float64], NDArray[np.float64], int]] = {}
+    cache: dict[tuple[int, int], tuple[TimedTrack | None, int]] = {}
 
-    def get(v: int) -> tuple[NDArray[np.float64], NDArray[np.float64], int]:
+    def get(v: int) -> tuple[TimedTrack | None, int]:
         key = (v, levels[v])
         if key not in cache:
-            cache[key] = _smooth_vessel(
-                grid, run.cells_rc[:, v, :], tick_t, levels[v], fleet, setup
+            motion, turns = _smooth_vessel(
+                grid, names[v], run.cells_rc[:, v, :], speeds[v], levels[v], fleet, setup
             )
+            try:
+                timed: TimedTrack | None = time_tracks([motion], tick_times_s=tick_t).tracks[0]
+            except ParameterError as exc:
+                if levels[v] >= SMOOTH_LEVELS - 1:
+                    raise SafetyError(f"internal: the raw tick motion is too fast: {exc}") from exc
+                LOG.debug("smoothing level %d of %s too fast: %s", levels[v], names[v], exc)
+                timed = None
+            cache[key] = (timed, turns)
         return cache[key]
 
     sep_m = setup.plan_sep_cells * setup.cell_m
@@ -471,13 +501,17 @@ def _timed_tracks(
     need = fleet.track_clearance_cells * setup.cell_m
 
     def fine() -> bool:
+        timed = [get(v)[0] for v in range(nv)]
         for v in range(nv):
-            if levels[v] < SMOOTH_LEVELS - 1 and min_clearance_m(obstacles, get(v)[0]) < need:
+            tr = timed[v]
+            if tr is None:
                 return False
-        timed = [_Timed(names[v], get(v)[1], get(v)[0]) for v in range(nv)]
+            if levels[v] < SMOOTH_LEVELS - 1 and min_clearance_m(obstacles, tr.xy_m) < need:
+                return False
+        ok = [tr for tr in timed if tr is not None]
         for a in range(nv):
             for b in range(a + 1, nv):
-                if separation_along(timed[a], timed[b])[0] < sep_m - 1e-9:
+                if separation_along(ok[a], ok[b])[0] < sep_m - 1e-9:
                     return False
         return True
 
@@ -486,8 +520,9 @@ def _timed_tracks(
         levels[:] = [level] * nv
         if level == SMOOTH_LEVELS - 1 or fine():
             break
-    timed = [_Timed(names[v], get(v)[1], get(v)[0]) for v in range(nv)]
-    return timed, levels, [get(v)[2] for v in range(nv)]
+    # the raw level always times (get raised otherwise), so no entry is None here
+    out = [tr for tr in (get(v)[0] for v in range(nv)) if tr is not None]
+    return out, levels, [get(v)[1] for v in range(nv)]
 
 
 def _position_at(t_s: NDArray[np.float64], xy: NDArray[np.float64],
@@ -497,21 +532,16 @@ def _position_at(t_s: NDArray[np.float64], xy: NDArray[np.float64],
     return np.stack([x, y], axis=1)
 
 
-def _waypoints(
-    timed: _Timed, geo: GeoFrame | None
-) -> tuple[Waypoint, ...]:
-    xy, ts = timed.xy_m, timed.t_s
+def _waypoints(timed: TimedTrack, geo: GeoFrame | None) -> tuple[Waypoint, ...]:
+    """The timed vertices as waypoints, with lat/lon where the chart is geo-referenced."""
+    xy, ts, speed = timed.xy_m, timed.t_s, timed.speed_mps
     lat = geo.xy_m_to_latlon(xy) if geo is not None else None
     out = []
     for k in range(xy.shape[0]):
-        if k == 0:
-            speed = 0.0
-        else:
-            dt = ts[k] - ts[k - 1]
-            dist = float(np.hypot(*(xy[k] - xy[k - 1])))
-            speed = dist / dt if dt > 1e-12 else 0.0
         ll = None if lat is None else LatLon(float(lat[k, 0]), float(lat[k, 1]))
-        out.append(Waypoint(PlaneXY(float(xy[k, 0]), float(xy[k, 1])), float(ts[k]), speed, ll))
+        out.append(
+            Waypoint(PlaneXY(float(xy[k, 0]), float(xy[k, 1])), float(ts[k]), float(speed[k]), ll)
+        )
     return tuple(out)
 
 
@@ -590,7 +620,8 @@ def plan_fleet(
     ParameterError
         Inconsistent fleet settings.
     SafetyError
-        The timed tracks break a safety rule (an internal fault: never exported).
+        The timed tracks break a safety rule: land, separation, or a leg faster
+        than its vessel's top speed (an internal fault: never exported).
     """
     t0 = time.perf_counter()
     if not isinstance(fleet, FleetParams):
@@ -650,11 +681,12 @@ def plan_fleet(
 
     tick_dt = run.budget_cells * setup.cell_m / setup.cruise_mps
     tick_t = np.concatenate([[0.0], np.cumsum(tick_dt)])
-    timed, levels, turns = _timed_tracks(grid, names, run, tick_t, fleet, setup)
+    speeds = [formation.leader_max_speed_mps, *(s.max_speed_mps for s in formation.followers)]
+    timed, levels, turns = _timed_tracks(grid, names, speeds, run, tick_t, fleet, setup)
     safety = check_fleet(grid, timed, setup.sep_cells * setup.cell_m)
+    check_leg_speeds(timed)
 
     geo = GeoFrame.for_grid(grid) if grid.georef is not None else None
-    speeds = [formation.leader_max_speed_mps, *(s.max_speed_mps for s in formation.followers)]
     tracks = []
     for v, name in enumerate(names):
         cells = run.cells_rc[:, v, :]
@@ -740,7 +772,7 @@ def _seed_of(rng: np.random.Generator) -> int:
     return int(entropy) if isinstance(entropy, int) and entropy < 2**63 else 0
 
 
-def _clearance(grid: Grid, land_m: float, timed: list[_Timed]) -> float:
+def _clearance(grid: Grid, land_m: float, timed: list[TimedTrack]) -> float:
     """Clearance to land, or (no land on the chart) to the grid's edge, metres."""
     if math.isfinite(land_m):
         return float(land_m)

@@ -13,7 +13,15 @@ formation holds there:
   get times interpolated in arc length between them (constant speed on the arc);
 - ``dt_s`` is the smallest period at which no vessel needs more than its
   maximum speed on any leg (paper 6.5: 1.2 m/s), optionally also keeping the
-  turn rate ``v / R`` on arcs within a bound.
+  turn rate ``v / R`` on arcs within a bound;
+- or the ticks follow a given uneven schedule (the fleet planner's: a tick
+  lasts the leader's move length at the cruise speed); a leg between kept
+  waypoints is then still flown at constant speed, its time split in
+  proportion to distance.
+
+:func:`check_leg_speeds` re-derives every leg's speed from the exported
+geometry and times (distance over time between consecutive vertices) and
+fails when one exceeds the vessel's top speed.
 
 Frames: plane metres, x east, y north; times in seconds from the start.
 """
@@ -27,7 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from usvplan.errors import ParameterError
+from usvplan.errors import ParameterError, SafetyError
 from usvplan.plan.safety import position_at
 from usvplan.plan.smooth import SmoothedTrack
 from usvplan.types import PlaneXY, Waypoint
@@ -173,16 +181,25 @@ class TimedFleet:
         raise KeyError(name)
 
 
-def _vertex_ticks(motion: VesselMotion) -> NDArray[np.float64]:
-    """Fractional tick of every smoothed-track vertex (see the module docstring)."""
+def _vertex_clock(motion: VesselMotion, tick_times: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Time of every smoothed-track vertex when tick ``k`` falls at ``tick_times[k]``.
+
+    Between two kept waypoints the vessel runs at constant speed: a point a
+    share ``f`` of the way along the leg from kept tick ``k_a`` to ``k_b`` is
+    reached at ``T[k_a] + f (T[k_b] - T[k_a])``, whatever the ticks in between
+    last (so an uneven schedule never makes a part of a leg faster than the
+    leg's mean). Inside an arc the time is linear in arc length between the
+    arc's tangent points. With ``tick_times = arange(n)`` this is the vertex's
+    fractional tick.
+    """
     sm = motion.smoothed
-    kept = motion.kept.astype(np.float64)
+    kt = np.asarray(tick_times, dtype=np.float64)[motion.kept]
     u = sm.input_param
-    if kept.shape[0] == 1:
+    if kt.shape[0] == 1:
         return np.zeros(u.shape[0])
-    seg = np.clip(np.floor(u).astype(np.int64), 0, kept.shape[0] - 2)
+    seg = np.clip(np.floor(u).astype(np.int64), 0, kt.shape[0] - 2)
     f = u - seg
-    tick = kept[seg] + f * (kept[seg + 1] - kept[seg])
+    t = kt[seg] + f * (kt[seg + 1] - kt[seg])
     inner = sm.arc_interior
     if inner.any():
         idx = np.arange(u.shape[0])
@@ -191,8 +208,8 @@ def _vertex_ticks(motion: VesselMotion) -> NDArray[np.float64]:
         s = sm.s_m
         a, b = prev_knot[inner], next_knot[inner]
         share = (s[inner] - s[a]) / (s[b] - s[a])
-        tick[inner] = tick[a] + share * (tick[b] - tick[a])
-    return tick
+        t[inner] = t[a] + share * (t[b] - t[a])
+    return t
 
 
 def time_tracks(
@@ -214,8 +231,10 @@ def time_tracks(
     tick_times_s : (N,) float, optional
         An uneven schedule instead of a period: the time of every tick,
         seconds, from 0, strictly increasing, at least as many ticks as the
-        longest vessel's path. Times between ticks are linear in the
-        fractional tick. Every leg's speed is then checked against the limit.
+        longest vessel's path. Each vessel runs at constant speed between its
+        kept waypoints (a leg's time is split in proportion to distance, not
+        to the ticks it spans), arcs linear in arc length between their
+        tangent points. Every leg's speed is then checked against the limit.
     max_turn_rate_rad_s : float, optional
         Also keep ``v / R`` on arc legs within this rate (paper 6.5 uses 1.5 rad/s):
         an arc of radius R is then flown at most at ``R * max_turn_rate_rad_s``.
@@ -250,7 +269,7 @@ def time_tracks(
     names = [m.name for m in motions]
     if len(set(names)) != len(names):
         raise ValueError(f"vessel names must be unique, got {names}")
-    ticks = [_vertex_ticks(m) for m in motions]
+    ticks = [_vertex_clock(m, np.arange(m.cells_rc.shape[0], dtype=np.float64)) for m in motions]
     need = 0.0
     limiting: str | None = None
     legs: list[tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]] = []
@@ -308,7 +327,11 @@ def time_tracks(
     tick_axis = np.arange(schedule.shape[0], dtype=np.float64)
     out = []
     for m, tick, (length, _span, allowed) in zip(motions, ticks, legs, strict=True):
-        t = np.interp(tick, tick_axis, schedule)
+        if period is None:
+            t = _vertex_clock(m, schedule)
+            tick = np.interp(t, schedule, tick_axis)
+        else:
+            t = tick * period
         t[0] = 0.0
         duration = np.diff(t)
         moving = length > 1e-12
@@ -337,3 +360,59 @@ def time_tracks(
     return TimedFleet(
         dt_s=period, tick_times_s=schedule, tracks=tuple(out), limiting_vessel=limiting
     )
+
+
+def check_leg_speeds(tracks: Sequence[TimedTrack], *, rtol: float = _SPEED_RTOL) -> float:
+    """Check that no leg of any track needs more than the vessel's top speed.
+
+    The speed of a leg is recomputed from the track itself, the distance
+    between consecutive vertices (plane metres) over the difference of their
+    times (seconds), not read from ``speed_mps``, so it is what an autopilot
+    flying the exported waypoints would need.
+
+    Parameters
+    ----------
+    tracks : sequence of TimedTrack
+        The timed tracks, each with its ``max_speed_mps``.
+    rtol : float
+        Relative slack on the top speed (rounding only).
+
+    Returns
+    -------
+    float
+        The largest leg speed over top speed, over all vessels (0 when no
+        vessel moves).
+
+    Raises
+    ------
+    SafetyError
+        Naming the vessel, the leg, its length, time and speed and the top
+        speed, when a leg is too fast (or has length but no time).
+
+    Examples
+    --------
+    >>> tr = TimedTrack("v", [[0, 0], [3, 4]], [0, 5], [0, 1], [0, 1], [0, 5], 1.2)
+    >>> round(check_leg_speeds([tr]), 3)
+    0.833
+    """
+    worst = 0.0
+    for tr in tracks:
+        xy = np.asarray(tr.xy_m, dtype=np.float64)
+        t = np.asarray(tr.t_s, dtype=np.float64)
+        if xy.shape[0] < 2:
+            continue
+        length = np.hypot(*np.diff(xy, axis=0).T)
+        duration = np.diff(t)
+        moving = length > 1e-12
+        with np.errstate(divide="ignore", invalid="ignore"):
+            speed = np.where(moving, length / np.where(duration > 0, duration, 0.0), 0.0)
+        ratio = speed / tr.max_speed_mps
+        j = int(np.argmax(ratio))
+        if ratio[j] > 1.0 + rtol:
+            raise SafetyError(
+                f"vessel {tr.name!r}: leg {j + 1} ({length[j]:.3f} m from "
+                f"({xy[j, 0]:.2f}, {xy[j, 1]:.2f}) m, t = {t[j]:.2f} s to {t[j + 1]:.2f} s) needs "
+                f"{speed[j]:.3f} m/s, more than its top speed {tr.max_speed_mps:g} m/s"
+            )
+        worst = max(worst, float(ratio[j]))
+    return worst
