@@ -1,4 +1,4 @@
-"""``usvplan bench``: the single-vessel benchmark, written to ``docs/benchmarks.md``."""
+"""``usvplan bench``: the single-vessel and fleet benchmarks, written to ``docs/benchmarks.md``."""
 
 from __future__ import annotations
 
@@ -8,6 +8,7 @@ import shlex
 import sys
 from pathlib import Path
 
+from usvplan.bench.fleet import run_fleet_bench
 from usvplan.bench.single import (
     MOVINGAI_MAPS,
     PAPER_MAPS,
@@ -52,6 +53,10 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[
     parser.add_argument(
         "--no-pmp", action="store_true", help="skip python-motion-planning's ant colony"
     )
+    parser.add_argument(
+        "--suite", choices=("all", "single", "fleet"), default="all",
+        help="single: Table 3 and the baselines; fleet: Tables 4-6 and F_k on/off (default: all)",
+    )  # fmt: skip
     group = parser.add_argument_group("LF-ACO parameters (paper Table 2)")
     add_dataclass_options(group, AcoParams, prefix="aco_")
     parser.set_defaults(run=run)
@@ -65,13 +70,22 @@ def run(args: argparse.Namespace) -> int:
     def progress(line: str) -> None:
         print(f"bench: {line}", file=sys.stderr, flush=True)
 
+    if args.suite == "fleet":
+        text = run_fleet_bench(seeds=args.seeds, quick=args.quick, aco=params,
+                               large=not args.no_large, progress=progress)  # fmt: skip
+        write_text_atomic(args.out, text)
+        print(f"wrote {args.out}")
+        return 0
     report = run_benchmark(
         maps=args.maps, seeds=args.seeds, quick=args.quick, params=params, aca_params=aca,
         large=not args.no_large, with_pmp=not args.no_pmp, progress=progress,
     )  # fmt: skip
     command = "usvplan bench " + " ".join(shlex.quote(a) for a in sys.argv[2:])
     text = render_markdown(report, command=command.strip())
-    args.out.parent.mkdir(parents=True, exist_ok=True)
+    if args.suite == "all":
+        fleet = run_fleet_bench(seeds=args.seeds, quick=args.quick, aco=params,
+                                large=not args.no_large, progress=progress)  # fmt: skip
+        text = text.rstrip("\n") + "\n\n" + fleet
     write_text_atomic(args.out, text)
     header = f"{'problem':<22} {'planner':<24} {'found':>6} {'raw':>8} {'smooth':>8} " \
         f"{'turns':>5} {'it':>4} {'arrive':>7} {'time s':>8}"  # fmt: skip
