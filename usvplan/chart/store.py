@@ -14,6 +14,7 @@ import io
 import json
 import math
 import zipfile
+import zlib
 from pathlib import Path
 from typing import Any
 
@@ -102,7 +103,7 @@ def load_grid(path: str | Path) -> Grid:
             coordination = npz["coordination"]
     except GridFormatError:
         raise
-    except (OSError, ValueError, zipfile.BadZipFile, EOFError) as exc:
+    except (OSError, ValueError, zipfile.BadZipFile, EOFError, zlib.error, KeyError) as exc:
         raise GridFormatError(p, f"not a readable .npz grid file ({exc})") from None
     try:
         meta = json.loads(meta_text)
