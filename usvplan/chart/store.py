@@ -13,8 +13,6 @@ from __future__ import annotations
 import io
 import json
 import math
-import zipfile
-import zlib
 from pathlib import Path
 from typing import Any
 
@@ -103,8 +101,10 @@ def load_grid(path: str | Path) -> Grid:
             coordination = npz["coordination"]
     except GridFormatError:
         raise
-    except (OSError, ValueError, zipfile.BadZipFile, EOFError, zlib.error, KeyError) as exc:
-        raise GridFormatError(p, f"not a readable .npz grid file ({exc})") from None
+    except Exception as exc:  # noqa: BLE001 - a damaged zip/deflate/npy raises a dozen kinds
+        raise GridFormatError(
+            p, f"not a readable .npz grid file ({type(exc).__name__}: {exc})"
+        ) from None
     try:
         meta = json.loads(meta_text)
     except json.JSONDecodeError as exc:
