@@ -280,10 +280,30 @@ CASES: list[Case] = [
          setup=lambda d: (d / "run").mkdir()),
     Case("upload missing run", ("upload", "missions/nope", "--connect", "a=udpout:127.0.0.1:9"),
          needles=("nope",)),
+    Case("check mangled waypoints", ("check", "run"), needles=("leader.waypoints",),
+         setup=lambda d: _damaged_run(d, "leader.waypoints", b"QGC WPL 110\n0 1 2\n")),
+    Case("check missing grid copy", ("check", "run"), needles=("grid.npz",),
+         setup=lambda d: _damaged_run(d, "grid.npz", None)),
+    Case("simulate missing grid copy", ("simulate", "run"), needles=("grid.npz",),
+         setup=lambda d: _damaged_run(d, "grid.npz", None)),
+    Case("check truncated plan file", ("check", "run"), needles=("follower1.plan",),
+         setup=lambda d: _damaged_run(d, "follower1.plan", b'{"fileType": "Pl')),
     # --- usage ---
     Case("unknown command", ("sail",), needles=("sail",)),
     Case("unknown option", ("plan", "--warp", "9"), needles=("--warp",)),
 ]
+
+
+def _damaged_run(d: Path, name: str, data: bytes | None) -> None:
+    """A real small triangle run on the bundled chart with one file replaced or removed."""
+    from usvplan.cli.main import main
+
+    assert main(["plan", "--fleet", "triangle", "--ants", "6", "--iterations", "3", "--quiet",
+                 "--no-log", "--no-figures", "--no-simulate", "--out", str(d / "run")]) == 0
+    if data is None:
+        (d / "run" / name).unlink()
+    else:
+        (d / "run" / name).write_bytes(data)
 
 
 def _truncated_png() -> bytes:
