@@ -86,3 +86,26 @@ def test_two_default_runs_never_share_a_folder(tmp_path, run_cli, monkeypatch):
     assert run_cli("plan", *FAST, "--no-figures", "--no-log").code == 0
     runs = sorted(p.name for p in (tmp_path / "missions").iterdir())
     assert runs == ["yangtze_wuhan-triangle-seed0", "yangtze_wuhan-triangle-seed0-2"]
+
+
+def test_full_disk_during_export_is_one_line_and_leaves_nothing(tmp_path, run_cli, monkeypatch):
+    import errno
+    import os
+
+    from tests.conftest import assert_one_line_error
+
+    monkeypatch.chdir(tmp_path)
+    real_fsync = os.fsync
+    calls = {"n": 0}
+
+    def filling_disk(fd):
+        calls["n"] += 1
+        if calls["n"] > 3:  # the first few files fit, then the disk is full
+            raise OSError(errno.ENOSPC, "No space left on device")
+        real_fsync(fd)
+
+    monkeypatch.setattr(os, "fsync", filling_disk)
+    result = run_cli("plan", *FAST, "--out", "run")
+    assert_one_line_error(result, "No space left on device")
+    assert not (tmp_path / "run").exists()
+    assert not _leftovers(tmp_path)
