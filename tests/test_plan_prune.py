@@ -1,10 +1,12 @@
+import math
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from usvplan.plan.moves import cells_in_sight, move_allowed, path_length_cells
-from usvplan.plan.prune import timing_keep_mask, tpoa_prune
+from usvplan.plan.prune import shortest_prune, timing_keep_mask, tpoa_prune
 
 
 def _random_walk(occ, rng, steps, wait_p=0.0):
@@ -122,4 +124,86 @@ def test_long_path_is_fast():
     tpoa_prune(occ, path[:5])  # JIT warm-up
     t0 = time.perf_counter()
     tpoa_prune(occ, path)
+    assert time.perf_counter() - t0 < 2.0
+
+
+# ---------------------------------------------------------------- shortest pruning (ours)
+
+
+def _brute_force_shortest(occ, path, must_keep):
+    """Length of the shortest in-sight subsequence that skips no must-keep point (O(n^2))."""
+    n = len(path)
+    keep = np.zeros(n, bool) if must_keep is None else must_keep.copy()
+    keep[0] = keep[-1] = True
+    dist = [0.0] + [math.inf] * (n - 1)
+    for a in range(n - 1):
+        for b in range(a + 1, n):
+            if cells_in_sight(occ, path[a], path[b]):
+                dist[b] = min(dist[b], dist[a] + math.dist(path[a], path[b]))
+            if keep[b]:
+                break  # no leg may jump over a must-keep point
+    return dist[-1]
+
+
+def test_shortest_turns_earlier_than_greedy():
+    occ = np.zeros((4, 6), bool)
+    occ[[0, 0, 1, 2, 3, 3], [1, 2, 5, 5, 1, 4]] = True
+    path = np.array([[0, 0], [1, 0], [2, 0], [2, 1], [2, 2], [3, 3], [2, 3], [1, 3]])
+    greedy, short = tpoa_prune(occ, path), shortest_prune(occ, path)
+    assert greedy.tolist() == [0, 3, 7] and short.tolist() == [0, 1, 7]
+    assert path_length_cells(path[short]) == pytest.approx(4.0)
+    assert path_length_cells(path[greedy]) == pytest.approx(2 * math.sqrt(5.0))
+    mk = np.zeros(len(path), bool)
+    mk[4] = True  # a must-keep point bounds the legs as for the greedy pruning
+    assert shortest_prune(occ, path, must_keep=mk).tolist() == [0, 1, 4, 7]
+
+
+def test_shortest_rejects_bad_bounds_and_handles_one_cell():
+    occ = np.zeros((3, 3), bool)
+    for kw in ({"max_misses": 0}, {"window": 0}):
+        with pytest.raises(ValueError, match=">= 1"):
+            shortest_prune(occ, [[0, 0], [0, 1]], **kw)
+    assert shortest_prune(occ, [[1, 1]]).tolist() == [0]
+    occ[1, 1] = True
+    with pytest.raises(ValueError, match="not in sight"):
+        shortest_prune(occ, [[0, 0], [2, 2]])
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.floats(0.0, 0.35), st.integers(1, 60), st.floats(0, 0.3),
+       st.sampled_from([None, 1, 3, 64]), st.sampled_from([None, 2, 7]))
+def test_shortest_pruning_properties(seed, density, steps, wait_p, max_misses, window):
+    rng = np.random.default_rng(seed)
+    occ = rng.random((12, 14)) < density
+    if occ.all():
+        return
+    path = _random_walk(occ, rng, steps, wait_p)
+    mk = timing_keep_mask(path) if rng.random() < 0.5 else None
+    kept = shortest_prune(occ, path, must_keep=mk, max_misses=max_misses, window=window)
+    assert kept[0] == 0 and kept[-1] == len(path) - 1
+    assert np.all(np.diff(kept) > 0)
+    for a, b in zip(kept[:-1], kept[1:], strict=True):
+        assert cells_in_sight(occ, path[a], path[b])
+    if mk is not None:
+        assert set(np.flatnonzero(mk)) <= set(kept.tolist())
+    length = path_length_cells(path[kept])
+    # never longer than the greedy pruning (whose legs are always in the graph) nor the path
+    assert length <= path_length_cells(path[tpoa_prune(occ, path, must_keep=mk)]) + 1e-9
+    assert length <= path_length_cells(path) + 1e-9
+    optimum = _brute_force_shortest(occ, path, mk)
+    assert length >= optimum - 1e-9
+    if max_misses is None and window is None:
+        assert length == pytest.approx(optimum, abs=1e-9)  # the unbounded scan is exact
+
+
+def test_shortest_on_a_long_path_is_fast():
+    import time
+
+    occ = np.zeros((483, 483), bool)
+    occ[100:380, 240] = True
+    rng = np.random.default_rng(0)
+    path = _random_walk(occ, rng, 3000)
+    shortest_prune(occ, path[:5])  # JIT warm-up
+    t0 = time.perf_counter()
+    shortest_prune(occ, path)
     assert time.perf_counter() - t0 < 2.0

@@ -223,7 +223,8 @@ def test_tightened_paper_20x20_beats_its_theta_star_bound():
     assert st_.length_m < plain.length_m
     assert st_.length_m <= theta_star(occ, Cell(0, 0), Cell(19, 19)).length_cells
     assert _clear(occ, st_.track_xy_m)
-    assert set(kept.tolist()) <= set(plain_kept.tolist())
+    assert kept[0] == 0 and kept[-1] == len(raw) - 1 and np.all(np.diff(kept) > 0)
+    assert len(kept) == st_.input_xy_m.shape[0]
 
 
 @settings(max_examples=80, deadline=None)
@@ -250,3 +251,74 @@ def test_tighten_properties(seed, density, cell):
     # and what smooth_track builds on it stays clear and no longer
     st_ = smooth_track(occ, 16, cell, xy)
     assert _clear(occ, st_.track_xy_m, cell) and st_.length_m <= _length(xy) + 1e-9
+
+
+def _walk(occ, rng, steps, wait_p):
+    """A legal 8-connected random walk (no corner cutting, loops allowed), with waits."""
+    coord = np.zeros_like(occ)
+    free = np.argwhere(~occ)
+    r, c = (int(v) for v in free[rng.integers(len(free))])
+    cells = [(r, c)]
+    for _ in range(steps):
+        if rng.random() < wait_p:
+            cells.append((r, c))
+            continue
+        options = [k for k in range(8) if move_allowed(occ, coord, r, c, k, False)]
+        if not options:
+            break
+        k = options[rng.integers(len(options))]
+        r, c = r + int(DIRECTIONS_RC[k, 0]), c + int(DIRECTIONS_RC[k, 1])
+        cells.append((r, c))
+    return np.array(cells, dtype=np.int64)
+
+
+def test_smooth_cells_rejects_an_unknown_pruning():
+    with pytest.raises(ValueError, match="pruning must be one of greedy, shortest"):
+        smooth_cells(np.zeros((3, 3), bool), 1.0, [[0, 0], [0, 1]], pruning="best")
+
+
+def test_shortest_pruning_and_tightening_on_the_hand_example():
+    occ = np.zeros((4, 6), bool)
+    occ[[0, 0, 1, 2, 3, 3], [1, 2, 5, 5, 1, 4]] = True
+    path = np.array([[0, 0], [1, 0], [2, 0], [2, 1], [2, 2], [3, 3], [2, 3], [1, 3]])
+    kg, greedy = smooth_cells(occ, 1.0, path)
+    ks, short = smooth_cells(occ, 1.0, path, pruning="shortest")
+    assert kg.tolist() == [0, 3, 7] and ks.tolist() == [0, 1, 7]
+    assert short.input_length_m == pytest.approx(4.0)
+    kt, taut = smooth_cells(occ, 1.0, path, pruning="shortest", tighten=True)
+    # taut: the corner slides to the free corner of cell (0, 0) by the block (0, 1): the
+    # straight line (0.5, 3.5) -> (3.5, 2.5) in plane metres would touch it, so one bend
+    assert taut.length_m < short.length_m and _clear(occ, taut.track_xy_m)
+    assert taut.length_m > math.hypot(3.0, 1.0)
+    assert kt[0] == 0 and kt[-1] == 7
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.floats(0.0, 0.35), st.integers(1, 70), st.floats(0, 0.2),
+       st.sampled_from(["greedy", "shortest"]), st.sampled_from([1.0, 9.5]))
+def test_smooth_cells_tightened_properties(seed, density, steps, wait_p, pruning, cell):
+    rng = np.random.default_rng(seed)
+    occ = rng.random((13, 15)) < density
+    if occ.all():
+        return
+    raw = _walk(occ, rng, steps, wait_p)
+    mk = timing_keep_mask(raw) if rng.random() < 0.5 else None
+    plain_kept, plain = smooth_cells(occ, cell, raw, must_keep=mk, pruning=pruning)
+    kept, st_ = smooth_cells(occ, cell, raw, must_keep=mk, pruning=pruning, tighten=True)
+    start_goal = cells_to_xy_m(raw[[0, -1]], 13, cell)
+    for k, track in ((plain_kept, plain), (kept, st_)):
+        assert _clear(occ, track.track_xy_m, cell)
+        assert np.array_equal(track.track_xy_m[[0, -1]], start_goal)
+        assert k[0] == 0 and k[-1] == len(raw) - 1 and np.all(np.diff(k) > 0)
+        assert len(k) == track.input_xy_m.shape[0]
+        assert track.length_m <= path_length_cells(raw) * cell + 1e-9
+        if mk is not None:  # every must-keep tick is a vertex, at its own cell centre
+            assert set(np.flatnonzero(mk)) <= set(k.tolist())
+            at = np.flatnonzero(mk[k])
+            assert np.array_equal(track.input_xy_m[at], cells_to_xy_m(raw[k[at]], 13, cell))
+    # tightening only ever picks a shorter track; with the shortest pruning, also shorter
+    # than the paper's section 5 as written (Algorithm 2 and arcs)
+    assert st_.length_m <= plain.length_m + 1e-9
+    if pruning == "shortest":
+        paper = smooth_cells(occ, cell, raw, must_keep=mk)[1]
+        assert st_.length_m <= paper.length_m + 1e-9

@@ -9,8 +9,14 @@ iterations; and once per problem A* and Theta* (the length reference). Then it
 measures LF-ACO on large chart grids: the bundled chart at 1 px a cell and the
 same chart resampled to 1000 x 1000 cells.
 
-Lengths are in cell units (cell size 1). "Smoothed" is the paper's section 5
-(TPOA pruning then tangent arcs, :func:`usvplan.plan.smooth.smooth_cells`).
+Lengths are in cell units (cell size 1). "Paper 5" is the paper's section 5 as
+written (Algorithm 2 pruning then tangent arcs); "smoothed" is what a single
+vessel gets (:func:`usvplan.plan.smooth.smooth_cells` with
+``pruning="shortest", tighten=True``: the shortest in-sight pruning, the path
+pulled taut round the obstacle corners it wraps, then tangent arcs; the
+shortest of those tracks). Smoothing keeps the colony's route: it only
+shortens it within the same corridor (homotopy class), so it cannot make up
+for a route that passes the obstacles on a longer side than Theta*.
 Wall times are ``time.perf_counter`` around one plan call, after a warm-up run
 that compiles (or loads) the numba kernels.
 """
@@ -93,6 +99,8 @@ class Run:
     best_iteration: int | None
     arrival_rate: float
     runtime_s: float
+    length_paper_smoothed: float | None = None
+    smoothing_s: float | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -227,19 +235,34 @@ def resampled_problem(base: Problem, rows: int, cols: int) -> Problem:
 # ---------------------------------------------------------------- planners
 
 
-Smoother = Callable[[NDArray[np.bool_], NDArray[np.int64]], tuple[float, float, int]]
+@dataclass(frozen=True, slots=True)
+class Smoothing:
+    """One path smoothed two ways (cell units) and the time the single-vessel way took."""
+
+    pruned: float  # the single-vessel track's waypoint polyline before the arcs
+    smoothed: float  # single vessel: shortest pruning, taut, arcs
+    turns: int
+    paper: float  # paper 5 as written: Algorithm 2 pruning, arcs
+    seconds: float
+
+
+Smoother = Callable[[NDArray[np.bool_], NDArray[np.int64]], Smoothing]
 
 
 def _smoother() -> Smoother | None:
-    """``f(occ, cells) -> (pruned length, smoothed length, turns)`` or None if not available."""
+    """``f(occ, cells) -> Smoothing``, or None if the smoothing stage is not available."""
     try:
         from usvplan.plan.smooth import smooth_cells
     except ImportError:  # the smoothing stage is not in this build
         return None
 
-    def run(occ: NDArray[np.bool_], cells: NDArray[np.int64]) -> tuple[float, float, int]:
-        _, smoothed = smooth_cells(occ, 1.0, cells)
-        return smoothed.input_length_m, smoothed.length_m, smoothed.turns
+    def run(occ: NDArray[np.bool_], cells: NDArray[np.int64]) -> Smoothing:
+        t0 = time.perf_counter()
+        _, single = smooth_cells(occ, 1.0, cells, pruning="shortest", tighten=True)
+        seconds = time.perf_counter() - t0
+        _, paper = smooth_cells(occ, 1.0, cells)
+        return Smoothing(single.input_length_m, single.length_m, single.turns, paper.length_m,
+                         seconds)  # fmt: skip
 
     return run
 
@@ -249,11 +272,10 @@ def _run_from_result(
     smoother: Smoother | None,
 ) -> Run:  # fmt: skip
     cells = None if res.cells is None else res.cells.cells_rc
-    pruned = smooth = None
-    turns_s = None
+    sm = None
     if cells is not None and smoother is not None:
         try:
-            pruned, smooth, turns_s = smoother(problem.occupancy, cells)
+            sm = smoother(problem.occupancy, cells)
         except ValueError as exc:  # report, do not hide: a smoothing failure is a finding
             logger.warning("%s on %s seed %d: smoothing failed: %s", planner, problem.name,
                            seed, exc)  # fmt: skip
@@ -263,13 +285,15 @@ def _run_from_result(
         seed=seed,
         found=cells is not None,
         length_raw=None if cells is None else path_length_cells(cells),
-        length_pruned=pruned,
-        length_smoothed=smooth,
+        length_pruned=None if sm is None else sm.pruned,
+        length_smoothed=None if sm is None else sm.smoothed,
         turns_raw=None if cells is None else count_turns(cells),
-        turns_smoothed=turns_s,
+        turns_smoothed=None if sm is None else sm.turns,
         best_iteration=res.best_iteration,
         arrival_rate=res.arrival_rate,
         runtime_s=runtime_s,
+        length_paper_smoothed=None if sm is None else sm.paper,
+        smoothing_s=None if sm is None else sm.seconds,
     )
 
 
@@ -573,6 +597,8 @@ class PlannerSummary:
     best_iteration: float | None
     arrival_rate: float | None
     runtime_s: float | None
+    length_paper_smoothed: float | None = None
+    smoothing_s: float | None = None
 
 
 def summarise(report: ProblemReport) -> list[PlannerSummary]:
@@ -592,6 +618,8 @@ def summarise(report: ProblemReport) -> list[PlannerSummary]:
                 best_iteration=_median([r.best_iteration for r in runs]),
                 arrival_rate=_median([r.arrival_rate for r in runs]),
                 runtime_s=_median([r.runtime_s for r in runs]),
+                length_paper_smoothed=_median([r.length_paper_smoothed for r in runs]),
+                smoothing_s=_median([r.smoothing_s for r in runs]),
             )
         )
     return out
@@ -621,13 +649,22 @@ def render_markdown(report: BenchReport, *, command: str = "usvplan bench") -> s
         lines += ["Smoothing (usvplan.plan.smooth) is not available: raw lengths only.", ""]
     lines += list(report.notes) + ([""] if report.notes else [])
     lines += [
-        "Columns: raw = the cell path; smoothed = TPOA pruning + tangent arcs (paper 5); "
-        "ratio = smoothed / Theta*; it = iteration of the best (from 1); arrive = share of "
-        "ants reaching the goal in the last iteration; found = seeds with a path.",
+        "Columns: raw = the cell path; paper 5 = the paper's section 5 as written "
+        "(Algorithm 2 pruning + tangent arcs, eq. 20-25); smoothed = what a single vessel "
+        "gets: the shorter of the shortest in-sight pruning (ours) and the path pulled taut "
+        "round the obstacle corners it wraps (ours), then the tangent arcs; every leg checked "
+        "clear, never longer than paper 5 or raw, "
+        "`smooth_cells(..., pruning=\"shortest\", tighten=True)`; smooth ms = its time for "
+        "one path (not in time s); ratio = smoothed / Theta*; it = iteration of the best "
+        "(from 1); arrive = share of ants reaching the goal in the last iteration; found = "
+        "seeds with a path; time s = one plan, smoothing excluded. Smoothing keeps the "
+        "colony's route and only shortens it within its corridor (the same sides of every "
+        "obstacle): a ratio above 1 means the route passes obstacles on a longer side than "
+        "Theta*'s.",
         "",
-        "| problem | planner | found | raw | turns | smoothed | turns | ratio | it | arrive "
-        "| time s | time vs LF-ACO |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "| problem | planner | found | raw | turns | paper 5 | smoothed | turns | ratio "
+        "| smooth ms | it | arrive | time s | time vs LF-ACO |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for pr in report.problems:
         sums = summarise(pr)
@@ -644,17 +681,19 @@ def render_markdown(report: BenchReport, *, command: str = "usvplan bench") -> s
             arrive = "–" if s.arrival_rate is None else f"{100 * s.arrival_rate:.0f} %"
             lines.append(
                 f"| {pr.problem} | {s.planner} | {s.found}/{s.runs} | {_fmt(s.length_raw)} | "
-                f"{_fmt(s.turns_raw, 0)} | {_fmt(s.length_smoothed)} | "
-                f"{_fmt(s.turns_smoothed, 0)} | {_fmt(ratio, 3)} | {_fmt(s.best_iteration, 0)} | "
-                f"{arrive} | {_fmt(s.runtime_s, 3)} | {_fmt(speed, 1)}x |"
+                f"{_fmt(s.turns_raw, 0)} | {_fmt(s.length_paper_smoothed)} | "
+                f"{_fmt(s.length_smoothed)} | {_fmt(s.turns_smoothed, 0)} | {_fmt(ratio, 3)} | "
+                f"{_fmt(None if s.smoothing_s is None else 1e3 * s.smoothing_s, 1)} | "
+                f"{_fmt(s.best_iteration, 0)} | {arrive} | {_fmt(s.runtime_s, 3)} | "
+                f"{_fmt(speed, 1)}x |"
             )
         refs = f"Theta* {_fmt(pr.theta_star_length)}, A* {_fmt(pr.astar_length)}"
         if pr.optimum_8grid is not None:
             refs += f", .scen optimum {_fmt(pr.optimum_8grid)}"
         refs += f"; {pr.closed_cells} cells closed (dead ends, unreachable)"
-        lines.append(f"| {pr.problem} | *reference* | | {refs} | | | | | | | | |")
+        lines.append(f"| {pr.problem} | *reference* | | {refs} | | | | | | | | | | |")
         for note in pr.notes:
-            lines.append(f"| {pr.problem} | *note* | | {note} | | | | | | | | |")
+            lines.append(f"| {pr.problem} | *note* | | {note} | | | | | | | | | | |")
     lines += ["", "## Beside the paper's Table 3", ""]
     lines += [
         "The paper's maps are not published as files; `charts/paper_20x20.txt` and "

@@ -15,9 +15,18 @@ must survive: where it waits (a repeated cell) the kept path has to hold it
 there for the waiting ticks, and where its speed changes a leg may not blend two
 speeds. ``must_keep`` names such points; :func:`timing_keep_mask` builds it from
 the tick-indexed cells. The pruning never jumps over a ``must_keep`` point.
+
+Algorithm 2 is greedy: the farthest point in sight is not always the best next
+point, since from it the rest of the path may need more or longer legs.
+:func:`shortest_prune` (ours) keeps instead the subset of path points whose
+polyline is shortest among all subsets whose legs are in sight (eq. 20), by
+dynamic programming over the path order. Its graph contains every leg the
+greedy pruning uses, so it is never longer than :func:`tpoa_prune`.
 """
 
 from __future__ import annotations
+
+import math
 
 import numba
 import numpy as np
@@ -48,6 +57,70 @@ def _tpoa_kernel(
         count += 1
         a = b
     return kept[:count].copy()
+
+
+@numba.njit(cache=True, nogil=True)
+def _shortest_kernel(
+    occupancy: NDArray[np.bool_],
+    points_cr: NDArray[np.float64],
+    limit: NDArray[np.int64],
+    greedy: NDArray[np.int64],
+    max_misses: int,
+    window: int,
+) -> NDArray[np.int64]:
+    """Kept indices of the shortest in-sight subsequence (DP in path order).
+
+    From every point ``a`` the legs tried are ``a -> b`` for ``b = a + 1, a + 2,
+    ... <= limit[a]``, the scan ending after ``max_misses`` consecutive points
+    out of sight or ``window`` points (``<= 0``: no such bound); the legs of the
+    greedy pruning ``greedy`` are always in the graph.
+    """
+    n = points_cr.shape[0]
+    dist = np.full(n, np.inf)
+    pred = np.full(n, -1, dtype=np.int64)
+    dist[0] = 0.0
+    g = 0  # position in greedy of the next greedy leg start
+    for a in range(n - 1):
+        if not np.isfinite(dist[a]):
+            continue
+        ca = points_cr[a, 0]
+        ra = points_cr[a, 1]
+        stop = limit[a]
+        if window > 0 and a + window < stop:
+            stop = a + window
+        misses = 0
+        for b in range(a + 1, stop + 1):
+            cb = points_cr[b, 0]
+            rb = points_cr[b, 1]
+            if b == a + 1 or segment_clear_f(occupancy, ca, ra, cb, rb):
+                misses = 0
+                through = dist[a] + math.hypot(cb - ca, rb - ra)
+                if through < dist[b]:
+                    dist[b] = through
+                    pred[b] = a
+            else:
+                misses += 1
+                if max_misses > 0 and misses >= max_misses:
+                    break
+        while g < greedy.shape[0] - 1 and greedy[g] < a:
+            g += 1
+        if g < greedy.shape[0] - 1 and greedy[g] == a:
+            b = greedy[g + 1]
+            leg = math.hypot(points_cr[b, 0] - ca, points_cr[b, 1] - ra)
+            if dist[a] + leg < dist[b]:
+                dist[b] = dist[a] + leg
+                pred[b] = a
+    count = 1
+    j = n - 1
+    while j > 0:
+        j = pred[j]
+        count += 1
+    kept = np.empty(count, dtype=np.int64)
+    j = n - 1
+    for k in range(count - 1, -1, -1):
+        kept[k] = j
+        j = pred[j] if j > 0 else 0
+    return kept
 
 
 def _check_cells(occupancy: NDArray[np.bool_], cells_rc: ArrayLike) -> NDArray[np.int64]:
@@ -114,6 +187,16 @@ def tpoa_prune(
     >>> tpoa_prune(occ, [[0, 0], [0, 1], [0, 2], [1, 2], [2, 2]]).tolist()
     [0, 2, 4]
     """
+    occ, points_cr, limit = _prepare(occupancy, cells_rc, must_keep)
+    if points_cr.shape[0] == 1:
+        return np.zeros(1, dtype=np.int64)
+    return _tpoa_kernel(occ, points_cr, limit)
+
+
+def _prepare(
+    occupancy: NDArray[np.bool_], cells_rc: ArrayLike, must_keep: NDArray[np.bool_] | None
+) -> tuple[NDArray[np.bool_], NDArray[np.float64], NDArray[np.int64]]:
+    """Checked grid, cell centres ``(col_f, row_f)`` and, per point, the next must-keep index."""
     occ = np.ascontiguousarray(occupancy, dtype=np.bool_)
     cells = _check_cells(occ, cells_rc)
     n = cells.shape[0]
@@ -124,8 +207,6 @@ def tpoa_prune(
                 f"path cells {i} {tuple(cells[i])} and {i + 1} {tuple(cells[i + 1])} are not in "
                 "sight of each other; the path cuts an obstacle corner or is not connected"
             )
-    if n == 1:
-        return np.zeros(1, dtype=np.int64)
     keep = np.zeros(n, dtype=bool)
     if must_keep is not None:
         mk = np.asarray(must_keep, dtype=bool)
@@ -137,7 +218,80 @@ def tpoa_prune(
     kept_idx = np.flatnonzero(keep)
     after = np.searchsorted(kept_idx, np.arange(n), side="right").clip(max=len(kept_idx) - 1)
     limit = np.ascontiguousarray(kept_idx[after], dtype=np.int64)
-    return _tpoa_kernel(occ, points_cr, limit)
+    return occ, points_cr, limit
+
+
+#: Default of :func:`shortest_prune`: a scan from a point ends after this many
+#: consecutive path points out of its sight.
+SHORTEST_MAX_MISSES = 64
+
+
+def shortest_prune(
+    occupancy: NDArray[np.bool_],
+    cells_rc: ArrayLike,
+    *,
+    must_keep: NDArray[np.bool_] | None = None,
+    max_misses: int | None = SHORTEST_MAX_MISSES,
+    window: int | None = None,
+) -> NDArray[np.int64]:
+    """Indices of the path points whose in-sight polyline is shortest (ours, after eq. 20).
+
+    The candidates are the same as Algorithm 2's: the path's cell centres, each
+    leg between two of them in sight (eq. 20: clear of obstacle cells, corners
+    included). Among all subsequences from the first to the last point whose
+    legs are in sight and that skip no ``must_keep`` point, a dynamic programme
+    over the path order returns the shortest. The legs tried from each point
+    are bounded (``max_misses``, ``window``) to keep the cost near linear on
+    long paths; the greedy pruning's legs (:func:`tpoa_prune`) are always
+    tried, so the result is never longer than the greedy one.
+
+    Parameters
+    ----------
+    occupancy : (rows, cols) bool
+        True on obstacle cells.
+    cells_rc : (n, 2) int
+        The path as grid cells (row, col), as for :func:`tpoa_prune`.
+    must_keep : (n,) bool, optional
+        Points that may not be dropped; the endpoints are always kept.
+    max_misses : int, optional
+        From a point ``a``, later points are tried in path order until this
+        many in a row are out of sight of ``a``. None: no such bound (every
+        later point is tried, O(n^2) sight tests).
+    window : int, optional
+        Try at most this many points after each point. None: no bound.
+
+    Returns
+    -------
+    (k,) int64
+        Strictly increasing indices into ``cells_rc``, first 0 and last
+        ``n - 1``; every leg between consecutive kept cell centres is clear.
+        Its polyline is never longer than that of :func:`tpoa_prune` (nor than
+        the input path).
+
+    Raises
+    ------
+    ValueError
+        As :func:`tpoa_prune`, and for ``max_misses`` or ``window`` below 1.
+
+    Examples
+    --------
+    Algorithm 2 jumps from (0, 0) to the farthest point it sees, (2, 1), and
+    from there needs a slant leg; turning at (1, 0) is shorter (4 against 4.47):
+
+    >>> occ = np.zeros((4, 6), dtype=bool)
+    >>> occ[[0, 0, 1, 2, 3, 3], [1, 2, 5, 5, 1, 4]] = True
+    >>> path = [[0, 0], [1, 0], [2, 0], [2, 1], [2, 2], [3, 3], [2, 3], [1, 3]]
+    >>> tpoa_prune(occ, path).tolist(), shortest_prune(occ, path).tolist()
+    ([0, 3, 7], [0, 1, 7])
+    """
+    for name, value in (("max_misses", max_misses), ("window", window)):
+        if value is not None and value < 1:
+            raise ValueError(f"{name} must be >= 1 or None, got {value}")
+    occ, points_cr, limit = _prepare(occupancy, cells_rc, must_keep)
+    if points_cr.shape[0] == 1:
+        return np.zeros(1, dtype=np.int64)
+    greedy = _tpoa_kernel(occ, points_cr, limit)
+    return _shortest_kernel(occ, points_cr, limit, greedy, max_misses or 0, window or 0)
 
 
 def timing_keep_mask(

@@ -51,7 +51,7 @@ from numpy.typing import ArrayLike, NDArray
 from usvplan.errors import SafetyError
 from usvplan.frames import cells_to_xy_m, xy_m_to_grid_f
 from usvplan.plan.moves import count_turns, first_blocked_segment
-from usvplan.plan.prune import tpoa_prune
+from usvplan.plan.prune import shortest_prune, tpoa_prune
 from usvplan.plan.taut import tighten_polyline
 
 _STRAIGHT_RAD = 1e-9  # turns below this are no corner
@@ -409,6 +409,10 @@ def _fit_arc(
     return arc
 
 
+#: Pruning methods of :func:`smooth_cells`.
+PRUNINGS: tuple[str, ...] = ("greedy", "shortest")
+
+
 def smooth_cells(
     occupancy: NDArray[np.bool_],
     cell_size_m: float,
@@ -419,6 +423,7 @@ def smooth_cells(
     arc_spacing_m: float | None = None,
     refine_steps: int = 4,
     tighten: bool = False,
+    pruning: str = "greedy",
 ) -> tuple[NDArray[np.int64], SmoothedTrack]:
     """Prune a cell path by TPOA and round its corners: the whole of paper section 5.
 
@@ -435,29 +440,71 @@ def smooth_cells(
     lam, arc_spacing_m, refine_steps
         As in :func:`smooth_track`.
     tighten : bool
-        Pull the pruned polyline taut before rounding it
-        (:func:`usvplan.plan.taut.tighten_polyline`, ours): shorter, but its
-        vertices leave the cell centres, so the vessel is no longer at its tick
-        cell at the kept ticks. For a single vessel; off by default.
+        Also pull the path taut (:func:`usvplan.plan.taut.tighten_polyline`,
+        ours) and return whichever track is shortest once rounded: the pruned
+        one (by ``pruning`` and, when that is not ``"greedy"``, by Algorithm 2
+        too), the pruned one pulled taut, or the whole cell path pulled taut
+        (its vertices slide to the obstacle corners the path wraps, keeping the
+        path's homotopy class). So it is never longer than without
+        tightening, with either pruning. Taut vertices leave the cell centres,
+        so the vessel is no longer at its tick cell at the kept ticks: for a
+        single vessel (``must_keep`` points are never moved). Off by default.
+    pruning : {"greedy", "shortest"}
+        ``"greedy"``: the paper's Algorithm 2 (:func:`usvplan.plan.prune.tpoa_prune`,
+        the default, for reproduction and for the fleet). ``"shortest"``: the
+        shortest in-sight subsequence of the path (:func:`usvplan.plan.prune.shortest_prune`,
+        ours), never longer than the greedy one before the arcs. The benchmark
+        (:mod:`usvplan.bench.single`) smooths a single vessel's path with
+        ``pruning="shortest", tighten=True``.
 
     Returns
     -------
     kept : (k,) int
-        Indices (ticks) of the cells kept by :func:`usvplan.plan.prune.tpoa_prune`
-        (and by tightening, which may drop more), one per input vertex of ``smoothed``.
+        Strictly increasing indices (ticks) of the cells the input vertices of
+        ``smoothed`` stand for: the pruned cells, or for a taut track the cell
+        each taut vertex slid from. First 0 and last ``n - 1``; every
+        ``must_keep`` tick is among them.
     smoothed : SmoothedTrack
-        The kept cell centres (plane metres) with their corners rounded.
+        The kept waypoints (plane metres) with their corners rounded; never
+        longer than the cell path.
+
+    Raises
+    ------
+    ValueError
+        For an unknown ``pruning``, and as :func:`usvplan.plan.prune.tpoa_prune`.
     """
+    if pruning not in PRUNINGS:
+        raise ValueError(f"pruning must be one of {', '.join(PRUNINGS)}, got {pruning!r}")
     occ = np.asarray(occupancy, dtype=bool)
     cells = np.asarray(cells_rc)
-    kept = tpoa_prune(occ, cells, must_keep=must_keep)
-    pts = cells_to_xy_m(cells[kept], occ.shape[0], cell_size_m)
-    if tighten:
-        fixed = None if must_keep is None else np.asarray(must_keep, dtype=bool)[kept]
-        pts, source = tighten_polyline(occ, occ.shape[0], cell_size_m, pts, fixed=fixed)
-        kept = kept[source]
-    smoothed = smooth_track(
-        occ, occ.shape[0], cell_size_m, pts, lam=lam, arc_spacing_m=arc_spacing_m,
-        refine_steps=refine_steps,
-    )
-    return kept, smoothed
+    rows = occ.shape[0]
+    prune = shortest_prune if pruning == "shortest" else tpoa_prune
+    kept = prune(occ, cells, must_keep=must_keep)
+    pts = cells_to_xy_m(cells[kept], rows, cell_size_m)
+
+    def rounded(points: NDArray[np.float64]) -> SmoothedTrack:
+        return smooth_track(
+            occ, rows, cell_size_m, points, lam=lam, arc_spacing_m=arc_spacing_m,
+            refine_steps=refine_steps,
+        )  # fmt: skip
+
+    best_kept, best = kept, rounded(pts)
+    if not tighten:
+        return best_kept, best
+    if pruning != "greedy":  # the paper's pruning is a candidate too: its arcs may cut more
+        greedy = tpoa_prune(occ, cells, must_keep=must_keep)
+        track = rounded(cells_to_xy_m(cells[greedy], rows, cell_size_m))
+        if track.length_m < best.length_m:
+            best_kept, best = greedy, track
+    pinned = None if must_keep is None else np.asarray(must_keep, dtype=bool)
+    candidates = (
+        (kept, pts, None if pinned is None else pinned[kept]),
+        (np.arange(cells.shape[0], dtype=np.int64), cells_to_xy_m(cells, rows, cell_size_m),
+         pinned),
+    )  # fmt: skip
+    for index, points, fixed in candidates:
+        taut_xy, source = tighten_polyline(occ, rows, cell_size_m, points, fixed=fixed)
+        track = rounded(taut_xy)
+        if track.length_m < best.length_m:
+            best_kept, best = index[source], track
+    return best_kept, best
