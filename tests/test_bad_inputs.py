@@ -239,6 +239,15 @@ CASES: list[Case] = [
          setup=_both(P20_SETUP, _fleet_json([
              {"name": "a", "angle_deg": 180, "distance": 1},
              {"name": "a", "angle_deg": 90, "distance": 1}]))),
+    Case("plan formation wider than the passage",
+         ("plan", "m.grid.npz", "--fleet", "triangle", "--spacing-cells", "8", "--ants", "8",
+          "--iterations", "4", "--no-log", "--no-figures", "--out", "run"),
+         code=0, setup=_ingested("formation_4_narrow"), outputs=("run/summary.json",)),
+    Case("plan formation wider than the chart",
+         ("plan", "m.grid.npz", "--fleet", "triangle", "--spacing-cells", "30"),
+         needles=("spacing",), setup=_ingested("formation_4_narrow")),
+    Case("plan fleet of 0 followers", (*P20, "--fleet", "fleet.json", "--out", "run"), code=0,
+         setup=_both(P20_SETUP, _fleet_json([])), outputs=("run/summary.json",)),
     # --- plan: colony parameters ---
     Case("plan ants 0", (*P20, "--ants", "0"), needles=("ants",), setup=P20_SETUP),
     Case("plan ants negative", (*P20, "--ants", "-3"), needles=("ants",), setup=P20_SETUP),

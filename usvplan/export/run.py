@@ -176,6 +176,7 @@ def execute_run(
         The plan or its simulation breaks a safety rule: nothing is exported.
     """
     validate_endpoints(req.grid, req.start, req.goal)  # bad input fails before any file
+    new_parents = [p for p in req.out_dir.parents if not p.exists()]
     staging = _claim_run_dir(req.out_dir, req.force)
     started = time.perf_counter()
     try:
@@ -216,6 +217,9 @@ def execute_run(
         _publish(staging, req.out_dir)
     except UsvplanError:
         shutil.rmtree(staging, ignore_errors=True)  # bad input: leave nothing behind
+        for folder in new_parents:  # innermost first; only folders this run created
+            with contextlib.suppress(OSError):
+                folder.rmdir()
         raise
     except BaseException:
         _keep_only_log(staging, req.out_dir)
