@@ -150,7 +150,7 @@ def plan_aca(
 
 
 @numba.njit(cache=True, nogil=True)
-def _astar(
+def _grid_search(
     occupancy: NDArray[np.bool_],
     coordination: NDArray[np.bool_],
     sr: int,
@@ -158,7 +158,13 @@ def _astar(
     gr: int,
     gc: int,
     use_coordination: bool,
+    any_angle: bool,
 ) -> NDArray[np.int64]:
+    """A* on the 8-grid, or Theta* when ``any_angle``.
+
+    One search: Theta* also tries the line of sight from the parent (its "path 2")
+    and uses the Euclidean heuristic, which stays admissible for any-angle lengths.
+    """
     rows, cols = occupancy.shape
     g = np.full(rows * cols, np.inf)
     parent = np.full(rows * cols, -1, dtype=np.int64)
@@ -169,6 +175,7 @@ def _astar(
     s = sr * cols + sc
     goal = gr * cols + gc
     g[s] = 0.0
+    parent[s] = s
     size = heap_push(keys, items, 0, 0.0, s)
     while size > 0:
         _, item, size = heap_pop(keys, items, size)
@@ -179,6 +186,9 @@ def _astar(
             break
         r = item // cols
         c = item - r * cols
+        p = parent[item]
+        pr = p // cols
+        pc = p - pr * cols
         for d in range(8):
             if not move_allowed(occupancy, coordination, r, c, d, use_coordination):
                 continue
@@ -187,13 +197,25 @@ def _astar(
             j = r2 * cols + c2
             if done[j]:
                 continue
-            ng = g[item] + STEP_LENGTH[d]
-            if ng < g[j]:
+            if (
+                any_angle
+                and p != item
+                and segment_clear_f(occupancy, pc + 0.5, pr + 0.5, c2 + 0.5, r2 + 0.5)
+            ):
+                ng = g[p] + math.hypot(r2 - pr, c2 - pc)
+                via = p
+            else:
+                ng = g[item] + STEP_LENGTH[d]
+                via = item
+            if ng < g[j] - 1e-12:
                 g[j] = ng
-                parent[j] = item
+                parent[j] = via
                 dr = abs(r2 - gr)
                 dc = abs(c2 - gc)
-                h = (_SQRT2 - 1.0) * min(dr, dc) + max(dr, dc)  # octile, admissible
+                if any_angle:
+                    h = math.hypot(dr, dc)
+                else:
+                    h = (_SQRT2 - 1.0) * min(dr, dc) + max(dr, dc)  # octile, admissible
                 size = heap_push(keys, items, size, ng + h, j)
     if not done[goal]:
         return np.empty((0, 2), dtype=np.int64)
@@ -271,79 +293,13 @@ def astar(
     [[0, 0], [0, 1], [0, 2], [1, 2], [2, 2]]
     """
     occ, coord = _prepare(occupancy, coordination, start, goal)
-    cells = _astar(occ, coord, start.row, start.col, goal.row, goal.col, coordination is not None)
+    cells = _grid_search(
+        occ, coord, start.row, start.col, goal.row, goal.col, coordination is not None, False
+    )
     return CellPath(cells) if cells.shape[0] else None
 
 
 # ---------------------------------------------------------------- Theta*
-
-
-@numba.njit(cache=True, nogil=True)
-def _theta_star(
-    occupancy: NDArray[np.bool_],
-    coordination: NDArray[np.bool_],
-    sr: int,
-    sc: int,
-    gr: int,
-    gc: int,
-    use_coordination: bool,
-) -> NDArray[np.int64]:
-    rows, cols = occupancy.shape
-    g = np.full(rows * cols, np.inf)
-    parent = np.full(rows * cols, -1, dtype=np.int64)
-    done = np.zeros(rows * cols, dtype=np.bool_)
-    cap = 8 * rows * cols + 1
-    keys = np.empty(cap, dtype=np.float64)
-    items = np.empty(cap, dtype=np.int64)
-    s = sr * cols + sc
-    goal = gr * cols + gc
-    g[s] = 0.0
-    parent[s] = s
-    size = heap_push(keys, items, 0, math.hypot(sr - gr, sc - gc), s)
-    while size > 0:
-        _, item, size = heap_pop(keys, items, size)
-        if done[item]:
-            continue
-        done[item] = True
-        if item == goal:
-            break
-        r = item // cols
-        c = item - r * cols
-        p = parent[item]
-        pr = p // cols
-        pc = p - pr * cols
-        for d in range(8):
-            if not move_allowed(occupancy, coordination, r, c, d, use_coordination):
-                continue
-            r2 = r + DIRECTIONS_RC[d, 0]
-            c2 = c + DIRECTIONS_RC[d, 1]
-            j = r2 * cols + c2
-            if done[j]:
-                continue
-            if p != item and segment_clear_f(occupancy, pc + 0.5, pr + 0.5, c2 + 0.5, r2 + 0.5):
-                ng = g[p] + math.hypot(r2 - pr, c2 - pc)
-                via = p
-            else:
-                ng = g[item] + STEP_LENGTH[d]
-                via = item
-            if ng < g[j] - 1e-12:
-                g[j] = ng
-                parent[j] = via
-                size = heap_push(keys, items, size, ng + math.hypot(r2 - gr, c2 - gc), j)
-    if not done[goal]:
-        return np.empty((0, 2), dtype=np.int64)
-    n = 1
-    j = goal
-    while j != s:
-        j = parent[j]
-        n += 1
-    out = np.empty((n, 2), dtype=np.int64)
-    j = goal
-    for i in range(n - 1, -1, -1):
-        out[i, 0] = j // cols
-        out[i, 1] = j - (j // cols) * cols
-        j = parent[j]
-    return out
 
 
 @dataclass(frozen=True, slots=True)
@@ -397,8 +353,8 @@ def theta_star(
     True
     """
     occ, coord = _prepare(occupancy, coordination, start, goal)
-    cells = _theta_star(
-        occ, coord, start.row, start.col, goal.row, goal.col, coordination is not None
+    cells = _grid_search(
+        occ, coord, start.row, start.col, goal.row, goal.col, coordination is not None, True
     )
     if cells.shape[0] == 0:
         return None
