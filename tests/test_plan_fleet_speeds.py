@@ -85,13 +85,13 @@ def test_final_gate_refuses_a_too_fast_plan(yangtze, monkeypatch):
     real = fleet_mod._timed_tracks
 
     def rushed(*args, **kwargs):
-        tracks, levels, turns = real(*args, **kwargs)
+        tracks, *rest = real(*args, **kwargs)
         fast = [
             TimedTrack(tr.name, tr.xy_m, tr.t_s / 3.0, tr.speed_mps * 3.0, tr.tick,
                        tr.tick_times_s / 3.0, tr.max_speed_mps)  # fmt: skip
             for tr in tracks
         ]
-        return fast, levels, turns
+        return (fast, *rest)
 
     monkeypatch.setattr(fleet_mod, "_timed_tracks", rushed)
     with pytest.raises(SafetyError, match=r"vessel 'leader': leg \d+ .* more than its top speed"):
@@ -131,3 +131,21 @@ def test_uneven_ticks_keep_legs_and_arcs_at_constant_speed():
     assert 0.5 < v_arc[0] < 2.0
     assert check_leg_speeds([tr]) <= 1.0 + 1e-9
     assert math.isclose(tr.t_s[-1], 18.0)
+
+
+@pytest.mark.parametrize(("name", "seed"), [("triangle", 0), ("vee", 1), ("line", 0)])
+def test_spacing_one_is_smoothed_not_raw_and_keeps_the_rules(yangtze, name, seed):
+    # the whole-fleet level used to fall back to the raw tick motion here (length == raw);
+    # now only the ticks where a rule would break are flown raw
+    plan = plan_fleet(
+        yangtze, formation_by_name(name), Cell(36, 1), Cell(152, 150), aco=FAST,
+        fleet=FleetParams(spacing_cells=1), rng=np.random.default_rng(seed),
+    )  # fmt: skip
+    _assert_within_top_speed(plan)
+    share = plan.parameters["resolved"]["raw_tick_share"]
+    for tr in plan.tracks:
+        assert tr.length_m < tr.length_raw_m - 1.0, tr.name
+        assert 0.0 <= share[tr.name] < 1.0
+    sep = plan.parameters["resolved"]["min_separation_m"]
+    assert plan.metrics.min_separation_m >= sep
+    assert plan.metrics.min_clearance_m > 0.0

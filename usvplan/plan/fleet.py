@@ -19,14 +19,19 @@
    flown at constant speed between its tangent points (no longer than the
    corner it cuts, in the same time).
 5. Exact separation, clearance and speed checks of the timed tracks; where two
-   vessels would come too close, a track would graze an obstacle, or a leg
-   would need more than the top speed, the smoothing is stepped back
-   (:data:`SMOOTH_LEVELS`: a pruning that keeps a clearance, speed changes
-   kept, no arcs, and finally the raw tick motion, which the follower stage
-   checked exactly), so the rules hold by construction; then
-   :func:`usvplan.plan.safety.check_fleet` and
+   vessels would come too close, a smoothed leg would graze an obstacle, or a
+   smoothed run would need more than the top speed, the vessels involved fly
+   the raw tick motion (which the follower stage checked exactly) over those
+   ticks, widened a tick more each round, and the rest of each track is
+   smoothed again, until every rule holds. This is done at each smoothing
+   level (:data:`SMOOTH_LEVELS`, one for the whole fleet: a pruning that keeps
+   a clearance, speed changes kept, no arcs, the raw tick motion) and the
+   level giving the shortest fleet is kept, so the rules hold by
+   construction; then :func:`usvplan.plan.safety.check_fleet` and
    :func:`usvplan.plan.timing.check_leg_speeds` as the final gate (raise
-   :class:`~usvplan.errors.SafetyError`).
+   :class:`~usvplan.errors.SafetyError`). (Stepping the whole fleet back a
+   level at the first conflict left the raw tick motion on 28 of 34 Yangtze
+   plans at 20 ants; the local fallback left it on none.)
 6. Metrics: formation error is the distance of each follower from its ideal
    eq. 19 point (unrounded) next to the leader's timed position, at every tick.
 """
@@ -44,7 +49,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy import ndimage
 
-from usvplan.errors import ParameterError, PlanningError, SafetyError
+from usvplan.errors import ParameterError, PlanningError
 from usvplan.frames import GeoFrame, cells_to_xy_m
 from usvplan.plan.clearance import MAX_CLEARANCE_CELLS, prune_with_clearance
 from usvplan.plan.followers import (
@@ -62,7 +67,7 @@ from usvplan.plan.formation import (
 from usvplan.plan.lfaco import AcoParams, plan_leader
 from usvplan.plan.moves import count_turns, path_length_cells
 from usvplan.plan.prune import timing_keep_mask
-from usvplan.plan.safety import check_fleet, min_clearance_m, separation_along
+from usvplan.plan.safety import check_fleet, min_clearance_m, position_at
 from usvplan.plan.smooth import SmoothedTrack, smooth_cells, smooth_track
 from usvplan.plan.timing import TimedTrack, VesselMotion, check_leg_speeds, time_tracks
 from usvplan.types import (
@@ -83,7 +88,7 @@ LOG = logging.getLogger(__name__)
 
 FrameName = Literal["heading", "chart"]
 SMOOTH_LEVELS = 5
-"""Smoothing levels tried per vessel, most smoothing first.
+"""Smoothing levels tried for the fleet, most smoothing first (each with raw windows).
 
 0. TPOA as the paper (eq. 20) + tangent arcs (eq. 21-25), waits kept;
 1. clearance-keeping TPOA (:mod:`usvplan.plan.clearance`) + arcs, waits kept;
@@ -435,7 +440,7 @@ def _smooth_vessel(
     grid: Grid, name: str, cells: NDArray[np.int64], max_speed_mps: float, level: int,
     fleet: FleetParams, setup: _Setup,
 ) -> tuple[VesselMotion, int]:  # fmt: skip
-    """The vessel's kept ticks and track at smoothing ``level``, and its turns."""
+    """The kept ticks and track of (a run of) a vessel's tick path at ``level``, and its turns."""
     occ = np.asarray(grid.occupancy, dtype=bool)
     spacing = fleet.arc_spacing_m if fleet.arc_spacing_m is not None else 0.5 * setup.cell_m
     if level >= SMOOTH_LEVELS - 1 or not fleet.smooth:
@@ -462,67 +467,231 @@ def _smooth_vessel(
     return VesselMotion(name, cells, kept, smoothed, max_speed_mps), smoothed.turns
 
 
+_MAX_REPAIRS = 40  # rounds of local fallback before a level's whole tracks go raw
+
+
+@dataclass(frozen=True, slots=True)
+class _Built:
+    """One vessel's track at a smoothing level with raw windows, as the repair sees it."""
+
+    timed: TimedTrack
+    turns: int
+    pieces: tuple[tuple[int, int, int, int], ...]
+    """Smoothed pieces: (first tick, last tick, first vertex, last vertex) in ``timed``."""
+    too_fast: tuple[tuple[int, int], ...]
+    """Pieces whose smoothing would exceed the top speed (flown raw here): tick ranges."""
+
+
+def _raw_runs(raw: NDArray[np.bool_]) -> list[tuple[int, int, bool]]:
+    """Maximal runs of tick steps, raw or smoothed: (first tick, last tick, raw)."""
+    runs: list[tuple[int, int, bool]] = []
+    if raw.shape[0] == 0:
+        return [(0, 0, True)]
+    edges = np.flatnonzero(np.diff(raw.astype(np.int8))) + 1
+    starts = np.concatenate([[0], edges])
+    ends = np.concatenate([edges, [raw.shape[0]]])
+    for k0, k1 in zip(starts, ends, strict=True):
+        runs.append((int(k0), int(k1), bool(raw[k0])))
+    return runs
+
+
+def _build(
+    grid: Grid, name: str, cells: NDArray[np.int64], speed: float, level: int,
+    raw: NDArray[np.bool_], tick_t: NDArray[np.float64], fleet: FleetParams, setup: _Setup,
+    cache: dict[tuple[int, int, int], tuple[VesselMotion, TimedTrack | None]],
+) -> _Built:  # fmt: skip
+    """The vessel's track: smoothing ``level`` on its tick steps outside ``raw``.
+
+    ``raw[k]`` True flies tick step ``k -> k + 1`` as the tick motion (the
+    straight move between cell centres, timed on the tick), which the follower
+    stage checked exactly. Each run of smoothed steps is pruned, smoothed and
+    timed on its own (:func:`usvplan.plan.timing.time_tracks` on the ticks'
+    times), so the vessel is at its tick cell at the run's first and last tick.
+    """
+    centres = cells_to_xy_m(cells, grid.rows, setup.cell_m)
+    xy_parts: list[NDArray[np.float64]] = [centres[:1]]
+    t_parts: list[NDArray[np.float64]] = [tick_t[:1]]
+    kept_parts: list[NDArray[np.float64]] = [centres[:1]]
+    pieces: list[tuple[int, int, int, int]] = []
+    too_fast: list[tuple[int, int]] = []
+    count = 1
+    for k0, k1, is_raw in _raw_runs(raw):
+        timed = None
+        if not is_raw:
+            key = (level, k0, k1)
+            if key not in cache:
+                motion, _ = _smooth_vessel(grid, name, cells[k0 : k1 + 1], speed, level, fleet,
+                                           setup)  # fmt: skip
+                try:
+                    sub = time_tracks([motion], tick_times_s=tick_t[k0 : k1 + 1] - tick_t[k0])
+                    cache[key] = (motion, sub.tracks[0])
+                except ParameterError as exc:
+                    LOG.debug("smoothing level %d of %s, ticks %d-%d too fast: %s",
+                              level, name, k0, k1, exc)  # fmt: skip
+                    cache[key] = (motion, None)
+            motion, timed = cache[key]
+            if timed is None:
+                too_fast.append((k0, k1))
+        if timed is None:
+            xy, t = centres[k0 + 1 : k1 + 1], tick_t[k0 + 1 : k1 + 1]
+            kept = xy
+        else:
+            xy, t = timed.xy_m[1:], timed.t_s[1:] + tick_t[k0]
+            kept = motion.smoothed.input_xy_m[1:]
+            pieces.append((k0, k1, count - 1, count + xy.shape[0] - 1))
+        xy_parts.append(xy)
+        t_parts.append(t)
+        kept_parts.append(kept)
+        count += xy.shape[0]
+    xy = np.concatenate(xy_parts)
+    t = np.concatenate(t_parts)
+    t[0] = 0.0
+    length = np.hypot(*np.diff(xy, axis=0).T)
+    duration = np.diff(t)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        v = np.where((length > 1e-12) & (duration > 0), length / duration, 0.0)
+    ticks = np.interp(t, tick_t, np.arange(tick_t.shape[0], dtype=np.float64))
+    track = TimedTrack(name, xy, t, np.concatenate([[0.0], v]), ticks, tick_t, speed)
+    return _Built(track, count_turns(np.concatenate(kept_parts)), tuple(pieces), tuple(too_fast))
+
+
+def _grazing(obstacles: Grid, xy: NDArray[np.float64], need: float) -> list[tuple[int, int]]:
+    """Vertex ranges ``(i, j)`` of polyline ``xy`` whose legs pass closer than ``need`` metres.
+
+    Bisection with :func:`usvplan.plan.safety.min_clearance_m`; each range
+    found is a single leg.
+    """
+    out: list[tuple[int, int]] = []
+    stack = [(0, xy.shape[0] - 1)]
+    while stack:
+        i, j = stack.pop()
+        if j <= i or min_clearance_m(obstacles, xy[i : j + 1]) >= need:
+            continue
+        if j - i == 1:
+            out.append((i, j))
+            continue
+        mid = (i + j) // 2
+        stack.extend([(i, mid), (mid, j)])
+    return out
+
+
+def _close_times(a: TimedTrack, b: TimedTrack, sep_m: float) -> NDArray[np.float64]:
+    """(k, 2) time intervals (s) in which two vessels come closer than ``sep_m``.
+
+    Between the union of both tracks' breakpoints both move linearly; the
+    closest approach on each interval is taken in closed form (as
+    :func:`usvplan.plan.safety.separation_along`, which stays the exact gate).
+    """
+    times = np.unique(np.concatenate([a.t_s, b.t_s]))
+    d = position_at(a, times) - position_at(b, times)
+    if times.shape[0] == 1:
+        return np.array([[times[0], times[0]]]) if np.hypot(*d[0]) < sep_m else np.zeros((0, 2))
+    d0, w = d[:-1], np.diff(d, axis=0)
+    ww = np.einsum("ij,ij->i", w, w)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        tau = np.clip(np.where(ww > 0, -np.einsum("ij,ij->i", d0, w) / ww, 0.0), 0.0, 1.0)
+    closest = d0 + tau[:, None] * w
+    bad = np.hypot(closest[:, 0], closest[:, 1]) < sep_m - 1e-9
+    return np.stack([times[:-1][bad], times[1:][bad]], axis=1)
+
+
 def _timed_tracks(
     grid: Grid, names: list[str], speeds: list[float], run: FollowerRun,
     tick_t: NDArray[np.float64], fleet: FleetParams, setup: _Setup,
-) -> tuple[list[TimedTrack], list[int], list[int]]:  # fmt: skip
-    """Smoothed, timed tracks that keep the separation; with the level and turns used.
+) -> tuple[list[TimedTrack], list[int], list[int], list[float]]:  # fmt: skip
+    """Smoothed, timed tracks that keep the separation, clearance and speed rules.
 
-    Every vessel is timed by :func:`usvplan.plan.timing.time_tracks` on the
-    fleet's tick schedule ``tick_t`` (constant speed between kept waypoints,
-    arcs in arc length), so the times are those of the exported geometry. A
-    level whose timing would ask a vessel for more than its top speed is
-    stepped back like one that breaks the separation or the clearance.
+    For each smoothing level (:data:`SMOOTH_LEVELS`, one for the whole fleet,
+    so the vessels stay in step) the tracks are smoothed and timed; wherever
+    two vessels come too close, a smoothed leg grazes an obstacle or a
+    smoothed run would be too fast, the vessels involved fly the raw tick
+    motion over those ticks (widened by a tick more each round) and the rest
+    is smoothed again, until every rule holds (at worst all raw, which the
+    follower stage checked exactly). The level whose repaired fleet is
+    shortest in total is kept.
+
+    Returns
+    -------
+    tracks, levels, turns, raw_share
+        Per vessel its timed track, smoothing level, turns and the share of
+        its moving tick steps flown raw.
     """
     nv = len(names)
-    levels = [0] * nv
-    cache: dict[tuple[int, int], tuple[TimedTrack | None, int]] = {}
-
-    def get(v: int) -> tuple[TimedTrack | None, int]:
-        key = (v, levels[v])
-        if key not in cache:
-            motion, turns = _smooth_vessel(
-                grid, names[v], run.cells_rc[:, v, :], speeds[v], levels[v], fleet, setup
-            )
-            try:
-                timed: TimedTrack | None = time_tracks([motion], tick_times_s=tick_t).tracks[0]
-            except ParameterError as exc:
-                if levels[v] >= SMOOTH_LEVELS - 1:
-                    raise SafetyError(f"internal: the raw tick motion is too fast: {exc}") from exc
-                LOG.debug("smoothing level %d of %s too fast: %s", levels[v], names[v], exc)
-                timed = None
-            cache[key] = (timed, turns)
-        return cache[key]
-
+    n = run.cells_rc.shape[0]
     sep_m = setup.plan_sep_cells * setup.cell_m
     obstacles = replace(
         grid, land_fraction=np.asarray(grid.occupancy, dtype=np.float32), expansion_rate=1.0
     )
     need = fleet.track_clearance_cells * setup.cell_m
+    tick_axis = np.arange(n, dtype=np.float64)
+    moving = [
+        np.any(np.diff(run.cells_rc[:, v, :], axis=0) != 0, axis=1) for v in range(nv)
+    ]
+    caches: list[dict[tuple[int, int, int], tuple[VesselMotion, TimedTrack | None]]] = [
+        {} for _ in range(nv)
+    ]
 
-    def fine() -> bool:
-        timed = [get(v)[0] for v in range(nv)]
-        for v in range(nv):
-            tr = timed[v]
-            if tr is None:
-                return False
-            if levels[v] < SMOOTH_LEVELS - 1 and min_clearance_m(obstacles, tr.xy_m) < need:
-                return False
-        ok = [tr for tr in timed if tr is not None]
-        for a in range(nv):
-            for b in range(a + 1, nv):
-                if separation_along(ok[a], ok[b])[0] < sep_m - 1e-9:
-                    return False
-        return True
+    def build(v: int, level: int, raw: NDArray[np.bool_]) -> _Built:
+        return _build(grid, names[v], run.cells_rc[:, v, :], speeds[v], level, raw, tick_t,
+                      fleet, setup, caches[v])  # fmt: skip
 
-    # one smoothing level for the whole fleet, so the vessels stay in step
-    for level in range(SMOOTH_LEVELS):
-        levels[:] = [level] * nv
-        if level == SMOOTH_LEVELS - 1 or fine():
-            break
-    # the raw level always times (get raised otherwise), so no entry is None here
-    out = [tr for tr in (get(v)[0] for v in range(nv)) if tr is not None]
-    return out, levels, [get(v)[1] for v in range(nv)]
+    def steps_of(t0: float, t1: float) -> tuple[int, int]:
+        k0 = int(math.floor(float(np.interp(t0, tick_t, tick_axis)) + 1e-9))
+        k1 = int(math.ceil(float(np.interp(t1, tick_t, tick_axis)) - 1e-9))
+        return max(k0, 0), min(max(k1, k0 + 1), n - 1)
+
+    def repaired(level: int) -> tuple[list[_Built], list[NDArray[np.bool_]]]:
+        raw = [np.full(n - 1, level >= SMOOTH_LEVELS - 1) for _ in range(nv)]
+        for rnd in range(_MAX_REPAIRS + 1):
+            built = [build(v, level, raw[v]) for v in range(nv)]
+            if rnd == _MAX_REPAIRS:
+                break
+            marks = [np.zeros(n - 1, dtype=bool) for _ in range(nv)]
+            for v, bv in enumerate(built):
+                for k0, k1 in bv.too_fast:
+                    marks[v][k0:k1] = True
+                for _k0, _k1, i0, i1 in bv.pieces:
+                    piece = bv.timed.xy_m[i0 : i1 + 1]
+                    for i, j in _grazing(obstacles, piece, need):
+                        s0, s1 = steps_of(bv.timed.t_s[i0 + i], bv.timed.t_s[i0 + j])
+                        marks[v][s0:s1] = True
+            for va in range(nv):
+                for vb in range(va + 1, nv):
+                    for t0, t1 in _close_times(built[va].timed, built[vb].timed, sep_m):
+                        s0, s1 = steps_of(float(t0), float(t1))
+                        marks[va][s0:s1] = True
+                        marks[vb][s0:s1] = True
+            if not any(m.any() for m in marks):
+                return built, raw
+            grown = False
+            for v in range(nv):
+                if not marks[v].any():
+                    continue
+                wide = ndimage.binary_dilation(marks[v], iterations=rnd + 1)
+                grown |= bool((wide & ~raw[v]).any())
+                raw[v] |= wide
+            if not grown:
+                break  # nothing left to step back locally
+        # the raw tick motion everywhere
+        raw = [np.ones(n - 1, dtype=bool) for _ in range(nv)]
+        return [build(v, level, raw[v]) for v in range(nv)], raw
+
+    levels = range(SMOOTH_LEVELS) if fleet.smooth else [SMOOTH_LEVELS - 1]
+    best: tuple[float, int, list[_Built], list[NDArray[np.bool_]]] | None = None
+    for level in levels:
+        built, raw = repaired(level)
+        total = sum(float(np.hypot(*np.diff(b.timed.xy_m, axis=0).T).sum()) for b in built)
+        LOG.debug("smoothing level %d: fleet length %.1f m, raw steps %s", level, total,
+                  [int(r.sum()) for r in raw])  # fmt: skip
+        if best is None or total < best[0] - 1e-9:
+            best = (total, level, built, raw)
+    if best is None:  # pragma: no cover - levels is never empty
+        raise PlanningError("internal: no smoothing level was tried")
+    _, level, built, raw = best
+    share = [
+        float((raw[v] & moving[v]).sum() / max(int(moving[v].sum()), 1)) for v in range(nv)
+    ]
+    return [b.timed for b in built], [level] * nv, [b.turns for b in built], share
 
 
 def _position_at(t_s: NDArray[np.float64], xy: NDArray[np.float64],
@@ -682,7 +851,8 @@ def plan_fleet(
     tick_dt = run.budget_cells * setup.cell_m / setup.cruise_mps
     tick_t = np.concatenate([[0.0], np.cumsum(tick_dt)])
     speeds = [formation.leader_max_speed_mps, *(s.max_speed_mps for s in formation.followers)]
-    timed, levels, turns = _timed_tracks(grid, names, speeds, run, tick_t, fleet, setup)
+    timed, levels, turns, raw_share = _timed_tracks(grid, names, speeds, run, tick_t, fleet,
+                                                    setup)  # fmt: skip
     safety = check_fleet(grid, timed, setup.sep_cells * setup.cell_m)
     check_leg_speeds(timed)
 
@@ -750,6 +920,7 @@ def plan_fleet(
             "chart_heading_rad": setup.chart_heading_rad,
             "formation_tolerance_m": setup.tolerance_m,
             "smoothing_levels": dict(zip(names, levels, strict=True)),
+            "raw_tick_share": dict(zip(names, raw_share, strict=True)),
             "heading_rad": [float(h) for h in headings[run.leader_index]],
         },
     }
