@@ -3,46 +3,15 @@
 from __future__ import annotations
 
 import argparse
-import math
 from pathlib import Path
 
 from usvplan.chart.binarise import parse_colour
 from usvplan.chart.ingest import IngestResult, ingest_chart
 from usvplan.chart.preview import preview_png, render_preview
 from usvplan.chart.store import grid_to_bytes
+from usvplan.cli.options import bounds_arg, finite_float, positive_float
 from usvplan.errors import OutputError
 from usvplan.fileio import write_bytes_atomic
-
-
-def _positive_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"needs a number > 0, got {text!r}") from None
-    if not (math.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f"needs a number > 0, got {text!r}")
-    return value
-
-
-def _float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"needs a number, got {text!r}") from None
-    if not math.isfinite(value):
-        raise argparse.ArgumentTypeError(f"needs a finite number, got {text!r}")
-    return value
-
-
-def _bounds(text: str) -> tuple[float, float, float, float]:
-    parts = text.split(",")
-    if len(parts) != 4:
-        raise argparse.ArgumentTypeError(f"needs S,W,N,E (four numbers), got {text!r}")
-    try:
-        s, w, n, e = (float(p) for p in parts)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"needs S,W,N,E (four numbers), got {text!r}") from None
-    return s, w, n, e
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -62,21 +31,21 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     )
     size = parser.add_mutually_exclusive_group()
     size.add_argument(
-        "--cell-px", metavar="N", type=_positive_float, default=None,
+        "--cell-px", metavar="N", type=positive_float, default=None,
         help="cell edge in pixels along x; along y the same metre length (default: the fewest "
         "whole pixels keeping the grid within 200 cells a side, 3 px on the bundled chart)",
     )
     size.add_argument(
-        "--cell-m", metavar="M", type=_positive_float, default=None,
+        "--cell-m", metavar="M", type=positive_float, default=None,
         help="cell edge in metres (default: from --cell-px)",
     )
     parser.add_argument(
-        "--expansion-rate", metavar="R", type=_float, default=0.05,
+        "--expansion-rate", metavar="R", type=finite_float, default=0.05,
         help="obstacle expansion rate in (0, 1]: a cell is an obstacle when at least this share "
         "of its area is land (default: 0.05)",
     )
     parser.add_argument(
-        "--clearance-m", metavar="C", type=_float, default=0.0,
+        "--clearance-m", metavar="C", type=finite_float, default=0.0,
         help="safety margin in metres: land grows by C m at pixel resolution before the cells "
         "are formed (default: 0)",
     )
@@ -87,7 +56,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
         "it, else a GeoTIFF's own tags with their EPSG code, else none: 1 px = 1 m)",
     )
     geo.add_argument(
-        "--bounds", metavar="S,W,N,E", type=_bounds, default=None,
+        "--bounds", metavar="S,W,N,E", type=bounds_arg, default=None,
         help="north-up chart extent in --crs coordinates (degrees for EPSG:4326; default: none)",
     )
     parser.add_argument(
@@ -104,7 +73,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
         help="a land colour as #rrggbb or r,g,b (repeatable; default: automatic)",
     )
     parser.add_argument(
-        "--max-megapixels", metavar="MP", type=_positive_float, default=200.0,
+        "--max-megapixels", metavar="MP", type=positive_float, default=200.0,
         help="refuse images whose header claims more million pixels (default: 200)",
     )
     parser.set_defaults(run=run)

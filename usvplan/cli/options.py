@@ -44,6 +44,12 @@ def latlon_arg(text: str) -> LatLon:
         raise argparse.ArgumentTypeError(f"position {text!r}: {exc}") from None
 
 
+def bounds_arg(text: str) -> tuple[float, float, float, float]:
+    """Parse ``S,W,N,E`` (a chart's extent; checked against the CRS by ingest)."""
+    s, w, n, e = _numbers(text, 4, "bounds S,W,N,E")
+    return s, w, n, e
+
+
 def positive_int(text: str) -> int:
     """Parse an integer >= 1."""
     try:
