@@ -8,6 +8,7 @@ water regions.
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 from collections.abc import Sequence
@@ -397,20 +398,7 @@ def _with_defaults(grid: Grid, chart_path: Path, layout: CellLayout) -> Grid:
     if cells == [None, None]:
         return grid
     fixed = [None if c is None else _nearest_free(grid, c, chart_path) for c in cells]
-    return Grid(
-        occupancy=grid.occupancy,
-        land_fraction=grid.land_fraction,
-        coordination=grid.coordination,
-        cell_size_m=grid.cell_size_m,
-        cell_px=grid.cell_px,
-        expansion_rate=grid.expansion_rate,
-        clearance_m=grid.clearance_m,
-        georef=grid.georef,
-        source_name=grid.source_name,
-        source_sha256=grid.source_sha256,
-        default_start=fixed[0],
-        default_goal=fixed[1],
-    )
+    return dataclasses.replace(grid, default_start=fixed[0], default_goal=fixed[1])
 
 
 def _point_to_cell(
