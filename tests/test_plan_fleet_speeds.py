@@ -149,3 +149,25 @@ def test_spacing_one_is_smoothed_not_raw_and_keeps_the_rules(yangtze, name, seed
     sep = plan.parameters["resolved"]["min_separation_m"]
     assert plan.metrics.min_separation_m >= sep
     assert plan.metrics.min_clearance_m > 0.0
+
+
+@pytest.mark.parametrize(("name", "spacing", "seed"), [("triangle", 3, 0), ("diamond", 1, 0),
+                                                       ("triangle", 2, 2)])  # fmt: skip
+def test_smoothing_keeps_the_formation_about_as_well_as_the_tick_motion(yangtze, name, spacing,
+                                                                        seed):  # fmt: skip
+    # levels 0-1 average catch-up steps over long legs: shorter by < 1 %, but up to 61 % of
+    # the ticks out of formation where the tick motion had 5 % (50 ants); they are refused
+    kw = dict(aco=AcoParams(ants=50, iterations=25), rng=np.random.default_rng(seed))
+    cells = (Cell(36, 1), Cell(152, 150))
+    smooth = plan_fleet(yangtze, formation_by_name(name), *cells,
+                        fleet=FleetParams(spacing_cells=spacing), **kw)  # fmt: skip
+    kw["rng"] = np.random.default_rng(seed)
+    raw = plan_fleet(yangtze, formation_by_name(name), *cells,
+                     fleet=FleetParams(spacing_cells=spacing, smooth=False), **kw)  # fmt: skip
+    assert [tr.cells.cells_rc.tolist() for tr in smooth.tracks] == [
+        tr.cells.cells_rc.tolist() for tr in raw.tracks
+    ]
+    assert smooth.metrics.out_of_formation_share <= (
+        raw.metrics.out_of_formation_share + fleet_mod.FORMATION_SLACK + 1e-12
+    )
+    assert sum(tr.length_m for tr in smooth.tracks) < sum(tr.length_m for tr in raw.tracks)

@@ -26,8 +26,9 @@
    smoothed again, until every rule holds. This is done at each smoothing
    level (:data:`SMOOTH_LEVELS`, one for the whole fleet: a pruning that keeps
    a clearance, speed changes kept, no arcs, the raw tick motion) and the
-   level giving the shortest fleet is kept, so the rules hold by
-   construction; then :func:`usvplan.plan.safety.check_fleet` and
+   level giving the shortest fleet is kept among those that leave the fleet
+   out of formation at most :data:`FORMATION_SLACK` more often than the raw
+   tick motion, so the rules hold by construction; then :func:`usvplan.plan.safety.check_fleet` and
    :func:`usvplan.plan.timing.check_leg_speeds` as the final gate (raise
    :class:`~usvplan.errors.SafetyError`). (Stepping the whole fleet back a
    level at the first conflict left the raw tick motion on 28 of 34 Yangtze
@@ -467,6 +468,13 @@ def _smooth_vessel(
     return VesselMotion(name, cells, kept, smoothed, max_speed_mps), smoothed.turns
 
 
+FORMATION_SLACK = 0.10
+"""A smoothing level may leave the fleet out of formation at this share of the
+ticks more than the raw tick motion does. Measured on the Yangtze chart (50
+ants): levels 0 and 1 average catch-up steps over long legs and put up to 61% of
+the ticks out of formation where the tick motion had 5%, for under 1% of
+length; level 2 keeps speed changes and stays within a few points."""
+
 _MAX_REPAIRS = 40  # rounds of local fallback before a level's whole tracks go raw
 
 
@@ -598,6 +606,7 @@ def _close_times(a: TimedTrack, b: TimedTrack, sep_m: float) -> NDArray[np.float
 def _timed_tracks(
     grid: Grid, names: list[str], speeds: list[float], run: FollowerRun,
     tick_t: NDArray[np.float64], fleet: FleetParams, setup: _Setup,
+    out_of_formation: Callable[[list[TimedTrack]], float],
 ) -> tuple[list[TimedTrack], list[int], list[int], list[float]]:  # fmt: skip
     """Smoothed, timed tracks that keep the separation, clearance and speed rules.
 
@@ -607,8 +616,10 @@ def _timed_tracks(
     smoothed run would be too fast, the vessels involved fly the raw tick
     motion over those ticks (widened by a tick more each round) and the rest
     is smoothed again, until every rule holds (at worst all raw, which the
-    follower stage checked exactly). The level whose repaired fleet is
-    shortest in total is kept.
+    follower stage checked exactly). Of the levels whose share of ticks out
+    of formation (``out_of_formation`` of the tracks) is at most
+    :data:`FORMATION_SLACK` above the raw tick motion's, the one with the
+    shortest fleet is kept.
 
     Returns
     -------
@@ -676,18 +687,20 @@ def _timed_tracks(
         raw = [np.ones(n - 1, dtype=bool) for _ in range(nv)]
         return [build(v, level, raw[v]) for v in range(nv)], raw
 
-    levels = range(SMOOTH_LEVELS) if fleet.smooth else [SMOOTH_LEVELS - 1]
-    best: tuple[float, int, list[_Built], list[NDArray[np.bool_]]] | None = None
-    for level in levels:
+    # the raw tick motion first: its out-of-formation share is the reference
+    tried = []
+    for level in ([SMOOTH_LEVELS - 1, *range(SMOOTH_LEVELS - 1)] if fleet.smooth
+                  else [SMOOTH_LEVELS - 1]):  # fmt: skip
         built, raw = repaired(level)
         total = sum(float(np.hypot(*np.diff(b.timed.xy_m, axis=0).T).sum()) for b in built)
-        LOG.debug("smoothing level %d: fleet length %.1f m, raw steps %s", level, total,
-                  [int(r.sum()) for r in raw])  # fmt: skip
-        if best is None or total < best[0] - 1e-9:
-            best = (total, level, built, raw)
-    if best is None:  # pragma: no cover - levels is never empty
-        raise PlanningError("internal: no smoothing level was tried")
-    _, level, built, raw = best
+        out = out_of_formation([b.timed for b in built])
+        LOG.debug("smoothing level %d: fleet length %.1f m, out of formation %.3f, raw steps %s",
+                  level, total, out, [int(r.sum()) for r in raw])  # fmt: skip
+        tried.append((total, level, out, built, raw))
+    limit = tried[0][2] + FORMATION_SLACK
+    total, level, _, built, raw = min(
+        (c for c in tried if c[2] <= limit + 1e-12), key=lambda c: (c[0], -c[1])
+    )
     share = [
         float((raw[v] & moving[v]).sum() / max(int(moving[v].sum()), 1)) for v in range(nv)
     ]
@@ -851,8 +864,23 @@ def plan_fleet(
     tick_dt = run.budget_cells * setup.cell_m / setup.cruise_mps
     tick_t = np.concatenate([[0.0], np.cumsum(tick_dt)])
     speeds = [formation.leader_max_speed_mps, *(s.max_speed_mps for s in formation.followers)]
+    spacing_m = setup.spacing_cells * setup.cell_m
+    slot_headings = headings[run.leader_index]
+
+    def errors(tracks: list[TimedTrack]) -> NDArray[np.float64]:
+        """Each follower's distance from its ideal point at every tick (k, F), metres."""
+        lead = _position_at(tracks[0].t_s, tracks[0].xy_m, tick_t)
+        foll = np.stack([_position_at(tr.t_s, tr.xy_m, tick_t) for tr in tracks[1:]], axis=1)
+        return formation_error_m(formation, lead, foll, slot_headings, spacing_m)
+
+    def out_of_formation(tracks: list[TimedTrack]) -> float:
+        """Share of (tick, follower) pairs farther than the tolerance from the ideal point."""
+        if len(tracks) < 2:
+            return 0.0
+        return float(np.mean(errors(tracks) > setup.tolerance_m))
+
     timed, levels, turns, raw_share = _timed_tracks(grid, names, speeds, run, tick_t, fleet,
-                                                    setup)  # fmt: skip
+                                                    setup, out_of_formation)  # fmt: skip
     safety = check_fleet(grid, timed, setup.sep_cells * setup.cell_m)
     check_leg_speeds(timed)
 
@@ -880,14 +908,7 @@ def plan_fleet(
 
     # formation error at every tick, on the timed (smoothed) tracks
     if formation.followers:
-        lead = _position_at(timed[0].t_s, timed[0].xy_m, tick_t)
-        foll = np.stack(
-            [_position_at(timed[v].t_s, timed[v].xy_m, tick_t) for v in range(1, len(names))],
-            axis=1,
-        )
-        err = formation_error_m(
-            formation, lead, foll, headings[run.leader_index], setup.spacing_cells * setup.cell_m
-        )
+        err = errors(timed)
         err_mean, err_max = float(err.mean()), float(err.max())
         out_share = float(np.mean(err > setup.tolerance_m))
     else:
