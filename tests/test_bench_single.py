@@ -39,6 +39,11 @@ def test_bench_problem_runs_every_planner() -> None:
     assert rep.theta_star_length <= rep.astar_length
     for r in rep.runs:
         assert r.length_raw >= rep.astar_length - 1e-9
+        # the single-vessel smoothing is never longer than the paper's section 5 nor the path
+        assert r.length_smoothed <= r.length_paper_smoothed + 1e-9
+        assert r.length_paper_smoothed <= r.length_raw + 1e-9
+        assert r.length_smoothed <= r.length_pruned + 1e-9
+        assert r.smoothing_s is not None and r.smoothing_s > 0.0
 
 
 def test_resampled_problem_keeps_start_and_goal_in_water() -> None:
@@ -57,6 +62,7 @@ def test_run_benchmark_and_markdown(tmp_path) -> None:
                            with_pmp=False, params=AcoParams(ants=10, iterations=5))  # fmt: skip
     text = render_markdown(report, command="usvplan bench --test")
     assert "| paper_20x20 | LF-ACO |" in text
+    assert "| paper 5 | smoothed |" in text and "smooth ms" in text
     assert "27.5622" in text and "32.6240" in text  # the paper's Table 3 beside ours
     assert "Theta* 29.20" in text
 

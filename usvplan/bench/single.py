@@ -12,11 +12,12 @@ same chart resampled to 1000 x 1000 cells.
 Lengths are in cell units (cell size 1). "Paper 5" is the paper's section 5 as
 written (Algorithm 2 pruning then tangent arcs); "smoothed" is what a single
 vessel gets (:func:`usvplan.plan.smooth.smooth_cells` with
-``pruning="shortest", tighten=True``: the shortest in-sight pruning, the path
-pulled taut round the obstacle corners it wraps, then tangent arcs; the
-shortest of those tracks). Smoothing keeps the colony's route: it only
-shortens it within the same corridor (homotopy class), so it cannot make up
-for a route that passes the obstacles on a longer side than Theta*.
+``pruning="shortest", tighten=True``: the shortest of the paper's track, the
+shortest in-sight pruning with the same arcs, and that pruning or the whole
+cell path pulled taut round the obstacle corners it wraps, then rounded).
+Smoothing keeps the colony's route: it only shortens it within the same
+corridor (homotopy class), so it cannot make up for a route that passes the
+obstacles on a longer side than Theta*.
 Wall times are ``time.perf_counter`` around one plan call, after a warm-up run
 that compiles (or loads) the numba kernels.
 """
@@ -651,9 +652,10 @@ def render_markdown(report: BenchReport, *, command: str = "usvplan bench") -> s
     lines += [
         "Columns: raw = the cell path; paper 5 = the paper's section 5 as written "
         "(Algorithm 2 pruning + tangent arcs, eq. 20-25); smoothed = what a single vessel "
-        "gets: the shorter of the shortest in-sight pruning (ours) and the path pulled taut "
-        "round the obstacle corners it wraps (ours), then the tangent arcs; every leg checked "
-        "clear, never longer than paper 5 or raw, "
+        "gets: the shortest of paper 5, the shortest in-sight pruning (ours) with the same "
+        "arcs, and that pruning or the whole cell path pulled taut round the obstacle corners "
+        "it wraps (ours) then rounded; every leg checked clear, never longer than paper 5 or "
+        "raw, "
         "`smooth_cells(..., pruning=\"shortest\", tighten=True)`; smooth ms = its time for "
         "one path (not in time s); ratio = smoothed / Theta*; it = iteration of the best "
         "(from 1); arrive = share of ants reaching the goal in the last iteration; found = "
