@@ -451,9 +451,12 @@ def _smooth_vessel(
         return motion, count_turns(cells)
     keep = timing_keep_mask(cells, speed_ratio_tol=None if level <= 1 else 1.01)
     if level == 0:
+        # Shortest in-sight pruning (never longer than Algorithm 2); a vessel on its own
+        # may also be pulled taut, which moves its vertices off the tick cells.
         kept, smoothed = smooth_cells(
             occ, setup.cell_m, cells, must_keep=keep, lam=fleet.lam,
-            arc_spacing_m=fleet.arc_spacing_m,
+            arc_spacing_m=fleet.arc_spacing_m, pruning="shortest",
+            tighten=setup.ratios.size == 0,
         )  # fmt: skip
     else:
         band = min(1.05 * fleet.track_clearance_cells, MAX_CLEARANCE_CELLS)
