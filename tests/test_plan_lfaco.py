@@ -210,3 +210,22 @@ def test_dead_ants_are_counted_when_the_paper_heuristic_is_lured() -> None:
     geo = plan_leader(occ, None, Cell(4, 0), Cell(4, 13),
                       dataclasses.replace(params, heuristic="index"), rng=0)  # fmt: skip
     assert paper.history[0].dead > geo.history[0].dead
+
+
+def test_interrupt_mid_iteration_reports_only_completed_iterations() -> None:
+    """Ctrl-C inside iteration 4 (here: while its followers are generated) keeps the best of 1-3."""
+    occ = _wall_map()
+    calls = {"n": 0}
+
+    def followers(cells) -> float:
+        calls["n"] += 1
+        if calls["n"] == 4:
+            raise KeyboardInterrupt
+        return 100.0
+
+    res = plan_leader(occ, None, Cell(0, 0), Cell(11, 11), AcoParams(ants=10, iterations=20),
+                      rng=5, follower_index=followers)  # fmt: skip
+    assert res.interrupted and len(res.history) == 3
+    assert res.best_iteration is not None and res.best_iteration <= 3
+    best = min(r.best_index for r in res.history if r.best_index is not None)
+    assert res.best_index == best

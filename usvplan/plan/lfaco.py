@@ -505,6 +505,8 @@ def run_colony(
     best_turns: int | None = None
     best_iter: int | None = None
     interrupted = False
+    completed: tuple[NDArray[np.int64] | None, float | None, float | None, int | None,
+                     int | None] = (None, None, None, None, None)  # fmt: skip
     try:
         for it in range(1, iterations + 1):
             seeds = rng.integers(0, np.iinfo(np.uint64).max, size=ants, dtype=np.uint64,
@@ -543,10 +545,13 @@ def run_colony(
                 it_worst if worst_take else -1, worst_take, rho, tmin, tmax,
             )  # fmt: skip
             history.append(record)
+            completed = (best_cells, best_s, best_len, best_turns, best_iter)
             if on_iteration is not None:
                 on_iteration(record)
     except KeyboardInterrupt:
         interrupted = True
+        # the result holds completed iterations only, so the best is one of theirs
+        best_cells, best_s, best_len, best_turns, best_iter = completed
         logger.warning(
             "colony interrupted after %d iterations; keeping the best path", len(history)
         )
