@@ -301,7 +301,7 @@ def _run_from_result(
 def pmp_available() -> bool:
     """Whether python-motion-planning (1.x, with its ACO) is importable."""
     try:
-        from python_motion_planning.global_planner.evolutionary_search.aco import (  # type: ignore[import-untyped]  # noqa: F401, E501
+        from python_motion_planning.global_planner.evolutionary_search.aco import (  # noqa: F401
             ACO,
         )
     except ImportError:
@@ -322,7 +322,7 @@ def run_pmp_aco(
     """
     os.environ.setdefault("MPLBACKEND", "Agg")
     from python_motion_planning.global_planner.evolutionary_search.aco import ACO
-    from python_motion_planning.utils import Grid as PmpGrid  # type: ignore[import-untyped]
+    from python_motion_planning.utils import Grid as PmpGrid
 
     rows, cols = problem.shape
     env = PmpGrid(cols + 2, rows + 2)
