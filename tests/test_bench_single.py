@@ -15,7 +15,7 @@ from usvplan.bench.single import (
 )
 from usvplan.chart.grid import coordination_cells
 from usvplan.plan.baselines import AcaParams
-from usvplan.plan.lfaco import AcoParams
+from usvplan.plan.params import AcoParams
 from usvplan.types import Cell
 
 

@@ -77,8 +77,7 @@ def test_every_parameter_field_is_an_option_with_help():
     import argparse as ap
 
     from usvplan.cli.params import add_dataclass_options, dataclass_from_args
-    from usvplan.plan.fleet import FleetParams
-    from usvplan.plan.lfaco import AcoParams
+    from usvplan.plan.params import AcoParams, FleetParams
 
     parser = ap.ArgumentParser()
     add_dataclass_options(parser, AcoParams, prefix="aco_")

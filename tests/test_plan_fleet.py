@@ -6,9 +6,9 @@ import pytest
 from usvplan.chart.bundled import bundled_map_path
 from usvplan.chart.ingest import ingest_chart
 from usvplan.errors import ParameterError, PlanningError
-from usvplan.plan.fleet import FleetParams, plan_fleet, validate_endpoints
+from usvplan.plan.fleet import plan_fleet, validate_endpoints
 from usvplan.plan.formation import formation_by_name
-from usvplan.plan.lfaco import AcoParams
+from usvplan.plan.params import AcoParams, FleetParams
 from usvplan.plan.safety import check_fleet
 from usvplan.types import Cell, Grid
 

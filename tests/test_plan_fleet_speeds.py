@@ -15,9 +15,9 @@ import usvplan.plan.fleet as fleet_mod
 from usvplan.chart.bundled import bundled_map_path, default_grid
 from usvplan.chart.ingest import ingest_chart
 from usvplan.errors import SafetyError
-from usvplan.plan.fleet import FleetParams, plan_fleet
+from usvplan.plan.fleet import plan_fleet
 from usvplan.plan.formation import formation_by_name
-from usvplan.plan.lfaco import AcoParams
+from usvplan.plan.params import AcoParams, FleetParams
 from usvplan.plan.smooth import smooth_track
 from usvplan.plan.timing import TimedTrack, VesselMotion, check_leg_speeds, time_tracks
 from usvplan.types import Cell

@@ -31,9 +31,9 @@ import numpy as np
 from usvplan.chart.bundled import bundled_map_path, default_chart_path
 from usvplan.chart.ingest import ingest_chart
 from usvplan.errors import PlanningError
-from usvplan.plan.fleet import FleetParams, plan_fleet
+from usvplan.plan.fleet import plan_fleet
 from usvplan.plan.formation import formation_by_name
-from usvplan.plan.lfaco import AcoParams
+from usvplan.plan.params import AcoParams, FleetParams
 from usvplan.plan.simulate import simulate_fleet
 from usvplan.types import Cell, Formation, Grid
 

@@ -38,13 +38,15 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
+from usvplan.bench import MOVINGAI_MAPS, PAPER_MAPS
 from usvplan.chart.bundled import bundled_dir, bundled_map_path, default_chart_path
 from usvplan.chart.grid import coordination_cells
 from usvplan.chart.ingest import ingest_chart
 from usvplan.errors import ParameterError
 from usvplan.plan.baselines import AcaParams, astar, plan_aca, theta_star
-from usvplan.plan.lfaco import AcoParams, AcoResult, HeuristicKind, plan_leader
+from usvplan.plan.lfaco import AcoResult, plan_leader
 from usvplan.plan.moves import count_turns, path_length_cells
+from usvplan.plan.params import AcoParams, HeuristicKind
 from usvplan.types import Cell
 
 logger = logging.getLogger(__name__)
@@ -56,8 +58,6 @@ PAPER_TABLE3: dict[tuple[str, str], tuple[float, int, float, int]] = {
     ("paper_40x40", "ACA"): (60.5269, 29, 75.64, 21),
     ("paper_40x40", "LF-ACO"): (49.1306, 10, 4.89, 7),
 }
-PAPER_MAPS: tuple[str, ...] = ("paper_20x20", "paper_40x40")
-MOVINGAI_MAPS: tuple[str, ...] = ("arena", "Berlin_0_256", "maze512-32-9")
 #: python-motion-planning's ACO is pure Python; beyond this many cells it would take hours.
 PMP_MAX_CELLS = 64 * 64
 #: ... and it takes seconds a plan even there: its medians use the first seeds only.

@@ -8,19 +8,11 @@ import shlex
 import sys
 from pathlib import Path
 
-from usvplan.bench.fleet import run_fleet_bench
-from usvplan.bench.single import (
-    MOVINGAI_MAPS,
-    PAPER_MAPS,
-    render_markdown,
-    run_benchmark,
-    summarise,
-)
+from usvplan.bench import MOVINGAI_MAPS, PAPER_MAPS
 from usvplan.cli.options import positive_int
 from usvplan.cli.params import add_dataclass_options, dataclass_from_args
 from usvplan.fileio import write_text_atomic
-from usvplan.plan.baselines import AcaParams
-from usvplan.plan.lfaco import AcoParams
+from usvplan.plan.params import AcoParams
 
 logger = logging.getLogger(__name__)
 _MAPS = (*PAPER_MAPS, *MOVINGAI_MAPS, "chart", "chart1000")
@@ -64,6 +56,10 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[
 
 def run(args: argparse.Namespace) -> int:
     """Run the benchmark, print a summary table, write the report."""
+    from usvplan.bench.fleet import run_fleet_bench
+    from usvplan.bench.single import render_markdown, run_benchmark, summarise
+    from usvplan.plan.baselines import AcaParams
+
     params = dataclass_from_args(AcoParams, args, prefix="aco_")
     aca = AcaParams(ants=params.ants, iterations=params.iterations)
 

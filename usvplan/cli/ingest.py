@@ -4,14 +4,14 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from usvplan.chart.binarise import parse_colour
-from usvplan.chart.ingest import IngestResult, ingest_chart
-from usvplan.chart.preview import preview_png, render_preview
-from usvplan.chart.store import grid_to_bytes
 from usvplan.cli.options import bounds_arg, finite_float, positive_float
 from usvplan.errors import OutputError
 from usvplan.fileio import write_bytes_atomic
+
+if TYPE_CHECKING:  # the chart stage (cv2, pyproj) loads only when ingest runs
+    from usvplan.chart.ingest import IngestResult
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -121,6 +121,11 @@ def summary_lines(chart: Path, result: IngestResult) -> list[str]:
 
 def run(args: argparse.Namespace) -> int:
     """Ingest the chart, print the summary, write the grid and preview."""
+    from usvplan.chart.binarise import parse_colour
+    from usvplan.chart.ingest import ingest_chart
+    from usvplan.chart.preview import preview_png, render_preview
+    from usvplan.chart.store import grid_to_bytes
+
     water = [parse_colour(c) for c in args.water_colour] if args.water_colour else None
     land = [parse_colour(c) for c in args.land_colour] if args.land_colour else None
     result = ingest_chart(

@@ -11,8 +11,7 @@ from usvplan.cli.options import cell_arg, latlon_arg, non_negative_int
 def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     """Register ``usvplan plan``."""
     from usvplan.cli.params import add_dataclass_options
-    from usvplan.plan.fleet import FleetParams
-    from usvplan.plan.lfaco import AcoParams
+    from usvplan.plan.params import AcoParams, FleetParams
 
     p = sub.add_parser(
         "plan",
@@ -97,8 +96,7 @@ def run(args: argparse.Namespace) -> int:
     )
     from usvplan.errors import ParameterError
     from usvplan.export.run import RunRequest, execute_run
-    from usvplan.plan.fleet import FleetParams
-    from usvplan.plan.lfaco import AcoParams
+    from usvplan.plan.params import AcoParams, FleetParams
 
     resolved = resolve_grid(args.grid)
     if resolved.note:

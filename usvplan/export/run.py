@@ -30,8 +30,8 @@ from usvplan.export.mcap_log import RunLog
 from usvplan.export.missions import write_missions
 from usvplan.export.summary import write_summary
 from usvplan.fileio import write_bytes_atomic
-from usvplan.plan.fleet import FleetParams, plan_fleet, validate_endpoints
-from usvplan.plan.lfaco import AcoParams
+from usvplan.plan.fleet import plan_fleet, validate_endpoints
+from usvplan.plan.params import AcoParams, FleetParams
 from usvplan.plan.simulate import simulate_fleet
 from usvplan.types import Cell, FleetPlan, Formation, Grid, IterationRecord, SimulationResult
 

@@ -44,7 +44,6 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, replace
-from typing import Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -65,8 +64,9 @@ from usvplan.plan.formation import (
     slot_offsets,
     slot_offsets_rc,
 )
-from usvplan.plan.lfaco import AcoParams, plan_leader
+from usvplan.plan.lfaco import plan_leader
 from usvplan.plan.moves import count_turns, path_length_cells
+from usvplan.plan.params import AcoParams, FleetParams
 from usvplan.plan.prune import timing_keep_mask
 from usvplan.plan.safety import check_fleet, min_clearance_m, position_at
 from usvplan.plan.smooth import SmoothedTrack, smooth_cells, smooth_track
@@ -87,7 +87,6 @@ from usvplan.types import (
 
 LOG = logging.getLogger(__name__)
 
-FrameName = Literal["heading", "chart"]
 SMOOTH_LEVELS = 5
 """Smoothing levels tried for the fleet, most smoothing first (each with raw windows).
 
@@ -99,108 +98,6 @@ SMOOTH_LEVELS = 5
 """
 
 
-@dataclass(frozen=True, slots=True)
-class FleetParams:
-    """Formation, separation, smoothing and speed settings of a fleet plan.
-
-    Attributes
-    ----------
-    spacing_m : float or None
-        Formation spacing (l_d = 1), metres; overrides ``spacing_cells``.
-    spacing_cells : float or None
-        Formation spacing in cells; default 1 cell (the paper's grids) when
-        neither is given.
-    frame : {"heading", "chart"}
-        Slots turn with the leader (eq. 18, default) or keep fixed chart offsets.
-    chart_heading_deg : float or None
-        θ for the chart frame, degrees counter-clockwise from east; default the
-        bearing from the leader's start to its goal.
-    min_separation_m : float or None
-        Least distance between any two vessels at any time, metres; default half
-        the spacing.
-    heading_window : int
-        Half-width, in leader moves, of the window the heading is taken over.
-    follower_feedback : bool
-        Feed the followers' F_k (eq. 14) into the pheromone (eq. 12).
-    catch_up_ratio : float
-        A follower may move up to this many times the leader's tick length
-        (bounded by its top speed over the cruise speed); >= 1.
-    cruise_speed_mps : float or None
-        The leader's speed while it moves; default the slowest top speed of the
-        fleet divided by ``catch_up_ratio`` (the leader's top speed for one vessel),
-        capped so that the turning radius at that speed, ``u / max_turn_rate``, is
-        at most ``turn_radius_cells`` of a cell (0.15 m/s on the paper's 1 m grids;
-        no cap on a real chart), so a unicycle can follow the grid's turns.
-    max_turn_rate_rad_s : float
-        The vessels' top turn rate (paper 6.5: 1.5 rad/s), for that cap.
-    turn_radius_cells : float
-        Largest turning radius at the cruise speed, in cells.
-    smooth : bool
-        Prune and arc-smooth the tracks (paper 5); off keeps the tick motion.
-    lam : float
-        λ of the tangent-point arcs (eq. 25), in (0, 1).
-    arc_spacing_m : float or None
-        Longest chord of a discretised arc, metres; default half a cell.
-    formation_tolerance_m : float or None
-        A follower farther than this from its ideal point is out of formation;
-        default the larger of one cell and half the spacing.
-    separation_margin_cells : float
-        The follower stage and the smoothing keep this much (cells) more than
-        ``min_separation_m``, room for the vessels' tracking error (the final
-        check and the simulation use ``min_separation_m`` itself).
-    track_clearance_cells : float
-        A smoothed track passing closer than this (cells) to an obstacle cell is
-        stepped back to less smoothing (the raw tick motion keeps half a cell).
-    """
-
-    spacing_m: float | None = None
-    spacing_cells: float | None = None
-    frame: FrameName = "heading"
-    chart_heading_deg: float | None = None
-    min_separation_m: float | None = None
-    heading_window: int = 6
-    follower_feedback: bool = True
-    catch_up_ratio: float = 2.0
-    cruise_speed_mps: float | None = None
-    max_turn_rate_rad_s: float = 1.5
-    turn_radius_cells: float = 0.1
-    smooth: bool = True
-    lam: float = 0.95
-    arc_spacing_m: float | None = None
-    formation_tolerance_m: float | None = None
-    separation_margin_cells: float = 0.15
-    track_clearance_cells: float = 0.1
-
-    def __post_init__(self) -> None:
-        positive = ("spacing_m", "spacing_cells", "cruise_speed_mps", "arc_spacing_m",
-                    "formation_tolerance_m", "max_turn_rate_rad_s", "turn_radius_cells")
-        for name in positive:
-            value = getattr(self, name)
-            if value is not None and not (math.isfinite(value) and value > 0):
-                raise ParameterError(f"{name} {value!r} must be a positive number")
-        if self.min_separation_m is not None and not (
-            math.isfinite(self.min_separation_m) and self.min_separation_m >= 0
-        ):
-            raise ParameterError(f"min_separation_m {self.min_separation_m!r} must be >= 0")
-        for name in ("separation_margin_cells", "track_clearance_cells"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and 0 <= value <= 0.3):
-                raise ParameterError(f"{name} {value!r} must be in [0, 0.3] cells")
-        if self.frame not in ("heading", "chart"):
-            raise ParameterError(f"frame {self.frame!r} is not 'heading' or 'chart'")
-        if self.chart_heading_deg is not None and not math.isfinite(self.chart_heading_deg):
-            raise ParameterError("chart_heading_deg must be finite")
-        if isinstance(self.heading_window, bool) or not (
-            isinstance(self.heading_window, int) and self.heading_window >= 1
-        ):
-            raise ParameterError(f"heading_window {self.heading_window!r} must be an int >= 1")
-        if not (math.isfinite(self.catch_up_ratio) and self.catch_up_ratio >= 1.0):
-            raise ParameterError(
-                f"catch_up_ratio {self.catch_up_ratio!r} must be >= 1 (followers must at least "
-                "keep the leader's speed to hold formation)"
-            )
-        if not 0.0 < self.lam < 1.0:
-            raise ParameterError(f"lam {self.lam!r} must be in (0, 1) (Table 2: 0.95)")
 
 
 @dataclass(frozen=True, slots=True)

@@ -44,8 +44,7 @@ import logging
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, fields
-from typing import Literal
+from dataclasses import dataclass
 
 import numba
 import numpy as np
@@ -60,146 +59,13 @@ from usvplan.plan.heuristic import (
     unreachable_cells,
 )
 from usvplan.plan.moves import DIRECTIONS_RC
+from usvplan.plan.params import AcoParams, HeuristicKind
 from usvplan.types import Cell, CellPath, IterationRecord
 
 logger = logging.getLogger(__name__)
 
-HeuristicKind = Literal["index", "geodesic", "paper"]
 FollowerIndex = Callable[[NDArray[np.int64]], float | None]
 _INDEX_TOL = 1e-9
-MAX_ANTS = 10_000  # one iteration keeps every ant's walk in memory
-MAX_ITERATIONS = 100_000
-
-
-@dataclass(frozen=True, slots=True)
-class AcoParams:
-    """Parameters of the improved ant colony (paper Tables 1-2; defaults = Table 2).
-
-    Attributes
-    ----------
-    ants : int
-        m, ants per iteration.
-    iterations : int
-        N_max, number of iterations.
-    alpha, beta : float
-        α, β: weights of pheromone and heuristic in the roulette (eq. 4).
-    evaporation : float
-        ρ in (0, 1], pheromone evaporation ratio (eq. 9).
-    deposit : float
-        Q > 0, pheromone intensity (eq. 11-12).
-    xi, psi : float
-        ξ, ψ: distance factor and correction of eq. 7.
-    straight_bonus : float
-        U, the weight of going straight (eq. 8).
-    enhancement : float
-        δ, the weight of the enhancement factor q(t) (eq. 9).
-    weight_length, weight_turns : float
-        a, b of the comprehensive index S = a L + b T (eq. 13).
-    tau0, tau_min, tau_max : float or None
-        Initial pheromone and MMAS bounds (eq. 17); None = automatic (module docstring).
-    heuristic : {"index", "geodesic", "paper"}
-        d(j, E) of eq. 7: ``"paper"`` the Euclidean distance (for reproduction),
-        ``"geodesic"`` the 8-grid distance through water, ``"index"`` (default,
-        best in ``docs/benchmarks.md``) the least remaining ``a L + b T`` through
-        water per heading (:func:`usvplan.plan.heuristic.index_to_go`).
-    close_dead_ends : bool
-        Close cells proven to be dead ends (and cells that cannot reach the goal).
-    use_coordination : bool
-        Apply the T^h rule (DESIGN.md) to diagonal moves.
-    max_steps : int or None
-        Moves after which an ant dies; None = the number of open cells (never binding).
-    trap_budget : int
-        0 (default): off. Otherwise an ant never steps into a region its own tabu
-        list has sealed off from the goal, tested by a flood fill of at most this
-        many cells per step (:mod:`usvplan.plan.ant`). Measured with budget 2000
-        on the Table 3 maps, a Berlin_0_256 problem and the 483 x 483 chart (3
-        seeds): every ant arrives from the first iteration (instead of 37-43 of
-        50), the final index is the same or 0.2 % better, but plans take 2-10x
-        longer; with the Euclidean d(j, E) on maze512 ants roam for minutes.
-        Hence off by default.
-    """
-
-    ants: int = 50
-    iterations: int = 50
-    alpha: float = 1.0
-    beta: float = 3.0
-    evaporation: float = 0.3
-    deposit: float = 100.0
-    xi: float = 10.0
-    psi: float = 1.0
-    straight_bonus: float = 5.0
-    enhancement: float = 20.0
-    weight_length: float = 1.0
-    weight_turns: float = 1.0
-    tau0: float | None = None
-    tau_min: float | None = None
-    tau_max: float | None = None
-    heuristic: HeuristicKind = "index"
-    close_dead_ends: bool = True
-    use_coordination: bool = True
-    max_steps: int | None = None
-    trap_budget: int = 0
-
-    def __post_init__(self) -> None:
-        _check_int("ants", self.ants, 1, upper=MAX_ANTS)
-        _check_int("trap_budget", self.trap_budget, 0)
-        _check_int("iterations", self.iterations, 1, upper=MAX_ITERATIONS)
-        if self.max_steps is not None:
-            _check_int("max_steps", self.max_steps, 1)
-        for name in ("alpha", "beta", "xi", "psi", "straight_bonus", "enhancement"):
-            _check_real(name, getattr(self, name), lower=0.0)
-        _check_real("weight_length", self.weight_length, lower=0.0)
-        _check_real("weight_turns", self.weight_turns, lower=0.0)
-        if self.weight_length + self.weight_turns <= 0:
-            raise ParameterError(
-                "weight_length and weight_turns are both 0: the index S = aL + bT (eq. 13) "
-                "would be 0; make at least one positive (Table 2: a = b = 1)"
-            )
-        ev = self.evaporation
-        if not (isinstance(ev, int | float) and math.isfinite(ev) and 0.0 < ev <= 1.0):
-            raise ParameterError(f"evaporation (rho) {ev!r} must be in (0, 1] (Table 2: 0.3)")
-        _check_real("deposit", self.deposit, lower=0.0, strict=True)
-        if self.psi + self.straight_bonus <= 0:
-            raise ParameterError(
-                "psi and straight_bonus are both 0: the heuristic eta = phi + r (eq. 6) would "
-                "be 0 on some moves; make one positive (Table 2: psi 1, U 5)"
-            )
-        for name in ("tau0", "tau_min", "tau_max"):
-            value = getattr(self, name)
-            if value is not None:
-                _check_real(name, value, lower=0.0, strict=True)
-        if self.tau_min is not None and self.tau_max is not None and self.tau_min >= self.tau_max:
-            raise ParameterError(
-                f"tau_min {self.tau_min} must be below tau_max {self.tau_max} (eq. 17)"
-            )
-        if self.heuristic not in ("index", "geodesic", "paper"):
-            raise ParameterError(
-                f"heuristic {self.heuristic!r} is not one of 'index', 'geodesic', 'paper'"
-            )
-
-    def as_dict(self) -> dict[str, object]:
-        """All parameters by name (for ``summary.json``)."""
-        return {f.name: getattr(self, f.name) for f in fields(self)}
-
-
-def _check_int(name: str, value: object, lower: int, *, upper: int | None = None) -> None:
-    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < lower:
-        raise ParameterError(f"{name} {value!r} must be an integer >= {lower}")
-    if upper is not None and value > upper:
-        raise ParameterError(
-            f"{name} {value!r} is more than {upper}, the most one run takes (memory and time "
-            "grow with it); use fewer"
-        )
-
-
-def _check_real(name: str, value: object, *, lower: float, strict: bool = False) -> None:
-    ok = isinstance(value, int | float | np.floating) and not isinstance(value, bool)
-    if ok:
-        v = float(value)  # type: ignore[arg-type]
-        ok = math.isfinite(v) and (v > lower if strict else v >= lower)
-    if not ok:
-        bound = ">" if strict else ">="
-        raise ParameterError(f"{name} {value!r} must be a finite number {bound} {lower}")
 
 
 @dataclass(frozen=True, slots=True)

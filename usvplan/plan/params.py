@@ -1,0 +1,256 @@
+"""Parameter values of the planner, kept apart from the code that uses them.
+
+:class:`AcoParams` (the colony, paper Tables 1-2) and :class:`FleetParams`
+(formation, separation, smoothing, speeds) import nothing heavy, so the command
+line can list every field as an option without loading numba or scipy.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+from typing import Literal
+
+import numpy as np
+
+from usvplan.errors import ParameterError
+
+HeuristicKind = Literal["index", "geodesic", "paper"]
+FrameName = Literal["heading", "chart"]
+MAX_ANTS = 10_000  # one iteration keeps every ant's walk in memory
+MAX_ITERATIONS = 100_000
+
+
+@dataclass(frozen=True, slots=True)
+class AcoParams:
+    """Parameters of the improved ant colony (paper Tables 1-2; defaults = Table 2).
+
+    Attributes
+    ----------
+    ants : int
+        m, ants per iteration.
+    iterations : int
+        N_max, number of iterations.
+    alpha, beta : float
+        α, β: weights of pheromone and heuristic in the roulette (eq. 4).
+    evaporation : float
+        ρ in (0, 1], pheromone evaporation ratio (eq. 9).
+    deposit : float
+        Q > 0, pheromone intensity (eq. 11-12).
+    xi, psi : float
+        ξ, ψ: distance factor and correction of eq. 7.
+    straight_bonus : float
+        U, the weight of going straight (eq. 8).
+    enhancement : float
+        δ, the weight of the enhancement factor q(t) (eq. 9).
+    weight_length, weight_turns : float
+        a, b of the comprehensive index S = a L + b T (eq. 13).
+    tau0, tau_min, tau_max : float or None
+        Initial pheromone and MMAS bounds (eq. 17); None = automatic (module docstring).
+    heuristic : {"index", "geodesic", "paper"}
+        d(j, E) of eq. 7: ``"paper"`` the Euclidean distance (for reproduction),
+        ``"geodesic"`` the 8-grid distance through water, ``"index"`` (default,
+        best in ``docs/benchmarks.md``) the least remaining ``a L + b T`` through
+        water per heading (:func:`usvplan.plan.heuristic.index_to_go`).
+    close_dead_ends : bool
+        Close cells proven to be dead ends (and cells that cannot reach the goal).
+    use_coordination : bool
+        Apply the T^h rule (DESIGN.md) to diagonal moves.
+    max_steps : int or None
+        Moves after which an ant dies; None = the number of open cells (never binding).
+    trap_budget : int
+        0 (default): off. Otherwise an ant never steps into a region its own tabu
+        list has sealed off from the goal, tested by a flood fill of at most this
+        many cells per step (:mod:`usvplan.plan.ant`). Measured with budget 2000
+        on the Table 3 maps, a Berlin_0_256 problem and the 483 x 483 chart (3
+        seeds): every ant arrives from the first iteration (instead of 37-43 of
+        50), the final index is the same or 0.2 % better, but plans take 2-10x
+        longer; with the Euclidean d(j, E) on maze512 ants roam for minutes.
+        Hence off by default.
+    """
+
+    ants: int = 50
+    iterations: int = 50
+    alpha: float = 1.0
+    beta: float = 3.0
+    evaporation: float = 0.3
+    deposit: float = 100.0
+    xi: float = 10.0
+    psi: float = 1.0
+    straight_bonus: float = 5.0
+    enhancement: float = 20.0
+    weight_length: float = 1.0
+    weight_turns: float = 1.0
+    tau0: float | None = None
+    tau_min: float | None = None
+    tau_max: float | None = None
+    heuristic: HeuristicKind = "index"
+    close_dead_ends: bool = True
+    use_coordination: bool = True
+    max_steps: int | None = None
+    trap_budget: int = 0
+
+    def __post_init__(self) -> None:
+        _check_int("ants", self.ants, 1, upper=MAX_ANTS)
+        _check_int("trap_budget", self.trap_budget, 0)
+        _check_int("iterations", self.iterations, 1, upper=MAX_ITERATIONS)
+        if self.max_steps is not None:
+            _check_int("max_steps", self.max_steps, 1)
+        for name in ("alpha", "beta", "xi", "psi", "straight_bonus", "enhancement"):
+            _check_real(name, getattr(self, name), lower=0.0)
+        _check_real("weight_length", self.weight_length, lower=0.0)
+        _check_real("weight_turns", self.weight_turns, lower=0.0)
+        if self.weight_length + self.weight_turns <= 0:
+            raise ParameterError(
+                "weight_length and weight_turns are both 0: the index S = aL + bT (eq. 13) "
+                "would be 0; make at least one positive (Table 2: a = b = 1)"
+            )
+        ev = self.evaporation
+        if not (isinstance(ev, int | float) and math.isfinite(ev) and 0.0 < ev <= 1.0):
+            raise ParameterError(f"evaporation (rho) {ev!r} must be in (0, 1] (Table 2: 0.3)")
+        _check_real("deposit", self.deposit, lower=0.0, strict=True)
+        if self.psi + self.straight_bonus <= 0:
+            raise ParameterError(
+                "psi and straight_bonus are both 0: the heuristic eta = phi + r (eq. 6) would "
+                "be 0 on some moves; make one positive (Table 2: psi 1, U 5)"
+            )
+        for name in ("tau0", "tau_min", "tau_max"):
+            value = getattr(self, name)
+            if value is not None:
+                _check_real(name, value, lower=0.0, strict=True)
+        if self.tau_min is not None and self.tau_max is not None and self.tau_min >= self.tau_max:
+            raise ParameterError(
+                f"tau_min {self.tau_min} must be below tau_max {self.tau_max} (eq. 17)"
+            )
+        if self.heuristic not in ("index", "geodesic", "paper"):
+            raise ParameterError(
+                f"heuristic {self.heuristic!r} is not one of 'index', 'geodesic', 'paper'"
+            )
+
+    def as_dict(self) -> dict[str, object]:
+        """All parameters by name (for ``summary.json``)."""
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+
+def _check_int(name: str, value: object, lower: int, *, upper: int | None = None) -> None:
+    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < lower:
+        raise ParameterError(f"{name} {value!r} must be an integer >= {lower}")
+    if upper is not None and value > upper:
+        raise ParameterError(
+            f"{name} {value!r} is more than {upper}, the most one run takes (memory and time "
+            "grow with it); use fewer"
+        )
+
+
+def _check_real(name: str, value: object, *, lower: float, strict: bool = False) -> None:
+    ok = isinstance(value, int | float | np.floating) and not isinstance(value, bool)
+    if ok:
+        v = float(value)  # type: ignore[arg-type]
+        ok = math.isfinite(v) and (v > lower if strict else v >= lower)
+    if not ok:
+        bound = ">" if strict else ">="
+        raise ParameterError(f"{name} {value!r} must be a finite number {bound} {lower}")
+
+
+@dataclass(frozen=True, slots=True)
+class FleetParams:
+    """Formation, separation, smoothing and speed settings of a fleet plan.
+
+    Attributes
+    ----------
+    spacing_m : float or None
+        Formation spacing (l_d = 1), metres; overrides ``spacing_cells``.
+    spacing_cells : float or None
+        Formation spacing in cells; default 1 cell (the paper's grids) when
+        neither is given.
+    frame : {"heading", "chart"}
+        Slots turn with the leader (eq. 18, default) or keep fixed chart offsets.
+    chart_heading_deg : float or None
+        θ for the chart frame, degrees counter-clockwise from east; default the
+        bearing from the leader's start to its goal.
+    min_separation_m : float or None
+        Least distance between any two vessels at any time, metres; default half
+        the spacing.
+    heading_window : int
+        Half-width, in leader moves, of the window the heading is taken over.
+    follower_feedback : bool
+        Feed the followers' F_k (eq. 14) into the pheromone (eq. 12).
+    catch_up_ratio : float
+        A follower may move up to this many times the leader's tick length
+        (bounded by its top speed over the cruise speed); >= 1.
+    cruise_speed_mps : float or None
+        The leader's speed while it moves; default the slowest top speed of the
+        fleet divided by ``catch_up_ratio`` (the leader's top speed for one vessel),
+        capped so that the turning radius at that speed, ``u / max_turn_rate``, is
+        at most ``turn_radius_cells`` of a cell (0.15 m/s on the paper's 1 m grids;
+        no cap on a real chart), so a unicycle can follow the grid's turns.
+    max_turn_rate_rad_s : float
+        The vessels' top turn rate (paper 6.5: 1.5 rad/s), for that cap.
+    turn_radius_cells : float
+        Largest turning radius at the cruise speed, in cells.
+    smooth : bool
+        Prune and arc-smooth the tracks (paper 5); off keeps the tick motion.
+    lam : float
+        λ of the tangent-point arcs (eq. 25), in (0, 1).
+    arc_spacing_m : float or None
+        Longest chord of a discretised arc, metres; default half a cell.
+    formation_tolerance_m : float or None
+        A follower farther than this from its ideal point is out of formation;
+        default the larger of one cell and half the spacing.
+    separation_margin_cells : float
+        The follower stage and the smoothing keep this much (cells) more than
+        ``min_separation_m``, room for the vessels' tracking error (the final
+        check and the simulation use ``min_separation_m`` itself).
+    track_clearance_cells : float
+        A smoothed track passing closer than this (cells) to an obstacle cell is
+        stepped back to less smoothing (the raw tick motion keeps half a cell).
+    """
+
+    spacing_m: float | None = None
+    spacing_cells: float | None = None
+    frame: FrameName = "heading"
+    chart_heading_deg: float | None = None
+    min_separation_m: float | None = None
+    heading_window: int = 6
+    follower_feedback: bool = True
+    catch_up_ratio: float = 2.0
+    cruise_speed_mps: float | None = None
+    max_turn_rate_rad_s: float = 1.5
+    turn_radius_cells: float = 0.1
+    smooth: bool = True
+    lam: float = 0.95
+    arc_spacing_m: float | None = None
+    formation_tolerance_m: float | None = None
+    separation_margin_cells: float = 0.15
+    track_clearance_cells: float = 0.1
+
+    def __post_init__(self) -> None:
+        positive = ("spacing_m", "spacing_cells", "cruise_speed_mps", "arc_spacing_m",
+                    "formation_tolerance_m", "max_turn_rate_rad_s", "turn_radius_cells")
+        for name in positive:
+            value = getattr(self, name)
+            if value is not None and not (math.isfinite(value) and value > 0):
+                raise ParameterError(f"{name} {value!r} must be a positive number")
+        if self.min_separation_m is not None and not (
+            math.isfinite(self.min_separation_m) and self.min_separation_m >= 0
+        ):
+            raise ParameterError(f"min_separation_m {self.min_separation_m!r} must be >= 0")
+        for name in ("separation_margin_cells", "track_clearance_cells"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and 0 <= value <= 0.3):
+                raise ParameterError(f"{name} {value!r} must be in [0, 0.3] cells")
+        if self.frame not in ("heading", "chart"):
+            raise ParameterError(f"frame {self.frame!r} is not 'heading' or 'chart'")
+        if self.chart_heading_deg is not None and not math.isfinite(self.chart_heading_deg):
+            raise ParameterError("chart_heading_deg must be finite")
+        if isinstance(self.heading_window, bool) or not (
+            isinstance(self.heading_window, int) and self.heading_window >= 1
+        ):
+            raise ParameterError(f"heading_window {self.heading_window!r} must be an int >= 1")
+        if not (math.isfinite(self.catch_up_ratio) and self.catch_up_ratio >= 1.0):
+            raise ParameterError(
+                f"catch_up_ratio {self.catch_up_ratio!r} must be >= 1 (followers must at least "
+                "keep the leader's speed to hold formation)"
+            )
+        if not 0.0 < self.lam < 1.0:
+            raise ParameterError(f"lam {self.lam!r} must be in (0, 1) (Table 2: 0.95)")
