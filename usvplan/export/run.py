@@ -93,6 +93,14 @@ def _parameters(req: RunRequest) -> dict[str, object]:
     }
 
 
+def _write_preview(grid: Grid, staging: Path) -> Path:
+    """The run's grid preview (once: the log attaches it, the run folder keeps it)."""
+    preview = staging / GRID_PREVIEW
+    if not preview.exists():
+        write_bytes_atomic(preview, preview_png(render_preview(grid, None)))
+    return preview
+
+
 def _claim_run_dir(out_dir: Path, force: bool) -> Path:
     """Check ``out_dir`` may be written and return the hidden folder to build it in."""
     if out_dir.exists() and not force:
@@ -149,8 +157,7 @@ def _optional_log(req: RunRequest, staging: Path) -> Iterator[RunLog | None]:
     if not req.write_log:
         yield None
         return
-    preview = staging / GRID_PREVIEW
-    write_bytes_atomic(preview, preview_png(render_preview(req.grid, None)))
+    preview = _write_preview(req.grid, staging)
     with RunLog.create(
         staging / LOG_FILE,
         grid=req.grid,
@@ -237,8 +244,7 @@ def _write_outputs(
     written: list[Path] = []
     save_grid(req.grid, staging / GRID_COPY)
     written.append(staging / GRID_COPY)
-    if (staging / GRID_PREVIEW).exists():
-        written.append(staging / GRID_PREVIEW)
+    written.append(_write_preview(req.grid, staging))
     written.append(write_summary(staging, req.grid, plan))
     if req.grid.georef is not None:
         written.extend(write_missions(staging, req.grid, plan))
