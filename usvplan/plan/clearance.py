@@ -20,50 +20,12 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from usvplan.plan.moves import segment_clear_f
+from usvplan.plan.prune import tpoa_prune
 
 MAX_CLEARANCE_CELLS = math.sqrt(2.0) / 4.0
-
-
-@numba.njit(cache=True, nogil=True)
-def _band_clear(occ: NDArray[np.bool_], c0: float, r0: float, c1: float, r1: float,
-                half: float) -> bool:  # fmt: skip
-    if not segment_clear_f(occ, c0, r0, c1, r1):
-        return False
-    dc = c1 - c0
-    dr = r1 - r0
-    length = math.sqrt(dc * dc + dr * dr)
-    if length == 0.0 or half == 0.0:
-        return True
-    nc = -dr / length * half
-    nr = dc / length * half
-    if not segment_clear_f(occ, c0 + nc, r0 + nr, c1 + nc, r1 + nr):
-        return False
-    return segment_clear_f(occ, c0 - nc, r0 - nr, c1 - nc, r1 - nr)
-
-
-@numba.njit(cache=True, nogil=True)
-def _prune_kernel(occ: NDArray[np.bool_], pts: NDArray[np.float64], limit: NDArray[np.int64],
-                  half: float) -> NDArray[np.int64]:  # fmt: skip
-    n = pts.shape[0]
-    kept = np.empty(n, dtype=np.int64)
-    kept[0] = 0
-    count = 1
-    a = 0
-    while a < n - 1:
-        b = limit[a]
-        while b > a + 1:
-            if _band_clear(occ, pts[a, 0], pts[a, 1], pts[b, 0], pts[b, 1], half):
-                break
-            b -= 1
-        kept[count] = b
-        count += 1
-        a = b
-    return kept[:count].copy()
 
 
 def prune_with_clearance(
@@ -107,17 +69,4 @@ def prune_with_clearance(
         raise ValueError(
             f"clearance_cells {clearance_cells} must be in [0, {MAX_CLEARANCE_CELLS:.3f}]"
         )
-    occ = np.ascontiguousarray(occupancy, dtype=np.bool_)
-    cells = np.asarray(cells_rc, dtype=np.int64).reshape(-1, 2)
-    n = cells.shape[0]
-    if n == 1:
-        return np.zeros(1, dtype=np.int64)
-    keep = np.zeros(n, dtype=bool)
-    if must_keep is not None:
-        keep |= np.asarray(must_keep, dtype=bool).reshape(n)
-    keep[0] = keep[-1] = True
-    idx = np.flatnonzero(keep)
-    after = np.searchsorted(idx, np.arange(n), side="right").clip(max=len(idx) - 1)
-    limit = np.ascontiguousarray(idx[after], dtype=np.int64)
-    pts = np.ascontiguousarray(cells[:, ::-1].astype(np.float64) + 0.5)
-    return _prune_kernel(occ, pts, limit, float(clearance_cells))
+    return tpoa_prune(occupancy, cells_rc, must_keep=must_keep, clearance_cells=clearance_cells)

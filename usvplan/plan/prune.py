@@ -36,8 +36,34 @@ from usvplan.plan.moves import segment_clear_f
 
 
 @numba.njit(cache=True, nogil=True)
+def band_clear(
+    occupancy: NDArray[np.bool_], c0: float, r0: float, c1: float, r1: float, half: float
+) -> bool:
+    """Whether a segment and its two parallel copies ``half`` cells to either side are clear.
+
+    ``half = 0`` is the paper's G(Ta, Tb) (eq. 20); see :mod:`usvplan.plan.clearance` for
+    why, below ``sqrt(2)/4`` cell, this is the same as the whole band being free.
+    """
+    if not segment_clear_f(occupancy, c0, r0, c1, r1):
+        return False
+    dc = c1 - c0
+    dr = r1 - r0
+    length = math.sqrt(dc * dc + dr * dr)
+    if length == 0.0 or half == 0.0:
+        return True
+    nc = -dr / length * half
+    nr = dc / length * half
+    if not segment_clear_f(occupancy, c0 + nc, r0 + nr, c1 + nc, r1 + nr):
+        return False
+    return segment_clear_f(occupancy, c0 - nc, r0 - nr, c1 - nc, r1 - nr)
+
+
+@numba.njit(cache=True, nogil=True)
 def _tpoa_kernel(
-    occupancy: NDArray[np.bool_], points_cr: NDArray[np.float64], limit: NDArray[np.int64]
+    occupancy: NDArray[np.bool_],
+    points_cr: NDArray[np.float64],
+    limit: NDArray[np.int64],
+    half: float,
 ) -> NDArray[np.int64]:
     """Kept indices: from ``a`` the farthest ``b <= limit[a]`` in sight (Algorithm 2)."""
     n = points_cr.shape[0]
@@ -48,9 +74,10 @@ def _tpoa_kernel(
     while a < n - 1:
         b = limit[a]
         while b > a + 1:
-            if segment_clear_f(
-                occupancy, points_cr[a, 0], points_cr[a, 1], points_cr[b, 0], points_cr[b, 1]
-            ):
+            if band_clear(
+                occupancy, points_cr[a, 0], points_cr[a, 1], points_cr[b, 0], points_cr[b, 1],
+                half,
+            ):  # fmt: skip
                 break
             b -= 1
         kept[count] = b
@@ -149,6 +176,7 @@ def tpoa_prune(
     cells_rc: ArrayLike,
     *,
     must_keep: NDArray[np.bool_] | None = None,
+    clearance_cells: float = 0.0,
 ) -> NDArray[np.int64]:
     """Indices of the points of a cell path kept by TPOA (paper eq. 20, Algorithm 2).
 
@@ -162,6 +190,9 @@ def tpoa_prune(
     must_keep : (n,) bool, optional
         Points the pruning may not drop (waits, speed changes; see
         :func:`timing_keep_mask`). The endpoints are always kept.
+    clearance_cells : float
+        Least distance of a pruned leg from any obstacle cell, cells (0, the
+        paper's eq. 20, by default; see :mod:`usvplan.plan.clearance`).
 
     Returns
     -------
@@ -190,7 +221,7 @@ def tpoa_prune(
     occ, points_cr, limit = _prepare(occupancy, cells_rc, must_keep)
     if points_cr.shape[0] == 1:
         return np.zeros(1, dtype=np.int64)
-    return _tpoa_kernel(occ, points_cr, limit)
+    return _tpoa_kernel(occ, points_cr, limit, float(clearance_cells))
 
 
 def _prepare(
@@ -290,7 +321,7 @@ def shortest_prune(
     occ, points_cr, limit = _prepare(occupancy, cells_rc, must_keep)
     if points_cr.shape[0] == 1:
         return np.zeros(1, dtype=np.int64)
-    greedy = _tpoa_kernel(occ, points_cr, limit)
+    greedy = _tpoa_kernel(occ, points_cr, limit, 0.0)
     return _shortest_kernel(occ, points_cr, limit, greedy, max_misses or 0, window or 0)
 
 
