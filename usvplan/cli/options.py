@@ -50,26 +50,24 @@ def bounds_arg(text: str) -> tuple[float, float, float, float]:
     return s, w, n, e
 
 
-def positive_int(text: str) -> int:
-    """Parse an integer >= 1."""
+def _int_at_least(text: str, lower: int) -> int:
     try:
         value = int(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"needs a whole number >= 1, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"needs a whole number >= 1, got {text!r}")
+        value = lower - 1
+    if value < lower:
+        raise argparse.ArgumentTypeError(f"needs a whole number >= {lower}, got {text!r}")
     return value
+
+
+def positive_int(text: str) -> int:
+    """Parse an integer >= 1."""
+    return _int_at_least(text, 1)
 
 
 def non_negative_int(text: str) -> int:
     """Parse an integer >= 0."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"needs a whole number >= 0, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"needs a whole number >= 0, got {text!r}")
-    return value
+    return _int_at_least(text, 0)
 
 
 def finite_float(text: str) -> float:

@@ -66,6 +66,20 @@ def heap_push(
 
 
 @numba.njit(cache=True, nogil=True)
+def _heap_room(
+    keys: NDArray[np.float64], items: NDArray[np.int64], size: int
+) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
+    """The heap arrays, doubled when one more push would not fit."""
+    if size + 1 < keys.shape[0]:
+        return keys, items
+    keys2 = np.empty(2 * keys.shape[0], dtype=np.float64)
+    items2 = np.empty(2 * keys.shape[0], dtype=np.int64)
+    keys2[:size] = keys[:size]
+    items2[:size] = items[:size]
+    return keys2, items2
+
+
+@numba.njit(cache=True, nogil=True)
 def heap_pop(
     keys: NDArray[np.float64], items: NDArray[np.int64], size: int
 ) -> tuple[float, int, int]:
@@ -227,13 +241,7 @@ def _index_dijkstra(
                 nv = key + weight_turns
                 if nv < value[s2]:
                     value[s2] = nv
-                    if size + 1 >= keys.shape[0]:
-                        keys2 = np.empty(2 * keys.shape[0], dtype=np.float64)
-                        items2 = np.empty(2 * keys.shape[0], dtype=np.int64)
-                        keys2[:size] = keys[:size]
-                        items2[:size] = items[:size]
-                        keys = keys2
-                        items = items2
+                    keys, items = _heap_room(keys, items, size)
                     size = heap_push(keys, items, size, nv, s2)
             continue
         # state (j', k) is reached from j = j' - step(k) by moving in direction k
@@ -248,13 +256,7 @@ def _index_dijkstra(
         for s2 in (pcell * 9 + k, pcell * 9 + 8):
             if nv < value[s2]:
                 value[s2] = nv
-                if size + 1 >= keys.shape[0]:
-                    keys2 = np.empty(2 * keys.shape[0], dtype=np.float64)
-                    items2 = np.empty(2 * keys.shape[0], dtype=np.int64)
-                    keys2[:size] = keys[:size]
-                    items2[:size] = items[:size]
-                    keys = keys2
-                    items = items2
+                keys, items = _heap_room(keys, items, size)
                 size = heap_push(keys, items, size, nv, s2)
     out = np.empty((rows, cols, 8), dtype=np.float64)
     for cell in range(n):
