@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from usvplan.bench.single import (
     Problem,
@@ -33,7 +34,7 @@ def test_bench_problem_runs_every_planner() -> None:
     rep = bench_problem(prob, seeds=[0, 1], params=params,
                         aca_params=AcaParams(ants=6, iterations=4), with_pmp=False)  # fmt: skip
     names = [s.planner for s in summarise(rep)]
-    assert names == ["LF-ACO", "LF-ACO geodesic d(j,E)", "LF-ACO paper d(j,E)", "ACA"]
+    assert names == ["LF-ACO", "LF-ACO index d(j,E)", "LF-ACO paper d(j,E)", "ACA"]
     assert all(r.found for r in rep.runs)
     assert rep.theta_star_length is not None
     assert rep.theta_star_length <= rep.astar_length
@@ -44,6 +45,18 @@ def test_bench_problem_runs_every_planner() -> None:
         assert r.length_paper_smoothed <= r.length_raw + 1e-9
         assert r.length_smoothed <= r.length_pruned + 1e-9
         assert r.smoothing_s is not None and r.smoothing_s > 0.0
+
+
+@pytest.mark.parametrize("problem", paper_problems(), ids=lambda p: p.name)
+def test_a_lone_vessels_smoothed_route_is_no_longer_than_theta_star(problem: Problem) -> None:
+    # issue 3's length target, with the default parameters (heuristic "auto")
+    rep = bench_problem(problem, seeds=[0, 1, 2], params=AcoParams(),
+                        aca_params=AcaParams(ants=2, iterations=1), with_pmp=False,
+                        with_paper_heuristic=False)  # fmt: skip
+    ours = [r for r in rep.runs if r.planner == "LF-ACO"]
+    assert len(ours) == 3 and rep.theta_star_length is not None
+    for r in ours:
+        assert r.length_smoothed <= rep.theta_star_length + 1e-9, r.seed
 
 
 def test_resampled_problem_keeps_start_and_goal_in_water() -> None:

@@ -61,6 +61,7 @@ def test_single_vessel(narrow):
     assert lead.cells.start == narrow.default_start and lead.cells.end == narrow.default_goal
     assert lead.length_m <= lead.length_raw_m + 1e-9
     assert lead.waypoints[-1].t_s == pytest.approx(lead.times_s[-1])
+    assert plan.parameters["aco"]["heuristic"] == "geodesic"  # "auto" for one vessel
 
 
 def test_triangle_keeps_the_rules(narrow):
@@ -77,6 +78,7 @@ def test_triangle_keeps_the_rules(narrow):
         assert ts == sorted(ts)
     sep = plan.parameters["resolved"]["min_separation_m"]
     assert sep == pytest.approx(0.5)
+    assert plan.parameters["aco"]["heuristic"] == "index"  # "auto" for a fleet
     safety = check_fleet(narrow, [Timed(t) for t in plan.tracks], sep)
     assert safety.min_separation_m >= sep
     assert plan.metrics.min_separation_m == pytest.approx(safety.min_separation_m)

@@ -39,6 +39,24 @@ def test_defaults_are_table_2() -> None:
     assert (p.weight_length, p.weight_turns) == (1.0, 1.0)
 
 
+def test_auto_heuristic_is_geodesic_for_one_vessel_and_index_for_a_fleet() -> None:
+    p = AcoParams(ants=8, iterations=4)
+    assert p.heuristic == "auto"
+    assert (p.heuristic_for(1), p.heuristic_for(2), p.heuristic_for(8)) == (
+        "geodesic", "index", "index",
+    )  # fmt: skip
+    assert p.for_vessels(3).heuristic == "index"
+    assert dataclasses.replace(p, heuristic="paper").for_vessels(1).heuristic == "paper"
+    # plan_leader on its own plans a lone vessel
+    occ = np.zeros((9, 9), dtype=bool)
+    occ[2:7, 4] = True
+    auto = plan_leader(occ, _coordination(occ), Cell(4, 0), Cell(4, 8), p, rng=5)
+    geo = plan_leader(occ, _coordination(occ), Cell(4, 0), Cell(4, 8),
+                      dataclasses.replace(p, heuristic="geodesic"), rng=5)  # fmt: skip
+    assert np.array_equal(auto.cells.cells_rc, geo.cells.cells_rc)
+    assert [r.best_index for r in auto.history] == [r.best_index for r in geo.history]
+
+
 @pytest.mark.parametrize(
     ("field", "value", "needle"),
     [
@@ -110,7 +128,7 @@ def test_index_heuristic_finds_the_optimum_on_a_small_map() -> None:
     occ = np.zeros((12, 12), dtype=bool)
     occ[1:12, 0:11] = True
     res = plan_leader(occ, _coordination(occ), Cell(0, 0), Cell(11, 11), AcoParams(ants=5,
-                      iterations=3), rng=1)  # fmt: skip
+                      iterations=3, heuristic="index"), rng=1)  # fmt: skip
     assert res.length_cells == 22.0 and res.turns == 1
     v = index_to_go(occ, _coordination(occ), (11, 11))
     assert v[0, 0, 2] == 23.0  # arrived heading east: 22 steps and the turn at (0, 11)

@@ -46,7 +46,7 @@ from usvplan.errors import ParameterError
 from usvplan.plan.baselines import AcaParams, astar, plan_aca, theta_star
 from usvplan.plan.lfaco import AcoResult, plan_leader
 from usvplan.plan.moves import count_turns, path_length_cells
-from usvplan.plan.params import AcoParams, HeuristicKind
+from usvplan.plan.params import AcoParams, ConcreteHeuristic
 from usvplan.types import Cell
 
 logger = logging.getLogger(__name__)
@@ -348,12 +348,20 @@ def run_pmp_aco(
 # ---------------------------------------------------------------- the benchmark
 
 
+HEURISTICS: tuple[ConcreteHeuristic, ...] = ("index", "geodesic", "paper")
+
+
+def heuristic_label(kind: ConcreteHeuristic) -> str:
+    """The table's name of the LF-ACO variant with d(j, E) = ``kind``."""
+    return f"LF-ACO {kind} d(j,E)"
+
+
 def _warm_up(params: AcoParams, aca: AcaParams) -> None:
     """Compile (or load from the on-disk cache) every kernel before timing anything."""
     occ = np.zeros((6, 6), dtype=bool)
     occ[1:5, 3] = True
     small = replace(params, ants=2, iterations=2)
-    for h in ("index", "geodesic", "paper"):
+    for h in HEURISTICS:
         plan_leader(occ, coordination_cells(occ), Cell(0, 0), Cell(5, 5),
                     replace(small, heuristic=h), rng=0)  # fmt: skip
     plan_aca(occ, Cell(0, 0), Cell(5, 5), replace(aca, ants=2, iterations=2), rng=0)
@@ -382,13 +390,9 @@ def bench_problem(
     closed = 0
     variants = [("LF-ACO", params)]
     if with_paper_heuristic:
-        others: tuple[tuple[HeuristicKind, str], ...] = (
-            ("geodesic", "LF-ACO geodesic d(j,E)"),
-            ("paper", "LF-ACO paper d(j,E)"),
-        )
-        for kind, label in others:
-            if params.heuristic != kind:
-                variants.append((label, replace(params, heuristic=kind)))
+        for kind in HEURISTICS:
+            if params.heuristic_for(1) != kind:
+                variants.append((heuristic_label(kind), replace(params, heuristic=kind)))
     for seed in seeds:
         for label, p in variants:
             t0 = time.perf_counter()
@@ -635,11 +639,14 @@ def render_markdown(report: BenchReport, *, command: str = "usvplan bench") -> s
         f"Written by `{command}`. Medians over {report.seeds} seeds (0..{report.seeds - 1}) "
         "after a JIT warm-up; lengths in cell units (cell size 1); wall time of one plan on "
         "this machine. LF-ACO: "
-        f"{p.ants} ants x {p.iterations} iterations, heuristic `{p.heuristic}`, dead-end "
-        f"closure {'on' if p.close_dead_ends else 'off'}, T^h rule "
+        f"{p.ants} ants x {p.iterations} iterations, heuristic `{p.heuristic}`"
+        + (f" (= `{p.heuristic_for(1)}` for one vessel)" if p.heuristic == "auto" else "")
+        + f", dead-end closure {'on' if p.close_dead_ends else 'off'}, T^h rule "
         f"{'on' if p.use_coordination else 'off'}, other parameters Table 2. "
-        "`LF-ACO geodesic d(j,E)` and `LF-ACO paper d(j,E)` are the same colony with the "
-        "8-grid distance through water and with the paper's Euclidean d(j, E). "
+        "`LF-ACO index d(j,E)`, `LF-ACO geodesic d(j,E)` and `LF-ACO paper d(j,E)` are the "
+        "same colony with the least remaining a L + b T through water per heading (the "
+        "fleets' default), the 8-grid distance through water and the paper's Euclidean "
+        "d(j, E). "
         f"ACA: Table 2 row 1 (β {report.aca_params.beta}, Q {report.aca_params.deposit}), "
         "same ants x iterations. `pmp ACO`: python-motion-planning 1.1.1's ant colony, "
         f"same ants x iterations, its own defaults otherwise, on maps up to {PMP_MAX_CELLS} "
@@ -710,7 +717,7 @@ def render_markdown(report: BenchReport, *, command: str = "usvplan bench") -> s
     pairs = [
         (map_name, algo, ours)
         for (map_name, algo) in PAPER_TABLE3
-        for ours in ((algo, "LF-ACO paper d(j,E)") if algo == "LF-ACO" else (algo,))
+        for ours in ((algo, heuristic_label("paper")) if algo == "LF-ACO" else (algo,))
     ]
     for map_name, algo, ours_name in pairs:
         length, it, secs, turns = PAPER_TABLE3[(map_name, algo)]

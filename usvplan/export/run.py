@@ -88,7 +88,7 @@ def _parameters(req: RunRequest) -> dict[str, object]:
         "start_cell": [req.start.row, req.start.col],
         "goal_cell": [req.goal.row, req.goal.col],
         "seed": req.seed,
-        "aco": asdict(req.aco),
+        "aco": asdict(req.aco.for_vessels(req.formation.size)),
         "fleet_params": asdict(req.fleet),
     }
 

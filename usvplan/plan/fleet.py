@@ -678,7 +678,8 @@ def plan_fleet(
     start, goal : Cell
         The leader's start and goal cells.
     aco : AcoParams
-        Colony parameters (paper Table 2 by default).
+        Colony parameters (paper Table 2 by default); ``heuristic="auto"`` becomes
+        geodesic for one vessel, index for a fleet (:meth:`AcoParams.heuristic_for`).
     fleet : FleetParams
         Formation, separation, smoothing and speed settings.
     rng : numpy.random.Generator or int or None
@@ -711,6 +712,7 @@ def plan_fleet(
     labels = validate_endpoints(grid, start, goal)
     setup = _resolve(grid, formation, start, goal, fleet)
     rng = np.random.default_rng(rng)
+    aco = aco.for_vessels(formation.size)
 
     hook = None
     if formation.followers and fleet.follower_feedback:
@@ -726,10 +728,11 @@ def plan_fleet(
         follower_index=hook, on_iteration=on_iteration,
     )  # fmt: skip
     if result.cells is None:
+        hint = "iterations" + ("" if aco.heuristic == "geodesic" else ", or --heuristic geodesic")
         raise PlanningError(
             f"no ant reached goal cell ({goal.row}, {goal.col}) from start cell "
             f"({start.row}, {start.col}) in {len(result.history)} iterations; try more ants or "
-            "iterations, or --heuristic geodesic"
+            f"{hint}"
         )
     leader_rc = np.asarray(result.cells.cells_rc, dtype=np.int64)
     names = [formation.leader_name, *(s.name for s in formation.followers)]

@@ -59,7 +59,7 @@ from usvplan.plan.heuristic import (
     unreachable_cells,
 )
 from usvplan.plan.moves import DIRECTIONS_RC
-from usvplan.plan.params import AcoParams, HeuristicKind
+from usvplan.plan.params import AcoParams, ConcreteHeuristic
 from usvplan.types import Cell, CellPath, IterationRecord
 
 logger = logging.getLogger(__name__)
@@ -128,7 +128,7 @@ class ColonyRule:
         Fixed values; None = automatic (module docstring). Without ``mmas``
         ``tau0`` None means 1.
     heuristic : {"index", "geodesic", "paper"}
-        Which d(j, E).
+        Which d(j, E) (never ``"auto"``: :meth:`AcoParams.heuristic_for` decides first).
     close_dead_ends : bool
         Close proven dead ends before the run.
     """
@@ -143,12 +143,12 @@ class ColonyRule:
     tau0: float | None
     tau_min: float | None
     tau_max: float | None
-    heuristic: HeuristicKind
+    heuristic: ConcreteHeuristic
     close_dead_ends: bool
 
 
 def lfaco_rule(params: AcoParams, max_steps: int) -> ColonyRule:
-    """The colony rule of LF-ACO for ``params``."""
+    """The colony rule of LF-ACO for ``params`` (``heuristic="auto"``: one vessel's)."""
     walk = WalkSettings(
         alpha=params.alpha,
         beta=params.beta,
@@ -173,7 +173,7 @@ def lfaco_rule(params: AcoParams, max_steps: int) -> ColonyRule:
         tau0=params.tau0,
         tau_min=params.tau_min,
         tau_max=params.tau_max,
-        heuristic=params.heuristic,
+        heuristic=params.heuristic_for(1),
         close_dead_ends=params.close_dead_ends,
     )
 
@@ -484,7 +484,8 @@ def plan_leader(
     start, goal : Cell
         Start and goal cells (grid frame).
     params : AcoParams
-        Colony parameters.
+        Colony parameters; ``heuristic="auto"`` plans for a lone vessel (geodesic
+        d(j, E)); :func:`usvplan.plan.fleet.plan_fleet` makes it concrete first.
     rng : numpy.random.Generator or int or None
         Source of all randomness (normalised by ``numpy.random.default_rng``).
         The same grid, parameters and seed give the same path.

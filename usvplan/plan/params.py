@@ -8,14 +8,15 @@ line can list every field as an option without loading numba or scipy.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, fields, replace
 from typing import Literal
 
 import numpy as np
 
 from usvplan.errors import ParameterError
 
-HeuristicKind = Literal["index", "geodesic", "paper"]
+HeuristicKind = Literal["auto", "index", "geodesic", "paper"]
+ConcreteHeuristic = Literal["index", "geodesic", "paper"]
 FrameName = Literal["heading", "chart"]
 MAX_ANTS = 10_000  # one iteration keeps every ant's walk in memory
 MAX_ITERATIONS = 100_000
@@ -47,11 +48,15 @@ class AcoParams:
         a, b of the comprehensive index S = a L + b T (eq. 13).
     tau0, tau_min, tau_max : float or None
         Initial pheromone and MMAS bounds (eq. 17); None = automatic (module docstring).
-    heuristic : {"index", "geodesic", "paper"}
+    heuristic : {"auto", "index", "geodesic", "paper"}
         d(j, E) of eq. 7: ``"paper"`` the Euclidean distance (for reproduction),
-        ``"geodesic"`` the 8-grid distance through water, ``"index"`` (default,
-        best in ``docs/benchmarks.md``) the least remaining ``a L + b T`` through
-        water per heading (:func:`usvplan.plan.heuristic.index_to_go`).
+        ``"geodesic"`` the 8-grid distance through water, ``"index"`` the least
+        remaining ``a L + b T`` through water per heading
+        (:func:`usvplan.plan.heuristic.index_to_go`). ``"auto"`` (default) is
+        geodesic for one vessel and index for a fleet, the best of each in
+        ``docs/benchmarks.md``: geodesic routes take the shortest side of the
+        obstacles (smoothed length <= Theta* on every benchmark map), index
+        routes have 3-4x fewer raw turns for the followers to track.
     close_dead_ends : bool
         Close cells proven to be dead ends (and cells that cannot reach the goal).
     use_coordination : bool
@@ -84,7 +89,7 @@ class AcoParams:
     tau0: float | None = None
     tau_min: float | None = None
     tau_max: float | None = None
-    heuristic: HeuristicKind = "index"
+    heuristic: HeuristicKind = "auto"
     close_dead_ends: bool = True
     use_coordination: bool = True
     max_steps: int | None = None
@@ -122,10 +127,21 @@ class AcoParams:
             raise ParameterError(
                 f"tau_min {self.tau_min} must be below tau_max {self.tau_max} (eq. 17)"
             )
-        if self.heuristic not in ("index", "geodesic", "paper"):
+        if self.heuristic not in ("auto", "index", "geodesic", "paper"):
             raise ParameterError(
-                f"heuristic {self.heuristic!r} is not one of 'index', 'geodesic', 'paper'"
+                f"heuristic {self.heuristic!r} is not one of 'auto', 'index', 'geodesic', "
+                "'paper'"
             )
+
+    def heuristic_for(self, vessels: int) -> ConcreteHeuristic:
+        """The d(j, E) used for a fleet of ``vessels`` (``"auto"`` made concrete)."""
+        if self.heuristic == "auto":
+            return "geodesic" if vessels <= 1 else "index"
+        return self.heuristic
+
+    def for_vessels(self, vessels: int) -> AcoParams:
+        """These parameters with ``heuristic`` made concrete for a fleet of ``vessels``."""
+        return replace(self, heuristic=self.heuristic_for(vessels))
 
     def as_dict(self) -> dict[str, object]:
         """All parameters by name (for ``summary.json``)."""
