@@ -64,6 +64,26 @@ def test_single_vessel(narrow):
     assert plan.parameters["aco"]["heuristic"] == "geodesic"  # "auto" for one vessel
 
 
+@pytest.mark.parametrize("seed", [0, 1])
+def test_a_lone_vessels_track_is_taut_yet_keeps_the_clearance(seed):
+    from usvplan.plan.baselines import theta_star
+    from usvplan.plan.safety import min_clearance_m
+
+    grid = ingest_chart(bundled_map_path("paper_20x20")).grid
+    fleet = FleetParams()
+    plan = plan_fleet(grid, formation_by_name("single"), grid.default_start, grid.default_goal,
+                      aco=AcoParams(), fleet=fleet, rng=seed)  # fmt: skip
+    (lead,) = plan.tracks
+    theta = theta_star(grid.occupancy, grid.default_start, grid.default_goal)
+    assert lead.length_m <= theta.length_cells * grid.cell_size_m
+    xy = np.array([[w.xy.x_m, w.xy.y_m] for w in lead.waypoints])
+    assert min_clearance_m(grid, xy) >= fleet.track_clearance_cells * grid.cell_size_m
+    assert plan.parameters["resolved"]["raw_tick_share"]["leader"] == 0.0
+    speeds = [w.speed_mps for w in lead.waypoints[1:]]
+    assert max(speeds) <= lead.max_speed_mps + 1e-9
+    assert max(speeds) - min(speeds) < 1e-6  # one speed: no formation to keep
+
+
 def test_triangle_keeps_the_rules(narrow):
     fleet = FleetParams()
     plan = plan_fleet(narrow, formation_by_name("triangle"), narrow.default_start,

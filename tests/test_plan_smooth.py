@@ -227,6 +227,46 @@ def test_tightened_paper_20x20_beats_its_theta_star_bound():
     assert len(kept) == st_.input_xy_m.shape[0]
 
 
+def test_tightening_with_a_clearance_keeps_off_the_corners_it_wraps():
+    from usvplan.plan.baselines import theta_star
+    from usvplan.plan.safety import min_clearance_m
+    from usvplan.types import Cell, Grid
+
+    occ = _read_text_grid(CHARTS / "paper_20x20.txt")
+    grid = Grid(occ, occ.astype(np.float32), np.zeros_like(occ), 1.0, None, 0.5, 0.0, None,
+                "paper_20x20.txt", "")  # fmt: skip
+    raw = _shortest_8_path(occ, (0, 0), (19, 19))
+    theta = theta_star(occ, Cell(0, 0), Cell(19, 19)).length_cells
+    _, touching = smooth_cells(occ, 1.0, raw, pruning="shortest", tighten=True)
+    assert min_clearance_m(grid, touching.track_xy_m) < 1e-6  # taut round the corners
+    for clearance in (0.1, 0.2):
+        _, kept_off = smooth_cells(occ, 1.0, raw, pruning="shortest", tighten=True,
+                                   clearance_cells=clearance)  # fmt: skip
+        assert min_clearance_m(grid, kept_off.track_xy_m) >= clearance
+        assert touching.length_m < kept_off.length_m <= theta
+        # no cluster of vertices a hair apart where the band wraps a corner
+        legs = np.hypot(*np.diff(kept_off.input_xy_m, axis=0).T)
+        assert legs.min() > 0.5 and kept_off.turns <= touching.turns + 1
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.floats(0.0, 0.35), st.integers(1, 70),
+       st.floats(0.0, 0.3), st.sampled_from([1.0, 9.5]))
+def test_smoothing_with_a_clearance_properties(seed, density, steps, clearance, cell):
+    rng = np.random.default_rng(seed)
+    occ = rng.random((13, 15)) < density
+    if occ.all():
+        return
+    raw = _walk(occ, rng, steps, 0.0)
+    kept, track = smooth_cells(occ, cell, raw, pruning="shortest", tighten=True,
+                               clearance_cells=clearance)  # fmt: skip
+    grid_f = xy_m_to_grid_f(track.track_xy_m, 13, cell)
+    assert first_blocked_segment(occ, grid_f, clearance_cells=clearance) is None
+    assert np.array_equal(track.track_xy_m[[0, -1]], cells_to_xy_m(raw[[0, -1]], 13, cell))
+    assert kept[0] == 0 and kept[-1] == len(raw) - 1 and np.all(np.diff(kept) > 0)
+    assert track.length_m <= path_length_cells(raw) * cell + 1e-9
+
+
 @settings(max_examples=80, deadline=None)
 @given(st.integers(0, 2**32 - 1), st.floats(0.05, 0.35), st.sampled_from([1.0, 9.5]))
 def test_tighten_properties(seed, density, cell):

@@ -9,7 +9,7 @@ from usvplan.errors import ParameterError
 from usvplan.frames import cells_to_xy_m
 from usvplan.plan.moves import move_allowed
 from usvplan.plan.prune import timing_keep_mask
-from usvplan.plan.smooth import smooth_cells
+from usvplan.plan.smooth import smooth_cells, smooth_track
 from usvplan.plan.timing import VesselMotion, time_tracks
 from usvplan.types import Waypoint
 
@@ -167,6 +167,22 @@ def test_uneven_tick_schedule():
         time_tracks([m], tick_times_s=[0.0, 0.25, 3.0, 4.0])
     with pytest.raises(ParameterError, match="one per tick"):
         time_tracks([m], tick_times_s=[0.0, 1.0])
+
+
+def test_constant_speed_frees_the_kept_waypoints_from_their_ticks():
+    # a taut vertex far from its tick: held to its tick, one leg is too fast
+    occ = np.zeros((3, 9), bool)
+    cells = np.array([[1, c] for c in range(9)], dtype=np.int64)
+    track = smooth_track(occ, 3, 1.0, cells_to_xy_m(cells[[0, 7, 8]], 3, 1.0))
+    lopsided = VesselMotion("v", cells, np.array([0, 1, 8]), track, max_speed_mps=1.0)
+    ticks = np.arange(9, dtype=np.float64)
+    with pytest.raises(ParameterError, match="above its limit"):
+        time_tracks([lopsided], tick_times_s=ticks)
+    tr = time_tracks([lopsided], tick_times_s=ticks, constant_speed=True).tracks[0]
+    assert tr.t_s[0] == 0.0 and tr.t_s[-1] == 8.0
+    assert np.allclose(tr.speed_mps[1:], 1.0)
+    assert tr.tick.tolist() == tr.t_s.tolist()
+    assert time_tracks([lopsided], constant_speed=True).dt_s == pytest.approx(1.0)
 
 
 @settings(max_examples=40, deadline=None)

@@ -347,16 +347,19 @@ def _smooth_vessel(
         motion = VesselMotion(name, cells, kept, _polyline_track(xy, spacing), max_speed_mps)
         return motion, count_turns(cells)
     keep = timing_keep_mask(cells, speed_ratio_tol=None if level <= 1 else 1.01)
+    band = min(1.05 * fleet.track_clearance_cells, MAX_CLEARANCE_CELLS)
     if level == 0:
         # Shortest in-sight pruning (never longer than Algorithm 2); a vessel on its own
-        # may also be pulled taut, which moves its vertices off the tick cells.
+        # may also be pulled taut, which moves its vertices off the tick cells, and
+        # keeps the track clearance as it does (else the safety gate would fly it raw
+        # round every corner it wraps).
+        alone = setup.ratios.size == 0
         kept, smoothed = smooth_cells(
             occ, setup.cell_m, cells, must_keep=keep, lam=fleet.lam,
-            arc_spacing_m=fleet.arc_spacing_m, pruning="shortest",
-            tighten=setup.ratios.size == 0,
+            arc_spacing_m=fleet.arc_spacing_m, pruning="shortest", tighten=alone,
+            clearance_cells=band if alone else 0.0,
         )  # fmt: skip
     else:
-        band = min(1.05 * fleet.track_clearance_cells, MAX_CLEARANCE_CELLS)
         kept = prune_with_clearance(occ, cells, clearance_cells=band, must_keep=keep)
         pts = cells_to_xy_m(cells[kept], grid.rows, setup.cell_m)
         if level == 3:
@@ -431,7 +434,8 @@ def _build(
                 motion, _ = _smooth_vessel(grid, name, cells[k0 : k1 + 1], speed, level, fleet,
                                            setup)  # fmt: skip
                 try:
-                    sub = time_tracks([motion], tick_times_s=tick_t[k0 : k1 + 1] - tick_t[k0])
+                    sub = time_tracks([motion], tick_times_s=tick_t[k0 : k1 + 1] - tick_t[k0],
+                                      constant_speed=setup.ratios.size == 0)  # fmt: skip
                     cache[key] = (motion, sub.tracks[0])
                 except ParameterError as exc:
                     LOG.debug("smoothing level %d of %s, ticks %d-%d too fast: %s",

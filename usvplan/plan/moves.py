@@ -106,12 +106,38 @@ def segment_clear_f(
 
 
 @numba.njit(cache=True, nogil=True)
-def _polyline_clear(occupancy: NDArray[np.bool_], points_cr: NDArray[np.float64]) -> int:
+def band_clear(
+    occupancy: NDArray[np.bool_], c0: float, r0: float, c1: float, r1: float, half: float
+) -> bool:
+    """Whether a segment and its two parallel copies ``half`` cells to either side are clear.
+
+    ``half = 0`` is the paper's G(Ta, Tb) (eq. 20); between cell centres and below ``sqrt(2)/4``
+    cell this is the same as the whole band being free (:mod:`usvplan.plan.clearance`).
+    """
+    if not segment_clear_f(occupancy, c0, r0, c1, r1):
+        return False
+    dc = c1 - c0
+    dr = r1 - r0
+    length = math.sqrt(dc * dc + dr * dr)
+    if length == 0.0 or half == 0.0:
+        return True
+    nc = -dr / length * half
+    nr = dc / length * half
+    if not segment_clear_f(occupancy, c0 + nc, r0 + nr, c1 + nc, r1 + nr):
+        return False
+    return segment_clear_f(occupancy, c0 - nc, r0 - nr, c1 - nc, r1 - nr)
+
+
+@numba.njit(cache=True, nogil=True)
+def _polyline_clear(
+    occupancy: NDArray[np.bool_], points_cr: NDArray[np.float64], half: float
+) -> int:
     """Index of the first blocked segment of a polyline, or -1 when all are clear."""
     for i in range(points_cr.shape[0] - 1):
-        if not segment_clear_f(
-            occupancy, points_cr[i, 0], points_cr[i, 1], points_cr[i + 1, 0], points_cr[i + 1, 1]
-        ):
+        if not band_clear(
+            occupancy, points_cr[i, 0], points_cr[i, 1], points_cr[i + 1, 0], points_cr[i + 1, 1],
+            half,
+        ):  # fmt: skip
             return i
     return -1
 
@@ -130,16 +156,23 @@ def cells_in_sight(occupancy: NDArray[np.bool_], a_rc: ArrayLike, b_rc: ArrayLik
     return bool(segment_clear_f(occupancy, a[1] + 0.5, a[0] + 0.5, b[1] + 0.5, b[0] + 0.5))
 
 
-def first_blocked_segment(occupancy: NDArray[np.bool_], points_cr: ArrayLike) -> int | None:
+def first_blocked_segment(
+    occupancy: NDArray[np.bool_], points_cr: ArrayLike, *, clearance_cells: float = 0.0
+) -> int | None:
     """Index of the first blocked segment of a polyline, or None when all are clear.
 
     ``points_cr`` is ``(n, 2)`` fractional grid coordinates (col_f, row_f); a
-    segment is blocked when it touches an obstacle cell or leaves the grid.
+    segment is blocked when it touches an obstacle cell or leaves the grid, or
+    when a copy of it moved ``clearance_cells`` to either side does
+    (:func:`band_clear`).
     """
+    if not (math.isfinite(clearance_cells) and clearance_cells >= 0.0):
+        raise ValueError(f"clearance_cells must be >= 0, got {clearance_cells}")
     pts = np.ascontiguousarray(np.asarray(points_cr, dtype=np.float64).reshape(-1, 2))
     if pts.shape[0] == 1:
         pts = np.vstack([pts, pts])
-    index = int(_polyline_clear(np.ascontiguousarray(occupancy, dtype=np.bool_), pts))
+    occ = np.ascontiguousarray(occupancy, dtype=np.bool_)
+    index = int(_polyline_clear(occ, pts, float(clearance_cells)))
     return None if index < 0 else index
 
 

@@ -32,30 +32,7 @@ import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from usvplan.plan.moves import segment_clear_f
-
-
-@numba.njit(cache=True, nogil=True)
-def band_clear(
-    occupancy: NDArray[np.bool_], c0: float, r0: float, c1: float, r1: float, half: float
-) -> bool:
-    """Whether a segment and its two parallel copies ``half`` cells to either side are clear.
-
-    ``half = 0`` is the paper's G(Ta, Tb) (eq. 20); see :mod:`usvplan.plan.clearance` for
-    why, below ``sqrt(2)/4`` cell, this is the same as the whole band being free.
-    """
-    if not segment_clear_f(occupancy, c0, r0, c1, r1):
-        return False
-    dc = c1 - c0
-    dr = r1 - r0
-    length = math.sqrt(dc * dc + dr * dr)
-    if length == 0.0 or half == 0.0:
-        return True
-    nc = -dr / length * half
-    nr = dc / length * half
-    if not segment_clear_f(occupancy, c0 + nc, r0 + nr, c1 + nc, r1 + nr):
-        return False
-    return segment_clear_f(occupancy, c0 - nc, r0 - nr, c1 - nc, r1 - nr)
+from usvplan.plan.moves import band_clear, segment_clear_f
 
 
 @numba.njit(cache=True, nogil=True)
@@ -94,6 +71,7 @@ def _shortest_kernel(
     greedy: NDArray[np.int64],
     max_misses: int,
     window: int,
+    half: float,
 ) -> NDArray[np.int64]:
     """Kept indices of the shortest in-sight subsequence (DP in path order).
 
@@ -119,7 +97,7 @@ def _shortest_kernel(
         for b in range(a + 1, stop + 1):
             cb = points_cr[b, 0]
             rb = points_cr[b, 1]
-            if b == a + 1 or segment_clear_f(occupancy, ca, ra, cb, rb):
+            if b == a + 1 or band_clear(occupancy, ca, ra, cb, rb, half):
                 misses = 0
                 through = dist[a] + math.hypot(cb - ca, rb - ra)
                 if through < dist[b]:
@@ -264,6 +242,7 @@ def shortest_prune(
     must_keep: NDArray[np.bool_] | None = None,
     max_misses: int | None = SHORTEST_MAX_MISSES,
     window: int | None = None,
+    clearance_cells: float = 0.0,
 ) -> NDArray[np.int64]:
     """Indices of the path points whose in-sight polyline is shortest (ours, after eq. 20).
 
@@ -290,6 +269,8 @@ def shortest_prune(
         later point is tried, O(n^2) sight tests).
     window : int, optional
         Try at most this many points after each point. None: no bound.
+    clearance_cells : float
+        As for :func:`tpoa_prune`: a leg is in sight only with this clearance.
 
     Returns
     -------
@@ -321,8 +302,9 @@ def shortest_prune(
     occ, points_cr, limit = _prepare(occupancy, cells_rc, must_keep)
     if points_cr.shape[0] == 1:
         return np.zeros(1, dtype=np.int64)
-    greedy = _tpoa_kernel(occ, points_cr, limit, 0.0)
-    return _shortest_kernel(occ, points_cr, limit, greedy, max_misses or 0, window or 0)
+    half = float(clearance_cells)
+    greedy = _tpoa_kernel(occ, points_cr, limit, half)
+    return _shortest_kernel(occ, points_cr, limit, greedy, max_misses or 0, window or 0, half)
 
 
 def timing_keep_mask(

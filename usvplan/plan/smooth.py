@@ -213,8 +213,12 @@ def _tangent_arc(
     return _Arc(pts, radius)
 
 
-def _clear(occ: NDArray[np.bool_], rows: int, cell_size_m: float, xy: NDArray[np.float64]) -> bool:
-    return first_blocked_segment(occ, xy_m_to_grid_f(xy, rows, cell_size_m)) is None
+def _blocked(
+    occ: NDArray[np.bool_], rows: int, cell_size_m: float, xy: NDArray[np.float64],
+    clearance_cells: float,
+) -> int | None:  # fmt: skip
+    grid_f = xy_m_to_grid_f(xy, rows, cell_size_m)
+    return first_blocked_segment(occ, grid_f, clearance_cells=clearance_cells)
 
 
 def smooth_track(
@@ -227,6 +231,7 @@ def smooth_track(
     arc_spacing_m: float | None = None,
     refine_steps: int = 4,
     min_tangent_m: float | None = None,
+    clearance_cells: float = 0.0,
 ) -> SmoothedTrack:
     """Round the corners of a polyline with obstacle-checked tangent arcs (paper eq. 21-25).
 
@@ -253,6 +258,10 @@ def smooth_track(
     min_tangent_m : float, optional
         Smaller tangent distances are not tried: the corner is kept. Default
         0.001 cell.
+    clearance_cells : float
+        Legs and arc chords must stay clear with their copies this many cells
+        to either side (:func:`usvplan.plan.moves.band_clear`), the input too;
+        0 (default) is the paper's test.
 
     Returns
     -------
@@ -295,11 +304,15 @@ def smooth_track(
     pts = np.asarray(points_xy_m, dtype=np.float64)
     if pts.ndim != 2 or pts.shape[1] != 2 or pts.shape[0] == 0 or not np.isfinite(pts).all():
         raise ValueError(f"points_xy_m must be finite with shape (n>0, 2), got {pts.shape}")
-    blocked = first_blocked_segment(occ, xy_m_to_grid_f(pts, rows, cell_size_m))
+    if not (math.isfinite(clearance_cells) and clearance_cells >= 0.0):
+        raise ValueError(f"clearance_cells must be >= 0, got {clearance_cells}")
+    half = float(clearance_cells)
+    blocked = _blocked(occ, rows, cell_size_m, pts, half)
     if blocked is not None:
         raise ValueError(
-            f"input segment {blocked} from {pts[blocked].tolist()} m touches an obstacle or "
-            "leaves the grid; smooth only a clear (pruned) track"
+            f"input segment {blocked} from {pts[blocked].tolist()} m touches an obstacle, "
+            f"comes within {half} cells of one or leaves the grid; smooth only a clear "
+            "(pruned) track"
         )
     n = pts.shape[0]
     seg = np.diff(pts, axis=0)
@@ -337,7 +350,8 @@ def smooth_track(
                     i, pts[i], e_in, e_out, turn, l_in, l_out, used_at_start, xy[-1],
                     param[-1], pts[i + 1],
                 )  # fmt: skip
-                arc = _fit_arc(occ, rows, cell_size_m, here, d, spacing, lam, refine_steps, d_min)
+                arc = _fit_arc(occ, rows, cell_size_m, here, d, spacing, lam, refine_steps, d_min,
+                               half)  # fmt: skip
         if arc is None:
             emit(pts[i], float(i), i, False, math.inf)
             used_at_start = 0.0
@@ -353,8 +367,8 @@ def smooth_track(
         emit(pts[-1], float(n - 1), n - 1, False, math.inf)
 
     track = np.array(xy, dtype=np.float64).reshape(-1, 2)
-    if not _clear(occ, rows, cell_size_m, track):
-        leg = first_blocked_segment(occ, xy_m_to_grid_f(track, rows, cell_size_m))
+    leg = _blocked(occ, rows, cell_size_m, track, half)
+    if leg is not None:
         raise SafetyError(
             f"smoothed track leg {leg} at {track[leg].tolist()} m touches an obstacle"
         )
@@ -382,6 +396,7 @@ def _fit_arc(
     lam: float,
     refine_steps: int,
     d_min: float,
+    half: float,
 ) -> _Arc | None:
     """Steps 1-4: the largest clear arc found from tangent distance ``d`` down by eq. 25.
 
@@ -391,7 +406,7 @@ def _fit_arc(
     blocked_d: float | None = None
     while d >= d_min:
         arc = here.arc(d, spacing)
-        if _clear(occ, rows, cell_size_m, here.legs(arc)):  # Step 3
+        if _blocked(occ, rows, cell_size_m, here.legs(arc), half) is None:  # Step 3
             break
         blocked_d = d
         d = (1.0 - lam) * d  # Step 4, eq. 25: P2 = P + λ (A_i - P)
@@ -402,7 +417,7 @@ def _fit_arc(
         for _ in range(refine_steps):
             mid = 0.5 * (lo + hi)
             trial = here.arc(mid, spacing)
-            if _clear(occ, rows, cell_size_m, here.legs(trial)):
+            if _blocked(occ, rows, cell_size_m, here.legs(trial), half) is None:
                 lo, arc = mid, trial
             else:
                 hi = mid
@@ -424,6 +439,7 @@ def smooth_cells(
     refine_steps: int = 4,
     tighten: bool = False,
     pruning: str = "greedy",
+    clearance_cells: float = 0.0,
 ) -> tuple[NDArray[np.int64], SmoothedTrack]:
     """Prune a cell path by TPOA and round its corners: the whole of paper section 5.
 
@@ -456,6 +472,10 @@ def smooth_cells(
         ours), never longer than the greedy one before the arcs. The benchmark
         (:mod:`usvplan.bench.single`) smooths a single vessel's path with
         ``pruning="shortest", tighten=True``.
+    clearance_cells : float
+        Every pruned leg, taut leg and arc chord keeps this clearance (its copies
+        this many cells to either side are clear too; :func:`usvplan.plan.moves.band_clear`).
+        0 (default): the paper's test, legs may touch obstacle corners.
 
     Returns
     -------
@@ -478,21 +498,22 @@ def smooth_cells(
     occ = np.asarray(occupancy, dtype=bool)
     cells = np.asarray(cells_rc)
     rows = occ.shape[0]
+    half = float(clearance_cells)
     prune = shortest_prune if pruning == "shortest" else tpoa_prune
-    kept = prune(occ, cells, must_keep=must_keep)
+    kept = prune(occ, cells, must_keep=must_keep, clearance_cells=half)
     pts = cells_to_xy_m(cells[kept], rows, cell_size_m)
 
     def rounded(points: NDArray[np.float64]) -> SmoothedTrack:
         return smooth_track(
             occ, rows, cell_size_m, points, lam=lam, arc_spacing_m=arc_spacing_m,
-            refine_steps=refine_steps,
+            refine_steps=refine_steps, clearance_cells=half,
         )  # fmt: skip
 
     best_kept, best = kept, rounded(pts)
     if not tighten:
         return best_kept, best
     if pruning != "greedy":  # the paper's pruning is a candidate too: its arcs may cut more
-        greedy = tpoa_prune(occ, cells, must_keep=must_keep)
+        greedy = tpoa_prune(occ, cells, must_keep=must_keep, clearance_cells=half)
         track = rounded(cells_to_xy_m(cells[greedy], rows, cell_size_m))
         if track.length_m < best.length_m:
             best_kept, best = greedy, track
@@ -503,7 +524,8 @@ def smooth_cells(
          pinned),
     )  # fmt: skip
     for index, points, fixed in candidates:
-        taut_xy, source = tighten_polyline(occ, rows, cell_size_m, points, fixed=fixed)
+        taut_xy, source = tighten_polyline(occ, rows, cell_size_m, points, fixed=fixed,
+                                           clearance_cells=half)  # fmt: skip
         track = rounded(taut_xy)
         if track.length_m < best.length_m:
             best_kept, best = index[source], track

@@ -26,7 +26,15 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from usvplan.frames import xy_m_to_grid_f
-from usvplan.plan.moves import first_blocked_segment, segment_clear_f
+from usvplan.plan.moves import band_clear, first_blocked_segment
+
+_SLIDE_MARGIN = 0.25
+"""With a clearance, vertices slide with a band this much wider, then every vertex
+whose neighbours see each other at the plain clearance is dropped. A taut path
+kept off a corner wraps a curve (the band is tested on the legs' two side lines),
+and sliding alone leaves clusters of vertices a hair apart along it, each a turn
+and a waypoint; the wider band leaves room to drop them for a path at most a few
+hundredths of a cell longer."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -40,10 +48,12 @@ class _Sight:
     occ: NDArray[np.bool_]
     rows: int
     cell_size_m: float
+    clearance_cells: float
 
     def seg(self, a: NDArray[np.float64], b: NDArray[np.float64]) -> bool:
         s, r = self.cell_size_m, self.rows
-        return bool(segment_clear_f(self.occ, a[0] / s, r - a[1] / s, b[0] / s, r - b[1] / s))
+        return bool(band_clear(self.occ, a[0] / s, r - a[1] / s, b[0] / s, r - b[1] / s,
+                               self.clearance_cells))  # fmt: skip
 
     def legs(self, a: NDArray[np.float64], v: NDArray[np.float64],
              b: NDArray[np.float64]) -> bool:
@@ -77,6 +87,7 @@ def tighten_polyline(
     max_passes: int = 30,
     bisection_steps: int = 24,
     tol_m: float | None = None,
+    clearance_cells: float = 0.0,
 ) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
     """Shorten a clear polyline by sliding its inner vertices toward the taut path.
 
@@ -100,6 +111,10 @@ def tighten_polyline(
         ``2**-steps`` of the slide).
     tol_m : float, optional
         Stop when a sweep shortens the path by less than this; default 1e-6 cell.
+    clearance_cells : float
+        Every leg, and its copies this many cells to either side, must stay
+        clear (:func:`usvplan.plan.moves.band_clear`): the taut path keeps about
+        this distance from the corners it wraps. 0: it may touch them.
 
     Returns
     -------
@@ -113,7 +128,7 @@ def tighten_polyline(
     Raises
     ------
     ValueError
-        When the input polyline is not clear.
+        When the input polyline is not clear (with the clearance).
 
     Examples
     --------
@@ -127,9 +142,15 @@ def tighten_polyline(
     if occ.ndim != 2 or occ.shape[0] != rows:
         raise ValueError(f"occupancy shape {occ.shape} does not have rows = {rows}")
     xy = np.asarray(points_xy_m, dtype=np.float64).reshape(-1, 2)
-    if first_blocked_segment(occ, xy_m_to_grid_f(xy, rows, cell_size_m)) is not None:
-        raise ValueError("tighten_polyline needs a clear polyline; the input touches an obstacle")
-    sight = _Sight(occ, rows, cell_size_m)
+    grid_f = xy_m_to_grid_f(xy, rows, cell_size_m)
+    if first_blocked_segment(occ, grid_f, clearance_cells=clearance_cells) is not None:
+        raise ValueError(
+            "tighten_polyline needs a clear polyline; the input comes within "
+            f"{clearance_cells} cells of an obstacle"
+        )
+    # slide with a wider band, then drop at the plain one (see _SLIDE_MARGIN)
+    sight = _Sight(occ, rows, cell_size_m, float(clearance_cells) * (1.0 + _SLIDE_MARGIN))
+    plain = _Sight(occ, rows, cell_size_m, float(clearance_cells))
     pts = [p.copy() for p in xy]
     src = list(range(len(pts)))
     pinned = np.zeros(len(pts), dtype=bool)
@@ -138,23 +159,36 @@ def tighten_polyline(
         if pinned.shape != (len(pts),):
             raise ValueError(f"fixed must have shape ({len(pts)},), got {pinned.shape}")
     tol = 1e-6 * cell_size_m if tol_m is None else tol_m
+    # a wait is a point repeated in the input; points that slide onto each other are not
+    same = np.all(xy[1:] == xy[:-1], axis=1)
+    waits = np.zeros(len(pts), dtype=bool)
+    waits[1:] |= same
+    waits[:-1] |= same
 
     def length() -> float:
         arr = np.array(pts)
         return float(np.hypot(*np.diff(arr, axis=0).T).sum()) if len(arr) > 1 else 0.0
 
+    def movable(i: int) -> bool:
+        return not (pinned[src[i]] or waits[src[i]])
+
+    def drop_in_sight(check: _Sight, i: int) -> bool:
+        if movable(i) and check.seg(pts[i - 1], pts[i + 1]):
+            del pts[i]
+            del src[i]
+            return True
+        return False
+
     before = length()
     for _ in range(max_passes):
         i = 1
         while i < len(pts) - 1:
-            a, v, b = pts[i - 1], pts[i], pts[i + 1]
-            if pinned[src[i]] or np.array_equal(v, a) or np.array_equal(v, b):
+            if not movable(i):
                 i += 1  # pinned, or a wait: leave it
                 continue
-            if sight.seg(a, b):
-                del pts[i]
-                del src[i]
+            if drop_in_sight(sight, i):
                 continue
+            a, v, b = pts[i - 1], pts[i], pts[i + 1]
             ab = b - a
             t = float(np.clip((v - a) @ ab / (ab @ ab), 0.0, 1.0)) if ab @ ab > 0 else 0.0
             for target in (a + t * ab, a, b):
@@ -165,4 +199,8 @@ def tighten_polyline(
         if before - after < tol:
             break
         before = after
+    i = 1
+    while i < len(pts) - 1:
+        if not drop_in_sight(plain, i):
+            i += 1
     return np.array(pts).reshape(-1, 2), np.array(src, dtype=np.int64)

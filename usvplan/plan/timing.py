@@ -181,8 +181,13 @@ class TimedFleet:
         raise KeyError(name)
 
 
-def _vertex_clock(motion: VesselMotion, tick_times: NDArray[np.float64]) -> NDArray[np.float64]:
+def _vertex_clock(
+    motion: VesselMotion, tick_times: NDArray[np.float64], constant_speed: bool = False
+) -> NDArray[np.float64]:
     """Time of every smoothed-track vertex when tick ``k`` falls at ``tick_times[k]``.
+
+    ``constant_speed``: one speed from the first tick to the vessel's last, the
+    kept waypoints in between not held to their ticks.
 
     Between two kept waypoints the vessel runs at constant speed: a point a
     share ``f`` of the way along the leg from kept tick ``k_a`` to ``k_b`` is
@@ -193,6 +198,11 @@ def _vertex_clock(motion: VesselMotion, tick_times: NDArray[np.float64]) -> NDAr
     fractional tick.
     """
     sm = motion.smoothed
+    if constant_speed:
+        times = np.asarray(tick_times, dtype=np.float64)
+        t0, t1 = times[0], times[motion.cells_rc.shape[0] - 1]
+        share = sm.s_m / sm.s_m[-1] if sm.s_m[-1] > 0 else np.zeros_like(sm.s_m)
+        return np.asarray(t0 + (t1 - t0) * share, dtype=np.float64)
     kt = np.asarray(tick_times, dtype=np.float64)[motion.kept]
     u = sm.input_param
     if kt.shape[0] == 1:
@@ -218,6 +228,7 @@ def time_tracks(
     dt_s: float | None = None,
     tick_times_s: ArrayLike | None = None,
     max_turn_rate_rad_s: float | None = None,
+    constant_speed: bool = False,
 ) -> TimedFleet:
     """Put every vessel on one clock: tick period, arrival times and leg speeds.
 
@@ -238,6 +249,12 @@ def time_tracks(
     max_turn_rate_rad_s : float, optional
         Also keep ``v / R`` on arc legs within this rate (paper 6.5 uses 1.5 rad/s):
         an arc of radius R is then flown at most at ``R * max_turn_rate_rad_s``.
+    constant_speed : bool
+        Each vessel sails its whole track at one speed, from its first tick to its
+        last; the kept waypoints in between are not held to their ticks. For a
+        lone vessel, which keeps no formation: a taut track's vertices slide off
+        their tick cells, and holding them to their ticks can ask for more than
+        the top speed on a leg.
 
     Returns
     -------
@@ -269,7 +286,8 @@ def time_tracks(
     names = [m.name for m in motions]
     if len(set(names)) != len(names):
         raise ValueError(f"vessel names must be unique, got {names}")
-    ticks = [_vertex_clock(m, np.arange(m.cells_rc.shape[0], dtype=np.float64)) for m in motions]
+    ticks = [_vertex_clock(m, np.arange(m.cells_rc.shape[0], dtype=np.float64), constant_speed)
+             for m in motions]  # fmt: skip
     need = 0.0
     limiting: str | None = None
     legs: list[tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]] = []
@@ -328,7 +346,7 @@ def time_tracks(
     out = []
     for m, tick, (length, _span, allowed) in zip(motions, ticks, legs, strict=True):
         if period is None:
-            t = _vertex_clock(m, schedule)
+            t = _vertex_clock(m, schedule, constant_speed)
             tick = np.interp(t, schedule, tick_axis)
         else:
             t = tick * period
