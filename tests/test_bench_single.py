@@ -78,6 +78,10 @@ def test_run_benchmark_and_markdown(tmp_path) -> None:
     assert "| paper 5 | smoothed |" in text and "smooth ms" in text
     assert "27.5622" in text and "32.6240" in text  # the paper's Table 3 beside ours
     assert "Theta* 29.20" in text
+    # the targets are stated from the same figures
+    (line,) = [ln for ln in text.splitlines() if "smoothed length <= Theta*" in ln]
+    assert "of 1 maps" in line and "paper_20x20" in line
+    assert "Table 3 maps, <= 0.1 s a plan: paper_20x20" in text
 
 
 def test_cli_bench_writes_report(run_cli, tmp_path) -> None:

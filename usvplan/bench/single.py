@@ -755,5 +755,41 @@ def render_markdown(report: BenchReport, *, command: str = "usvplan bench") -> s
                 f"{_fmt(lg.peak_rss_mb, 0)} | {_fmt(lg.length_raw)} | "
                 f"{_fmt(lg.theta_star_length)} |"
             )
-    lines.append("")
+    lines += ["", *_target_lines(report), ""]
     return "\n".join(lines)
+
+
+def _target_lines(report: BenchReport) -> list[str]:
+    """The single-vessel targets (issue 3) as measured above."""
+    ratios: list[tuple[float, str]] = []
+    paper_s: list[str] = []
+    pmp_x: list[float] = []
+    for pr in report.problems:
+        sums = {s.planner: s for s in summarise(pr)}
+        ours = sums.get("LF-ACO")
+        if ours is None:
+            continue
+        if ours.length_smoothed is not None and pr.theta_star_length:
+            ratios.append((ours.length_smoothed / pr.theta_star_length, pr.problem))
+        if pr.problem in PAPER_MAPS and ours.runtime_s is not None:
+            paper_s.append(f"{pr.problem} {ours.runtime_s:.3f} s")
+        pmp = sums.get("pmp ACO")
+        if pmp is not None and pmp.runtime_s and ours.runtime_s:
+            pmp_x.append(pmp.runtime_s / ours.runtime_s)
+    out = ["## Targets", ""]
+    if ratios:
+        met = sum(r <= 1.0 + 1e-9 for r, _ in ratios)
+        worst, where = max(ratios)
+        out.append(f"- LF-ACO smoothed length <= Theta*: {met} of {len(ratios)} maps "
+                   f"(largest ratio {worst:.4f}, {where}).")  # fmt: skip
+    if paper_s:
+        out.append(f"- Table 3 maps, <= 0.1 s a plan: {', '.join(paper_s)}.")
+    if pmp_x:
+        out.append(f"- >= 20x faster than python-motion-planning's ant colony: "
+                   f"{min(pmp_x):.0f}x to {max(pmp_x):.0f}x.")  # fmt: skip
+    for lg in report.large:
+        out.append(
+            f"- {lg.name}: {100 * lg.arrival_rate_last:.0f} % of ants arrive in the last "
+            f"iteration, {lg.runtime_s:.2f} s a plan, peak {_fmt(lg.peak_rss_mb, 0)} MB."
+        )
+    return out

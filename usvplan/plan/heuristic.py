@@ -19,7 +19,8 @@ end (paper 6.4). Two fixes, measured in ``docs/benchmarks.md``:
 
 - :func:`index_to_go`: per heading, the least remaining comprehensive index
   ``a L + b T`` (eq. 13) through water, so the heuristic sees turns too. The
-  colony's default (``AcoParams.heuristic = "index"``).
+  colony's default for a fleet (``AcoParams.heuristic = "auto"``; the geodesic
+  field for one vessel, whose smoothed route it makes shorter).
 
 Measured by ``usvplan bench`` (``docs/benchmarks.md``, 10 seeds): the
 Euclidean d(j, E) fails on the Moving AI street and maze maps (0-7 of 10 seeds
