@@ -113,6 +113,11 @@ class _Setup:
     chart_heading_rad: float
     tolerance_m: float
 
+    @property
+    def alone(self) -> bool:
+        """One vessel, no followers: no formation to keep on the clock."""
+        return self.ratios.size == 0
+
 
 # --- validation --------------------------------------------------------------------------------
 
@@ -353,11 +358,10 @@ def _smooth_vessel(
         # may also be pulled taut, which moves its vertices off the tick cells, and
         # keeps the track clearance as it does (else the safety gate would fly it raw
         # round every corner it wraps).
-        alone = setup.ratios.size == 0
         kept, smoothed = smooth_cells(
             occ, setup.cell_m, cells, must_keep=keep, lam=fleet.lam,
-            arc_spacing_m=fleet.arc_spacing_m, pruning="shortest", tighten=alone,
-            clearance_cells=band if alone else 0.0,
+            arc_spacing_m=fleet.arc_spacing_m, pruning="shortest", tighten=setup.alone,
+            clearance_cells=band if setup.alone else 0.0,
         )  # fmt: skip
     else:
         kept = prune_with_clearance(occ, cells, clearance_cells=band, must_keep=keep)
@@ -435,7 +439,7 @@ def _build(
                                            setup)  # fmt: skip
                 try:
                     sub = time_tracks([motion], tick_times_s=tick_t[k0 : k1 + 1] - tick_t[k0],
-                                      constant_speed=setup.ratios.size == 0)  # fmt: skip
+                                      constant_speed=setup.alone)  # fmt: skip
                     cache[key] = (motion, sub.tracks[0])
                 except ParameterError as exc:
                     LOG.debug("smoothing level %d of %s, ticks %d-%d too fast: %s",

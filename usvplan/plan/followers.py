@@ -68,7 +68,13 @@ import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from usvplan.plan.moves import count_turns, path_length_cells, segment_clear_f
+from usvplan.plan.moves import (
+    count_turns,
+    is_obstacle,
+    path_length_cells,
+    segment_clear_f,
+    step_allowed,
+)
 
 STATUS_OK = 0
 STATUS_TOO_MANY_TICKS = 1
@@ -120,39 +126,25 @@ class FollowerRun:
 
 
 @numba.njit(cache=True, nogil=True)
-def _free(occ: NDArray[np.bool_], r: int, c: int) -> bool:
-    rows, cols = occ.shape
-    return 0 <= r < rows and 0 <= c < cols and not occ[r, c]
-
-
-@numba.njit(cache=True, nogil=True)
-def _step_ok(occ: NDArray[np.bool_], r: int, c: int, dr: int, dc: int) -> bool:
-    """A legal 8-move: target free, and a diagonal cuts no corner."""
-    if not _free(occ, r + dr, c + dc):
-        return False
-    if dr != 0 and dc != 0:
-        return _free(occ, r + dr, c) and _free(occ, r, c + dc)
-    return True
-
-
-@numba.njit(cache=True, nogil=True)
 def _move_ok(occ: NDArray[np.bool_], r: int, c: int, dr: int, dc: int) -> bool:
     """A straight move of Chebyshev length <= 2: clear segment and legal sub-moves."""
     if dr == 0 and dc == 0:
-        return _free(occ, r, c)
-    if not _free(occ, r + dr, c + dc):
+        return not is_obstacle(occ, r, c)
+    if is_obstacle(occ, r + dr, c + dc):
         return False
     if not segment_clear_f(occ, c + 0.5, r + 0.5, c + dc + 0.5, r + dr + 0.5):
         return False
     if abs(dr) <= 1 and abs(dc) <= 1:
-        return _step_ok(occ, r, c, dr, dc)
+        return step_allowed(occ, r, c, dr, dc)
     for mr in range(-1, 2):
         for mc in range(-1, 2):
             if mr == 0 and mc == 0:
                 continue
             if abs(dr - mr) > 1 or abs(dc - mc) > 1:
                 continue
-            if _step_ok(occ, r, c, mr, mc) and _step_ok(occ, r + mr, c + mc, dr - mr, dc - mc):
+            if step_allowed(occ, r, c, mr, mc) and step_allowed(
+                occ, r + mr, c + mc, dr - mr, dc - mc
+            ):
                 return True
     return False
 
@@ -211,9 +203,9 @@ def trail_field(
                     continue
                 r2 = r + dr
                 c2 = c + dc
-                if not _free(occ, r2, c2) or dist[r2, c2] >= 0:
+                if is_obstacle(occ, r2, c2) or dist[r2, c2] >= 0:
                     continue
-                if not _step_ok(occ, r, c, dr, dc):
+                if not step_allowed(occ, r, c, dr, dc):
                     continue
                 dist[r2, c2] = dist[r, c] + 1
                 index[r2, c2] = index[r, c]
@@ -248,7 +240,7 @@ def _box_bfs(
                 nc = lc + dc
                 if nr < 0 or nc < 0 or nr >= h or nc >= w or dist[nr, nc] >= 0:
                     continue
-                if not _step_ok(occ, lr + r0, lc + c0, dr, dc):
+                if not step_allowed(occ, lr + r0, lc + c0, dr, dc):
                     continue
                 dist[nr, nc] = dist[lr, lc] + 1
                 queue[tail] = nr * w + nc
@@ -298,7 +290,7 @@ def _choose(
     box = np.zeros((1, 1), dtype=np.int32)
     br0 = 0
     bc0 = 0
-    if use_slot and _free(occ, target_r, target_c):
+    if use_slot and not is_obstacle(occ, target_r, target_c):
         margin = 3
         br0 = max(min(r, target_r) - margin, 0)
         bc0 = max(min(c, target_c) - margin, 0)

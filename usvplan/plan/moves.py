@@ -28,12 +28,26 @@ _EPS = 1e-9
 
 
 @numba.njit(cache=True, nogil=True)
-def _is_obstacle(occupancy: NDArray[np.bool_], row: int, col: int) -> bool:
+def is_obstacle(occupancy: NDArray[np.bool_], row: int, col: int) -> bool:
     """Off-grid cells count as obstacles."""
     rows, cols = occupancy.shape
     if row < 0 or col < 0 or row >= rows or col >= cols:
         return True
     return bool(occupancy[row, col])
+
+
+@numba.njit(cache=True, nogil=True)
+def step_allowed(occupancy: NDArray[np.bool_], row: int, col: int, dr: int, dc: int) -> bool:
+    """Whether the 8-move by ``(dr, dc)`` is legal, the T^h rule aside.
+
+    The target is a free cell on the grid, and a diagonal move cuts no corner
+    (both orthogonal neighbours it passes are free).
+    """
+    if is_obstacle(occupancy, row + dr, col + dc):
+        return False
+    if dr != 0 and dc != 0:
+        return not (is_obstacle(occupancy, row + dr, col) or is_obstacle(occupancy, row, col + dc))
+    return True
 
 
 @numba.njit(cache=True, nogil=True)
@@ -54,15 +68,10 @@ def move_allowed(
     """
     dr = DIRECTIONS_RC[direction, 0]
     dc = DIRECTIONS_RC[direction, 1]
-    r2 = row + dr
-    c2 = col + dc
-    if _is_obstacle(occupancy, r2, c2):
+    if not step_allowed(occupancy, row, col, dr, dc):
         return False
-    if direction % 2 == 1:
-        if _is_obstacle(occupancy, row + dr, col) or _is_obstacle(occupancy, row, col + dc):
-            return False
-        if use_coordination and coordination[row, col] and coordination[r2, c2]:
-            return False
+    if use_coordination and direction % 2 == 1:
+        return not (coordination[row, col] and coordination[row + dr, col + dc])
     return True
 
 
@@ -100,7 +109,7 @@ def segment_clear_f(
         row_lo = int(math.ceil(ya - _EPS)) - 1
         row_hi = int(math.floor(yb + _EPS))
         for row in range(row_lo, row_hi + 1):
-            if _is_obstacle(occupancy, row, col):
+            if is_obstacle(occupancy, row, col):
                 return False
     return True
 

@@ -304,10 +304,8 @@ def smooth_track(
     pts = np.asarray(points_xy_m, dtype=np.float64)
     if pts.ndim != 2 or pts.shape[1] != 2 or pts.shape[0] == 0 or not np.isfinite(pts).all():
         raise ValueError(f"points_xy_m must be finite with shape (n>0, 2), got {pts.shape}")
-    if not (math.isfinite(clearance_cells) and clearance_cells >= 0.0):
-        raise ValueError(f"clearance_cells must be >= 0, got {clearance_cells}")
     half = float(clearance_cells)
-    blocked = _blocked(occ, rows, cell_size_m, pts, half)
+    blocked = _blocked(occ, rows, cell_size_m, pts, half)  # also checks the clearance
     if blocked is not None:
         raise ValueError(
             f"input segment {blocked} from {pts[blocked].tolist()} m touches an obstacle, "
