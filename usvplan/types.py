@@ -386,6 +386,8 @@ class FleetPlan:
     parameters: dict[str, object]
     seed: int
     interrupted: bool = False
+    stage_times_s: dict[str, float] = field(default_factory=dict)
+    """Wall seconds of the planner's stages (colony, followers, schedule, checks)."""
 
     def __post_init__(self) -> None:
         if not self.tracks or self.tracks[0].role != "leader":
