@@ -1,0 +1,1 @@
+"""Many plans at once: ``usvplan batch`` and ``plan --seeds N`` on Dask distributed."""

@@ -1,0 +1,1 @@
+"""Sailing a plan: the fleet supervisor (``usvplan run``), the simulated boat, the voyage log."""
