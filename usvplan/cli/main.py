@@ -16,7 +16,8 @@ from typing import NoReturn
 from usvplan import __version__
 from usvplan.errors import SafetyError, UsvplanError
 
-# Each name is a module usvplan.cli.<name> with add_parser(subparsers) and run(args) -> int.
+# Each name is a module usvplan.cli.<name> (hyphens as underscores) with add_parser(subparsers)
+# and run(args) -> int.
 COMMANDS: tuple[str, ...] = ("ingest", "plan", "fleets", "simulate", "check", "upload", "bench")
 
 EXIT_OK = 0
@@ -46,7 +47,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_OneLineParser)
     sub.required = True
     for name in COMMANDS:
-        module = importlib.import_module(f"usvplan.cli.{name}")
+        module = importlib.import_module(f"usvplan.cli.{name.replace('-', '_')}")
         module.add_parser(sub)
     return parser
 
