@@ -148,3 +148,33 @@ def make_plan(tracks: tuple[Track, ...], *, min_separation_m: float = 20.0) -> F
     params = {"ants": 10, "alpha": 1.0, "tau_max": float("inf"), "min_separation_m":
               min_separation_m, "spacing_m": 40.0}
     return FleetPlan(formation, tracks, metrics, convergence, params, seed=7)
+
+
+def meander_grid(rows: int, cols: int, amplitude: float, period: float, half_width: float
+                 ) -> tuple[Grid, np.ndarray]:
+    """A winding channel of 10 m cells: centreline row = rows/2 + A sin(col / period).
+
+    Returns the grid and the centreline as (n, 2) plane metres sampled every 1/8 cell
+    along x, away from the chart's left and right edges.
+    """
+    import cv2
+
+    ss = 8
+    xs = np.linspace(0.0, cols - 1.0, (cols - 1) * ss + 1)
+    ys = rows / 2 + amplitude * np.sin(xs / period)
+    water = np.zeros((rows * ss, cols * ss), dtype=np.uint8)
+    line = np.round(np.stack([(xs + 0.5) * ss, (ys + 0.5) * ss], 1) * 16).astype(np.int32)
+    cv2.polylines(water, [line.reshape(-1, 1, 2)], False, 1,
+                  thickness=int(2 * half_width * ss), lineType=cv2.LINE_8, shift=4)
+    share = water.reshape(rows, ss, cols, ss).mean(axis=(1, 3))
+    grid = make_grid(occupancy=share < 0.5)
+    keep = (xs > 3) & (xs < cols - 4)
+    xy = np.stack([(xs[keep] + 0.5) * CELL_M, (rows - ys[keep] - 0.5) * CELL_M], axis=1)
+    return grid, xy
+
+
+def meander_track(grid: Grid, centreline_xy_m: np.ndarray, *, step: int = 16,
+                  name: str = "leader") -> Track:
+    """A lone vessel down the centreline, a waypoint every ``step`` samples."""
+    pts = centreline_xy_m[::step]
+    return make_track(grid, name, "leader", [(float(x), float(y)) for x, y in pts], 1.0)

@@ -7,16 +7,24 @@ from pathlib import Path
 from export_fixtures import channel_tracks, make_grid, make_plan, make_track
 
 from usvplan.chart.store import save_grid
+from usvplan.export.fence import MAX_FENCE_ITEMS
+from usvplan.export.fence_build import fit_fence
 from usvplan.export.missions import write_missions
 from usvplan.export.summary import write_summary
 from usvplan.types import FleetPlan, Grid
 
 
-def write_run(run_dir: Path, grid: Grid, plan: FleetPlan) -> Path:
+def write_run(run_dir: Path, grid: Grid, plan: FleetPlan, *,
+              max_items: int = MAX_FENCE_ITEMS) -> Path:
     run_dir.mkdir(parents=True, exist_ok=True)
     save_grid(grid, run_dir / "grid.npz")
-    write_summary(run_dir, grid, plan)
-    write_missions(run_dir, grid, plan)
+    if grid.georef is None:
+        write_summary(run_dir, grid, plan)
+        write_missions(run_dir, grid, plan)
+        return run_dir
+    fence = fit_fence(grid, plan.tracks, max_items=max_items)
+    write_summary(run_dir, grid, plan, fence=fence.record())
+    write_missions(run_dir, grid, plan, fence=fence)
     return run_dir
 
 

@@ -18,8 +18,8 @@ from usvplan.export.fence import (
     check_fence,
     polygon_self_intersects,
     signed_distance_m,
-    water_fence,
 )
+from usvplan.export.fence_build import water_fence
 from usvplan.frames import cells_to_xy_m
 
 

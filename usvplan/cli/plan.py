@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from usvplan.cli.options import cell_arg, latlon_arg, non_negative_int
+from usvplan.cli.options import cell_arg, latlon_arg, non_negative_int, positive_int
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -71,6 +71,14 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     p.add_argument("--no-simulate", action="store_true", help="skip the kinematic simulation")
     p.add_argument("--no-figures", action="store_true", help="do not draw the PNG figures")
     p.add_argument("--quiet", "-q", action="store_true", help="no progress bar")
+    p.add_argument(
+        "--fence-max-items",
+        type=positive_int,
+        default=255,
+        metavar="N",
+        help="most geofence vertices the boats store, all polygons together (default: 255, "
+        "ArduPilot 4.x; when no fence fits, the missions are written without one)",
+    )
     add_dataclass_options(
         p.add_argument_group("colony (LF-ACO) parameters, paper Table 2"),
         AcoParams,
@@ -126,6 +134,7 @@ def run(args: argparse.Namespace) -> int:
         simulate=not args.no_simulate,
         figures=not args.no_figures,
         chart_path=resolved.chart_path,
+        fence_max_items=args.fence_max_items,
     )
     with IterationProgress(aco.iterations, enabled=not args.quiet) as progress:
         outcome = execute_run(request, on_iteration=progress.update)

@@ -8,7 +8,9 @@ DO_CHANGE_SPEED); the clock starts at the vessel's first waypoint time in
 timed waypoints. Then:
 
 0. each vessel's ``.plan`` carries the same mission as its ``.waypoints``, and
-   its geofence holds every vessel's waypoints and legs;
+   its geofence holds every vessel's waypoints and legs (each leg inside one of
+   its inclusion polygons, all within the boats' fence items); a run whose
+   summary records no fence (``fence.written`` false) must carry none;
 1. every leg touches no obstacle cell of the grid's ``occupancy`` (which holds
    land grown by the clearance), corners included: the exact closed-square test
    of :func:`usvplan.plan.moves.segment_clear_f`;
@@ -35,7 +37,7 @@ from numpy.typing import NDArray
 
 from usvplan.chart.store import load_grid
 from usvplan.errors import InputFileError, SafetyError
-from usvplan.export.fence import fence_problem
+from usvplan.export.fence import MAX_FENCE_ITEMS, fence_problem
 from usvplan.export.mission import MAV_CMD_NAV_WAYPOINT, MissionItem, mission_legs
 from usvplan.export.missions import PLAN_SUFFIX, WAYPOINTS_SUFFIX, vessel_stems
 from usvplan.export.qgc_plan import fence_from_document, items_from_document, read_plan
@@ -86,6 +88,8 @@ class CheckReport:
         The two vessels at that distance, and ``closest_t_s`` when.
     required_separation_m : float or None
         The run's rule (None when the summary records none: not checked).
+    fence : str or None
+        What the missions' geofence is, or why there is none (None: no mission files).
     """
 
     run_dir: Path
@@ -95,6 +99,7 @@ class CheckReport:
     closest_pair: tuple[str, str] | None
     closest_t_s: float | None
     required_separation_m: float | None
+    fence: str | None = None
 
     def lines(self) -> list[str]:
         """Human-readable lines, one per vessel then the fleet."""
@@ -111,6 +116,8 @@ class CheckReport:
                 f"closest approach {self.min_separation_m:.2f} m between {self.closest_pair[0]} "
                 f"and {self.closest_pair[1]} at t = {self.closest_t_s:.1f} s ({rule})"
             )
+        if self.fence is not None:
+            out.append(self.fence)
         return out
 
 
@@ -312,6 +319,38 @@ def _leg_at(timed: _Timed, t: float) -> str:
     return "on " + timed.leg_labels[min(k, len(timed.leg_labels) - 1)]
 
 
+def _check_fences(summary: dict[str, Any], plans: dict[str, dict[str, Any]],
+                  stems: dict[str, str], frame: GeoFrame,
+                  routes: dict[str, NDArray[np.float64]]) -> str:
+    """Check every ``.plan``'s geofence against the fleet's routes; a line saying what it is.
+
+    Raises
+    ------
+    SafetyError
+        When a fence does not hold the routes, or a run recorded as fenceless carries one.
+    """
+    record = summary.get("fence") or {}
+    max_items = int(record.get("max_items", MAX_FENCE_ITEMS))
+    line = ""
+    for name, doc in plans.items():
+        fence = fence_from_document(doc)
+        where = f"vessel {name!r}: the geofence of {stems[name]}{PLAN_SUFFIX}"
+        if record.get("written") is False:
+            if fence.polygons:
+                raise SafetyError(f"{where} has {len(fence.polygons)} polygon(s), but the run's "
+                                  "summary records that it has no fence")
+            line = f"no geofence: {record.get('reason')}"
+            continue
+        problem = fence_problem(fence, frame, routes, max_items=max_items)
+        if problem is not None:
+            raise SafetyError(f"{where} does not hold the fleet's missions: {problem}")
+        union = " (needs FENCE_OPTIONS bit 1: union)" if fence.needs_inclusion_union else ""
+        line = (f"geofence holds every leg: {len(fence.inclusions)} inclusion and "
+                f"{len(fence.polygons) - len(fence.inclusions)} exclusion polygon(s), "
+                f"{fence.items} of {max_items} items{union}")
+    return line
+
+
 def check_run(run_dir: str | os.PathLike[str], grid: Grid | None = None) -> CheckReport:
     """Re-verify every vessel's mission in a run folder.
 
@@ -387,13 +426,10 @@ def check_run(run_dir: str | os.PathLike[str], grid: Grid | None = None) -> Chec
                                   float(timed.t_s[-1] - timed.t_s[0]),
                                   max((v for _, v in speeds), default=0.0), source))
         timed_all.append(timed)
+    fence_line = None
     if frame is not None:
         routes = {t.name: t.xy_m for t in timed_all}
-        for name, doc in plans.items():
-            problem = fence_problem(fence_from_document(doc), frame, routes)
-            if problem is not None:
-                raise SafetyError(f"vessel {name!r}: the geofence of {stems[name]}{PLAN_SUFFIX} "
-                                  f"does not hold the fleet's missions: {problem}")
+        fence_line = _check_fences(summary, plans, stems, frame, routes)
     required = _required_separation(summary, grid.cell_size_m)
     best: tuple[float, float, int, int] | None = None
     for i in range(len(timed_all)):
@@ -417,4 +453,5 @@ def check_run(run_dir: str | os.PathLike[str], grid: Grid | None = None) -> Chec
                                                 timed_all[best[3]].name),
         closest_t_s=None if best is None else best[1],
         required_separation_m=required,
+        fence=fence_line,
     )

@@ -1,51 +1,47 @@
-"""A geofence of the navigable water around a fleet's route, made from the chart grid.
+"""Geofence values, and the check that a fence holds a fleet's routes within ArduPilot's limits.
 
-The fence is one inclusion polygon (MISSION_FORMATS.md 2 and 3), the water
-region the route lies in, cut to a corridor around every vessel's legs, traced
-with ``cv2.findContours`` on the grid upsampled ``s`` times (so the outline runs
-``0.5 / s`` cell inside the water's cell edges) and simplified with
-``cv2.approxPolyDP``. The simplification tolerance is the largest of 1, 1/2,
-1/4, 1/8 cell (then none) for which the polygon is valid (>= 3 distinct
-vertices, first vertex not repeated, no self-intersection), holds every
-waypoint of every vessel at least ``margin_m`` inside, and every leg inside.
-Islands (holes of the region that are land) become exclusion polygons, kept
-``margin_m`` away from every waypoint the same way; one that cannot be is left
-out (the inclusion polygon alone still holds the route).
-"Water" is the chart's water before the clearance was added (``land_fraction``
-below the expansion rate, or a free cell), so the fence lets a vessel use the
-clearance band but not cross land.
+What ArduPilot accepts (``AC_PolyFence_loader``, ``MissionItemProtocol_Fence``;
+MISSION_FORMATS.md 3): a polygon's vertex count travels as the uint8 param1 of
+each MAV_CMD_NAV_FENCE_POLYGON_VERTEX_* item, so at most 255 vertices a polygon,
+and the whole fence (every vertex of every polygon) is at most
+``min(255, fence storage / 8)`` items (``AC_PolyFence_loader::max_items``), so at
+most :data:`MAX_FENCE_ITEMS` = 255 in all. A vehicle is in breach inside any
+exclusion polygon; with several inclusion polygons it is in breach outside *any*
+of them unless ``FENCE_OPTIONS`` bit 1 ("union of inclusion areas") is set, when
+it need only be inside one (``AC_PolyFence_loader::breached``). The fences
+usvplan writes are built by :mod:`usvplan.export.fence_build`.
 """
 
 from __future__ import annotations
 
-import logging
-import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
-import cv2
 import numpy as np
 from numpy.typing import NDArray
 
-from usvplan.errors import ChartError, SafetyError
-from usvplan.frames import GeoFrame, grid_f_to_xy_m, xy_m_to_grid_f
+from usvplan.frames import GeoFrame
 from usvplan.types import Grid, LatLon, Track
 
-LOG = logging.getLogger(__name__)
-
 __all__ = [
+    "MAX_FENCE_ITEMS",
+    "MAX_VERTICES",
     "Fence",
+    "FenceOutcome",
     "FencePolygon",
     "check_fence",
     "fence_problem",
+    "polygon_problem",
     "polygon_self_intersects",
     "signed_distance_m",
-    "water_fence",
+    "too_many_vertices",
+    "track_polylines_xy",
 ]
 
 #: Most vertices one fence polygon may have (ArduPilot stores the count in a uint8 param).
 MAX_VERTICES = 255
-_TOLERANCES_CELLS = (1.0, 0.5, 0.25, 0.125, 0.0)
+#: Most fence items (all polygons' vertices) ArduPilot stores: ``min(255, storage / 8)``.
+MAX_FENCE_ITEMS = 255
 
 
 @dataclass(frozen=True, slots=True)
@@ -73,6 +69,54 @@ class Fence:
     def inclusions(self) -> tuple[FencePolygon, ...]:
         """The inclusion polygons."""
         return tuple(p for p in self.polygons if p.inclusion)
+
+    @property
+    def items(self) -> int:
+        """Fence items on the vehicle: one per vertex of every polygon."""
+        return sum(len(p.vertices) for p in self.polygons)
+
+    @property
+    def needs_inclusion_union(self) -> bool:
+        """Whether the boat must treat its inclusion polygons as a union (FENCE_OPTIONS bit 1)."""
+        return len(self.inclusions) > 1
+
+
+@dataclass(frozen=True, slots=True)
+class FenceOutcome:
+    """The fence a run's missions carry, or why they carry none.
+
+    Attributes
+    ----------
+    fence : Fence or None
+        None when no fence within ArduPilot's limits holds the route.
+    reason : str or None
+        Why there is no fence (None when there is one).
+    outline_vertices : int
+        Vertices of the unsimplified outline of the route's water (0 if unknown).
+    max_items : int
+        The fence items the boats store, that the fence was fitted to.
+    """
+
+    fence: Fence | None
+    reason: str | None = None
+    outline_vertices: int = 0
+    max_items: int = MAX_FENCE_ITEMS
+
+    def record(self) -> dict[str, object]:
+        """The ``fence`` entry of ``summary.json`` (plain JSON types)."""
+        if self.fence is None:
+            return {"written": False, "reason": self.reason,
+                    "outline_vertices": self.outline_vertices, "max_items": self.max_items}
+        return {
+            "written": True,
+            "inclusion_polygons": len(self.fence.inclusions),
+            "exclusion_polygons": len(self.fence.polygons) - len(self.fence.inclusions),
+            "items": self.fence.items,
+            "max_items": self.max_items,
+            "outline_vertices": self.outline_vertices,
+            "margin_m": self.fence.margin_m,
+            "needs_inclusion_union": self.fence.needs_inclusion_union,
+        }
 
 
 # --- plane geometry (metres) -------------------------------------------------------------------
@@ -165,65 +209,16 @@ def _legs_leave(poly: NDArray[np.float64], legs: Sequence[NDArray[np.float64]]) 
     return False
 
 
-# --- building ----------------------------------------------------------------------------------
 
 
-def _upsample_factor(grid: Grid) -> int:
-    return int(min(8, max(2, 1200 // max(grid.rows, grid.cols))))
+def too_many_vertices(poly: NDArray[np.float64], max_vertices: int) -> str | None:
+    """Why a polygon's vertex count is outside ``3..max_vertices``, or None."""
+    if len(poly) < 3 or len(poly) > max_vertices:
+        return f"it has {len(poly)} vertices (allowed 3-{max_vertices})"
+    return None
 
 
-def _track_polylines_xy(tracks: Sequence[Track]) -> list[NDArray[np.float64]]:
-    return [np.array([[w.xy.x_m, w.xy.y_m] for w in t.waypoints], dtype=np.float64)
-            for t in tracks]
-
-
-def _region_mask(grid: Grid, lines_xy: list[NDArray[np.float64]], s: int, corridor_m: float
-                 ) -> NDArray[np.uint8]:
-    """Upsampled mask of the water component the route lies in, cut to the corridor."""
-    water = (grid.land_fraction < grid.expansion_rate) | ~grid.occupancy
-    water_up = np.kron(water.astype(np.uint8), np.ones((s, s), dtype=np.uint8))
-    height, width = grid.rows * s, grid.cols * s
-    route = np.zeros((height, width), dtype=np.uint8)
-    seeds: list[tuple[int, int]] = []
-    for line in lines_xy:
-        cr = xy_m_to_grid_f(line, grid.rows, grid.cell_size_m) * s - 0.5
-        fixed = np.round(cr * 16).astype(np.int32).reshape(-1, 1, 2)
-        cv2.polylines(route, [fixed], False, 1, thickness=1, lineType=cv2.LINE_8, shift=4)
-        for x, y in np.round(cr).astype(int):
-            seeds.append((int(np.clip(y, 0, height - 1)), int(np.clip(x, 0, width - 1))))
-    corridor_px = corridor_m / grid.cell_size_m * s
-    dist = cv2.distanceTransform((1 - route).astype(np.uint8), cv2.DIST_L2, 5)
-    region = (water_up.astype(bool) & (dist <= corridor_px)).astype(np.uint8)
-    _, labels = cv2.connectedComponents(region, connectivity=4)
-    seed_labels = {int(labels[r, c]) for r, c in seeds} - {0}
-    if len(seed_labels) != 1:
-        raise SafetyError(
-            "the route's waypoints do not lie in one connected water region of the chart "
-            f"({len(seed_labels)} regions); no fence can hold them"
-        )
-    mask: NDArray[np.uint8] = np.asarray(labels == seed_labels.pop(), dtype=np.uint8)
-    return mask
-
-
-def _candidate(contour: NDArray[np.int32], s: int, tol_cells: float, grid: Grid
-               ) -> NDArray[np.float64] | None:
-    if tol_cells > 0:
-        approx = cv2.approxPolyDP(contour, tol_cells * s, True)
-    else:
-        approx = contour
-    px = approx.reshape(-1, 2).astype(np.float64)
-    keep = np.ones(len(px), dtype=bool)
-    keep[1:] = np.any(px[1:] != px[:-1], axis=1)
-    px = px[keep]
-    if len(px) > 1 and np.all(px[0] == px[-1]):
-        px = px[:-1]
-    if len(px) < 3:
-        return None
-    colrow = (px + 0.5) / s
-    return grid_f_to_xy_m(colrow, grid.rows, grid.cell_size_m)
-
-
-def _problem(poly: NDArray[np.float64], names: Sequence[str],
+def polygon_problem(poly: NDArray[np.float64], names: Sequence[str],
              lines: Sequence[NDArray[np.float64]], margin_m: float, inclusion: bool = True
              ) -> str | None:
     """Why ``poly`` is not an acceptable fence polygon for the tracks, or None.
@@ -231,11 +226,14 @@ def _problem(poly: NDArray[np.float64], names: Sequence[str],
     An inclusion polygon must hold every waypoint ``margin_m`` inside; an
     exclusion polygon must keep every waypoint ``margin_m`` outside.
     """
-    if len(poly) < 3 or len(poly) > MAX_VERTICES:
-        return f"it has {len(poly)} vertices (allowed 3-{MAX_VERTICES})"
+    too_many = too_many_vertices(poly, MAX_VERTICES)
+    if too_many:
+        return too_many
     if polygon_self_intersects(poly):
         return "it intersects itself"
     for name, line in zip(names, lines, strict=True):
+        if len(line) == 0:
+            continue
         depth = signed_distance_m(poly, line) * (1.0 if inclusion else -1.0)
         worst = int(np.argmin(depth))
         if depth[worst] < margin_m:
@@ -247,120 +245,50 @@ def _problem(poly: NDArray[np.float64], names: Sequence[str],
     return None
 
 
-def water_fence(
-    grid: Grid,
-    tracks: Sequence[Track],
-    *,
-    margin_m: float = 1.0,
-    corridor_m: float | None = None,
-) -> Fence:
-    """The inclusion fence of the navigable water around every vessel's route.
 
-    Parameters
-    ----------
-    grid : Grid
-        The chart grid; must be geo-referenced.
-    tracks : sequence of Track
-        Every vessel's plan; each waypoint must lie ``margin_m`` inside the fence.
-    margin_m : float, optional
-        Least distance, metres, from any waypoint to the fence's edge.
-    corridor_m : float, optional
-        The fence keeps the water within this distance (metres) of any leg;
-        default ``max(50 m, 4 cells, 4 * margin_m)``.
-
-    Returns
-    -------
-    Fence
-        One inclusion polygon in WGS84 degrees, checked with :func:`check_fence`.
-
-    Raises
-    ------
-    ChartError
-        When the grid has no geo-reference.
-    SafetyError
-        When no valid polygon holds every waypoint with the margin (a waypoint
-        lies closer than ``margin_m`` to land, or the route leaves the water).
-    """
-    if grid.georef is None:
-        raise ChartError(f"grid from {grid.source_name} has no geo-reference: no fence")
-    if not tracks:
-        raise ValueError("a fence needs at least one track")
-    if not (math.isfinite(margin_m) and margin_m >= 0):
-        raise ValueError(f"fence margin must be >= 0 m, got {margin_m}")
-    corridor = corridor_m if corridor_m is not None else max(
-        50.0, 4 * grid.cell_size_m, 4 * margin_m)
-    s = _upsample_factor(grid)
-    lines = _track_polylines_xy(tracks)
-    mask = _region_mask(grid, lines, s, corridor)
-    contours, hierarchy = cv2.findContours(mask, cv2.RETR_CCOMP, cv2.CHAIN_APPROX_SIMPLE)
-    outlines = [np.asarray(c, dtype=np.int32) for c in contours]
-    outer = [i for i in range(len(outlines)) if hierarchy[0][i][3] == -1]
-    top = max(outer, key=lambda i: cv2.contourArea(outlines[i]))
-    frame = GeoFrame.for_grid(grid)
-    inclusion = _simplified(outlines[top], s, grid, frame, tracks, lines, margin_m, True)
-    polygons = [inclusion]
-    water = (grid.land_fraction < grid.expansion_rate) | ~grid.occupancy
-    for i in range(len(outlines)):
-        if hierarchy[0][i][3] == top and _is_island(outlines[i], s, water):
-            try:
-                polygons.append(
-                    _simplified(outlines[i], s, grid, frame, tracks, lines, margin_m, False))
-            except SafetyError as exc:
-                LOG.info("island outline left out of the fence: %s", exc)
-    fence = Fence(tuple(polygons), margin_m)
-    final = check_fence(fence, grid, tracks)
-    if final is not None:
-        raise SafetyError(f"the water fence fails its final check: {final}")
-    return fence
+def track_polylines_xy(tracks: Sequence[Track]) -> list[NDArray[np.float64]]:
+    """Every track's waypoints as an (n, 2) array of plane metres, in driving order."""
+    return [np.array([[w.xy.x_m, w.xy.y_m] for w in t.waypoints], dtype=np.float64)
+            for t in tracks]
 
 
-def _is_island(contour: NDArray[np.int32], s: int, water: NDArray[np.bool_]) -> bool:
-    """Whether a hole of the water region is land (not just water beyond the corridor)."""
-    area_cells = cv2.contourArea(contour) / (s * s)
-    if area_cells < 1.0:
-        return False
-    hole = np.zeros((water.shape[0] * s, water.shape[1] * s), dtype=np.uint8)
-    cv2.fillPoly(hole, [contour], 1)
-    land_up = np.kron((~water).astype(np.uint8), np.ones((s, s), dtype=np.uint8))
-    inside = hole.astype(bool)
-    return bool(land_up[inside].mean() >= 0.5) if inside.any() else False
+
+# --- checking ----------------------------------------------------------------------------------
 
 
-def _simplified(contour: NDArray[np.int32], s: int, grid: Grid, frame: GeoFrame,
-                tracks: Sequence[Track], lines: list[NDArray[np.float64]], margin_m: float,
-                inclusion: bool) -> FencePolygon:
-    """The most simplified acceptable polygon of ``contour``, in WGS84."""
-    problem = "no outline found"
-    for tol in _TOLERANCES_CELLS:
-        poly = _candidate(contour, s, tol, grid)
-        if poly is None:
-            continue
-        problem = _problem(poly, [t.name for t in tracks], lines, margin_m, inclusion) or ""
-        if not problem:
-            latlon = frame.xy_m_to_latlon(poly)
-            return FencePolygon(tuple(LatLon(float(a), float(b)) for a, b in latlon), inclusion)
-    kind = "inclusion" if inclusion else "exclusion"
-    raise SafetyError(
-        f"no valid {kind} fence polygon holds the route: {problem} (re-ingest the chart with "
-        "a larger --clearance-m so routes keep off the water's edge)"
-    )
-
-
-def check_fence(fence: Fence, grid: Grid, tracks: Sequence[Track]) -> str | None:
+def check_fence(fence: Fence, grid: Grid, tracks: Sequence[Track], *,
+                max_items: int = MAX_FENCE_ITEMS) -> str | None:
     """Re-check a fence in lat/lon against the tracks; a sentence naming the problem, or None.
 
-    Every polygon must be valid; inclusion polygons must hold every waypoint of
-    every track at least ``fence.margin_m`` inside, exclusion polygons keep them
-    that far outside (measured in the grid's plane frame after converting the
-    fence's WGS84 vertices back); no leg may cross any polygon's edge.
+    See :func:`fence_problem`; measured in the grid's plane frame after
+    converting the fence's WGS84 vertices back.
     """
-    routes = dict(zip((t.name for t in tracks), _track_polylines_xy(tracks), strict=True))
-    return fence_problem(fence, GeoFrame.for_grid(grid), routes)
+    routes = dict(zip((t.name for t in tracks), track_polylines_xy(tracks), strict=True))
+    return fence_problem(fence, GeoFrame.for_grid(grid), routes, max_items=max_items)
 
 
-def fence_problem(fence: Fence, frame: GeoFrame, routes: Mapping[str, NDArray[np.float64]]
-                  ) -> str | None:
-    """Why ``fence`` does not hold the routes, or None (see :func:`check_fence`).
+def _legs_held(poly: NDArray[np.float64], line: NDArray[np.float64], margin_m: float
+               ) -> NDArray[np.bool_]:
+    """Per leg of ``line``: both ends ``margin_m`` inside ``poly`` and no boundary crossing."""
+    if len(line) < 2:
+        line = np.vstack([line, line])
+    deep = signed_distance_m(poly, line) >= margin_m
+    a, b = _edges(poly)
+    crosses = np.any(_segments_cross(line[:-1], line[1:], a, b), axis=1)
+    held: NDArray[np.bool_] = deep[:-1] & deep[1:] & ~crosses
+    return held
+
+
+def fence_problem(fence: Fence, frame: GeoFrame, routes: Mapping[str, NDArray[np.float64]],
+                  *, max_items: int = MAX_FENCE_ITEMS) -> str | None:
+    """Why ``fence`` does not hold the routes, or None.
+
+    Every polygon must be valid (3-255 vertices, not self-intersecting) and the
+    fence at most ``max_items`` vertices in all; every leg of every
+    route must lie inside one inclusion polygon (both ends ``fence.margin_m``
+    inside it, never crossing its edge; with one inclusion polygon, every leg
+    inside that one); every waypoint stays ``fence.margin_m`` outside every
+    exclusion polygon and no leg crosses one.
 
     Parameters
     ----------
@@ -370,14 +298,35 @@ def fence_problem(fence: Fence, frame: GeoFrame, routes: Mapping[str, NDArray[np
         The grid's frame, to measure in plane metres.
     routes : mapping of str to (n, 2) float
         Vessel name -> its waypoints in plane metres, in driving order.
+    max_items : int, optional
+        Most fence items the vehicle stores (:data:`MAX_FENCE_ITEMS`).
     """
     if not fence.inclusions:
         return "the fence has no inclusion polygon"
+    if fence.items > max_items:
+        return f"it has {fence.items} vertices in all (the boats store {max_items})"
     names, lines = list(routes), [np.asarray(v, dtype=np.float64) for v in routes.values()]
+    inclusions = []
     for k, polygon in enumerate(fence.polygons):
         poly = frame.latlon_to_xy_m([[v.lat_deg, v.lon_deg] for v in polygon.vertices])
-        problem = _problem(poly, names, lines, fence.margin_m, polygon.inclusion)
+        kind = "inclusion" if polygon.inclusion else "exclusion"
+        problem = too_many_vertices(poly, MAX_VERTICES) or (
+            "it intersects itself" if polygon_self_intersects(poly) else None)
+        if problem is None and not polygon.inclusion:
+            problem = polygon_problem(poly, names, lines, fence.margin_m, inclusion=False)
         if problem:
-            kind = "inclusion" if polygon.inclusion else "exclusion"
             return f"{kind} polygon {k}: {problem}"
+        if polygon.inclusion:
+            inclusions.append((k, poly))
+    for name, line in zip(names, lines, strict=True):
+        if len(line) == 0:
+            continue
+        held = np.any([_legs_held(poly, line, fence.margin_m) for _, poly in inclusions], axis=0)
+        if not np.all(held):
+            leg = int(np.argmin(held))
+            if len(inclusions) == 1:
+                return (f"inclusion polygon {inclusions[0][0]}: vessel {name!r} leg {leg} is not "
+                        f"inside it with the margin {fence.margin_m} m")
+            return (f"vessel {name!r} leg {leg} lies inside none of the {len(inclusions)} "
+                    f"inclusion polygons with the margin {fence.margin_m} m")
     return None

@@ -2,7 +2,8 @@
 
 For each vessel ``V`` (file stem from :func:`usvplan.export.names.safe_vessel_filename`):
 ``V.waypoints`` (QGC WPL 110) and ``V.plan`` (QGroundControl JSON with the
-fleet's water geofence and rally points at the vessel's start and end). Each
+fleet's water geofence, or none when no fence within ArduPilot's limits holds
+the route, and rally points at the vessel's start and end). Each
 file is written atomically and verified by re-reading; if any vessel's files
 fail, the ones already written are removed. A text grid has no
 geo-reference, so it gets no mission files (the summary still holds the tracks).
@@ -15,7 +16,8 @@ import os
 from pathlib import Path
 
 from usvplan.errors import ParameterError
-from usvplan.export.fence import water_fence
+from usvplan.export.fence import FenceOutcome
+from usvplan.export.fence_build import fit_fence
 from usvplan.export.names import safe_vessel_filename
 from usvplan.export.qgc_plan import write_plan
 from usvplan.export.waypoints import write_waypoints
@@ -57,6 +59,7 @@ def write_missions(
     *,
     acceptance_radius_m: float = 2.0,
     fence_margin_m: float = 1.0,
+    fence: FenceOutcome | None = None,
 ) -> list[Path]:
     """Write and verify ``VESSEL.waypoints`` and ``VESSEL.plan`` for every vessel.
 
@@ -72,6 +75,9 @@ def write_missions(
         Waypoints closer than this (metres) are thinned; NAV_WAYPOINT param2.
     fence_margin_m : float, optional
         Least distance (metres) from any waypoint to the geofence's edge.
+    fence : FenceOutcome, optional
+        The fence already fitted to the plan (:func:`fit_fence`); by default
+        fitted here with ``fence_margin_m``.
 
     Returns
     -------
@@ -84,7 +90,8 @@ def write_missions(
     ParameterError
         When vessel names clash as file names.
     SafetyError
-        When no geofence of the water holds the route with the margin.
+        When the route does not lie in one connected water region (no fence
+        fitting is not an error: the missions then carry none).
     OutputError
         When a file cannot be written or fails verification.
     """
@@ -93,7 +100,8 @@ def write_missions(
                  grid.source_name)
         return []
     stems = vessel_stems([t.name for t in plan.tracks])
-    fence = water_fence(grid, plan.tracks, margin_m=fence_margin_m)
+    if fence is None:
+        fence = fit_fence(grid, plan.tracks, margin_m=fence_margin_m)
     folder = Path(run_dir)
     written: list[Path] = []
     try:
@@ -103,7 +111,7 @@ def write_missions(
                                            acceptance_radius_m=acceptance_radius_m))
             ends = [track.waypoints[0].latlon, track.waypoints[-1].latlon]
             rally = [p for p in ends if isinstance(p, LatLon)]
-            written.append(write_plan(folder / f"{stem}{PLAN_SUFFIX}", track, fence, rally,
+            written.append(write_plan(folder / f"{stem}{PLAN_SUFFIX}", track, fence.fence, rally,
                                       acceptance_radius_m=acceptance_radius_m))
     except BaseException:
         for path in written:  # no fleet with only some of its missions

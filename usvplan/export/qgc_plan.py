@@ -63,7 +63,7 @@ def _simple_item(item: MissionItem) -> dict[str, Any]:
 
 def plan_document(
     track: Track,
-    fence: Fence,
+    fence: Fence | None,
     rally_points: Sequence[LatLon],
     *,
     acceptance_radius_m: float = 2.0,
@@ -74,8 +74,9 @@ def plan_document(
     ----------
     track : Track
         The vessel's plan (waypoints with lat/lon).
-    fence : Fence
-        The water geofence; each polygon becomes a ``geoFence`` polygon.
+    fence : Fence or None
+        The water geofence; each polygon becomes a ``geoFence`` polygon. None
+        writes an empty ``geoFence`` (no polygons: the run has no fence).
     rally_points : sequence of LatLon
         Safe points (WGS84) written at altitude 0.
     acceptance_radius_m : float, optional
@@ -112,7 +113,7 @@ def plan_document(
                     "fenceAction": DEFAULT_FENCE_ACTION,
                     "polygon": [[v.lat_deg, v.lon_deg] for v in polygon.vertices],
                 }
-                for polygon in fence.polygons
+                for polygon in (fence.polygons if fence is not None else ())
             ],
         },
         "rallyPoints": {
@@ -277,7 +278,7 @@ def read_plan(path: str | os.PathLike[str]) -> dict[str, Any]:
 def write_plan(
     path: str | os.PathLike[str],
     track: Track,
-    fence: Fence,
+    fence: Fence | None,
     rally_points: Sequence[LatLon],
     *,
     acceptance_radius_m: float = 2.0,

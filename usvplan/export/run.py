@@ -25,6 +25,8 @@ from usvplan.chart.preview import preview_png, render_preview
 from usvplan.chart.store import save_grid
 from usvplan.errors import OutputError, SafetyError, UsvplanError
 from usvplan.export.check import check_run
+from usvplan.export.fence import MAX_FENCE_ITEMS
+from usvplan.export.fence_build import fit_fence
 from usvplan.export.figures import convergence_figure, formation_figure, route_figure
 from usvplan.export.mcap_log import RunLog
 from usvplan.export.missions import write_missions
@@ -59,6 +61,7 @@ class RunRequest:
     simulate: bool = True
     figures: bool = True
     chart_path: Path | None = None
+    fence_max_items: int = MAX_FENCE_ITEMS
 
 
 @dataclass(frozen=True, slots=True)
@@ -245,10 +248,12 @@ def _write_outputs(
     save_grid(req.grid, staging / GRID_COPY)
     written.append(staging / GRID_COPY)
     written.append(_write_preview(req.grid, staging))
-    written.append(write_summary(staging, req.grid, plan))
     if req.grid.georef is not None:
-        written.extend(write_missions(staging, req.grid, plan))
+        fence = fit_fence(req.grid, plan.tracks, max_items=req.fence_max_items)
+        written.append(write_summary(staging, req.grid, plan, fence=fence.record()))
+        written.extend(write_missions(staging, req.grid, plan, fence=fence))
     else:
+        written.append(write_summary(staging, req.grid, plan))
         LOG.info("text grid without geo-reference: no mission files written")
     if req.figures:
         route_figure(staging / "route.png", req.grid, plan, sim=simulation)

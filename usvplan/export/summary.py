@@ -16,7 +16,13 @@ Layout (``format_version`` :data:`FORMAT_VERSION`)::
      "metrics": {"runtime_s", "iterations", "best_iteration", "arrival_rate",
                  "min_separation_m", "min_clearance_m", "formation_error_mean_m",
                  "formation_error_max_m", "out_of_formation_share"},
-     "convergence": [{"iteration", "best_index", "mean_index", "arrived", "dead"}, ...]}
+     "convergence": [{"iteration", "best_index", "mean_index", "arrived", "dead"}, ...],
+     "fence": {"written": bool, ...}}
+
+``fence`` (geo-referenced runs): ``written`` true with ``inclusion_polygons``,
+``exclusion_polygons``, ``items``, ``max_items``, ``outline_vertices``,
+``margin_m``, ``needs_inclusion_union``; or ``written`` false with the
+``reason`` the missions carry no geofence (:class:`usvplan.export.fence.FenceOutcome`).
 
 Plane coordinates are metres east/north of the grid's bottom-left corner (for
 text grids the paper's cell-unit frame, cell size 1 m); ``lat``/``lon`` are
@@ -168,8 +174,11 @@ def summary_document(grid: Grid, plan: FleetPlan) -> dict[str, Any]:
     }
 
 
-def write_summary(run_dir: str | os.PathLike[str], grid: Grid, plan: FleetPlan) -> Path:
+def write_summary(run_dir: str | os.PathLike[str], grid: Grid, plan: FleetPlan, *,
+                  fence: Mapping[str, Any] | None = None) -> Path:
     """Write ``run_dir/summary.json`` atomically and return its path.
+
+    ``fence``, when given, is the run's ``fence`` entry (see the module).
 
     Raises
     ------
@@ -178,8 +187,10 @@ def write_summary(run_dir: str | os.PathLike[str], grid: Grid, plan: FleetPlan) 
     OutputError
         When the folder cannot be written.
     """
-    text = json.dumps(summary_document(grid, plan), allow_nan=False, indent=1,
-                      ensure_ascii=False)
+    doc = summary_document(grid, plan)
+    if fence is not None:
+        doc["fence"] = dict(fence)
+    text = json.dumps(doc, allow_nan=False, indent=1, ensure_ascii=False)
     path = Path(run_dir) / SUMMARY_FILE
     write_text_atomic(path, text + "\n")
     return path
@@ -304,6 +315,10 @@ def _validate(doc: Any) -> None:
         if not isinstance(entry, dict):
             raise _Invalid(f"convergence[{k}] is not an object")
         _need(entry, _CONVERGENCE_KEYS, f"convergence[{k}]")
+    fence = doc.get("fence")
+    if fence is not None and not (isinstance(fence, dict)
+                                  and isinstance(fence.get("written"), bool)):
+        raise _Invalid("fence is not an object with a boolean 'written'")
 
 
 def read_summary(path: str | os.PathLike[str]) -> dict[str, Any]:

@@ -9,9 +9,13 @@ vehicle is silent for ``timeout_s`` the station re-sends what it sent last, at
 most ``retries`` times in a row. The mission (type 0, home at seq 0) comes from
 ``VESSEL.waypoints``; the fence (type 1, one MAV_CMD_NAV_FENCE_POLYGON_VERTEX_*
 item per vertex, param1 = the polygon's vertex count) and rally points (type 2,
-MAV_CMD_NAV_RALLY_POINT) from ``VESSEL.plan``. After the upload the mission is
-read back (MISSION_REQUEST_LIST), and so are the fence and rally points, and
-compared, because a failed upload can leave an old mission in place.
+MAV_CMD_NAV_RALLY_POINT) from ``VESSEL.plan``. A run without a geofence uploads
+an empty fence (MISSION_COUNT 0), so no fence of an earlier mission stays on the
+boat; several inclusion polygons are uploaded as they are, and the report says
+the boat needs ``FENCE_OPTIONS`` bit 1 (union of inclusion areas). After the
+upload the mission is read back (MISSION_REQUEST_LIST), and so are the fence and
+rally points, and compared, because a failed upload can leave an old mission in
+place.
 
 MAVLink 2 is needed for ``mission_type``: each link gets its own MAVLink 2
 encoder instead of switching pymavlink's process-wide dialect (the
@@ -360,6 +364,19 @@ class _VesselFiles:
     mission: list[MissionItem]
     fence: list[MissionItem]
     rally: list[MissionItem]
+    fence_note: str = ""
+
+
+def _fence_note(plan_doc: Mapping[str, Any]) -> str:
+    """What the boat must know about the fence it gets ("" when nothing)."""
+    polygons = plan_doc["geoFence"]["polygons"]
+    if not polygons:
+        return "; no geofence in the run: the boat's fence was cleared"
+    inclusions = sum(1 for p in polygons if p["inclusion"])
+    if inclusions > 1:
+        return (f"; the fence has {inclusions} inclusion polygons: set FENCE_OPTIONS bit 1 "
+                "(union of inclusion areas)")
+    return ""
 
 
 def _vessel_files(run_dir: Path, names: Sequence[str]) -> dict[str, _VesselFiles]:
@@ -377,7 +394,7 @@ def _vessel_files(run_dir: Path, names: Sequence[str]) -> dict[str, _VesselFiles
                                                "plan on a geo-referenced chart to upload)")
         plan_doc = read_plan(run_dir / f"{stems[name]}{PLAN_SUFFIX}")
         out[name] = _VesselFiles(name, read_waypoints(mission_path), fence_items(plan_doc),
-                                 rally_items(plan_doc))
+                                 rally_items(plan_doc), _fence_note(plan_doc))
     return out
 
 
@@ -392,8 +409,7 @@ def _upload_one(files: _VesselFiles, connection: str, *, timeout_s: float, retri
         target = _wait_heartbeat(link, heartbeat_timeout_s)
         session = _Session(link, target[0], target[1], timeout_s, retries)
         session.upload(files.mission, MISSION_TYPE_MISSION)
-        if files.fence:
-            session.upload(files.fence, MISSION_TYPE_FENCE)
+        session.upload(files.fence, MISSION_TYPE_FENCE)  # empty: clears an old fence
         if files.rally:
             session.upload(files.rally, MISSION_TYPE_RALLY)
         detail = "accepted"
@@ -401,13 +417,14 @@ def _upload_one(files: _VesselFiles, connection: str, *, timeout_s: float, retri
             sent = ((MISSION_TYPE_MISSION, files.mission), (MISSION_TYPE_FENCE, files.fence),
                     (MISSION_TYPE_RALLY, files.rally))
             for mission_type, items in sent:
-                if not items and mission_type != MISSION_TYPE_MISSION:
+                if not items and mission_type == MISSION_TYPE_RALLY:
                     continue
                 problem = _compare_read_back(items, session.download(mission_type),
                                              mission_type)
                 if problem is not None:
                     raise _TransferFailed(f"read-back differs: {problem}")
             detail = "accepted and read back identical"
+        detail += files.fence_note
         ok = True
     except _TransferFailed as exc:
         ok, detail = False, str(exc)
