@@ -1,11 +1,15 @@
-"""The bundled charts: the default chart at the paper's 161x161, and the text maps."""
+"""The bundled charts: the default chart (Fig. 15 redrawn), the Table 6 chart, the text maps."""
 
 import json
 
+import cv2
 import numpy as np
 import pytest
 
 from usvplan.chart.bundled import (
+    YANGTZE_WUHAN_CHART,
+    bundled_chart_grid,
+    bundled_chart_path,
     bundled_map_names,
     bundled_map_path,
     default_chart_path,
@@ -17,9 +21,9 @@ from usvplan.errors import ParameterError
 from usvplan.frames import GeoFrame
 
 
-def test_default_grid_is_161_by_161_with_start_and_goal_in_one_water_region():
+def test_default_grid_is_170_by_170_with_start_and_goal_in_one_water_region():
     grid = default_grid()
-    assert (grid.rows, grid.cols) == (161, 161)
+    assert (grid.rows, grid.cols) == (170, 170)
     assert grid.cell_px == 3.0 and grid.expansion_rate == 0.05
     assert grid.cell_size_m == pytest.approx(24.0, rel=1e-3)
     start, goal = grid.default_start, grid.default_goal
@@ -30,17 +34,49 @@ def test_default_grid_is_161_by_161_with_start_and_goal_in_one_water_region():
     assert grid.coordination.any()
 
 
-def test_default_chart_is_on_the_yangtze_at_wuhan():
+def test_default_chart_makes_the_route_bend_and_pass_a_narrows():
+    grid = default_grid()
+    free = ~grid.occupancy
+    start, goal = grid.default_start, grid.default_goal
+    # the straight line from start to goal crosses land: the route must bend
+    n = 400
+    rows = np.round(np.linspace(start.row, goal.row, n)).astype(int)
+    cols = np.round(np.linspace(start.col, goal.col, n)).astype(int)
+    assert grid.occupancy[rows, cols].mean() > 0.3
+    # every way from start to goal passes water under 3 cells across: a triangle at
+    # one cell spacing (3 cells abreast) cannot pass, so it goes single file
+    abreast = cv2.erode(free.astype(np.uint8), np.ones((3, 3), np.uint8)).astype(bool)
+    labels = water_regions(~abreast).labels
+    near_start = labels[start.row - 3:start.row + 4, start.col - 3:start.col + 4]
+    near_goal = labels[goal.row - 3:goal.row + 4, goal.col - 3:goal.col + 4]
+    assert near_start.any() and near_goal.any()  # open water at both ends
+    assert not set(near_start[near_start > 0].tolist()) & set(near_goal[near_goal > 0].tolist())
+    # islands: holes of the river that the route has to go round
+    land = grid.occupancy.astype(np.uint8)
+    count, _ = cv2.connectedComponents(land, connectivity=8)
+    assert count - 1 >= 4  # the banks and at least three islands
+
+
+def test_default_chart_is_on_the_yangtze_below_wuhan():
     grid = default_grid()
     lat, lon = GeoFrame.for_grid(grid).grid_f_to_latlon(grid.cols / 2, grid.rows / 2)
-    assert 30.4 < float(lat) < 30.7 and 114.1 < float(lon) < 114.5
+    assert 30.6 < float(lat) < 30.75 and 114.3 < float(lon) < 114.5
     sidecar = json.loads(default_chart_path().with_suffix(".json").read_text())
     assert set(sidecar["start"]) == {"lat", "lon"}
 
 
+def test_table6_chart_stays_bundled_at_the_paper_sizes():
+    grid = bundled_chart_grid(YANGTZE_WUHAN_CHART)
+    assert (grid.rows, grid.cols) == (161, 161)
+    lat, lon = GeoFrame.for_grid(grid).grid_f_to_latlon(grid.cols / 2, grid.rows / 2)
+    assert 30.4 < float(lat) < 30.7 and 114.1 < float(lon) < 114.5
+    with pytest.raises(ParameterError, match="yangtze_wuhan.png"):
+        bundled_chart_path("nonexistent.png")
+
+
 def test_paper_granularities():
     # paper 6.4: 10, 5 and 3 px a cell; partial edge cells are kept (483/10 -> 49)
-    path = default_chart_path()
+    path = bundled_chart_path(YANGTZE_WUHAN_CHART)
     sizes = {n: ingest_chart(path, cell_px=n).rows for n in (10, 5, 3)}
     assert sizes == {10: 49, 5: 97, 3: 161}
     coarse_20 = ingest_chart(path, cell_px=10, expansion_rate=0.20).grid.occupancy.sum()

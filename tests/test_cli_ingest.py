@@ -9,7 +9,7 @@ import pytest
 from chart_synth import atlas_chart
 from conftest import assert_one_line_error
 
-from usvplan.chart.bundled import bundled_map_path, default_chart_path
+from usvplan.chart.bundled import YANGTZE_WUHAN_CHART, bundled_chart_path, bundled_map_path
 from usvplan.chart.store import load_grid
 
 
@@ -53,8 +53,9 @@ def test_ingest_writes_grid_and_preview_and_prints_the_summary(run_cli, workdir,
     assert preview is not None and preview.shape[0] > 100
 
 
-def test_ingest_default_chart_matches_the_paper_map_4(run_cli, workdir):
-    result = run_cli("ingest", default_chart_path(), "-o", workdir / "d.grid.npz")
+def test_ingest_table6_chart_matches_the_paper_map_4(run_cli, workdir):
+    chart = bundled_chart_path(YANGTZE_WUHAN_CHART)
+    result = run_cli("ingest", chart, "-o", workdir / "d.grid.npz")
     assert result.code == 0, result.err
     grid = load_grid(workdir / "d.grid.npz")
     assert (grid.rows, grid.cols) == (161, 161)

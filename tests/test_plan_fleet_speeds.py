@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import usvplan.plan.fleet as fleet_mod
-from usvplan.chart.bundled import bundled_map_path, default_grid
+from usvplan.chart.bundled import YANGTZE_WUHAN_CHART, bundled_chart_grid, bundled_map_path
 from usvplan.chart.ingest import ingest_chart
 from usvplan.errors import SafetyError
 from usvplan.plan.fleet import plan_fleet
@@ -27,7 +27,7 @@ FAST = AcoParams(ants=20, iterations=10)
 
 @pytest.fixture(scope="module")
 def yangtze():
-    return default_grid()
+    return bundled_chart_grid(YANGTZE_WUHAN_CHART)
 
 
 def _leg_speeds(track):

@@ -85,7 +85,7 @@ def test_two_default_runs_never_share_a_folder(tmp_path, run_cli, monkeypatch):
     assert run_cli("plan", *FAST, "--no-figures", "--no-log").code == 0
     assert run_cli("plan", *FAST, "--no-figures", "--no-log").code == 0
     runs = sorted(p.name for p in (tmp_path / "missions").iterdir())
-    assert runs == ["yangtze_wuhan-triangle-seed0", "yangtze_wuhan-triangle-seed0-2"]
+    assert runs == ["yangtze_fig15-triangle-seed0", "yangtze_fig15-triangle-seed0-2"]
 
 
 def test_full_disk_during_export_is_one_line_and_leaves_nothing(tmp_path, run_cli, monkeypatch):

@@ -1,7 +1,11 @@
 """The charts shipped with usvplan (package ``usvplan.bundled_charts``, folder ``charts/``).
 
-- the default chart: a Yangtze-style atlas e-map at Wuhan (paper 6.4), 483x483 px
-  with a world file and a default leader start and goal;
+- the default chart ``yangtze_fig15.png``: the paper's Fig. 15 Yangtze e-map
+  redrawn (510x510 px, 170x170 cells at 3 px): two bends, islands on the way and
+  a narrows the triangle passes single file, with a world file and a default
+  leader start and goal;
+- ``yangtze_wuhan.png``: the Yangtze-style e-map at Wuhan of the paper's Table 6
+  (483x483 px: 49, 97 and 161 cells a side at 10, 5 and 3 px);
 - text grids after the paper's experiments: ``paper_20x20``, ``paper_40x40``
   (Table 3), ``formation_1_open`` ... ``formation_4_narrow`` (Table 4),
   ``paper_10x10`` (Table 5), each with a start/goal sidecar;
@@ -17,10 +21,12 @@ from usvplan.chart.ingest import ingest_chart
 from usvplan.errors import ParameterError
 from usvplan.types import Grid
 
-#: File name of the bundled default chart.
-DEFAULT_CHART = "yangtze_wuhan.png"
-#: The default chart's granularity and expansion rate: 3 px a cell at R = 5 % gives
-#: 161x161 cells, the paper's Table 6 map 4.
+#: File name of the bundled default chart (the paper's Fig. 15 redrawn).
+DEFAULT_CHART = "yangtze_fig15.png"
+#: File name of the Table 6 chart (paper 6.4), kept for the benchmarks.
+YANGTZE_WUHAN_CHART = "yangtze_wuhan.png"
+#: The charts' granularity and expansion rate: 3 px a cell at R = 5 % gives 170x170
+#: cells of 24 m on the default chart, and 161x161 on the Table 6 chart (its map 4).
 DEFAULT_CELL_PX = 3
 DEFAULT_EXPANSION_RATE = 0.05
 
@@ -40,9 +46,30 @@ def default_chart_path() -> Path:
 
 
 def default_grid() -> Grid:
-    """The bundled default chart ingested with its defaults (3 px cells, R = 0.05): 161x161."""
+    """The bundled default chart ingested with its defaults (3 px cells, R = 0.05): 170x170."""
+    return bundled_chart_grid(DEFAULT_CHART)
+
+
+def bundled_chart_path(name: str) -> Path:
+    """Path of a bundled chart image by file name, e.g. ``YANGTZE_WUHAN_CHART``.
+
+    Raises
+    ------
+    ParameterError
+        When no such chart image is bundled (the message lists them).
+    """
+    root = bundled_dir()
+    path = root / name
+    if path.suffix.lower() == ".png" and path.is_file():
+        return path
+    images = sorted(p.name for p in root.glob("*.png") if not p.name.endswith(".grid.png"))
+    raise ParameterError(f"no bundled chart {name!r}; bundled charts: {', '.join(images)}")
+
+
+def bundled_chart_grid(name: str) -> Grid:
+    """A bundled chart ingested at 3 px a cell and R = 0.05 (its sidecar's start and goal)."""
     return ingest_chart(
-        default_chart_path(), cell_px=DEFAULT_CELL_PX, expansion_rate=DEFAULT_EXPANSION_RATE
+        bundled_chart_path(name), cell_px=DEFAULT_CELL_PX, expansion_rate=DEFAULT_EXPANSION_RATE
     ).grid
 
 
