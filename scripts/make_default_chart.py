@@ -36,15 +36,65 @@ SHALLOW = np.array([236, 244, 250], np.float64)  # white water (shallows)
 COAST = (70, 110, 150)  # coast stroke (RGB)
 
 
-def degree_steps() -> tuple[float, float]:
-    """Degrees of latitude and longitude per pixel: PIXEL_M square on the WGS84 ellipsoid
-    at the chart centre."""
+def degree_steps(top_lat: float = TOP_LAT, left_lon: float = LEFT_LON, size: int = SIZE,
+                 pixel_m: float = PIXEL_M) -> tuple[float, float]:
+    """Degrees of latitude and longitude per pixel: ``pixel_m`` square on the WGS84
+    ellipsoid at the chart centre."""
     geod = Geod(ellps="WGS84")
-    lat_c = TOP_LAT - SIZE * PIXEL_M / 111_320.0 / 2
+    lat_c = top_lat - size * pixel_m / 111_320.0 / 2
     d = 1e-3
-    _, _, m_per_lat = geod.inv(LEFT_LON, lat_c - d / 2, LEFT_LON, lat_c + d / 2)
-    _, _, m_per_lon = geod.inv(LEFT_LON, lat_c, LEFT_LON + d, lat_c)
-    return PIXEL_M * d / m_per_lat, PIXEL_M * d / m_per_lon
+    _, _, m_per_lat = geod.inv(left_lon, lat_c - d / 2, left_lon, lat_c + d / 2)
+    _, _, m_per_lon = geod.inv(left_lon, lat_c, left_lon + d, lat_c)
+    return pixel_m * d / m_per_lat, pixel_m * d / m_per_lon
+
+
+def draw_graticule(bgr: np.ndarray, top_lat: float, left_lon: float, steps: tuple[float, float],
+                   *, lon_label_y: int, lat_label_x: int) -> None:
+    """Grey lines every 0.01 degree, labelled at row ``lon_label_y`` and column ``lat_label_x``."""
+    size = bgr.shape[0]
+    lat_step, lon_step = steps
+    grey = (128, 128, 128)
+    lon = math.ceil(left_lon * 100) / 100
+    while (lon - left_lon) / lon_step < size:
+        x = int(round((lon - left_lon) / lon_step))
+        cv2.line(bgr, (x, 0), (x, size - 1), grey, 1, cv2.LINE_AA)
+        cv2.putText(bgr, f"{lon:.2f}E", (x + 3, lon_label_y), cv2.FONT_HERSHEY_PLAIN, 0.8,
+                    (60, 60, 60), 1, cv2.LINE_AA)
+        lon += 0.01
+    lat = math.floor(top_lat * 100) / 100
+    while (top_lat - lat) / lat_step < size:
+        y = int(round((top_lat - lat) / lat_step))
+        cv2.line(bgr, (0, y), (size - 1, y), grey, 1, cv2.LINE_AA)
+        cv2.putText(bgr, f"{lat:.2f}N", (lat_label_x, y - 4), cv2.FONT_HERSHEY_PLAIN, 0.8,
+                    (60, 60, 60), 1, cv2.LINE_AA)
+        lat -= 0.01
+
+
+def draw_scale_bar(bgr: np.ndarray, x0: int, y0: int, pixel_m: float) -> None:
+    """A 1 km scale bar with ticks at 0, 500 and 1000 m, its left end at (x0, y0)."""
+    bar_px = int(round(1000 / pixel_m))
+    cv2.line(bgr, (x0, y0), (x0 + bar_px, y0), (0, 0, 0), 2, cv2.LINE_AA)
+    for k in range(3):
+        x = x0 + k * bar_px // 2
+        cv2.line(bgr, (x, y0 - 5), (x, y0), (0, 0, 0), 2, cv2.LINE_AA)
+    cv2.putText(bgr, "0       500     1000 m", (x0 - 3, y0 - 9), cv2.FONT_HERSHEY_PLAIN, 0.8,
+                (0, 0, 0), 1, cv2.LINE_AA)
+
+
+def write_world_file(path: Path, top_lat: float, left_lon: float,
+                     steps: tuple[float, float]) -> None:
+    """World file (A D B E C F; C/F the centre of the top-left pixel) of a north-up chart."""
+    lat_step, lon_step = steps
+    world = [lon_step, 0.0, 0.0, -lat_step, left_lon + lon_step / 2, top_lat - lat_step / 2]
+    path.write_text("".join(f"{v:.12f}\n" for v in world), encoding="ascii")
+
+
+def pixel_latlon(px: np.ndarray, top_lat: float, left_lon: float,
+                 steps: tuple[float, float]) -> dict[str, float]:
+    """The lat/lon (7 decimals) of a pixel position's centre, as a sidecar stores it."""
+    lat_step, lon_step = steps
+    return {"lat": round(top_lat - (px[1] + 0.5) * lat_step, 7),
+            "lon": round(left_lon + (px[0] + 0.5) * lon_step, 7)}
 
 
 def catmull_rom(points: np.ndarray, per_segment: int = 60) -> np.ndarray:
@@ -128,22 +178,8 @@ def main() -> None:
     cv2.drawContours(bgr, contours, -1, COAST[::-1], 1, cv2.LINE_AA)
 
     # graticule every 0.01 degree, with labels
-    lat_step, lon_step = degree_steps()
-    grey = (128, 128, 128)
-    lon = math.ceil(LEFT_LON * 100) / 100
-    while (lon - LEFT_LON) / lon_step < SIZE:
-        x = int(round((lon - LEFT_LON) / lon_step))
-        cv2.line(bgr, (x, 0), (x, SIZE - 1), grey, 1, cv2.LINE_AA)
-        cv2.putText(bgr, f"{lon:.2f}E", (x + 3, SIZE - 6), cv2.FONT_HERSHEY_PLAIN, 0.8,
-                    (60, 60, 60), 1, cv2.LINE_AA)
-        lon += 0.01
-    lat = math.floor(TOP_LAT * 100) / 100
-    while (TOP_LAT - lat) / lat_step < SIZE:
-        y = int(round((TOP_LAT - lat) / lat_step))
-        cv2.line(bgr, (0, y), (SIZE - 1, y), grey, 1, cv2.LINE_AA)
-        cv2.putText(bgr, f"{lat:.2f}N", (3, y - 4), cv2.FONT_HERSHEY_PLAIN, 0.8, (60, 60, 60), 1,
-                    cv2.LINE_AA)
-        lat -= 0.01
+    steps = degree_steps()
+    draw_graticule(bgr, TOP_LAT, LEFT_LON, steps, lon_label_y=SIZE - 6, lat_label_x=3)
 
     # labels: water names in dark blue on the water, places in black on land
     font = cv2.FONT_HERSHEY_SIMPLEX
@@ -154,26 +190,16 @@ def main() -> None:
     cv2.putText(bgr, "Sha Hu", (375, 100), font, 0.35, (140, 70, 30), 1, cv2.LINE_AA)
 
     # scale bar: 1 km with ticks, bottom left, on land
-    bar_px = int(round(1000 / PIXEL_M))
-    x0, y0 = 20, 440
-    cv2.line(bgr, (x0, y0), (x0 + bar_px, y0), (0, 0, 0), 2, cv2.LINE_AA)
-    for k in range(3):
-        x = x0 + k * bar_px // 2
-        cv2.line(bgr, (x, y0 - 5), (x, y0), (0, 0, 0), 2, cv2.LINE_AA)
-    cv2.putText(bgr, "0       500     1000 m", (x0 - 3, y0 - 9), cv2.FONT_HERSHEY_PLAIN, 0.8,
-                (0, 0, 0), 1, cv2.LINE_AA)
+    draw_scale_bar(bgr, 20, 440, PIXEL_M)
 
     CHARTS.mkdir(exist_ok=True)
     cv2.imwrite(str(CHARTS / f"{NAME}.png"), bgr, [cv2.IMWRITE_PNG_COMPRESSION, 9])
 
-    # world file: A D B E C F, C/F the centre of the top-left pixel
-    world = [lon_step, 0.0, 0.0, -lat_step, LEFT_LON + lon_step / 2, TOP_LAT - lat_step / 2]
-    (CHARTS / f"{NAME}.pgw").write_text("".join(f"{v:.12f}\n" for v in world), encoding="ascii")
+    write_world_file(CHARTS / f"{NAME}.pgw", TOP_LAT, LEFT_LON, steps)
 
     # default leader start/goal: on the centreline near either end, in open water
     def latlon(px: np.ndarray) -> dict[str, float]:
-        return {"lat": round(TOP_LAT - (px[1] + 0.5) * lat_step, 7),
-                "lon": round(LEFT_LON + (px[0] + 0.5) * lon_step, 7)}
+        return pixel_latlon(px, TOP_LAT, LEFT_LON, steps)
 
     start_px = centre[np.argmin(np.abs(centre[:, 0] - 30))]
     goal_px = centre[np.argmin(np.abs(centre[:, 0] - 440))]

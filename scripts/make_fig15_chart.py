@@ -22,13 +22,23 @@ start and goal as lat/lon, default cell size).
 from __future__ import annotations
 
 import json
-import math
 from pathlib import Path
 
 import cv2
 import numpy as np
-from make_default_chart import COAST, LAND, SHALLOW, WATER, catmull_rom, river_polygon
-from pyproj import Geod
+from make_default_chart import (
+    COAST,
+    LAND,
+    SHALLOW,
+    WATER,
+    catmull_rom,
+    degree_steps,
+    draw_graticule,
+    draw_scale_bar,
+    pixel_latlon,
+    river_polygon,
+    write_world_file,
+)
 
 CHARTS = Path(__file__).resolve().parents[1] / "charts"
 NAME = "yangtze_fig15"
@@ -37,16 +47,6 @@ CELL_PX = 3
 SS = 4  # supersampling for anti-aliased coasts
 PIXEL_M = 8.0  # ground size of a pixel, metres
 TOP_LAT, LEFT_LON = 30.7000, 114.3600  # north-west corner: the Tianxingzhou reach
-
-
-def degree_steps() -> tuple[float, float]:
-    """Degrees of latitude and longitude per pixel (PIXEL_M square at the chart centre)."""
-    geod = Geod(ellps="WGS84")
-    lat_c = TOP_LAT - SIZE * PIXEL_M / 111_320.0 / 2
-    d = 1e-3
-    _, _, m_per_lat = geod.inv(LEFT_LON, lat_c - d / 2, LEFT_LON, lat_c + d / 2)
-    _, _, m_per_lon = geod.inv(LEFT_LON, lat_c, LEFT_LON + d, lat_c)
-    return PIXEL_M * d / m_per_lat, PIXEL_M * d / m_per_lon
 
 
 def coverage(draw) -> np.ndarray:  # type: ignore[no-untyped-def]
@@ -136,13 +136,11 @@ def main() -> None:
 
     CHARTS.mkdir(exist_ok=True)
     cv2.imwrite(str(CHARTS / f"{NAME}.png"), bgr, [cv2.IMWRITE_PNG_COMPRESSION, 9])
-    lat_step, lon_step = degree_steps()
-    world = [lon_step, 0.0, 0.0, -lat_step, LEFT_LON + lon_step / 2, TOP_LAT - lat_step / 2]
-    (CHARTS / f"{NAME}.pgw").write_text("".join(f"{v:.12f}\n" for v in world), encoding="ascii")
+    steps = degree_steps(TOP_LAT, LEFT_LON, SIZE, PIXEL_M)
+    write_world_file(CHARTS / f"{NAME}.pgw", TOP_LAT, LEFT_LON, steps)
 
     def latlon(px: np.ndarray) -> dict[str, float]:
-        return {"lat": round(TOP_LAT - (px[1] + 0.5) * lat_step, 7),
-                "lon": round(LEFT_LON + (px[0] + 0.5) * lon_step, 7)}
+        return pixel_latlon(px, TOP_LAT, LEFT_LON, steps)
 
     start_px = centre[np.argmin(np.abs(centre[:, 0] - 30))]
     goal_px = centre[np.argmin(np.abs(centre[:, 0] - 470))]
@@ -165,22 +163,8 @@ def main() -> None:
 
 def _overprint(bgr: np.ndarray) -> None:
     """Graticule every 0.01 degree, labels and a 1 km scale bar, as an atlas prints them."""
-    lat_step, lon_step = degree_steps()
-    grey, ink = (128, 128, 128), (60, 60, 60)
-    lon = math.ceil(LEFT_LON * 100) / 100
-    while (lon - LEFT_LON) / lon_step < SIZE:
-        x = int(round((lon - LEFT_LON) / lon_step))
-        cv2.line(bgr, (x, 0), (x, SIZE - 1), grey, 1, cv2.LINE_AA)
-        cv2.putText(bgr, f"{lon:.2f}E", (x + 3, 12), cv2.FONT_HERSHEY_PLAIN, 0.8, ink, 1,
-                    cv2.LINE_AA)
-        lon += 0.01
-    lat = math.floor(TOP_LAT * 100) / 100
-    while (TOP_LAT - lat) / lat_step < SIZE:
-        y = int(round((TOP_LAT - lat) / lat_step))
-        cv2.line(bgr, (0, y), (SIZE - 1, y), grey, 1, cv2.LINE_AA)
-        cv2.putText(bgr, f"{lat:.2f}N", (SIZE - 58, y - 4), cv2.FONT_HERSHEY_PLAIN, 0.8, ink, 1,
-                    cv2.LINE_AA)
-        lat -= 0.01
+    steps = degree_steps(TOP_LAT, LEFT_LON, SIZE, PIXEL_M)
+    draw_graticule(bgr, TOP_LAT, LEFT_LON, steps, lon_label_y=12, lat_label_x=SIZE - 58)
     font = cv2.FONT_HERSHEY_SIMPLEX
     river_ink, land_ink = (140, 70, 30), (20, 20, 20)
     cv2.putText(bgr, "Chang Jiang", (205, 300), font, 0.45, river_ink, 1, cv2.LINE_AA)
@@ -188,14 +172,7 @@ def _overprint(bgr: np.ndarray) -> None:
     cv2.putText(bgr, "QINGSHAN", (330, 330), font, 0.6, land_ink, 2, cv2.LINE_AA)
     cv2.putText(bgr, "HANKOU", (40, 260), font, 0.6, land_ink, 2, cv2.LINE_AA)
     cv2.putText(bgr, "narrows", (292, 218), font, 0.35, river_ink, 1, cv2.LINE_AA)
-    bar_px = int(round(1000 / PIXEL_M))
-    x0, y0 = 330, 480
-    cv2.line(bgr, (x0, y0), (x0 + bar_px, y0), (0, 0, 0), 2, cv2.LINE_AA)
-    for k in range(3):
-        x = x0 + k * bar_px // 2
-        cv2.line(bgr, (x, y0 - 5), (x, y0), (0, 0, 0), 2, cv2.LINE_AA)
-    cv2.putText(bgr, "0       500     1000 m", (x0 - 3, y0 - 9), cv2.FONT_HERSHEY_PLAIN, 0.8,
-                (0, 0, 0), 1, cv2.LINE_AA)
+    draw_scale_bar(bgr, 330, 480, PIXEL_M)
 
 
 if __name__ == "__main__":

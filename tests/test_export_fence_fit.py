@@ -59,6 +59,22 @@ def _assert_every_leg_in_one_inclusion(fence, track, margin_m: float) -> None:
         assert any(_leg_inside(poly, pts[k], pts[k + 1], margin_m) for poly in inclusions), k
 
 
+def _upload_to_loopback(run, *, old_fence=None):
+    """Upload the run's leader to a loopback vehicle; the report and what the vehicle stored."""
+    port = free_udp_port()
+    vehicle = FakeVehicle(port)
+    vehicle.start()
+    vehicle.ready.wait(5)
+    if old_fence is not None:
+        vehicle.stored[1] = old_fence  # left from an earlier mission
+    try:
+        (result,) = upload_missions(run, {"leader": f"udpout:127.0.0.1:{port}"},
+                                    timeout_s=0.5, retries=2, heartbeat_timeout_s=5)
+    finally:
+        vehicle.stop()
+    return result, vehicle.stored
+
+
 def _assert_within_limits(fence, max_items: int) -> None:
     sizes = [len(p.vertices) for p in fence.polygons]
     assert all(3 <= n <= 255 for n in sizes), sizes
@@ -127,18 +143,10 @@ def test_check_and_upload_take_a_fence_of_several_polygons(long_winding, tmp_pat
     assert sum(p["inclusion"] for p in polygons) >= 2
     report = check_run(run)
     assert "union" in (report.fence or "")
-    port = free_udp_port()
-    vehicle = FakeVehicle(port)
-    vehicle.start()
-    vehicle.ready.wait(5)
-    try:
-        (result,) = upload_missions(run, {"leader": f"udpout:127.0.0.1:{port}"},
-                                    timeout_s=0.5, retries=2, heartbeat_timeout_s=5)
-    finally:
-        vehicle.stop()
+    result, stored = _upload_to_loopback(run)
     assert result.ok, result.detail
     assert "FENCE_OPTIONS" in result.detail
-    fence = vehicle.stored[1]
+    fence = stored[1]
     assert len(fence) == sum(len(p["polygon"]) for p in polygons)
     # each polygon's vertices consecutive, param1 its own count (5001 inclusion)
     k = 0
@@ -158,18 +166,9 @@ def test_a_run_without_fence_checks_and_uploads_an_empty_fence(long_winding, tmp
     assert doc["geoFence"]["polygons"] == []
     assert (run / "leader.waypoints").is_file()
     assert "no geofence" in (check_run(run).fence or "")
-    port = free_udp_port()
-    vehicle = FakeVehicle(port)
-    vehicle.start()
-    vehicle.ready.wait(5)
-    vehicle.stored[1] = ["an old fence item"]  # left from an earlier mission
-    try:
-        (result,) = upload_missions(run, {"leader": f"udpout:127.0.0.1:{port}"},
-                                    timeout_s=0.5, retries=2, heartbeat_timeout_s=5)
-    finally:
-        vehicle.stop()
+    result, stored = _upload_to_loopback(run, old_fence=["an old fence item"])
     assert result.ok, result.detail
-    assert vehicle.stored[1] == []  # the old fence is cleared
+    assert stored[1] == []  # the old fence is cleared
 
 
 def test_check_refuses_a_fenceless_plan_in_a_fenced_run(winding, tmp_path):
