@@ -101,6 +101,64 @@ class GeoRef:
 
 
 @dataclass(frozen=True, slots=True)
+class ChartSource:
+    """One input file a grid was made from (recorded in the grid's meta).
+
+    Attributes
+    ----------
+    role : {"chart", "depth"}
+        What the file gave: the water/land chart, or the depth survey.
+    kind : str
+        ``"image"``, ``"text grid"``, ``"vector"`` or ``"raster"``.
+    name : str
+        File name (no folders, so the meta does not depend on where it was run).
+    sha256 : str
+        SHA-256 (hex) of the file's bytes.
+    crs : str or None
+        The file's own CRS as given in it (None for text grids and plain images).
+    layer : str or None
+        The vector layer read (None for other kinds).
+    """
+
+    role: str
+    kind: str
+    name: str
+    sha256: str
+    crs: str | None = None
+    layer: str | None = None
+
+
+@dataclass(frozen=True, slots=True)
+class DepthRule:
+    """The depth rule a grid honours: water shallower than draft + under-keel is an obstacle.
+
+    A cell is an obstacle when the share of its area shallower than
+    :attr:`min_depth_m` (or without survey data) is at least the grid's expansion rate.
+
+    Attributes
+    ----------
+    draft_m : float
+        The deepest hull of the fleet, metres below the waterline.
+    under_keel_m : float
+        Under-keel clearance in metres kept below the hull.
+    """
+
+    draft_m: float
+    under_keel_m: float = 0.0
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.draft_m) and self.draft_m > 0):
+            raise ValueError(f"draft must be > 0 m, got {self.draft_m}")
+        if not (math.isfinite(self.under_keel_m) and self.under_keel_m >= 0):
+            raise ValueError(f"under-keel clearance must be >= 0 m, got {self.under_keel_m}")
+
+    @property
+    def min_depth_m(self) -> float:
+        """The least depth (metres below datum) a cell's water needs: draft + under-keel."""
+        return self.draft_m + self.under_keel_m
+
+
+@dataclass(frozen=True, slots=True)
 class Grid:
     """An occupancy grid ready for planning (DESIGN.md, ``.grid.npz``).
 
@@ -127,6 +185,13 @@ class Grid:
         The chart file this grid was made from.
     default_start, default_goal : Cell or None
         The chart's suggested leader start and goal.
+    shallow : (rows, cols) bool or None
+        Cells that are obstacles only because of the depth rule (water too shallow
+        for the fleet's draft), None when no depth survey was used.
+    sources : tuple of ChartSource
+        Every input file (chart, depth survey); empty for grids from older files.
+    depth_rule : DepthRule or None
+        The draft rule applied, None without a depth survey.
     """
 
     occupancy: NDArray[np.bool_]
@@ -141,6 +206,9 @@ class Grid:
     source_sha256: str
     default_start: Cell | None = None
     default_goal: Cell | None = None
+    shallow: NDArray[np.bool_] | None = None
+    sources: tuple[ChartSource, ...] = ()
+    depth_rule: DepthRule | None = None
 
     def __post_init__(self) -> None:
         occ = np.asarray(self.occupancy, dtype=bool)
@@ -162,6 +230,11 @@ class Grid:
         object.__setattr__(self, "occupancy", _readonly(occ))
         object.__setattr__(self, "land_fraction", _readonly(land))
         object.__setattr__(self, "coordination", _readonly(coord))
+        if self.shallow is not None:
+            shallow = np.asarray(self.shallow, dtype=bool)
+            if shallow.shape != occ.shape or bool((shallow & ~occ).any()):
+                raise ValueError("shallow must be a mask of obstacle cells of the grid's shape")
+            object.__setattr__(self, "shallow", _readonly(shallow))
         for name in ("default_start", "default_goal"):
             cell = getattr(self, name)
             if cell is not None and not self.contains(cell):
@@ -184,6 +257,14 @@ class Grid:
     def is_free(self, cell: Cell) -> bool:
         """Whether ``cell`` lies on the grid and is not an obstacle."""
         return self.contains(cell) and not bool(self.occupancy[cell.row, cell.col])
+
+    def is_shallow(self, cell: Cell) -> bool:
+        """Whether ``cell`` is an obstacle only because its water is too shallow (depth rule)."""
+        return (
+            self.shallow is not None
+            and self.contains(cell)
+            and bool(self.shallow[cell.row, cell.col])
+        )
 
 
 @dataclass(frozen=True, slots=True)

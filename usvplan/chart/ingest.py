@@ -23,10 +23,12 @@ from pyproj import Transformer
 
 from usvplan.chart import read
 from usvplan.chart.binarise import RGB, binarise
+from usvplan.chart.depth import check_defaults_deep
 from usvplan.chart.grid import CellLayout, build_cells, cell_layout, water_regions
+from usvplan.chart.sources import GisOptions, SourceKind, check_gis_options, source_kind
 from usvplan.errors import ChartError, ParameterError
 from usvplan.frames import WGS84, GeoFrame, affine_apply, affine_scale, parse_crs, pixel_size_m
-from usvplan.types import Affine6, Cell, GeoRef, Grid, LatLon
+from usvplan.types import Affine6, Cell, ChartSource, GeoRef, Grid, LatLon
 
 log = logging.getLogger(__name__)
 
@@ -68,6 +70,8 @@ class IngestResult:
         Chart width and height in pixels (None for text grids).
     thumbnail : (h, w, 3) uint8 or None
         The chart in RGB, at most :data:`PREVIEW_MAX_PX` a side, for the preview.
+    description : str
+        What a GIS source held, for the summary (empty for images and text grids).
     """
 
     grid: Grid
@@ -84,6 +88,7 @@ class IngestResult:
     georef_source: str
     image_size_px: tuple[int, int] | None
     thumbnail: NDArray[np.uint8] | None = field(default=None, repr=False, compare=False)
+    description: str = ""
 
 
 def ingest_chart(
@@ -95,17 +100,20 @@ def ingest_chart(
     clearance_m: float = 0.0,
     world_file: str | Path | None = None,
     bounds: tuple[float, float, float, float] | None = None,
-    crs: str = WGS84,
+    crs: str | None = None,
     water_colours: Sequence[RGB] | None = None,
     land_colours: Sequence[RGB] | None = None,
     max_megapixels: float = 200.0,
+    gis: GisOptions | None = None,
 ) -> IngestResult:
     """Turn a chart image or text grid into an occupancy grid.
 
     Parameters
     ----------
     path : path
-        PNG, JPEG or TIFF image, or a ``.map``/``.txt`` text grid.
+        PNG, JPEG or TIFF image, a ``.map``/``.txt`` text grid, a vector file of
+        water or land polygons (``.gpkg .shp .geojson .fgb``) or a geo-referenced
+        raster (classes or depth); see :mod:`usvplan.chart.sources`.
     cell_px : float, optional
         Cell edge as a number of pixels along x; along y the cell spans the same
         metre length (so N x N pixels on square-pixel charts).
@@ -121,13 +129,20 @@ def ingest_chart(
         World file to use instead of the one found beside the image (without
         either, a GeoTIFF's own tags are used, with their EPSG code).
     bounds : (S, W, N, E), optional
-        North-up extent in ``crs`` coordinates (degrees for EPSG:4326).
-    crs : str
-        CRS of the world file or bounds, e.g. ``"EPSG:4326"``, ``"EPSG:3857"``, UTM.
+        North-up extent in ``crs`` coordinates (degrees for EPSG:4326); for vector
+        charts, the extent to grid instead of the layer's bounds.
+    crs : str, optional
+        CRS of the world file or bounds, e.g. ``"EPSG:4326"`` (the default),
+        ``"EPSG:3857"``, UTM; for GIS sources also the grid's CRS when projected
+        (default: the UTM zone of the centre).
     water_colours, land_colours : sequence of RGB, optional
         Name the chart's water / land colours instead of reading them automatically.
     max_megapixels : float
-        Refuse images whose header claims more pixels than this (millions).
+        Refuse images and rasters whose header claims more pixels than this, and
+        vector charts of more cells (millions), before allocating.
+    gis : GisOptions, optional
+        Layer, polygon kind, raster water values, and the depth survey with the
+        fleet's draft (:mod:`usvplan.chart.depth`).
 
     Returns
     -------
@@ -141,8 +156,90 @@ def ingest_chart(
         An option out of range or inconsistent with the chart.
     ChartError
         No navigable water.
+    PlanningError
+        The draft leaves the chart's default start or goal in shallow water.
     """
+    gis = gis or GisOptions()
+    chart_path = Path(path)
+    kind = source_kind(chart_path, gis)
+    check_gis_options(gis, chart_is_depth=kind == "raster" and not gis.water_values)
     _check_options(cell_px, cell_m, expansion_rate, clearance_m, world_file, bounds, max_megapixels)
+    if kind == "image":
+        result = _ingest_image(
+            chart_path,
+            cell_px=cell_px,
+            cell_m=cell_m,
+            expansion_rate=expansion_rate,
+            clearance_m=clearance_m,
+            world_file=world_file,
+            bounds=bounds,
+            crs=crs or WGS84,
+            water_colours=water_colours,
+            land_colours=land_colours,
+            max_megapixels=max_megapixels,
+        )
+    else:
+        result = _ingest_gis(chart_path, kind, gis, cell_px=cell_px, cell_m=cell_m,
+                             expansion_rate=expansion_rate, clearance_m=clearance_m,
+                             world_file=world_file, bounds=bounds, crs=crs,
+                             max_megapixels=max_megapixels)
+    if gis.depth is not None:
+        from usvplan.chart.gis import add_depth
+
+        result = add_depth(result, gis, max_megapixels=max_megapixels)
+    check_defaults_deep(result.grid)
+    return result
+
+
+def _ingest_gis(
+    path: Path,
+    kind: SourceKind,
+    gis: GisOptions,
+    *,
+    cell_px: float | None,
+    cell_m: float | None,
+    expansion_rate: float,
+    clearance_m: float,
+    world_file: str | Path | None,
+    bounds: tuple[float, float, float, float] | None,
+    crs: str | None,
+    max_megapixels: float,
+) -> IngestResult:
+    """A vector or raster source (GIS libraries load only here)."""
+    from usvplan.chart import gis as gis_ingest
+
+    if world_file is not None:
+        raise ParameterError(f"{path}: a GIS source has its own CRS; drop --world-file")
+    if kind == "raster":
+        if bounds is not None:
+            raise ParameterError(f"{path}: a raster chart keeps its own extent; drop --bounds")
+        return gis_ingest.ingest_raster(
+            path, gis, cell_px=cell_px, cell_m=cell_m, expansion_rate=expansion_rate,
+            clearance_m=clearance_m, max_megapixels=max_megapixels,
+        )
+    if cell_px is not None:
+        raise ParameterError(f"{path}: a vector chart has no pixels; give --cell-m M")
+    return gis_ingest.ingest_vector(
+        path, gis, cell_m=cell_m, expansion_rate=expansion_rate, clearance_m=clearance_m,
+        bounds=bounds, crs=crs, max_megapixels=max_megapixels,
+    )
+
+
+def _ingest_image(
+    path: Path,
+    *,
+    cell_px: float | None,
+    cell_m: float | None,
+    expansion_rate: float,
+    clearance_m: float,
+    world_file: str | Path | None,
+    bounds: tuple[float, float, float, float] | None,
+    crs: str,
+    water_colours: Sequence[RGB] | None,
+    land_colours: Sequence[RGB] | None,
+    max_megapixels: float,
+) -> IngestResult:
+    """A chart image or text grid (the parameters of :func:`ingest_chart`)."""
     chart = read.read_chart_file(path)
     if read.is_text_grid(chart.path):
         if cell_px not in (None, 1) or cell_m is not None:
@@ -150,7 +247,7 @@ def ingest_chart(
                 f"{chart.path}: text grids have unit cells; drop --cell-px/--cell-m"
             )
         return _ingest_text(chart, expansion_rate, clearance_m)
-    parse = _crs_checked(crs)
+    parse = crs_checked(crs)
     image, header = read.decode_image(chart, max_megapixels=max_megapixels)
     height, width = image.shape[:2]
     transform, source = _pixel_transform(chart.path, world_file, bounds, crs, width, height)
@@ -159,9 +256,9 @@ def ingest_chart(
         if geotiff is not None:
             transform, source = geotiff.transform, "GeoTIFF tags"
             if geotiff.epsg is not None:
-                parse = _crs_checked(f"EPSG:{geotiff.epsg}")
+                parse = crs_checked(f"EPSG:{geotiff.epsg}")
     if transform is not None:
-        _check_corners(chart.path, source, parse, transform, width, height)
+        check_corners(chart.path, source, parse, transform, width, height)
         pixel_w_m, pixel_h_m = pixel_size_m(parse, transform, width / 2.0, height / 2.0)
         if not (pixel_w_m > 0 and pixel_h_m > 0):
             raise ParameterError(
@@ -170,7 +267,9 @@ def ingest_chart(
     else:
         log.info("%s: no world file or --bounds; taking 1 pixel as 1 m", chart.path)
         pixel_w_m = pixel_h_m = 1.0
-    layout, cell_size_m = _layout(chart.path, width, height, pixel_w_m, pixel_h_m, cell_px, cell_m)
+    layout, cell_size_m = layout_cells(
+        chart.path, width, height, pixel_w_m, pixel_h_m, cell_px, cell_m
+    )
     binary = binarise(image, water_colours=water_colours, land_colours=land_colours)
     if not binary.water.any():
         raise ChartError(
@@ -185,7 +284,7 @@ def ingest_chart(
         pixel_w_m=pixel_w_m,
         pixel_h_m=pixel_h_m,
     )
-    _check_free(chart.path, cells.occupancy, expansion_rate, clearance_m)
+    check_free(chart.path, cells.occupancy, expansion_rate, clearance_m)
     georef = None
     if transform is not None:
         georef = GeoRef(parse, affine_scale(transform, layout.cell_px_x, layout.cell_px_y))
@@ -200,8 +299,10 @@ def ingest_chart(
         georef=georef,
         source_name=chart.path.name,
         source_sha256=chart.sha256,
+        sources=(ChartSource("chart", "image", chart.path.name, chart.sha256,
+                             parse if transform is not None else None),),
     )
-    grid = _with_defaults(grid, chart.path, layout)
+    grid = with_defaults(grid, chart.path, layout)
     regions = water_regions(grid.occupancy)
     return IngestResult(
         grid=grid,
@@ -252,7 +353,7 @@ def _check_options(
         raise ParameterError(f"--max-megapixels {max_megapixels}: must be positive")
 
 
-def _crs_checked(crs: str) -> str:
+def crs_checked(crs: str) -> str:
     """``crs`` normalised (upper case), or a ParameterError when pyproj does not know it."""
     try:
         parse_crs(crs)
@@ -280,7 +381,7 @@ def _pixel_transform(
     return None, "none"
 
 
-def _check_corners(
+def check_corners(
     chart_path: Path, source: str, crs: str, transform: Affine6, width: int, height: int
 ) -> None:
     """Refuse a geo-reference whose chart corners do not land on the globe."""
@@ -303,7 +404,7 @@ def _check_corners(
         )
 
 
-def _layout(
+def layout_cells(
     chart_path: Path,
     width: int,
     height: int,
@@ -328,7 +429,8 @@ def _layout(
     return layout, float(cell_m)
 
 
-def _check_free(chart_path: Path, occupancy: NDArray[np.bool_], rate: float, clear: float) -> None:
+def check_free(chart_path: Path, occupancy: NDArray[np.bool_], rate: float, clear: float) -> None:
+    """Refuse a grid whose every cell is an obstacle (no navigable water)."""
     if occupancy.all():
         raise ChartError(
             f"{chart_path}: no navigable water: every cell is an obstacle at expansion rate "
@@ -355,7 +457,7 @@ def _ingest_text(chart: read.ChartFile, expansion_rate: float, clearance_m: floa
         pixel_w_m=1.0,
         pixel_h_m=1.0,
     )
-    _check_free(chart.path, cells.occupancy, expansion_rate, clearance_m)
+    check_free(chart.path, cells.occupancy, expansion_rate, clearance_m)
     grid = Grid(
         occupancy=cells.occupancy,
         land_fraction=cells.land_fraction,
@@ -367,8 +469,9 @@ def _ingest_text(chart: read.ChartFile, expansion_rate: float, clearance_m: floa
         georef=None,
         source_name=chart.path.name,
         source_sha256=chart.sha256,
+        sources=(ChartSource("chart", "text grid", chart.path.name, chart.sha256),),
     )
-    grid = _with_defaults(grid, chart.path, layout)
+    grid = with_defaults(grid, chart.path, layout)
     regions = water_regions(grid.occupancy)
     return IngestResult(
         grid=grid,
@@ -391,7 +494,7 @@ def _ingest_text(chart: read.ChartFile, expansion_rate: float, clearance_m: floa
 # --- default start and goal ---------------------------------------------------------------------
 
 
-def _with_defaults(grid: Grid, chart_path: Path, layout: CellLayout) -> Grid:
+def with_defaults(grid: Grid, chart_path: Path, layout: CellLayout) -> Grid:
     """``grid`` with the sidecar's default start and goal, moved onto free water if needed."""
     start, goal = read.read_sidecar(chart_path)
     cells = [_point_to_cell(grid, p, layout, chart_path) for p in (start, goal)]

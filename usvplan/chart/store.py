@@ -6,6 +6,12 @@ clearance), ``land_fraction`` (float32, before the rate and clearance),
 with :data:`FORMAT_VERSION`, the source file's name and SHA-256, rows, cols,
 cell_px, cell_size_m, expansion_rate, clearance_m, crs, transform (the *cell*
 transform, GDAL order) and the default start/goal cells (``[row, col]`` or null).
+
+Optional, added without a version bump (older readers ignore them; grids without
+them still load): an array ``shallow`` (uint8, 1 = obstacle only because the
+water is shallower than the fleet's draft plus under-keel clearance), and in the
+meta ``sources`` (every input file: role, kind, name, sha256, crs, layer) and
+``depth_rule`` (``draft_m``, ``under_keel_m``, ``min_depth_m``, or null).
 """
 
 from __future__ import annotations
@@ -20,7 +26,7 @@ import numpy as np
 
 from usvplan.errors import GridFormatError
 from usvplan.fileio import write_bytes_atomic
-from usvplan.types import Cell, GeoRef, Grid
+from usvplan.types import Cell, ChartSource, DepthRule, GeoRef, Grid
 
 #: Name of the file format written into ``meta["format"]``.
 FORMAT_NAME = "usvplan.grid"
@@ -47,19 +53,23 @@ def grid_meta(grid: Grid) -> dict[str, Any]:
         "transform": None if grid.georef is None else list(grid.georef.transform),
         "default_start": _cell_json(grid.default_start),
         "default_goal": _cell_json(grid.default_goal),
+        "sources": [_source_json(s) for s in grid.sources],
+        "depth_rule": _depth_json(grid.depth_rule),
     }
 
 
 def grid_to_bytes(grid: Grid) -> bytes:
     """The ``.grid.npz`` file of ``grid`` as bytes (compressed)."""
     buffer = io.BytesIO()
-    np.savez_compressed(
-        buffer,
-        occupancy=grid.occupancy.astype(np.uint8),
-        land_fraction=grid.land_fraction.astype(np.float32),
-        coordination=grid.coordination.astype(np.uint8),
-        meta=np.array(json.dumps(grid_meta(grid), sort_keys=True)),
-    )
+    arrays: dict[str, np.ndarray[Any, Any]] = {
+        "occupancy": grid.occupancy.astype(np.uint8),
+        "land_fraction": grid.land_fraction.astype(np.float32),
+        "coordination": grid.coordination.astype(np.uint8),
+        "meta": np.array(json.dumps(grid_meta(grid), sort_keys=True)),
+    }
+    if grid.shallow is not None:
+        arrays["shallow"] = grid.shallow.astype(np.uint8)
+    np.savez_compressed(buffer, **arrays)  # type: ignore[arg-type]
     return buffer.getvalue()
 
 
@@ -99,6 +109,7 @@ def load_grid(path: str | Path) -> Grid:
             occupancy = npz["occupancy"]
             land_fraction = npz["land_fraction"]
             coordination = npz["coordination"]
+            shallow = npz["shallow"] if "shallow" in npz.files else None
     except GridFormatError:
         raise
     except Exception as exc:  # noqa: BLE001 - a damaged zip/deflate/npy raises a dozen kinds
@@ -119,7 +130,7 @@ def load_grid(path: str | Path) -> Grid:
             f"usvplan reads {FORMAT_NAME!r} version {FORMAT_VERSION}; re-run `usvplan ingest` "
             "on the chart",
         )
-    return _grid_from(p, meta, occupancy, land_fraction, coordination)
+    return _grid_from(p, meta, occupancy, land_fraction, coordination, shallow)
 
 
 def _grid_from(
@@ -128,6 +139,7 @@ def _grid_from(
     occupancy: np.ndarray[Any, Any],
     land_fraction: np.ndarray[Any, Any],
     coordination: np.ndarray[Any, Any],
+    shallow: np.ndarray[Any, Any] | None,
 ) -> Grid:
     """Build the Grid, turning any inconsistency into a GridFormatError naming the file."""
     try:
@@ -155,6 +167,9 @@ def _grid_from(
             source_sha256=str(meta["source_sha256"]),
             default_start=_cell_from(meta.get("default_start")),
             default_goal=_cell_from(meta.get("default_goal")),
+            shallow=None if shallow is None else shallow.astype(bool),
+            sources=tuple(_source_from(s) for s in meta.get("sources") or ()),
+            depth_rule=_depth_from(meta.get("depth_rule")),
         )
     except (KeyError, TypeError, ValueError) as exc:
         raise GridFormatError(path, f"grid file is inconsistent ({exc}); re-run ingest") from None
@@ -169,3 +184,44 @@ def _cell_from(value: Any) -> Cell | None:
         return None
     row, col = value
     return Cell(int(row), int(col))
+
+
+def _source_json(source: ChartSource) -> dict[str, Any]:
+    return {
+        "role": source.role,
+        "kind": source.kind,
+        "name": source.name,
+        "sha256": source.sha256,
+        "crs": source.crs,
+        "layer": source.layer,
+    }
+
+
+def _source_from(value: Any) -> ChartSource:
+    if not isinstance(value, dict):
+        raise ValueError("a source is not an object")
+    crs, layer = value.get("crs"), value.get("layer")
+    return ChartSource(
+        role=str(value["role"]),
+        kind=str(value["kind"]),
+        name=str(value["name"]),
+        sha256=str(value["sha256"]),
+        crs=None if crs is None else str(crs),
+        layer=None if layer is None else str(layer),
+    )
+
+
+def _depth_json(rule: DepthRule | None) -> dict[str, float] | None:
+    if rule is None:
+        return None
+    return {
+        "draft_m": rule.draft_m,
+        "under_keel_m": rule.under_keel_m,
+        "min_depth_m": rule.min_depth_m,
+    }
+
+
+def _depth_from(value: Any) -> DepthRule | None:
+    if value is None:
+        return None
+    return DepthRule(float(value["draft_m"]), float(value["under_keel_m"]))

@@ -1,4 +1,4 @@
-"""``usvplan ingest CHART``: chart image or text grid -> ``STEM.grid.npz`` + ``STEM.grid.png``."""
+"""``usvplan ingest CHART``: chart image, text grid or GIS file -> ``STEM.grid.npz`` + preview."""
 
 from __future__ import annotations
 
@@ -6,24 +6,31 @@ import argparse
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from usvplan.cli.options import bounds_arg, finite_float, positive_float
+from usvplan.cli.options import bounds_arg, finite_float, non_negative_float, positive_float
 from usvplan.errors import OutputError
 from usvplan.fileio import write_bytes_atomic
 
-if TYPE_CHECKING:  # the chart stage (cv2, pyproj) loads only when ingest runs
+if TYPE_CHECKING:  # the chart stage (cv2, pyproj, GIS libraries) loads only when ingest runs
     from usvplan.chart.ingest import IngestResult
+    from usvplan.types import Grid
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     """Add ``ingest`` to the command parsers."""
     parser = sub.add_parser(
         "ingest",
-        help="turn a chart image or text grid into an occupancy grid (.grid.npz + preview)",
+        help="turn a chart image, text grid or GIS file into an occupancy grid (.grid.npz + "
+        "preview)",
         description="Binarise a chart (PNG/JPEG/TIFF, or a Moving AI .map / .txt grid) into "
-        "water and land, tile it into square cells, apply the obstacle expansion rate "
-        "(paper 2.1) and the clearance, and write OUT.grid.npz with a preview OUT.grid.png.",
+        "water and land, or read GIS water/land polygons (.gpkg .shp .geojson .fgb) or a "
+        "geo-referenced raster (classes or depth), tile it into square cells, apply the "
+        "obstacle expansion rate (paper 2.1), the clearance and an optional depth survey with "
+        "the fleet's draft, and write OUT.grid.npz with a preview OUT.grid.png.",
     )
-    parser.add_argument("chart", metavar="CHART", type=Path, help="chart image or text grid")
+    parser.add_argument(
+        "chart", metavar="CHART", type=Path,
+        help="chart image, text grid, vector file of polygons, or geo-referenced raster",
+    )
     parser.add_argument(
         "-o", "--output", metavar="OUT.grid.npz", type=Path, default=None,
         help="grid file to write (default: charts/STEM.grid.npz under the current folder); "
@@ -32,12 +39,14 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     size = parser.add_mutually_exclusive_group()
     size.add_argument(
         "--cell-px", metavar="N", type=positive_float, default=None,
-        help="cell edge in pixels along x; along y the same metre length (default: the fewest "
-        "whole pixels keeping the grid within 200 cells a side, 3 px on the bundled chart)",
+        help="cell edge in pixels (images, rasters) along x; along y the same metre length "
+        "(default: the fewest whole pixels keeping the grid within 200 cells a side, 3 px on the "
+        "bundled chart)",
     )
     size.add_argument(
         "--cell-m", metavar="M", type=positive_float, default=None,
-        help="cell edge in metres (default: from --cell-px)",
+        help="cell edge in metres (default: from --cell-px; vector charts: a round size "
+        "keeping the grid within 200 cells a side)",
     )
     parser.add_argument(
         "--expansion-rate", metavar="R", type=finite_float, default=0.05,
@@ -57,12 +66,14 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     )
     geo.add_argument(
         "--bounds", metavar="S,W,N,E", type=bounds_arg, default=None,
-        help="north-up chart extent in --crs coordinates (degrees for EPSG:4326; default: none)",
+        help="north-up chart extent in --crs coordinates (degrees for EPSG:4326; default: none; "
+        "vector charts: the layer's bounds)",
     )
     parser.add_argument(
-        "--crs", metavar="EPSG:NNNN", default="EPSG:4326",
+        "--crs", metavar="EPSG:NNNN", default=None,
         help="CRS of the world file or bounds, e.g. EPSG:3857 or a UTM zone such as EPSG:32650 "
-        "(default: EPSG:4326)",
+        "(default: EPSG:4326); for vector charts, a projected --crs is also the grid's CRS "
+        "(default: the UTM zone of the centre)",
     )
     parser.add_argument(
         "--water-colour", metavar="COLOUR", action="append", default=None,
@@ -74,9 +85,55 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     )
     parser.add_argument(
         "--max-megapixels", metavar="MP", type=positive_float, default=200.0,
-        help="refuse images whose header claims more million pixels (default: 200)",
+        help="refuse images and rasters whose header claims more million pixels, and vector "
+        "charts of more million cells (default: 200)",
     )
+    _add_gis_options(parser)
     parser.set_defaults(run=run)
+
+
+def _add_gis_options(parser: argparse.ArgumentParser) -> None:
+    """The options of GIS sources and the depth survey."""
+    gis = parser.add_argument_group("GIS sources and depth")
+    gis.add_argument(
+        "--layer", metavar="NAME", default=None,
+        help="vector layer to read (default: the file's only polygon layer)",
+    )
+    gis.add_argument(
+        "--polygons", choices=("water", "land"), default=None,
+        help="what the vector polygons are (default: water when the layer or file name says "
+        "water, river, lake...; else required)",
+    )
+    gis.add_argument(
+        "--water-values", metavar="V1,V2", type=_values_arg, default=(),
+        help="band values that are water in a class raster CHART (others and nodata are land)",
+    )
+    gis.add_argument(
+        "--depth", metavar="SURVEY.tif", type=Path, default=None,
+        help="depth survey raster (metres below datum, positive down) laid over CHART",
+    )
+    gis.add_argument(
+        "--draft-m", metavar="D", type=positive_float, default=None,
+        help="the fleet's draft in metres: water shallower than D + U (or without survey data) "
+        "counts as land under the expansion rate; needs --depth, or CHART a depth survey",
+    )
+    gis.add_argument(
+        "--under-keel-m", metavar="U", type=non_negative_float, default=0.0,
+        help="under-keel clearance in metres kept below the hull (default: 0)",
+    )
+
+
+def _values_arg(text: str) -> tuple[float, ...]:
+    """Parse ``V1,V2,...`` (finite numbers)."""
+    values = []
+    for part in text.split(","):
+        try:
+            values.append(finite_float(part.strip()))
+        except argparse.ArgumentTypeError:
+            raise argparse.ArgumentTypeError(
+                f"--water-values needs comma-separated numbers, got {text!r}"
+            ) from None
+    return tuple(values)
 
 
 def output_paths(chart: Path, output: Path | None) -> tuple[Path, Path]:
@@ -90,7 +147,12 @@ def output_paths(chart: Path, output: Path | None) -> tuple[Path, Path]:
 def summary_lines(chart: Path, result: IngestResult) -> list[str]:
     """The printed summary (grid size, cell size px and m, water fraction, regions)."""
     grid = result.grid
-    if result.image_size_px is None:
+    if result.description:
+        what = result.description
+        cell = f"{result.cell_size_m:.3f} m square"
+        if result.cell_px_x is not None and result.cell_px_y is not None:
+            cell = f"{result.cell_px_x:.4g} x {result.cell_px_y:.4g} px, {cell}"
+    elif result.image_size_px is None:
         what = f"text grid, {result.cols}x{result.rows} cells"
         cell = "1 cell = 1 m (text grid)"
     else:
@@ -116,6 +178,20 @@ def summary_lines(chart: Path, result: IngestResult) -> list[str]:
         f"(largest holds {100 * result.largest_region_share:.1f} % of free cells)",
         f"  T^h cells       {int(grid.coordination.sum())}",
         f"  default start   {start} (row,col), goal {goal}",
+        *_depth_lines(grid),
+    ]
+
+
+def _depth_lines(grid: Grid) -> list[str]:
+    """The depth rule and its shallow cells, when the grid has one."""
+    rule = grid.depth_rule
+    if rule is None or grid.shallow is None:
+        return []
+    survey = next((s.name for s in grid.sources if s.role == "depth"), "survey")
+    return [
+        f"  depth           {survey}: draft {rule.draft_m:g} m + under-keel "
+        f"{rule.under_keel_m:g} m, water under {rule.min_depth_m:g} m deep blocked "
+        f"({int(grid.shallow.sum())} cells shallow only)",
     ]
 
 
@@ -124,6 +200,7 @@ def run(args: argparse.Namespace) -> int:
     from usvplan.chart.binarise import parse_colour
     from usvplan.chart.ingest import ingest_chart
     from usvplan.chart.preview import preview_png, render_preview
+    from usvplan.chart.sources import GisOptions
     from usvplan.chart.store import grid_to_bytes
 
     water = [parse_colour(c) for c in args.water_colour] if args.water_colour else None
@@ -140,6 +217,14 @@ def run(args: argparse.Namespace) -> int:
         water_colours=water,
         land_colours=land,
         max_megapixels=args.max_megapixels,
+        gis=GisOptions(
+            layer=args.layer,
+            polygons=args.polygons,
+            water_values=args.water_values,
+            depth=args.depth,
+            draft_m=args.draft_m,
+            under_keel_m=args.under_keel_m,
+        ),
     )
     grid_path, preview_path = output_paths(args.chart, args.output)
     grid_bytes = grid_to_bytes(result.grid)
