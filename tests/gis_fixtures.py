@@ -14,7 +14,7 @@ import numpy as np
 import pyogrio
 import rasterio
 import shapely
-from rasterio.transform import from_origin
+from affine import Affine
 
 CRS = "EPSG:32633"
 X0, Y0 = 500_000.0, 5_000_000.0  # south-west corner of the reach
@@ -60,7 +60,7 @@ def write_raster(path: Path, values: np.ndarray, *, x0: float = X0, y_top: float
     }
     if crs is not None:
         profile["crs"] = crs
-        profile["transform"] = from_origin(x0, y_top, pixel_m, pixel_m)
+        profile["transform"] = Affine(pixel_m, 0.0, x0, 0.0, -pixel_m, y_top)
     if nodata is not None:
         profile["nodata"] = nodata
     with rasterio.open(path, "w", **profile) as dst:

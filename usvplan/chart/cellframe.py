@@ -8,9 +8,10 @@ grid is laid out here:
 - the extent is the layer's bounds, or ``--bounds S,W,N,E`` in ``--crs``
   coordinates (degrees for EPSG:4326), transformed into the grid CRS with
   densified edges (:meth:`pyproj.Transformer.transform_bounds`);
-- cells of ``cell_m`` metres on the ground: the edge in CRS units is ``cell_m``
-  divided by the ground metres per CRS unit at the centre (1 within 0.1 % in UTM),
-  so the grid's ``cell_size_m`` means what it means for images;
+- cells of ``cell_m`` metres: in a CRS whose unit is the metre and whose scale at
+  the centre is within 1 % of true (UTM: within 0.04 %), ``cell_m`` CRS metres, so
+  the cells line up with rasters in the same CRS; otherwise (Web Mercator, feet,
+  degrees) ``cell_m`` divided by the ground metres per CRS unit at the centre;
 - rows and columns cover the extent with whole cells from its north-west corner;
   the count is checked against ``--max-megapixels`` before anything is allocated.
 """
@@ -169,7 +170,13 @@ def cell_frame(
     west, south, east, north = extent
     centre = (0.5 * (west + east), 0.5 * (south + north))
     unit_w_m, unit_h_m = pixel_size_m(crs, (centre[0], 1.0, 0.0, centre[1], 0.0, -1.0), 0.0, 0.0)
-    cell_units = cell_m / math.sqrt(unit_w_m * unit_h_m)
+    ground_per_unit = math.sqrt(unit_w_m * unit_h_m)
+    metre_units = all(
+        axis.unit_name in ("metre", "meter") for axis in parse_crs(crs).axis_info
+    )
+    if metre_units and abs(ground_per_unit - 1.0) < 0.01:
+        ground_per_unit = 1.0
+    cell_units = cell_m / ground_per_unit
     cols = max(1, math.ceil((east - west) / cell_units - 1e-9))
     rows = max(1, math.ceil((north - south) / cell_units - 1e-9))
     if rows * cols > max_megapixels * 1e6:

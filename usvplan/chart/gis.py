@@ -95,19 +95,17 @@ def ingest_vector(
     frame = cellframe.cell_frame(
         target, box, cell_m, max_megapixels=max_megapixels, what=str(path)
     )
-    geometry = _to_frame(layer.geometry, layer_crs, frame)
-    if geometry.is_empty:
+    geometry = _to_frame(layer.geometry, layer_crs, frame, pad=frame.cell_units + clearance_m)
+    if _within(geometry, box).is_empty:
         raise ChartError(
             f"{path}: no polygons of layer {layer.layer!r} in the extent "
             f"{tuple(round(v, 6) for v in extent)}; check --bounds"
         )
-    cover = area_share(geometry, frame)
-    land = 1.0 - cover if layer.kind == "water" else cover
+    land = _land_share(geometry, layer.kind, frame, box)
     grown = land
     if clearance_m > 0:
         shifted = geometry.buffer(-clearance_m if layer.kind == "water" else clearance_m)
-        grown_cover = area_share(_within(shifted, frame), frame)
-        grown = 1.0 - grown_cover if layer.kind == "water" else grown_cover
+        grown = _land_share(shifted, layer.kind, frame, box)
     occupancy = apply_rate(grown, expansion_rate)
     check_free(path, occupancy, expansion_rate, clearance_m)
     source = ChartSource("chart", "vector", path.name, file_sha256(path), layer.crs, layer.layer)
@@ -145,8 +143,23 @@ def auto_cell_m(box: cellframe.Bounds, crs: str) -> float:
     return 10.0 * power  # pragma: no cover - the loop always returns
 
 
-def _to_frame(geometry: Any, layer_crs: Any, frame: cellframe.CellFrame) -> Any:
-    """``geometry`` reprojected into the frame's CRS and clipped to a margin around it."""
+def _land_share(
+    geometry: Any, kind: str, frame: cellframe.CellFrame, box: cellframe.Bounds
+) -> NDArray[np.float64]:
+    """Land share of each cell's part inside the extent ``box`` (as images: in-chart area)."""
+    shapely = gis_module("shapely")
+    inside = area_share(shapely.box(*box), frame)
+    covered = area_share(_within(geometry, box), frame)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        share = np.where(inside > 0, covered / np.maximum(inside, 1e-300), 0.0)
+    share = np.clip(share, 0.0, 1.0)
+    land: NDArray[np.float64] = 1.0 - share if kind == "water" else share
+    land[inside <= 0] = 0.0  # cells wholly past the extent (none by construction)
+    return land
+
+
+def _to_frame(geometry: Any, layer_crs: Any, frame: cellframe.CellFrame, *, pad: float) -> Any:
+    """``geometry`` reprojected into the frame's CRS and clipped to ``pad`` around it."""
     shapely = gis_module("shapely")
     pyproj = gis_module("pyproj")
     target = cellframe.checked_crs(frame.crs, "grid CRS")
@@ -158,16 +171,16 @@ def _to_frame(geometry: Any, layer_crs: Any, frame: cellframe.CellFrame) -> Any:
             return np.column_stack([x, y])
 
         geometry = shapely.make_valid(shapely.transform(geometry, project))
-    return _within(geometry, frame)
-
-
-def _within(geometry: Any, frame: cellframe.CellFrame) -> Any:
-    """The polygonal part of ``geometry`` inside the frame's box (plus one cell)."""
-    shapely = gis_module("shapely")
     west, south, east, north = frame.bounds
-    pad = frame.cell_units
+    return _within(geometry, (west - pad, south - pad, east + pad, north + pad))
+
+
+def _within(geometry: Any, box: cellframe.Bounds) -> Any:
+    """The polygonal part of ``geometry`` inside ``box`` (west, south, east, north)."""
+    shapely = gis_module("shapely")
+    west, south, east, north = box
     clipped = shapely.intersection(
-        geometry, shapely.box(west - pad, south - pad, east + pad, north + pad)
+        geometry, shapely.box(west, south, east, north)
     )
     if clipped.geom_type == "GeometryCollection":
         polys = [g for g in clipped.geoms if g.geom_type in ("Polygon", "MultiPolygon")]

@@ -107,8 +107,20 @@ def resolve_endpoints(
     goal: LatLon | None,
     goal_cell: Cell | None,
 ) -> tuple[Cell, Cell]:
-    """The leader's start and goal cells from the options or the chart's defaults."""
-    return _cell_of(grid, "start", start, start_cell), _cell_of(grid, "goal", goal, goal_cell)
+    """The leader's start and goal cells from the options or the chart's defaults.
+
+    Raises
+    ------
+    PlanningError
+        When the grid's depth rule leaves either in shallow water (the message
+        names the nearest deep-enough cell).
+    """
+    from usvplan.chart.depth import check_not_shallow
+
+    cells = _cell_of(grid, "start", start, start_cell), _cell_of(grid, "goal", goal, goal_cell)
+    for which, cell in zip(("start", "goal"), cells, strict=True):
+        check_not_shallow(grid, cell, which)
+    return cells
 
 
 def default_run_dir(base: Path, stem: str, fleet: str, seed: int) -> Path:

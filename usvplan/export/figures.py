@@ -31,6 +31,8 @@ from usvplan.types import FleetPlan, Grid, IterationRecord, SimulationResult
 
 DPI = 150
 SNAPSHOTS = 10  # formation snapshots drawn along the route (paper Figs. 10-13)
+#: Water too shallow for the fleet's draft (cells a depth survey blocks): a grey-blue.
+SHALLOW_RGB = (0.62, 0.74, 0.80)
 
 
 def route_figure(
@@ -85,7 +87,8 @@ def route_canvas(grid: Grid, plan: FleetPlan, *, sim: SimulationResult | None = 
     ax.set_xlabel("x east (m)")
     ax.set_ylabel("y north (m)")
     ax.set_title(
-        f"{grid.source_name}: {plan.formation.name} formation, {len(plan.tracks)} vessel(s)",
+        f"{grid.source_name}: {plan.formation.name} formation, {len(plan.tracks)} vessel(s)"
+        + _depth_note(grid),
         fontsize=10,
     )
     ax.tick_params(labelsize=8)
@@ -93,7 +96,7 @@ def route_canvas(grid: Grid, plan: FleetPlan, *, sim: SimulationResult | None = 
     legend_ax = fig.add_subplot(layout[0, 1])
     legend_ax.axis("off")
     legend_ax.legend(
-        handles=_legend_handles(plan, snapshots, sim),
+        handles=_legend_handles(grid, plan, snapshots, sim),
         loc="upper left",
         fontsize=8,
         frameon=False,
@@ -138,7 +141,10 @@ def _draw_fleet(
 
 
 def _legend_handles(
-    plan: FleetPlan, snapshots: list[tuple[str, NDArray[np.float64]]], sim: SimulationResult | None
+    grid: Grid,
+    plan: FleetPlan,
+    snapshots: list[tuple[str, NDArray[np.float64]]],
+    sim: SimulationResult | None,
 ) -> list[Line2D | Patch]:
     """Legend entries of the route figure."""
     handles: list[Line2D | Patch] = [
@@ -146,6 +152,14 @@ def _legend_handles(
         Patch(facecolor=LAND_RGB, edgecolor="0.6", label="obstacle"),
         Patch(facecolor=COORDINATION_RGB, edgecolor="0.6", label="$T^h$ cells"),
     ]
+    if grid.shallow is not None and grid.depth_rule is not None:
+        handles.append(
+            Patch(
+                facecolor=SHALLOW_RGB,
+                edgecolor="0.6",
+                label=f"water under {grid.depth_rule.min_depth_m:g} m deep",
+            )
+        )
     for i, track in enumerate(plan.tracks):
         label = track.name if track.name == track.role else f"{track.name} ({track.role})"
         handles.append(Line2D([], [], color=vessel_rgb(i), lw=1.8, label=label))
@@ -341,12 +355,25 @@ def _save(fig: Figure, path: str | Path, *, tight: bool = False) -> Path:
     return target
 
 
+def _depth_note(grid: Grid) -> str:
+    """The depth limit the plan honours, as a title line ("" without a depth survey)."""
+    rule = grid.depth_rule
+    if rule is None:
+        return ""
+    return (
+        f"\nkept in water >= {rule.min_depth_m:g} m deep (draft {rule.draft_m:g} m "
+        f"+ {rule.under_keel_m:g} m under the keel)"
+    )
+
+
 def _chart_rgb(grid: Grid) -> NDArray[np.float64]:
     """``(rows, cols, 3)`` image of the chart: water, T^h cells, obstacles."""
     image = np.empty((grid.rows, grid.cols, 3), dtype=float)
     image[:] = WATER_RGB
     image[grid.coordination & ~grid.occupancy] = COORDINATION_RGB
     image[grid.occupancy] = LAND_RGB
+    if grid.shallow is not None:
+        image[grid.shallow] = SHALLOW_RGB  # water, but too shallow for the fleet's draft
     return image
 
 

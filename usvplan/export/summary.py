@@ -16,7 +16,9 @@ Layout (``format_version`` :data:`FORMAT_VERSION`)::
      "metrics": {"runtime_s", "iterations", "best_iteration", "arrival_rate",
                  "min_separation_m", "min_clearance_m", "formation_error_mean_m",
                  "formation_error_max_m", "out_of_formation_share"},
-     "convergence": [{"iteration", "best_index", "mean_index", "arrived", "dead"}, ...]}
+     "convergence": [{"iteration", "best_index", "mean_index", "arrived", "dead"}, ...],
+     "depth_limit": null or {"min_depth_m", "draft_m", "under_keel_m", "survey",
+                             "shallow_cells"}}
 
 Plane coordinates are metres east/north of the grid's bottom-left corner (for
 text grids the paper's cell-unit frame, cell size 1 m); ``lat``/``lon`` are
@@ -165,6 +167,22 @@ def summary_document(grid: Grid, plan: FleetPlan) -> dict[str, Any]:
         "vessels": [_vessel_json(t) for t in plan.tracks],
         "metrics": metrics_json,
         "convergence": [_convergence_json(r) for r in plan.convergence],
+        "depth_limit": _depth_limit_json(grid),
+    }
+
+
+def _depth_limit_json(grid: Grid) -> dict[str, Any] | None:
+    """The depth the plan keeps to (draft + under-keel, metres below datum), or None."""
+    rule = grid.depth_rule
+    if rule is None:
+        return None
+    survey = [s.name for s in grid.sources if s.role == "depth"]
+    return {
+        "min_depth_m": rule.min_depth_m,
+        "draft_m": rule.draft_m,
+        "under_keel_m": rule.under_keel_m,
+        "survey": survey[0] if survey else None,
+        "shallow_cells": 0 if grid.shallow is None else int(grid.shallow.sum()),
     }
 
 
