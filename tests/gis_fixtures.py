@@ -8,6 +8,7 @@ channel, shallows and nodata banks.
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -45,9 +46,11 @@ def write_vector(path: Path, geometries, *, crs: str | None = CRS, layer: str | 
     """Write polygons to ``path`` (driver from the suffix) with a ``name`` field."""
     wkb = np.array([shapely.to_wkb(g) for g in geometries], dtype=object)
     names = np.array([f"f{i}" for i in range(len(geometries))], dtype=object)
-    kwargs = {"layer": layer} if layer else {}
-    pyogrio.raw.write(path, wkb, [names], ["name"], geometry_type="Unknown" if path.suffix != ".shp"
-          else "MultiPolygon", crs=crs, driver=DRIVERS[path.suffix], **kwargs)
+    kind = "MultiPolygon" if path.suffix == ".shp" else "Unknown"
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # "crs was not provided" when a test wants none
+        pyogrio.raw.write(path, wkb, [names], ["name"], geometry_type=kind, crs=crs,
+                          driver=DRIVERS[path.suffix], layer=layer)
     return path
 
 
@@ -63,8 +66,10 @@ def write_raster(path: Path, values: np.ndarray, *, x0: float = X0, y_top: float
         profile["transform"] = Affine(pixel_m, 0.0, x0, 0.0, -pixel_m, y_top)
     if nodata is not None:
         profile["nodata"] = nodata
-    with rasterio.open(path, "w", **profile) as dst:
-        dst.write(values, 1)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # NotGeoreferencedWarning when a test wants no CRS
+        with rasterio.open(path, "w", **profile) as dst:
+            dst.write(values, 1)
     return path
 
 
