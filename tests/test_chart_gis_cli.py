@@ -8,10 +8,10 @@ import json
 import cv2
 import numpy as np
 import pytest
+from affine import Affine
 from conftest import assert_one_line_error
 from gis_fixtures import CRS, X0, Y0, depth_survey, river_geometry, write_raster, write_vector
 from rasterio.features import rasterize
-from affine import Affine
 
 from usvplan.chart.store import load_grid
 
