@@ -48,7 +48,7 @@ def test_json_sidecar_is_not_read_as_geojson(workdir, run_cli):
     (workdir / "lake.geojson").rename(workdir / "lake.json")
     assert run_cli("ingest", "lake.json", "--cell-m", "20", "--polygons", "water").code == 0
     result = run_cli("ingest", "river.json")
-    assert result.code == 2 and "river.json" in result.err
+    assert_one_line_error(result, "river.json", "not GeoJSON")
 
 
 def test_image_chart_with_a_depth_survey(workdir, run_cli):

@@ -95,6 +95,11 @@ def source_kind(path: Path, options: GisOptions) -> SourceKind:
         return "image"
     if is_vector_path(path):
         return "vector"
+    if suffix == ".json":
+        raise InputFileError(
+            path, "a .json that is not GeoJSON (a chart's sidecar?); give the chart itself, or "
+            "GeoJSON polygons"
+        )
     if options.water_values or (options.draft_m is not None and options.depth is None):
         return "raster"
     if suffix in _TIFF_SUFFIXES:
