@@ -17,9 +17,13 @@ from gis_fixtures import (
     write_raster,
     write_vector,
 )
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from pyproj import Transformer
 
+from usvplan.chart.cellframe import CellFrame, utm_crs
 from usvplan.chart.ingest import ingest_chart
+from usvplan.chart.overlay import area_share
 from usvplan.chart.sources import GisOptions
 from usvplan.chart.store import grid_to_bytes, load_grid
 from usvplan.errors import ParameterError, PlanningError
@@ -204,3 +208,34 @@ def test_grid_file_keeps_shallow_sources_and_rule(tmp_path, river_gpkg):
     assert back.shallow.tolist() == grid.shallow.tolist()
     assert back.sources == grid.sources and back.depth_rule == grid.depth_rule
     assert back.is_shallow(Cell(*np.argwhere(grid.shallow)[0]))
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    cell_m=st.floats(3.0, 40.0),
+    west=st.floats(-30.0, 30.0),
+    north=st.floats(170.0, 230.0),
+    seed=st.integers(0, 10_000),
+)
+def test_overlay_equals_per_cell_intersections(cell_m, west, north, seed):
+    rng = np.random.default_rng(seed)
+    blobs = [shapely.Point(*rng.uniform(0, 200, 2)).buffer(rng.uniform(5, 60), 8)
+             for _ in range(4)]
+    geometry = shapely.union_all(blobs).difference(shapely.Point(100, 100).buffer(15))
+    frame = CellFrame(CRS, west, north, cell_m, cell_m, int(250 // cell_m), int(250 // cell_m))
+    share = area_share(geometry, frame)
+    expected = np.zeros_like(share)
+    for r in range(frame.rows):
+        for c in range(frame.cols):
+            cell = shapely.box(west + c * cell_m, north - (r + 1) * cell_m,
+                               west + (c + 1) * cell_m, north - r * cell_m)
+            expected[r, c] = cell.intersection(geometry).area / cell.area
+    np.testing.assert_allclose(share, expected, atol=1e-9)
+
+
+@pytest.mark.parametrize(("lon", "lat", "crs"), [
+    (15.0, 45.2, "EPSG:32633"), (114.3, 30.6, "EPSG:32650"), (-58.4, -34.6, "EPSG:32721"),
+    (-180.0, 10.0, "EPSG:32601"), (179.9, -10.0, "EPSG:32760"),
+])
+def test_utm_zone_of_the_centre(lon, lat, crs):
+    assert utm_crs(lon, lat) == crs

@@ -3,8 +3,8 @@
 GIS sources (polygons, rasters in their own CRS) have no pixels to tile, so the
 grid is laid out here:
 
-- the grid CRS is ``--crs`` when it is projected, else the UTM zone of the
-  extent's centre (WGS84 datum, found by pyproj's CRS database);
+- the grid CRS is ``--crs`` when it is projected, else the WGS84 UTM zone of the
+  extent's centre;
 - the extent is the layer's bounds, or ``--bounds S,W,N,E`` in ``--crs``
   coordinates (degrees for EPSG:4326), transformed into the grid CRS with
   densified edges (:meth:`pyproj.Transformer.transform_bounds`);
@@ -22,8 +22,6 @@ import math
 from dataclasses import dataclass
 
 from pyproj import CRS, Transformer
-from pyproj.aoi import AreaOfInterest
-from pyproj.database import query_utm_crs_info
 
 from usvplan.errors import ParameterError
 from usvplan.frames import WGS84, parse_crs, pixel_size_m
@@ -80,21 +78,17 @@ def crs_name(crs: CRS) -> str:
 def utm_crs(lon_deg: float, lat_deg: float) -> str:
     """The WGS84 UTM zone (``"EPSG:326NN"`` north, ``"EPSG:327NN"`` south) of a position.
 
+    Zones are 6 degrees of longitude from 180°W (zone 1); the Norway and Svalbard
+    exceptions are not applied (their standard zone is a valid, slightly less
+    central, projection there).
+
     Examples
     --------
-    >>> utm_crs(114.3, 30.6)
-    'EPSG:32650'
+    >>> utm_crs(114.3, 30.6), utm_crs(-58.4, -34.6)
+    ('EPSG:32650', 'EPSG:32721')
     """
-    found = query_utm_crs_info(
-        datum_name="WGS 84",
-        area_of_interest=AreaOfInterest(lon_deg, lat_deg, lon_deg, lat_deg),
-    )
     zone = math.floor((lon_deg + 180.0) / 6.0) % 60 + 1
-    code = (32600 if lat_deg >= 0 else 32700) + zone
-    codes = sorted(int(info.code) for info in found if info.auth_name == "EPSG")
-    if codes and code not in codes:  # pyproj knows better (Norway, Svalbard)
-        code = codes[0]
-    return f"EPSG:{code}"
+    return f"EPSG:{(32600 if lat_deg >= 0 else 32700) + zone}"
 
 
 def grid_crs(option_crs: str | None, extent_wgs84: Bounds) -> str:
