@@ -8,6 +8,7 @@ import json
 import cv2
 import numpy as np
 import pytest
+import rasterio
 from affine import Affine
 from conftest import assert_one_line_error
 from gis_fixtures import CRS, X0, Y0, depth_survey, river_geometry, write_raster, write_vector
@@ -78,6 +79,10 @@ def _bad_inputs(workdir):
     (workdir / "nocrs_water.prj").unlink(missing_ok=True)
     write_raster(workdir / "plain.tif", np.ones((20, 20), np.uint8), crs=None, nodata=None)
     write_raster(workdir / "far.tif", depth_survey(), x0=X0 + 50_000)
+    rgb = np.zeros((3, 20, 20), np.uint8)
+    with rasterio.open(workdir / "rgb.tif", "w", driver="GTiff", width=20, height=20, count=3,
+                       dtype="uint8", crs=CRS, transform=Affine(10, 0, X0, 0, -10, Y0)) as dst:
+        dst.write(rgb)
     return {
         "unreadable layer": (("garbage.gpkg",), ("garbage.gpkg", "not a readable vector")),
         "empty layer": (("empty_water.geojson", "--cell-m", "20"), ("empty",)),
@@ -106,6 +111,13 @@ def _bad_inputs(workdir):
         ),
         "vector with --cell-px": (("river.gpkg", "--cell-px", "3"), ("--cell-m",)),
         "bad water values": (("survey.tif", "--water-values", "1,x"), ("--water-values",)),
+        "draft on a colour GeoTIFF": (("rgb.tif", "--draft-m", "1"), ("--draft-m", "--depth")),
+        "water values on a vector": (
+            ("river.gpkg", "--water-values", "1"), ("river.gpkg", "--water-values"),
+        ),
+        "layer on a raster": (
+            ("survey.tif", "--draft-m", "1", "--layer", "x"), ("survey.tif", "--layer"),
+        ),
     }
 
 
@@ -113,7 +125,8 @@ def _bad_inputs(workdir):
     "unreadable layer", "empty layer", "missing layer", "no polygons in extent", "unknown crs",
     "layer without crs", "raster without geo-reference", "draft without depth",
     "depth without draft", "depth not overlapping", "too many cells", "raster too large",
-    "vector with --cell-px", "bad water values",
+    "vector with --cell-px", "bad water values", "draft on a colour GeoTIFF",
+    "water values on a vector", "layer on a raster",
 ])
 def test_bad_input_is_one_line_exit_2_and_writes_nothing(workdir, run_cli, case):
     args, needles = _bad_inputs(workdir)[case]

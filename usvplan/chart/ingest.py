@@ -25,7 +25,13 @@ from usvplan.chart import read
 from usvplan.chart.binarise import RGB, binarise
 from usvplan.chart.depth import check_defaults_deep
 from usvplan.chart.grid import CellLayout, build_cells, cell_layout, water_regions
-from usvplan.chart.sources import GisOptions, SourceKind, check_gis_options, source_kind
+from usvplan.chart.sources import (
+    GisOptions,
+    SourceKind,
+    check_gis_options,
+    check_kind_options,
+    source_kind,
+)
 from usvplan.errors import ChartError, ParameterError
 from usvplan.frames import WGS84, GeoFrame, affine_apply, affine_scale, parse_crs, pixel_size_m
 from usvplan.types import Affine6, Cell, ChartSource, GeoRef, Grid, LatLon
@@ -162,6 +168,7 @@ def ingest_chart(
     gis = gis or GisOptions()
     chart_path = Path(path)
     kind = source_kind(chart_path, gis)
+    check_kind_options(chart_path, kind, gis)
     check_gis_options(gis, chart_is_depth=kind == "raster" and not gis.water_values)
     _check_options(cell_px, cell_m, expansion_rate, clearance_m, world_file, bounds, max_megapixels)
     if kind == "image":

@@ -4,11 +4,10 @@
 
 - ``.gpkg .shp .geojson .fgb`` (and ``.json`` holding GeoJSON, not a sidecar): vector;
 - ``.png .jpg .jpeg``, text grids: image (today's path);
-- a raster named as classes (``--water-values``) or as the survey itself
-  (``--draft-m`` without ``--depth``): raster;
-- another TIFF: raster when GDAL finds a geo-referenced single-band raster of
-  non-8-bit data (a depth grid), else image (colour or grey GeoTIFF charts keep
-  the image path and its GeoTIFF tags);
+- a TIFF: raster when named as classes (``--water-values``), when it has one band
+  and is named as the survey itself (``--draft-m`` without ``--depth``), or when
+  GDAL finds a geo-referenced single-band raster of non-8-bit data (a depth grid);
+  else image (colour or grey GeoTIFF charts keep the image path and its tags);
 - any other file that is not an image by its bytes: raster (GDAL reads many formats).
 """
 
@@ -88,6 +87,20 @@ def check_gis_options(options: GisOptions, *, chart_is_depth: bool) -> None:
         raise ParameterError(f"--water-values {options.water_values}: need finite numbers")
 
 
+def check_kind_options(path: Path, kind: SourceKind, options: GisOptions) -> None:
+    """Refuse options that do not apply to this kind of source (rather than ignore them).
+
+    Raises
+    ------
+    ParameterError
+        ``--water-values`` on a non-raster, ``--layer``/``--polygons`` on a non-vector.
+    """
+    if options.water_values and kind != "raster":
+        raise ParameterError(f"{path}: --water-values applies to raster charts (GeoTIFF classes)")
+    if kind != "vector" and (options.layer is not None or options.polygons is not None):
+        raise ParameterError(f"{path}: --layer and --polygons apply to vector charts")
+
+
 def source_kind(path: Path, options: GisOptions) -> SourceKind:
     """How to read ``path`` (see the module docstring)."""
     suffix = path.suffix.lower()
@@ -100,8 +113,7 @@ def source_kind(path: Path, options: GisOptions) -> SourceKind:
             path, "a .json that is not GeoJSON (a chart's sidecar?); give the chart itself, or "
             "GeoJSON polygons"
         )
-    if options.water_values or (options.draft_m is not None and options.depth is None):
-        return "raster"
+    survey_chart = options.draft_m is not None and options.depth is None
     if suffix in _TIFF_SUFFIXES:
         from usvplan.chart.raster import read_header
 
@@ -109,8 +121,13 @@ def source_kind(path: Path, options: GisOptions) -> SourceKind:
             header = read_header(path)
         except InputFileError:
             return "image"
-        depth_like = header.bands == 1 and header.dtype not in ("uint8", "int8", "bool")
-        return "raster" if header.georeferenced and depth_like else "image"
+        if options.water_values:
+            return "raster"
+        one_band = header.bands == 1
+        depth_like = one_band and header.dtype not in ("uint8", "int8", "bool")
+        if (one_band and survey_chart) or (header.georeferenced and depth_like):
+            return "raster"
+        return "image"
     with path.open("rb") as handle:
         head = handle.read(16)
     return "image" if read.sniff_image_format(head) is not None or not head else "raster"
