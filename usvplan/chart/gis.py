@@ -48,7 +48,7 @@ from usvplan.chart.ingest import (
 )
 from usvplan.chart.overlay import area_share
 from usvplan.chart.raster import read_band, water_from_classes
-from usvplan.chart.sources import GisOptions, file_sha256
+from usvplan.chart.sources import CellOptions, GisOptions, file_sha256
 from usvplan.chart.vector import gis_module, read_polygons
 from usvplan.errors import ChartError, ParameterError
 from usvplan.frames import WGS84, affine_scale, pixel_size_m
@@ -57,17 +57,7 @@ from usvplan.types import ChartSource, GeoRef, Grid
 # --- vector charts ------------------------------------------------------------------------------
 
 
-def ingest_vector(
-    path: Path,
-    options: GisOptions,
-    *,
-    cell_m: float | None,
-    expansion_rate: float,
-    clearance_m: float,
-    bounds: tuple[float, float, float, float] | None,
-    crs: str | None,
-    max_megapixels: float,
-) -> IngestResult:
+def ingest_vector(path: Path, options: GisOptions, cells: CellOptions) -> IngestResult:
     """A vector chart of water or land polygons as a grid in a local projected CRS.
 
     Raises
@@ -79,6 +69,8 @@ def ingest_vector(
     ChartError
         No polygons in the extent, no navigable water.
     """
+    bounds, crs, cell_m = cells.bounds, cells.crs, cells.cell_m
+    expansion_rate, clearance_m = cells.expansion_rate, cells.clearance_m
     layer = read_polygons(path, layer=options.layer, kind=options.polygons)
     layer_crs = cellframe.checked_crs(layer.crs, f"{path}: layer CRS")
     if bounds is not None:
@@ -93,7 +85,7 @@ def ingest_vector(
     if cell_m is None:
         cell_m = auto_cell_m(box, target)
     frame = cellframe.cell_frame(
-        target, box, cell_m, max_megapixels=max_megapixels, what=str(path)
+        target, box, cell_m, max_megapixels=cells.max_megapixels, what=str(path)
     )
     geometry = _to_frame(layer.geometry, layer_crs, frame, pad=frame.cell_units + clearance_m)
     if _within(geometry, box).is_empty:
@@ -191,16 +183,7 @@ def _within(geometry: Any, box: cellframe.Bounds) -> Any:
 # --- raster charts ------------------------------------------------------------------------------
 
 
-def ingest_raster(
-    path: Path,
-    options: GisOptions,
-    *,
-    cell_px: float | None,
-    cell_m: float | None,
-    expansion_rate: float,
-    clearance_m: float,
-    max_megapixels: float,
-) -> IngestResult:
+def ingest_raster(path: Path, options: GisOptions, cells: CellOptions) -> IngestResult:
     """A geo-referenced class raster (``--water-values``) or depth survey (``--draft-m``).
 
     Raises
@@ -218,14 +201,17 @@ def ingest_raster(
             f"{path}: a raster chart is either classes (give --water-values V1,V2) or a depth "
             "survey (give --draft-m D)"
         )
-    band = read_band(path, max_megapixels=max_megapixels, what="chart")
+    expansion_rate, clearance_m = cells.expansion_rate, cells.clearance_m
+    band = read_band(path, max_megapixels=cells.max_megapixels, what="chart")
     header = band.header
     assert header.crs is not None
     crs = cellframe.crs_name(cellframe.checked_crs(header.crs, f"{path}: raster CRS"))
     width, height = header.width_px, header.height_px
     check_corners(path, "GeoTIFF tags", crs, header.transform, width, height)
     pixel_w_m, pixel_h_m = pixel_size_m(crs, header.transform, width / 2.0, height / 2.0)
-    layout, size_m = layout_cells(path, width, height, pixel_w_m, pixel_h_m, cell_px, cell_m)
+    layout, size_m = layout_cells(
+        path, width, height, pixel_w_m, pixel_h_m, cells.cell_px, cells.cell_m
+    )
     survey = bool(not options.water_values)
     if survey:
         land: NDArray[np.bool_] = ~np.isfinite(band.values)
@@ -233,7 +219,7 @@ def ingest_raster(
         land = ~water_from_classes(band, options.water_values, path)
     if land.all():
         raise ChartError(f"{path}: no water: every pixel is nodata or land")
-    cells = build_cells(
+    arrays = build_cells(
         land,
         layout,
         expansion_rate=expansion_rate,
@@ -244,9 +230,9 @@ def ingest_raster(
     sha = file_sha256(path)
     source = ChartSource("depth" if survey else "chart", "raster", path.name, sha, header.crs)
     grid = Grid(
-        occupancy=cells.occupancy,
-        land_fraction=cells.land_fraction,
-        coordination=cells.coordination,
+        occupancy=arrays.occupancy,
+        land_fraction=arrays.land_fraction,
+        coordination=arrays.coordination,
         cell_size_m=size_m,
         cell_px=layout.cell_px_x,
         expansion_rate=expansion_rate,

@@ -26,6 +26,7 @@ from usvplan.chart.binarise import RGB, binarise
 from usvplan.chart.depth import check_defaults_deep
 from usvplan.chart.grid import CellLayout, build_cells, cell_layout, water_regions
 from usvplan.chart.sources import (
+    CellOptions,
     GisOptions,
     SourceKind,
     check_gis_options,
@@ -186,10 +187,11 @@ def ingest_chart(
             max_megapixels=max_megapixels,
         )
     else:
-        result = _ingest_gis(chart_path, kind, gis, cell_px=cell_px, cell_m=cell_m,
-                             expansion_rate=expansion_rate, clearance_m=clearance_m,
-                             world_file=world_file, bounds=bounds, crs=crs,
-                             max_megapixels=max_megapixels)
+        if world_file is not None:
+            raise ParameterError(f"{chart_path}: a GIS source has its own CRS; drop --world-file")
+        cells = CellOptions(cell_px, cell_m, expansion_rate, clearance_m, bounds, crs,
+                            max_megapixels)
+        result = _ingest_gis(chart_path, kind, gis, cells)
     if gis.depth is not None:
         from usvplan.chart.gis import add_depth
 
@@ -202,34 +204,18 @@ def _ingest_gis(
     path: Path,
     kind: SourceKind,
     gis: GisOptions,
-    *,
-    cell_px: float | None,
-    cell_m: float | None,
-    expansion_rate: float,
-    clearance_m: float,
-    world_file: str | Path | None,
-    bounds: tuple[float, float, float, float] | None,
-    crs: str | None,
-    max_megapixels: float,
+    cells: CellOptions,
 ) -> IngestResult:
     """A vector or raster source (GIS libraries load only here)."""
     from usvplan.chart import gis as gis_ingest
 
-    if world_file is not None:
-        raise ParameterError(f"{path}: a GIS source has its own CRS; drop --world-file")
     if kind == "raster":
-        if bounds is not None:
+        if cells.bounds is not None:
             raise ParameterError(f"{path}: a raster chart keeps its own extent; drop --bounds")
-        return gis_ingest.ingest_raster(
-            path, gis, cell_px=cell_px, cell_m=cell_m, expansion_rate=expansion_rate,
-            clearance_m=clearance_m, max_megapixels=max_megapixels,
-        )
-    if cell_px is not None:
+        return gis_ingest.ingest_raster(path, gis, cells)
+    if cells.cell_px is not None:
         raise ParameterError(f"{path}: a vector chart has no pixels; give --cell-m M")
-    return gis_ingest.ingest_vector(
-        path, gis, cell_m=cell_m, expansion_rate=expansion_rate, clearance_m=clearance_m,
-        bounds=bounds, crs=crs, max_megapixels=max_megapixels,
-    )
+    return gis_ingest.ingest_vector(path, gis, cells)
 
 
 def _ingest_image(

@@ -62,6 +62,35 @@ class GisOptions:
         return None if self.draft_m is None else DepthRule(self.draft_m, self.under_keel_m)
 
 
+@dataclass(frozen=True, slots=True)
+class CellOptions:
+    """The tiling options every chart kind shares (see :func:`usvplan.chart.ingest.ingest_chart`).
+
+    Attributes
+    ----------
+    cell_px, cell_m : float or None
+        Cell edge in source pixels, or in metres.
+    expansion_rate : float
+        R in (0, 1] (paper 2.1).
+    clearance_m : float
+        Land (and water too shallow) grows by this many metres.
+    bounds : (S, W, N, E) or None
+        Extent in ``crs`` coordinates.
+    crs : str or None
+        CRS of the bounds; for vector charts also the grid CRS when projected.
+    max_megapixels : float
+        Limit on pixels read and cells allocated (millions).
+    """
+
+    cell_px: float | None
+    cell_m: float | None
+    expansion_rate: float
+    clearance_m: float
+    bounds: tuple[float, float, float, float] | None
+    crs: str | None
+    max_megapixels: float
+
+
 def check_gis_options(options: GisOptions, *, chart_is_depth: bool) -> None:
     """Refuse inconsistent depth options before any file is read.
 
