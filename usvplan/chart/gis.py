@@ -87,7 +87,8 @@ def ingest_vector(path: Path, options: GisOptions, cells: CellOptions) -> Ingest
     frame = cellframe.cell_frame(
         target, box, cell_m, max_megapixels=cells.max_megapixels, what=str(path)
     )
-    geometry = _to_frame(layer.geometry, layer_crs, frame, pad=frame.cell_units + clearance_m)
+    clear_units = clearance_m * frame.cell_units / frame.cell_size_m  # metres to CRS units
+    geometry = _to_frame(layer.geometry, layer_crs, frame, pad=frame.cell_units + clear_units)
     if _within(geometry, box).is_empty:
         raise ChartError(
             f"{path}: no polygons of layer {layer.layer!r} in the extent "
@@ -96,7 +97,7 @@ def ingest_vector(path: Path, options: GisOptions, cells: CellOptions) -> Ingest
     land = _land_share(geometry, layer.kind, frame, box)
     grown = land
     if clearance_m > 0:
-        shifted = geometry.buffer(-clearance_m if layer.kind == "water" else clearance_m)
+        shifted = geometry.buffer(-clear_units if layer.kind == "water" else clear_units)
         grown = _land_share(shifted, layer.kind, frame, box)
     occupancy = apply_rate(grown, expansion_rate)
     check_free(path, occupancy, expansion_rate, clearance_m)
