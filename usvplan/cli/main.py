@@ -9,9 +9,10 @@ from __future__ import annotations
 import argparse
 import importlib
 import logging
+import re
 import sys
 from collections.abc import Sequence
-from typing import NoReturn
+from typing import Any, NoReturn
 
 from usvplan import __version__
 from usvplan.errors import SafetyError, UsvplanError
@@ -26,10 +27,30 @@ EXIT_BAD_INPUT = 2
 EXIT_INTERRUPTED = 130
 
 
+#: A token that starts like a negative number ("-41.28,174.01", "-5", "-.5", "-1e3"): a value,
+#: never an option (no usvplan option looks like a number).
+_NEGATIVE_VALUE = re.compile(r"-\.?\d")
+
+
 class _OneLineParser(argparse.ArgumentParser):
-    """An ArgumentParser whose usage errors are one stderr line and exit 2."""
+    """An ArgumentParser whose usage errors are one stderr line and exit 2.
+
+    A token that starts with ``-`` and a digit is a value, so southern and western coordinates
+    and negative numbers need no ``=`` (``--start -41.28,174.01``, ``--bounds -41.3,174.7,...``).
+    Plain argparse takes only a bare number (``-5``, ``-0.5``) so; anything else that starts with
+    ``-`` it takes for an unknown option and stops with "expected one argument".
+    """
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        # argparse's one hook for what counts as a negative number (the same attribute name
+        # in Python 3.11-3.13); it only consults it while the parser has no option that itself
+        # looks like a negative number, which holds for every usvplan parser.
+        self._negative_number_matcher = _NEGATIVE_VALUE
 
     def error(self, message: str) -> NoReturn:
+        if message.endswith("expected one argument"):
+            message += " (for a value that starts with '-', write OPTION=VALUE)"
         self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 

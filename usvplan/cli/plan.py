@@ -95,20 +95,23 @@ def run(args: argparse.Namespace) -> int:
         resolve_grid,
     )
     from usvplan.errors import ParameterError
-    from usvplan.export.run import RunRequest, execute_run
     from usvplan.plan.params import AcoParams, FleetParams
 
+    # Bad input is refused before the planner and exporters load (they import numba,
+    # scipy and matplotlib, about 3 s): parameters first, then the grid, fleet and endpoints.
+    try:
+        aco = dataclass_from_args(AcoParams, args, prefix="aco_")
+        fleet = dataclass_from_args(FleetParams, args, prefix="fleet_")
+    except (TypeError, ValueError) as exc:
+        raise ParameterError(str(exc)) from None
     resolved = resolve_grid(args.grid)
     if resolved.note:
         print(resolved.note)
     grid = resolved.grid
     formation = load_formation(args.fleet)
     start, goal = resolve_endpoints(grid, args.start, args.start_cell, args.goal, args.goal_cell)
-    try:
-        aco = dataclass_from_args(AcoParams, args, prefix="aco_")
-        fleet = dataclass_from_args(FleetParams, args, prefix="fleet_")
-    except (TypeError, ValueError) as exc:
-        raise ParameterError(str(exc)) from None
+    from usvplan.export.run import RunRequest, execute_run
+
     out_dir = args.out or default_run_dir(
         Path("missions"), resolved.stem, formation.name, args.seed
     )

@@ -6,7 +6,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from usvplan.errors import InputFileError, ParameterError, PlanningError
-from usvplan.frames import GeoFrame
 from usvplan.types import Cell, Formation, Grid, LatLon
 
 GRID_SUFFIX = ".grid.npz"
@@ -32,21 +31,27 @@ def resolve_grid(path: Path | None, *, search_dir: Path = Path("charts")) -> Res
 
     A path that is not a ``.grid.npz`` is ingested with default settings.
     """
-    from usvplan.chart.bundled import default_chart_path, default_grid
-    from usvplan.chart.ingest import ingest_chart
-    from usvplan.chart.store import load_grid
-
+    # each branch imports only the reader it uses (the chart readers load OpenCV and
+    # scikit-image), so a mistyped path is refused at once
     if path is not None:
         if not path.exists():
             raise InputFileError(path, "no such file")
         if path.name.endswith(GRID_SUFFIX):
+            from usvplan.chart.store import load_grid
+
             return ResolvedGrid(load_grid(path), _stem(path), None, "")
+        from usvplan.chart.ingest import ingest_chart
+
         result = ingest_chart(path)
         return ResolvedGrid(result.grid, _stem(path), path, "")
     found = sorted(search_dir.glob(f"*{GRID_SUFFIX}"), key=lambda p: p.stat().st_mtime)
     if found:
+        from usvplan.chart.store import load_grid
+
         newest = found[-1]
         return ResolvedGrid(load_grid(newest), _stem(newest), None, f"using {newest}")
+    from usvplan.chart.bundled import default_chart_path, default_grid
+
     chart = default_chart_path()
     return ResolvedGrid(
         default_grid(),
@@ -84,6 +89,8 @@ def _cell_of(grid: Grid, which: str, pos: LatLon | None, cell: Cell | None) -> C
                 f"--{which} LAT,LON needs a geo-referenced grid; {grid.source_name} has none, "
                 f"use --{which}-cell ROW,COL"
             )
+        from usvplan.frames import GeoFrame  # pyproj: only for a LAT,LON
+
         found = GeoFrame.for_grid(grid).latlon_to_cell(pos)
         if not grid.contains(found):
             raise PlanningError(

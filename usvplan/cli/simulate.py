@@ -107,7 +107,6 @@ def run(args: argparse.Namespace) -> int:
 
     from usvplan.chart.store import load_grid
     from usvplan.export.summary import read_summary
-    from usvplan.plan.simulate import simulate_fleet
 
     run_dir: Path = args.run_dir
     doc = read_summary(run_dir)
@@ -116,6 +115,8 @@ def run(args: argparse.Namespace) -> int:
     start = plan.tracks[0].cells.start
     if not grid.contains(Cell(start.row, start.col)):
         raise InputFileError(run_dir, "the grid does not match the run (start off the grid)")
+    from usvplan.plan.simulate import simulate_fleet  # numba: once the inputs are good
+
     sim = simulate_fleet(
         grid, plan, dt_s=args.dt, max_speed_mps=args.max_speed,
         max_turn_rate_rad_s=args.max_turn_rate, lookahead_m=args.lookahead,
