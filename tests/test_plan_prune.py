@@ -114,17 +114,43 @@ def test_pruning_properties(seed, density, steps, wait_p):
         assert set(np.flatnonzero(mk)) <= set(kept.tolist())
 
 
-def test_long_path_is_fast():
-    import time
+def _sight_tests(prune, occ, path, **kw):
+    """The kept indices and the number of sight tests (eq. 20) the pruning made."""
+    work = np.zeros(1, np.int64)
+    kept = prune(occ, path, work=work, **kw)
+    return kept, int(work[0])
 
+
+def test_greedy_counts_its_sight_tests():
+    occ = np.zeros((3, 3), bool)
+    occ[1, 1] = True
+    path = np.array([[0, 0], [0, 1], [0, 2], [1, 2], [2, 2]])
+    kept, tests = _sight_tests(tpoa_prune, occ, path)
+    # from 0: to 4 and 3 blocked by the block, 2 in sight; from 2: 4 in sight
+    assert kept.tolist() == [0, 2, 4] and tests == 4
+    straight = np.array([[0, 0], [0, 1], [0, 2]])
+    kept, tests = _sight_tests(tpoa_prune, occ, straight)
+    assert kept.tolist() == [0, 2] and tests == 1
+    with pytest.raises(ValueError, match="work"):
+        tpoa_prune(occ, path, work=np.zeros(1, np.int32))
+
+
+def _long_walk():
     occ = np.zeros((483, 483), bool)
     occ[100:380, 240] = True
-    rng = np.random.default_rng(0)
-    path = _random_walk(occ, rng, 3000)
-    tpoa_prune(occ, path[:5])  # JIT warm-up
-    t0 = time.perf_counter()
-    tpoa_prune(occ, path)
-    assert time.perf_counter() - t0 < 2.0
+    return occ, _random_walk(occ, np.random.default_rng(0), 3000)
+
+
+def test_greedy_on_a_long_path_scans_as_algorithm_2():
+    # Algorithm 2 from each kept a tests b = n-1, n-2, ... down to the first in sight
+    # (a + 1 needs no test): its cost is the sum of those scans, counted exactly here and
+    # timed in benchmarks/bench_kernels.py
+    occ, path = _long_walk()
+    n = len(path)
+    kept, tests = _sight_tests(tpoa_prune, occ, path)
+    legs = zip(kept[:-1], kept[1:], strict=True)
+    assert tests == sum(n - b if b > a + 1 else n - 2 - a for a, b in legs)
+    assert len(kept) < n // 20
 
 
 # ---------------------------------------------------------------- shortest pruning (ours)
@@ -196,14 +222,32 @@ def test_shortest_pruning_properties(seed, density, steps, wait_p, max_misses, w
         assert length == pytest.approx(optimum, abs=1e-9)  # the unbounded scan is exact
 
 
-def test_shortest_on_a_long_path_is_fast():
-    import time
+def test_shortest_scan_bounds_count_on_a_long_path():
+    # every leg tried: greedy + (n-1)(n-2)/2 tests; a window W: greedy + the sum of
+    # min(W, n-1-a) - 1; the timing of the 3000-step case is in benchmarks/bench_kernels.py
+    occ, path = _long_walk()
+    path = path[:801]
+    n = len(path)
+    _, greedy = _sight_tests(tpoa_prune, occ, path)
+    _, full = _sight_tests(shortest_prune, occ, path, max_misses=None)
+    assert full == greedy + (n - 1) * (n - 2) // 2
+    window = 50
+    _, windowed = _sight_tests(shortest_prune, occ, path, max_misses=None, window=window)
+    assert windowed == greedy + sum(min(n - 1, a + window) - a - 1 for a in range(n - 1))
+    # in open water every later point stays in sight: the miss bound never ends a scan
+    assert _sight_tests(shortest_prune, occ, path)[1] == full
 
-    occ = np.zeros((483, 483), bool)
-    occ[100:380, 240] = True
-    rng = np.random.default_rng(0)
-    path = _random_walk(occ, rng, 3000)
-    shortest_prune(occ, path[:5])  # JIT warm-up
-    t0 = time.perf_counter()
-    shortest_prune(occ, path)
-    assert time.perf_counter() - t0 < 2.0
+
+def test_shortest_miss_bound_ends_scans_behind_a_wall():
+    # down one side of the wall, round its end, up the other side: from the first side
+    # the far side is out of sight, and 64 misses in a row end each scan
+    occ, _ = _long_walk()
+    down = [(r, 239) for r in range(110, 381)]
+    up = [(380, 240)] + [(r, 241) for r in range(380, 109, -1)]
+    path = np.array(down + up)
+    full_kept, full = _sight_tests(shortest_prune, occ, path, max_misses=None)
+    kept, bounded = _sight_tests(shortest_prune, occ, path)
+    assert bounded < 0.7 * full  # 90 584 of 147 156
+    optimum = path_length_cells(path[full_kept])  # the unbounded scan is exact
+    assert path_length_cells(path[kept]) == pytest.approx(optimum)
+    assert optimum <= path_length_cells(path[tpoa_prune(occ, path)]) + 1e-9

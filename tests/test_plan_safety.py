@@ -6,6 +6,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from usvplan.errors import SafetyError
+from usvplan.frames import xy_m_to_grid_f
 from usvplan.plan.safety import (
     _segment_square_distance,
     check_fleet,
@@ -86,18 +87,39 @@ def test_segment_square_contact_cases():
     assert d(np.array([1.5, 1.5]), np.array([1.5, 1.5]), corners)[0] == 0.0  # point inside
 
 
-def test_clearance_fast_on_483():
-    import time
+def _squares_examined(monkeypatch, grid, track):
+    """min_clearance_m and the number of land squares whose distance it took."""
+    import usvplan.plan.safety as safety
 
+    examined = []
+
+    def counting(p0, p1, corners):
+        examined.append(len(corners))
+        return _segment_square_distance(p0, p1, corners)
+
+    monkeypatch.setattr(safety, "_segment_square_distance", counting)
+    return min_clearance_m(grid, track), sum(examined)
+
+
+def test_clearance_work_grows_with_the_land_near_the_track_not_the_grid(monkeypatch):
+    # the timing of this case is in benchmarks/bench_kernels.py; here its cost is counted
     rng = np.random.default_rng(1)
     land = (rng.random((483, 483)) < 0.02).astype(np.float32)
     land[:, :40] = 1.0
     land[:, 440:] = 1.0
-    g = _grid(land)
     track = np.column_stack([np.linspace(60, 420, 200), 241 + 150 * np.sin(np.linspace(0, 9, 200))])
-    t0 = time.perf_counter()
-    min_clearance_m(g, track)
-    assert time.perf_counter() - t0 < 1.0
+    clearance, examined = _squares_examined(monkeypatch, _grid(land), track)
+    far = land.copy()
+    far[:60, 40:440] = 1.0  # 24 000 more land squares, 30 cells and more from the track
+    far[430:, 40:440] = 1.0
+    far_clearance, far_examined = _squares_examined(monkeypatch, _grid(far), track)
+    assert far_examined == examined and far_clearance == clearance
+    assert examined < 0.01 * int((land >= 0.5).sum()) * (len(track) - 1)  # not every square
+    corners = np.argwhere(land >= 0.5)[:, ::-1].astype(float)  # (col, row) of every square
+    pts = xy_m_to_grid_f(track, 483, 1.0)
+    legs = zip(pts[:-1], pts[1:], strict=True)
+    brute = min(_segment_square_distance(a, b, corners).min() for a, b in legs)
+    assert clearance == pytest.approx(brute, abs=1e-12)
 
 
 def test_check_track_clear_names_vessel_leg_and_cell():

@@ -52,10 +52,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 from numpy.typing import NDArray
 
+from usvplan.plan.jit import kernel
 from usvplan.plan.moves import DIRECTIONS_RC, STEP_LENGTH, move_allowed
 
 MODE_LFACO = 0
@@ -157,7 +157,7 @@ class ColonyWalk:
 # ---------------------------------------------------------------- compiled core
 
 
-@numba.njit(cache=True, nogil=True)
+@kernel
 def _splitmix_next(state: np.uint64) -> tuple[np.uint64, float]:
     """Advance a splitmix64 state; return the new state and a double in [0, 1)."""
     state = state + _GOLDEN
@@ -168,7 +168,7 @@ def _splitmix_next(state: np.uint64) -> tuple[np.uint64, float]:
     return state, float(z >> _S11) * _INV53
 
 
-@numba.njit(cache=True, nogil=True)
+@kernel
 def _is_open(
     occupancy: NDArray[np.bool_],
     closed: NDArray[np.bool_],
@@ -187,14 +187,14 @@ def _is_open(
     return math.isfinite(dist[r, c, 0])
 
 
-@numba.njit(cache=True, nogil=True)
+@kernel
 def _find(parent: NDArray[np.int64], g: int) -> int:
     while parent[g] != g:
         g = parent[g]
     return g
 
 
-@numba.njit(cache=True, nogil=True)
+@kernel
 def _trap_filter(
     occupancy: NDArray[np.bool_],
     coordination: NDArray[np.bool_],
@@ -350,7 +350,7 @@ def _trap_filter(
     return kept
 
 
-@numba.njit(cache=True, nogil=True)
+@kernel
 def _walk_one(
     occupancy: NDArray[np.bool_],
     coordination: NDArray[np.bool_],
@@ -406,7 +406,7 @@ def _walk_one(
             return n, True, length, turns
         if n > max_steps:
             return n, False, length, turns
-        k = 0
+        k = int(0)  # noqa: UP018 - int64, not Literal[int](0): one compile (jit.py)
         goal_dir = -1
         for d in range(8):
             if not move_allowed(occupancy, coordination, r, c, d, use_coordination):
@@ -491,7 +491,7 @@ def _walk_one(
         n += 1
 
 
-@numba.njit(cache=True, nogil=True)
+@kernel
 def _walk_colony(
     occupancy: NDArray[np.bool_],
     coordination: NDArray[np.bool_],
@@ -532,7 +532,7 @@ def _walk_colony(
     if cap < max_steps + 1:
         cap = max_steps + 1
     buf = np.empty((cap, 2), dtype=np.int32)
-    used = 0
+    used = int(0)  # noqa: UP018 - int64, not Literal[int](0): one compile (jit.py)
     if trap_budget > 0:
         seen = np.zeros(occupancy.shape, dtype=np.int64)
         queues = np.empty((4, trap_budget + 16), dtype=np.int64)

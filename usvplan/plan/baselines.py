@@ -25,13 +25,13 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 from numpy.typing import NDArray
 
 from usvplan.errors import ParameterError, PlanningError
 from usvplan.plan.ant import MODE_CLASSIC, WalkSettings
 from usvplan.plan.heuristic import heap_pop, heap_push
+from usvplan.plan.jit import kernel
 from usvplan.plan.lfaco import AcoResult, ColonyRule, FollowerIndex, run_colony
 from usvplan.plan.moves import DIRECTIONS_RC, STEP_LENGTH, move_allowed, segment_clear_f
 from usvplan.types import Cell, CellPath, IterationRecord
@@ -149,7 +149,7 @@ def plan_aca(
 # ---------------------------------------------------------------- A*
 
 
-@numba.njit(cache=True, nogil=True)
+@kernel
 def _grid_search(
     occupancy: NDArray[np.bool_],
     coordination: NDArray[np.bool_],
@@ -176,7 +176,8 @@ def _grid_search(
     goal = gr * cols + gc
     g[s] = 0.0
     parent[s] = s
-    size = heap_push(keys, items, 0, 0.0, s)
+    size = int(0)  # noqa: UP018 - int64, not Literal[int](0): one compile (jit.py)
+    size = heap_push(keys, items, size, 0.0, s)
     while size > 0:
         _, item, size = heap_pop(keys, items, size)
         if done[item]:

@@ -39,16 +39,16 @@ diagonal moves.
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 from numpy.typing import NDArray
 
+from usvplan.plan.jit import kernel
 from usvplan.plan.moves import DIRECTIONS_RC, STEP_LENGTH, move_allowed
 
 # ---------------------------------------------------------------- binary heap
 
 
-@numba.njit(cache=True, nogil=True)
+@kernel
 def heap_push(
     keys: NDArray[np.float64], items: NDArray[np.int64], size: int, key: float, item: int
 ) -> int:
@@ -66,7 +66,7 @@ def heap_push(
     return size + 1
 
 
-@numba.njit(cache=True, nogil=True)
+@kernel
 def _heap_room(
     keys: NDArray[np.float64], items: NDArray[np.int64], size: int
 ) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
@@ -80,7 +80,7 @@ def _heap_room(
     return keys2, items2
 
 
-@numba.njit(cache=True, nogil=True)
+@kernel
 def heap_pop(
     keys: NDArray[np.float64], items: NDArray[np.int64], size: int
 ) -> tuple[float, int, int]:
@@ -121,7 +121,7 @@ def euclidean_distance(shape: tuple[int, int], goal_rc: tuple[int, int]) -> NDAr
     return np.hypot(rows - goal_rc[0], cols - goal_rc[1])
 
 
-@numba.njit(cache=True, nogil=True)
+@kernel
 def _dijkstra(
     occupancy: NDArray[np.bool_],
     coordination: NDArray[np.bool_],
@@ -135,7 +135,8 @@ def _dijkstra(
     keys = np.empty(cap, dtype=np.float64)
     items = np.empty(cap, dtype=np.int64)
     dist[source_r, source_c] = 0.0
-    size = heap_push(keys, items, 0, 0.0, source_r * cols + source_c)
+    size = int(0)  # noqa: UP018 - int64, not Literal[int](0): one compile (jit.py)
+    size = heap_push(keys, items, size, 0.0, source_r * cols + source_c)
     while size > 0:
         key, item, size = heap_pop(keys, items, size)
         r = item // cols
@@ -203,7 +204,7 @@ def geodesic_distance(
     return _dijkstra(occ, coord, gr, gc, bool(use_coordination))
 
 
-@numba.njit(cache=True, nogil=True)
+@kernel
 def _index_dijkstra(
     occupancy: NDArray[np.bool_],
     coordination: NDArray[np.bool_],
@@ -221,7 +222,7 @@ def _index_dijkstra(
     cap = 4 * n + 64
     keys = np.empty(cap, dtype=np.float64)
     items = np.empty(cap, dtype=np.int64)
-    size = 0
+    size = int(0)  # noqa: UP018 - int64, not Literal[int](0): one compile (jit.py)
     g = goal_r * cols + goal_c
     for k in range(9):
         value[g * 9 + k] = 0.0
@@ -311,7 +312,7 @@ def index_to_go(
 # ---------------------------------------------------------------- dead ends
 
 
-@numba.njit(cache=True, nogil=True)
+@kernel
 def _peel_dead_ends(
     occupancy: NDArray[np.bool_],
     coordination: NDArray[np.bool_],

@@ -46,7 +46,6 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 from numpy.typing import NDArray
 
@@ -58,6 +57,7 @@ from usvplan.plan.heuristic import (
     index_to_go,
     unreachable_cells,
 )
+from usvplan.plan.jit import kernel
 from usvplan.plan.moves import DIRECTIONS_RC
 from usvplan.plan.params import AcoParams, ConcreteHeuristic
 from usvplan.types import Cell, CellPath, IterationRecord
@@ -181,7 +181,7 @@ def lfaco_rule(params: AcoParams, max_steps: int) -> ColonyRule:
 # ---------------------------------------------------------------- pheromone update
 
 
-@numba.njit(cache=True, nogil=True)
+@kernel
 def _direction_of(dr: int, dc: int) -> int:
     for d in range(8):
         if DIRECTIONS_RC[d, 0] == dr and DIRECTIONS_RC[d, 1] == dc:
@@ -189,7 +189,7 @@ def _direction_of(dr: int, dc: int) -> int:
     return -1
 
 
-@numba.njit(cache=True, nogil=True)
+@kernel
 def _add_on_path(
     tau: NDArray[np.float64],
     cells: NDArray[np.int32],
@@ -204,7 +204,7 @@ def _add_on_path(
         tau[r, c, d] += amount
 
 
-@numba.njit(cache=True, nogil=True)
+@kernel
 def _clamp_path(
     tau: NDArray[np.float64], cells: NDArray[np.int32], lo: int, hi: int, tmin: float, tmax: float
 ) -> None:
@@ -219,7 +219,7 @@ def _clamp_path(
             tau[r, c, d] = tmin
 
 
-@numba.njit(cache=True, nogil=True)
+@kernel
 def _update_pheromone(
     tau: NDArray[np.float64],
     cells: NDArray[np.int32],

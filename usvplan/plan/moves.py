@@ -13,9 +13,10 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+
+from usvplan.plan.jit import kernel
 
 # (d_row, d_col) per direction; index parity: even = orthogonal, odd = diagonal.
 DIRECTIONS_RC: NDArray[np.int64] = np.array(
@@ -27,7 +28,7 @@ STEP_LENGTH.setflags(write=False)
 _EPS = 1e-9
 
 
-@numba.njit(cache=True, nogil=True)
+@kernel
 def is_obstacle(occupancy: NDArray[np.bool_], row: int, col: int) -> bool:
     """Off-grid cells count as obstacles."""
     rows, cols = occupancy.shape
@@ -36,7 +37,7 @@ def is_obstacle(occupancy: NDArray[np.bool_], row: int, col: int) -> bool:
     return bool(occupancy[row, col])
 
 
-@numba.njit(cache=True, nogil=True)
+@kernel
 def step_allowed(occupancy: NDArray[np.bool_], row: int, col: int, dr: int, dc: int) -> bool:
     """Whether the 8-move by ``(dr, dc)`` is legal, the T^h rule aside.
 
@@ -50,7 +51,7 @@ def step_allowed(occupancy: NDArray[np.bool_], row: int, col: int, dr: int, dc: 
     return True
 
 
-@numba.njit(cache=True, nogil=True)
+@kernel
 def move_allowed(
     occupancy: NDArray[np.bool_],
     coordination: NDArray[np.bool_],
@@ -75,7 +76,7 @@ def move_allowed(
     return True
 
 
-@numba.njit(cache=True, nogil=True)
+@kernel
 def segment_clear_f(
     occupancy: NDArray[np.bool_], c0: float, r0: float, c1: float, r1: float
 ) -> bool:
@@ -114,7 +115,7 @@ def segment_clear_f(
     return True
 
 
-@numba.njit(cache=True, nogil=True)
+@kernel
 def band_clear(
     occupancy: NDArray[np.bool_], c0: float, r0: float, c1: float, r1: float, half: float
 ) -> bool:
@@ -137,7 +138,7 @@ def band_clear(
     return segment_clear_f(occupancy, c0 - nc, r0 - nr, c1 - nc, r1 - nr)
 
 
-@numba.njit(cache=True, nogil=True)
+@kernel
 def _polyline_clear(
     occupancy: NDArray[np.bool_], points_cr: NDArray[np.float64], half: float
 ) -> int:

@@ -28,21 +28,25 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from usvplan.plan.jit import kernel
 from usvplan.plan.moves import band_clear, segment_clear_f
 
 
-@numba.njit(cache=True, nogil=True)
+@kernel
 def _tpoa_kernel(
     occupancy: NDArray[np.bool_],
     points_cr: NDArray[np.float64],
     limit: NDArray[np.int64],
     half: float,
+    work: NDArray[np.int64],
 ) -> NDArray[np.int64]:
-    """Kept indices: from ``a`` the farthest ``b <= limit[a]`` in sight (Algorithm 2)."""
+    """Kept indices: from ``a`` the farthest ``b <= limit[a]`` in sight (Algorithm 2).
+
+    ``work[0]`` counts the sight tests made.
+    """
     n = points_cr.shape[0]
     kept = np.empty(n, dtype=np.int64)
     kept[0] = 0
@@ -51,6 +55,7 @@ def _tpoa_kernel(
     while a < n - 1:
         b = limit[a]
         while b > a + 1:
+            work[0] += 1
             if band_clear(
                 occupancy, points_cr[a, 0], points_cr[a, 1], points_cr[b, 0], points_cr[b, 1],
                 half,
@@ -63,7 +68,7 @@ def _tpoa_kernel(
     return kept[:count].copy()
 
 
-@numba.njit(cache=True, nogil=True)
+@kernel
 def _shortest_kernel(
     occupancy: NDArray[np.bool_],
     points_cr: NDArray[np.float64],
@@ -72,13 +77,15 @@ def _shortest_kernel(
     max_misses: int,
     window: int,
     half: float,
+    work: NDArray[np.int64],
 ) -> NDArray[np.int64]:
     """Kept indices of the shortest in-sight subsequence (DP in path order).
 
     From every point ``a`` the legs tried are ``a -> b`` for ``b = a + 1, a + 2,
     ... <= limit[a]``, the scan ending after ``max_misses`` consecutive points
     out of sight or ``window`` points (``<= 0``: no such bound); the legs of the
-    greedy pruning ``greedy`` are always in the graph.
+    greedy pruning ``greedy`` are always in the graph. ``work[0]`` counts the
+    sight tests made.
     """
     n = points_cr.shape[0]
     dist = np.full(n, np.inf)
@@ -97,6 +104,8 @@ def _shortest_kernel(
         for b in range(a + 1, stop + 1):
             cb = points_cr[b, 0]
             rb = points_cr[b, 1]
+            if b > a + 1:
+                work[0] += 1
             if b == a + 1 or band_clear(occupancy, ca, ra, cb, rb, half):
                 misses = 0
                 through = dist[a] + math.hypot(cb - ca, rb - ra)
@@ -155,6 +164,7 @@ def tpoa_prune(
     *,
     must_keep: NDArray[np.bool_] | None = None,
     clearance_cells: float = 0.0,
+    work: NDArray[np.int64] | None = None,
 ) -> NDArray[np.int64]:
     """Indices of the points of a cell path kept by TPOA (paper eq. 20, Algorithm 2).
 
@@ -171,6 +181,9 @@ def tpoa_prune(
     clearance_cells : float
         Least distance of a pruned leg from any obstacle cell, cells (0, the
         paper's eq. 20, by default; see :mod:`usvplan.plan.clearance`).
+    work : (1,) int64 array, optional
+        When given, the number of sight tests (eq. 20) made is added to
+        ``work[0]``: the pruning's cost, counted for tests and benchmarks.
 
     Returns
     -------
@@ -199,7 +212,16 @@ def tpoa_prune(
     occ, points_cr, limit = _prepare(occupancy, cells_rc, must_keep)
     if points_cr.shape[0] == 1:
         return np.zeros(1, dtype=np.int64)
-    return _tpoa_kernel(occ, points_cr, limit, float(clearance_cells))
+    return _tpoa_kernel(occ, points_cr, limit, float(clearance_cells), _counter(work))
+
+
+def _counter(work: NDArray[np.int64] | None) -> NDArray[np.int64]:
+    """The caller's work counter, checked, or a throwaway one."""
+    if work is None:
+        return np.zeros(1, dtype=np.int64)
+    if not (isinstance(work, np.ndarray) and work.dtype == np.int64 and work.shape == (1,)):
+        raise ValueError("work must be a (1,) int64 array")
+    return work
 
 
 def _prepare(
@@ -243,6 +265,7 @@ def shortest_prune(
     max_misses: int | None = SHORTEST_MAX_MISSES,
     window: int | None = None,
     clearance_cells: float = 0.0,
+    work: NDArray[np.int64] | None = None,
 ) -> NDArray[np.int64]:
     """Indices of the path points whose in-sight polyline is shortest (ours, after eq. 20).
 
@@ -271,6 +294,9 @@ def shortest_prune(
         Try at most this many points after each point. None: no bound.
     clearance_cells : float
         As for :func:`tpoa_prune`: a leg is in sight only with this clearance.
+    work : (1,) int64 array, optional
+        When given, the number of sight tests (eq. 20) made (the greedy pass's included) is added to
+        ``work[0]``: the pruning's cost, counted for tests and benchmarks.
 
     Returns
     -------
@@ -303,8 +329,11 @@ def shortest_prune(
     if points_cr.shape[0] == 1:
         return np.zeros(1, dtype=np.int64)
     half = float(clearance_cells)
-    greedy = _tpoa_kernel(occ, points_cr, limit, half)
-    return _shortest_kernel(occ, points_cr, limit, greedy, max_misses or 0, window or 0, half)
+    tests = _counter(work)
+    greedy = _tpoa_kernel(occ, points_cr, limit, half, tests)
+    return _shortest_kernel(
+        occ, points_cr, limit, greedy, max_misses or 0, window or 0, half, tests
+    )
 
 
 def timing_keep_mask(
