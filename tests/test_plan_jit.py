@@ -50,3 +50,36 @@ def test_a_first_run_says_once_that_it_compiles_and_a_second_loads_the_cache(tmp
     assert any(tmp_path.rglob("*.nbi")), "nothing cached"
     second = _fresh_process(tmp_path)
     assert "compiling" not in second, second  # both kernels came from the cache
+
+
+# A colony with both heuristic fields and an A* search, in a fresh process, then the number of
+# compiled variants of the kernels that other kernels call with a counter starting at 0.
+VARIANTS = """
+import numpy as np
+from usvplan.plan import ant, heuristic
+from usvplan.plan.baselines import astar
+from usvplan.plan.lfaco import plan_leader
+from usvplan.plan.params import AcoParams
+from usvplan.types import Cell
+occ = np.zeros((6, 8), dtype=np.bool_)
+occ[1:5, 3] = True
+for kind in ("index", "geodesic"):
+    params = AcoParams(ants=4, iterations=2, heuristic=kind, trap_budget=16)
+    plan_leader(occ, None, Cell(0, 0), Cell(5, 7), params, rng=1)
+astar(occ, Cell(0, 0), Cell(5, 7))
+for k in (ant._walk_one, ant._trap_filter, heuristic.heap_push, heuristic.heap_pop):
+    print(k.py_func.__name__, len(k.signatures))
+"""
+
+
+@pytest.mark.slow  # compiles the colony's kernels from scratch (about 15 s of CPU)
+def test_kernels_called_with_a_zero_counter_compile_once(tmp_path):
+    # a fresh cache: callees loaded with a cached caller are not compiled, so not counted
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path))
+    done = subprocess.run(
+        [sys.executable, "-c", VARIANTS], env=env, capture_output=True, text=True, timeout=900
+    )
+    assert done.returncode == 0, done.stderr
+    counts = dict(line.split() for line in done.stdout.splitlines())
+    # a literal 0 at one call site and a variable at another made two (Literal[int](0), int64)
+    assert counts == {"_walk_one": "1", "_trap_filter": "1", "heap_push": "1", "heap_pop": "1"}

@@ -12,12 +12,15 @@ process (a cache miss: numba fires its ``numba:compile`` event only then, not
 when it loads a kernel from the cache), :func:`kernel` logs one warning on the
 ``usvplan`` logger, which the command line prints on stderr::
 
-    usvplan: compiling the planner's kernels for this machine (first run only, about 30 s)
+    usvplan: compiling the planner's kernels for this machine (first run only, about 45 s)
 
-Later misses in the same process stay quiet. Two call sites that pass a
-literal constant (``0``) and a variable to the same kernel make numba compile
-it twice (for ``Literal[int](0)`` and for ``int64``); kernels pass typed values
-(``np.int64(0)``) to one another for that reason.
+Later misses in the same process stay quiet.
+
+A kernel called from another with a counter that starts as the constant ``0``
+(``size = 0`` then ``size = heap_push(..., size, ...)`` in a loop) compiles
+twice: numba's type inference first sees ``Literal[int](0)``, then ``int64``
+once the loop is typed. Kernels start such counters as ``int(0)``, typed
+``int64`` from the first pass, so each compiles once.
 
 References
 ----------
@@ -37,8 +40,10 @@ from numba.core import event
 F = TypeVar("F", bound=Callable[..., Any])
 
 #: Seconds a first run of ``usvplan plan --fleet triangle`` spends compiling on
-#: the 2-core reference machine (README, Quick start), quoted in the note.
-FIRST_RUN_COMPILE_S = 30
+#: the 2-core reference machine, quoted in the note: issue 12 measured 50 s
+#: unloaded before this module; a fresh venv then took 10 % less CPU (110 s ->
+#: 99 s on a loaded machine, README Quick start), so about 45 s.
+FIRST_RUN_COMPILE_S = 45
 
 _log = logging.getLogger("usvplan")
 
