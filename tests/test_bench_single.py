@@ -26,6 +26,7 @@ def test_paper_problems_have_the_papers_start_and_goal() -> None:
     assert p40.shape == (40, 40) and (p40.start, p40.goal) == (Cell(5, 5), Cell(34, 29))
 
 
+@pytest.mark.slow  # every planner of the benchmark
 def test_bench_problem_runs_every_planner() -> None:
     occ = np.zeros((8, 8), dtype=bool)
     occ[2:6, 4] = True
@@ -84,6 +85,7 @@ def test_run_benchmark_and_markdown(tmp_path) -> None:
     assert "Table 3 maps, <= 0.1 s a plan: paper_20x20" in text
 
 
+@pytest.mark.slow  # a whole benchmark report
 def test_cli_bench_writes_report(run_cli, tmp_path) -> None:
     out = tmp_path / "bench.md"
     res = run_cli("bench", "--maps", "paper_20x20", "--seeds", "1", "--no-pmp", "--no-large",

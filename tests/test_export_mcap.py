@@ -89,9 +89,9 @@ def write_full_log(tmp_path: Path, *, geo: bool = True, **kwargs) -> tuple[Path,
     return out, read_log(out)
 
 
-@pytest.fixture
-def full_log(tmp_path: Path) -> tuple[Path, dict]:
-    return write_full_log(tmp_path)
+@pytest.fixture(scope="module")  # written once; the tests only read it
+def full_log(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict]:
+    return write_full_log(tmp_path_factory.mktemp("full_log"))
 
 
 def by_topic(content: dict, topic: str) -> list:
@@ -120,6 +120,7 @@ def _validator(cache: dict, key: object, schema_bytes: bytes):
     return cache[key]
 
 
+@pytest.mark.slow  # validates every message; the other tests here read each channel
 def test_every_message_validates_against_the_official_schema(full_log) -> None:
     _, content = full_log
     seen = set()
@@ -451,6 +452,7 @@ def test_file_appears_only_when_closed(tmp_path: Path) -> None:
 # --- size --------------------------------------------------------------------------------------
 
 
+@pytest.mark.slow  # a full-size log
 def test_483_grid_50_iterations_and_a_long_simulation_stay_under_20_mb(tmp_path: Path) -> None:
     rng = np.random.default_rng(0)
     n = 483

@@ -74,6 +74,7 @@ def check_rules(occ, run, sep, ratio):
                 assert np.hypot(*(pos[:, a] - pos[:, b]).T).min() >= sep - 1e-9
 
 
+@pytest.mark.slow  # a full colony on open water
 def test_open_water_keeps_the_triangle():
     occ = np.zeros((20, 20), dtype=bool)
     leader = np.array([[18 - i, 1 + i] for i in range(19)])

@@ -57,6 +57,7 @@ def test_ctrl_c_with_no_log_leaves_nothing(tmp_path, run_cli, monkeypatch):
     assert not _leftovers(tmp_path)
 
 
+@pytest.mark.slow  # two full runs
 def test_interrupted_rerun_with_force_keeps_the_old_run(tmp_path, run_cli, monkeypatch):
     monkeypatch.chdir(tmp_path)
     assert run_cli("plan", *FAST, "--out", "run").code == 0
