@@ -129,7 +129,7 @@ def run(args: argparse.Namespace) -> int:
     )
     with IterationProgress(aco.iterations, enabled=not args.quiet) as progress:
         outcome = execute_run(request, on_iteration=progress.update)
-    from usvplan.cli.report import plan_table
+    from usvplan.cli.tables import plan_table
 
     print(plan_table(outcome))
     return 0

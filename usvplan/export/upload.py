@@ -56,12 +56,16 @@ __all__ = [
     "MISSION_TYPE_MISSION",
     "MISSION_TYPE_RALLY",
     "UploadReport",
+    "VesselFiles",
     "fence_items",
+    "load_vessel_files",
     "open_link",
     "rally_items",
     "to_degE7",
+    "transfer_on_link",
     "upload_missions",
     "validate_connection",
+    "wait_vehicle_heartbeat",
 ]
 
 MISSION_TYPE_MISSION = 0
@@ -354,15 +358,28 @@ def _wait_heartbeat(link: Any, timeout_s: float) -> tuple[int, int]:
     raise _TransferFailed(f"no vehicle heartbeat within {timeout_s:g} s")
 
 
+def wait_vehicle_heartbeat(link: Any, timeout_s: float) -> tuple[int, int] | None:
+    """The (system, component) of the first vehicle heartbeat on ``link``, or None.
+
+    Only GCS heartbeats are sent meanwhile (so a ``udpin`` vehicle learns our address).
+    """
+    try:
+        return _wait_heartbeat(link, timeout_s)
+    except _TransferFailed:
+        return None
+
+
 @dataclass(frozen=True, slots=True)
-class _VesselFiles:
+class VesselFiles:
+    """A vessel's mission, fence and rally items as its run folder holds them."""
+
     name: str
     mission: list[MissionItem]
     fence: list[MissionItem]
     rally: list[MissionItem]
 
 
-def _vessel_files(run_dir: Path, names: Sequence[str]) -> dict[str, _VesselFiles]:
+def _vessel_files(run_dir: Path, names: Sequence[str]) -> dict[str, VesselFiles]:
     summary = read_summary(run_dir)
     in_run = [v["name"] for v in summary["vessels"]]
     stems = vessel_stems(in_run)
@@ -376,12 +393,52 @@ def _vessel_files(run_dir: Path, names: Sequence[str]) -> dict[str, _VesselFiles
             raise InputFileError(mission_path, "no mission file (a text-grid run has none: "
                                                "plan on a geo-referenced chart to upload)")
         plan_doc = read_plan(run_dir / f"{stems[name]}{PLAN_SUFFIX}")
-        out[name] = _VesselFiles(name, read_waypoints(mission_path), fence_items(plan_doc),
+        out[name] = VesselFiles(name, read_waypoints(mission_path), fence_items(plan_doc),
                                  rally_items(plan_doc))
     return out
 
 
-def _upload_one(files: _VesselFiles, connection: str, *, timeout_s: float, retries: int,
+def load_vessel_files(run_dir: str | os.PathLike[str], names: Sequence[str]
+                      ) -> dict[str, VesselFiles]:
+    """Each named vessel's mission, fence and rally items from a run folder.
+
+    Raises
+    ------
+    InputFileError
+        When the folder's summary or a vessel's mission files are missing or corrupt.
+    ParameterError
+        When a name is not a vessel of the run.
+    """
+    return _vessel_files(Path(run_dir), names)
+
+
+def transfer_on_link(link: Any, target: tuple[int, int], files: VesselFiles, *, send: bool,
+                     timeout_s: float = 1.5, retries: int = 3) -> str | None:
+    """Optionally upload ``files`` on an open link, then read all back and compare.
+
+    Returns None when the vehicle holds exactly the run folder's mission, fence
+    and rally points, else why not (a failed transfer or the first difference).
+    """
+    session = _Session(link, target[0], target[1], timeout_s, retries)
+    sent = ((MISSION_TYPE_MISSION, files.mission), (MISSION_TYPE_FENCE, files.fence),
+            (MISSION_TYPE_RALLY, files.rally))
+    try:
+        if send:
+            for mission_type, items in sent:
+                if items or mission_type == MISSION_TYPE_MISSION:
+                    session.upload(items, mission_type)
+        for mission_type, items in sent:
+            if not items and mission_type != MISSION_TYPE_MISSION:
+                continue
+            problem = _compare_read_back(items, session.download(mission_type), mission_type)
+            if problem is not None:
+                return f"read-back differs: {problem}"
+    except _TransferFailed as exc:
+        return str(exc)
+    return None
+
+
+def _upload_one(files: VesselFiles, connection: str, *, timeout_s: float, retries: int,
                 heartbeat_timeout_s: float, verify: bool) -> UploadReport:
     started = time.monotonic()
     counts = (len(files.mission), len(files.fence), len(files.rally))

@@ -85,7 +85,7 @@ class PlannedTrack:
         name: str,
         role: str,
         *,
-        points_xy_m: Sequence[Sequence[float]],
+        points_xy_m: Sequence[Sequence[float]] | NDArray[np.float64],
         nav_seq: Sequence[int],
         leg_speed_mps: Sequence[float],
         hold_s: Sequence[float],

@@ -1,0 +1,104 @@
+"""``usvplan run RUN --connect VESSEL=CONNECTION ...``: sail the plan with the fleet.
+
+Checks everything it can before the first packet (run folder, vessel names,
+every vessel of the run connected, connection strings; then every vessel's
+heartbeat), verifies each vessel holds its mission (``--upload`` sends it
+first), starts the fleet together, keeps it on the plan's clock, holds it on a
+broken safety rule, and logs the voyage to ``RUN/voyage-YYYYmmdd-HHMMSS.mcap``.
+Exit 0 when every vessel completed its mission; 1 when the voyage ended at a
+hold (``--resume end``) or a safety check stopped it before the start; 2 for bad
+input (nothing sent); 130 after Ctrl-C (every vessel put in LOITER first).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from usvplan.cli.options import non_negative_int, positive_float
+from usvplan.cli.upload import _connect_arg
+from usvplan.errors import ParameterError
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    """Register ``usvplan run``."""
+    p = sub.add_parser(
+        "run",
+        help="start the fleet on its missions and keep it on the plan's clock",
+        description="Start every vessel of a run together (AUTO), keep each on its planned "
+        "schedule with speed commands, hold the whole fleet when a safety rule breaks, and log "
+        "the voyage to RUN/voyage-YYYYmmdd-HHMMSS.mcap.",
+    )
+    p.add_argument("run_dir", metavar="RUN", type=Path, help="a missions/RUN folder")
+    p.add_argument("--connect", metavar="VESSEL=CONNECTION", type=_connect_arg, action="append",
+                   required=True, help="vessel name and pymavlink connection, e.g. "
+                   "leader=udpout:192.168.1.10:14550 (one per vessel of the run)")
+    p.add_argument("--upload", action="store_true",
+                   help="upload every vessel's mission, fence and rally points first")
+    p.add_argument("--tolerance-s", type=positive_float, default=5.0, metavar="S",
+                   help="lag tolerated before a speed correction, seconds (default 5)")
+    p.add_argument("--tolerance-m", type=positive_float, default=5.0, metavar="M",
+                   help="along-track distance from the planned position tolerated, metres "
+                   "(default 5)")
+    p.add_argument("--horizon-s", type=positive_float, default=30.0, metavar="S",
+                   help="plan seconds within which a correction regains the clock (default 30)")
+    p.add_argument("--link-timeout", type=positive_float, default=5.0, metavar="S",
+                   help="hold the fleet after this many seconds without a vessel's heartbeat "
+                   "(default 5)")
+    p.add_argument("--heartbeat-timeout", type=positive_float, default=10.0, metavar="S",
+                   help="a vessel silent this long before the start is unreachable (default 10)")
+    p.add_argument("--fix-timeout", type=positive_float, default=30.0, metavar="S",
+                   help="seconds to wait for every vessel's 3D GPS fix (default 30)")
+    p.add_argument("--off-track-m", type=positive_float, default=None, metavar="M",
+                   help="off-track limit, metres (default: max(grid clearance, the plan's "
+                   "min clearance to land))")
+    p.add_argument("--resume", default="operator", metavar="POLICY",
+                   help="after a hold: operator (type 'resume', default), end (end the voyage, "
+                   "fleet in LOITER, exit 1) or auto-after:S (resume S s after the hold once "
+                   "no rule is broken)")
+    p.add_argument("--rate", type=positive_float, default=5.0, metavar="HZ",
+                   help="telemetry rate asked of every vessel, Hz (default 5)")
+    p.add_argument("--timeout", type=positive_float, default=1.5, metavar="S",
+                   help="mission protocol answer timeout, seconds (default 1.5)")
+    p.add_argument("--retries", type=non_negative_int, default=3, metavar="N",
+                   help="mission protocol re-sends (default 3)")
+    p.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Validate, sail, print the outcome."""
+    from usvplan.export.upload import validate_connection
+    from usvplan.sail.control import SpeedLaw
+    from usvplan.sail.run_folder import load_voyage_plan
+    from usvplan.sail.supervisor import ResumePolicy, RunOptions, run_voyage
+
+    connections: dict[str, str] = {}
+    for name, connection in args.connect:
+        if name in connections:
+            raise ParameterError(f"--connect names vessel {name!r} twice")
+        connections[name] = validate_connection(connection)
+    options = RunOptions(
+        law=SpeedLaw(tolerance_s=args.tolerance_s, tolerance_m=args.tolerance_m,
+                     horizon_s=args.horizon_s),
+        link_timeout_s=args.link_timeout, heartbeat_timeout_s=args.heartbeat_timeout,
+        fix_timeout_s=args.fix_timeout, upload=args.upload,
+        resume=ResumePolicy.parse(args.resume), off_track_m=args.off_track_m,
+        message_rate_hz=args.rate, mission_timeout_s=args.timeout,
+        mission_retries=args.retries,
+    )
+    plan = load_voyage_plan(args.run_dir, list(connections))
+    outcome = run_voyage(plan, connections, options, out=sys.stdout,
+                         stdin=sys.stdin if options.resume.kind == "operator" else None)
+    spread = ("-" if outcome.arrival_spread_s is None
+              else f"{outcome.arrival_spread_s:.1f} s")
+    print(f"voyage {outcome.status}: formation error mean {outcome.formation_error_mean_m:.1f} m"
+          f" / max {outcome.formation_error_max_m:.1f} m (plan's max "
+          f"{plan.plan_formation_error_max_m:.1f} m), arrival spread {spread}, "
+          f"{outcome.speed_commands} speed commands")
+    print(f"wrote {outcome.log_path}")
+    if outcome.status != "complete":
+        for hold in outcome.holds:
+            print(f"usvplan run: {hold.line()}", file=sys.stderr)
+        return 1
+    return 0

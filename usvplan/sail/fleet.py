@@ -1,0 +1,157 @@
+"""The fleet's links together: reach every vessel, check its mission, command all at once.
+
+Order, so that bad input never reaches a vessel: every link is opened and
+every vessel's HEARTBEAT awaited first, sending nothing but the ground
+station's own heartbeats (a ``udpin`` vehicle cannot answer before it hears
+one). A vessel silent for ``heartbeat_timeout_s`` is *unreachable*: a
+:class:`VesselUnreachable` (bad input, exit 2) before any other packet is sent
+to any vessel. Only then are missions uploaded (``--upload``) and read back
+and compared with the run folder (:func:`usvplan.export.upload.transfer_on_link`);
+a difference stops the run before anything is armed.
+
+Fleet-wide commands go to every vessel at once (one thread each) and each is
+acknowledged or reported; every command and its ACK goes to the voyage log.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable, Mapping, Sequence
+from concurrent.futures import ThreadPoolExecutor
+
+from usvplan.errors import ParameterError, SafetyError
+from usvplan.export.upload import transfer_on_link
+from usvplan.sail.link import (
+    MAV_CMD_DO_SET_MODE,
+    MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
+    CommandResult,
+    VesselLink,
+    command_name,
+    result_name,
+)
+from usvplan.sail.run_folder import VoyagePlan
+from usvplan.sail.voyage_log import VoyageLog
+
+LOG = logging.getLogger(__name__)
+
+__all__ = ["Fleet", "VesselUnreachable"]
+
+
+class VesselUnreachable(ParameterError):
+    """A ``--connect`` connection gave no vehicle heartbeat (nothing was sent to any vessel)."""
+
+
+class Fleet:
+    """The links of a voyage, in the plan's vessel order.
+
+    Parameters
+    ----------
+    plan : VoyagePlan
+    connections : mapping of str to str
+        Vessel name -> connection string.
+    on_packet : callable
+        Receives ``(vessel, raw_bytes)`` of every packet (from the link threads).
+    """
+
+    def __init__(self, plan: VoyagePlan, connections: Mapping[str, str],
+                 on_packet: Callable[[str, bytes], None]) -> None:
+        self.plan = plan
+        self.links = {name: VesselLink(name, connections[name], on_packet=on_packet)
+                      for name in plan.names}
+        self.log: VoyageLog | None = None
+        self._pool = ThreadPoolExecutor(max_workers=max(len(self.links), 1),
+                                        thread_name_prefix="fleet")
+
+    def reach(self, heartbeat_timeout_s: float) -> None:
+        """Open every link and wait for every vessel's heartbeat (only heartbeats are sent).
+
+        Raises
+        ------
+        VesselUnreachable
+            Naming the first silent vessel and its connection.
+        """
+        for link in self.links.values():
+            try:
+                link.open()
+            except (OSError, ValueError) as exc:
+                raise VesselUnreachable(
+                    f"vessel {link.name!r}: cannot open {link.connection} ({exc})") from None
+        seen = list(self._pool.map(lambda k: k.wait_heartbeat(heartbeat_timeout_s),
+                                   self.links.values()))
+        for link, ok in zip(self.links.values(), seen, strict=True):
+            if not ok:
+                raise VesselUnreachable(
+                    f"vessel {link.name!r} at {link.connection}: no heartbeat within "
+                    f"{heartbeat_timeout_s:g} s (nothing was sent to any vessel)")
+
+    def check_missions(self, *, upload: bool, timeout_s: float, retries: int) -> None:
+        """Upload (when asked), read back and compare every vessel's mission, fence, rally.
+
+        Raises
+        ------
+        SafetyError
+            When a vessel does not hold the run folder's mission (the fleet is not started).
+        """
+        def one(link: VesselLink) -> str | None:
+            assert link.target is not None
+            return transfer_on_link(link.raw, link.target, self.plan.files[link.name],
+                                    send=upload, timeout_s=timeout_s, retries=retries)
+
+        problems = list(self._pool.map(one, self.links.values()))
+        for link, problem in zip(self.links.values(), problems, strict=True):
+            verb = "uploaded and read back" if upload else "read back"
+            if problem is not None:
+                self.note("error", f"{link.name}: mission check failed: {problem}")
+                raise SafetyError(
+                    f"vessel {link.name!r} does not hold the mission of {self.plan.run_dir} "
+                    f"({problem}); the fleet was not started (use --upload to send it)")
+            self.note("info", f"{link.name}: mission {verb}, identical to the run folder")
+
+    def start(self) -> None:
+        """Start every link's reader thread."""
+        for link in self.links.values():
+            link.start()
+
+    def command_all(self, command: int, params: tuple[float, ...], *,
+                    names: Sequence[str] | None = None, timeout_s: float = 1.0,
+                    retries: int = 3) -> dict[str, CommandResult]:
+        """Send one command to every vessel (or ``names``) at once; every ACK logged."""
+        chosen = [self.links[n] for n in (names if names is not None else self.links)]
+        results = list(self._pool.map(
+            lambda k: k.command(command, params, timeout_s=timeout_s, retries=retries), chosen))
+        for r in results:
+            self.record(r)
+        return {r.vessel: r for r in results}
+
+    def set_mode_all(self, mode: int, *, names: Sequence[str] | None = None
+                     ) -> dict[str, CommandResult]:
+        """MAV_CMD_DO_SET_MODE (custom mode ``mode``) to every vessel at once."""
+        return self.command_all(MAV_CMD_DO_SET_MODE,
+                                (float(MAV_MODE_FLAG_CUSTOM_MODE_ENABLED), float(mode)),
+                                names=names)
+
+    def record(self, r: CommandResult) -> None:
+        """Log a command and its ACK in the voyage log."""
+        if self.log is not None:
+            self.log.command(r.vessel, r.command, command_name(r.command), r.params, r.result,
+                             result_name(r.result), r.attempts)
+        if not r.ok:
+            LOG.warning("%s", r.line())
+
+    def note(self, level: str, message: str) -> None:
+        """A line for the voyage log's /log (and the Python log)."""
+        if self.log is not None:
+            self.log.log(level, message)
+        LOG.info("%s", message)
+
+    def require(self, results: Mapping[str, CommandResult], what: str) -> None:
+        """Raise SafetyError naming the vessels that did not accept ``what``."""
+        failed = [r for r in results.values() if not r.ok]
+        if failed:
+            raise SafetyError(f"{what} failed: " + "; ".join(r.line() for r in failed))
+
+    def close(self) -> None:
+        """Close every link and the thread pool."""
+        for link in self.links.values():
+            link.close()
+        self._pool.shutdown(wait=False, cancel_futures=True)

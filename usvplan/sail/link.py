@@ -1,0 +1,320 @@
+"""One MAVLink link per vessel: heartbeats, telemetry, acknowledged commands, raw bytes.
+
+A :class:`VesselLink` owns one pymavlink connection (MAVLink 2, as
+:func:`usvplan.export.upload.open_link` opens it). Before :meth:`VesselLink.start`
+the connection is used directly (heartbeat wait, mission read-back); after it a
+reader thread owns the receive side:
+
+- it sends the ground station's HEARTBEAT at 1 Hz (MAV_TYPE_GCS), so a vehicle
+  listening with ``udpin`` learns our address and ArduPilot's GCS failsafe sees us;
+- it parses everything the vehicle sends and keeps the latest HEARTBEAT (mode,
+  armed), GPS_RAW_INT fix, GLOBAL_POSITION_INT (with the wall time it arrived,
+  so the vessel's own ``time_boot_ms`` can be mapped to the common start),
+  MISSION_CURRENT and MISSION_ITEM_REACHED;
+- it hands every packet's bytes, as they came in, to ``on_packet`` (the voyage log);
+- it delivers COMMAND_ACKs to :meth:`VesselLink.command`, which sends COMMAND_LONG
+  and waits for the ACK of that command, re-sending (``confirmation`` + 1) after
+  ``timeout_s`` up to ``retries`` times (MAVLink command protocol).
+
+Sends from the reader thread and from the caller are serialised by a lock.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import threading
+import time
+from collections import deque
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+from pymavlink.dialects.v20 import ardupilotmega as mavlink2
+
+from usvplan.export.upload import open_link, wait_vehicle_heartbeat
+
+LOG = logging.getLogger(__name__)
+
+__all__ = [
+    "MAV_CMD_COMPONENT_ARM_DISARM",
+    "MAV_CMD_DO_CHANGE_SPEED",
+    "MAV_CMD_DO_SET_MODE",
+    "MAV_CMD_MISSION_START",
+    "MAV_CMD_SET_MESSAGE_INTERVAL",
+    "MAV_MODE_FLAG_CUSTOM_MODE_ENABLED",
+    "MODE_AUTO",
+    "MODE_HOLD",
+    "MODE_LOITER",
+    "CommandResult",
+    "VesselLink",
+    "VesselState",
+    "command_name",
+    "result_name",
+]
+
+MAV_CMD_COMPONENT_ARM_DISARM = 400
+MAV_CMD_DO_SET_MODE = 176
+MAV_CMD_MISSION_START = 300
+MAV_CMD_DO_CHANGE_SPEED = 178
+MAV_CMD_SET_MESSAGE_INTERVAL = 511
+MAV_MODE_FLAG_CUSTOM_MODE_ENABLED = 1
+MAV_MODE_FLAG_SAFETY_ARMED = 128
+MAV_RESULT_ACCEPTED = 0
+MAV_RESULT_IN_PROGRESS = 5
+MAV_TYPE_GCS = 6
+#: ArduPilot Rover mode numbers (custom_mode).
+MODE_MANUAL, MODE_HOLD, MODE_LOITER, MODE_AUTO = 0, 4, 5, 10
+MODE_NAMES = {0: "MANUAL", 3: "STEERING", 4: "HOLD", 5: "LOITER", 6: "FOLLOW", 7: "SIMPLE",
+              10: "AUTO", 11: "RTL", 12: "SMART_RTL", 15: "GUIDED"}
+
+PacketSink = Callable[[str, bytes], None]
+
+
+def result_name(code: int | None) -> str:
+    """MAV_RESULT name of ``code`` (``NO_ACK`` for None)."""
+    if code is None:
+        return "NO_ACK"
+    entry = mavlink2.enums.get("MAV_RESULT", {}).get(int(code))
+    return entry.name.removeprefix("MAV_RESULT_") if entry is not None else f"RESULT_{code}"
+
+
+def command_name(command: int) -> str:
+    """MAV_CMD name of ``command`` (e.g. ``DO_CHANGE_SPEED``)."""
+    entry = mavlink2.enums.get("MAV_CMD", {}).get(int(command))
+    return entry.name.removeprefix("MAV_CMD_") if entry is not None else f"CMD_{command}"
+
+
+@dataclass(frozen=True, slots=True)
+class CommandResult:
+    """A command sent to a vessel and how it was answered (``result`` None: no ACK)."""
+
+    vessel: str
+    command: int
+    params: tuple[float, ...]
+    result: int | None
+    attempts: int
+
+    @property
+    def ok(self) -> bool:
+        """Whether the vessel accepted it."""
+        return self.result == MAV_RESULT_ACCEPTED
+
+    def line(self) -> str:
+        """One line for the operator."""
+        return (f"{self.vessel}: {command_name(self.command)} -> {result_name(self.result)}"
+                f" ({self.attempts} {'try' if self.attempts == 1 else 'tries'})")
+
+
+@dataclass(frozen=True, slots=True)
+class VesselState:
+    """What the vessel last reported (None where nothing came yet); times are monotonic s."""
+
+    heartbeat_s: float | None = None
+    custom_mode: int | None = None
+    armed: bool = False
+    fix_type: int = 0
+    lat_deg: float | None = None
+    lon_deg: float | None = None
+    vx_mps: float = 0.0
+    vy_mps: float = 0.0
+    heading_deg: float | None = None
+    time_boot_ms: int | None = None
+    position_s: float | None = None
+    mission_seq: int | None = None
+    reached_seq: int | None = None
+    clock: tuple[tuple[float, int], ...] = field(default=())
+
+    @property
+    def speed_mps(self) -> float:
+        """Speed over ground from GLOBAL_POSITION_INT's vx, vy, m/s."""
+        return math.hypot(self.vx_mps, self.vy_mps)
+
+    @property
+    def mode_name(self) -> str:
+        """The Rover mode's name."""
+        if self.custom_mode is None:
+            return "-"
+        return MODE_NAMES.get(self.custom_mode, str(self.custom_mode))
+
+    def boot_ms_at(self, mono_s: float) -> float | None:
+        """The vessel's ``time_boot_ms`` at monotonic time ``mono_s``, from its clock samples.
+
+        Linear between the two samples around ``mono_s`` (or the last two, beyond
+        them), so a time-scaled simulator maps as well as a real boat (scale 1).
+        """
+        samples = self.clock
+        if not samples:
+            return None
+        if len(samples) == 1:
+            return float(samples[0][1])
+        k = 1
+        while k < len(samples) - 1 and samples[k][0] < mono_s:
+            k += 1
+        (w0, b0), (w1, b1) = samples[k - 1], samples[k]
+        if w1 <= w0:
+            return float(b1)
+        return b0 + (b1 - b0) * (mono_s - w0) / (w1 - w0)
+
+
+class VesselLink:
+    """One vessel's MAVLink link (see the module docstring).
+
+    Parameters
+    ----------
+    name, connection : str
+        Vessel name and pymavlink connection string (``udpout:HOST:PORT`` ...).
+    on_packet : callable, optional
+        Called from the reader thread with ``(name, raw_bytes)`` for every packet.
+    """
+
+    def __init__(self, name: str, connection: str, *, on_packet: PacketSink | None = None
+                 ) -> None:
+        self.name = name
+        self.connection = connection
+        self._on_packet = on_packet
+        self._link: Any = None
+        self.target: tuple[int, int] | None = None
+        self._state = VesselState()
+        self._clock: deque[tuple[float, int]] = deque(maxlen=64)
+        self._lock = threading.Lock()
+        self._send_lock = threading.Lock()
+        self._acks: dict[int, int] = {}
+        self._ack_ready = threading.Condition(self._lock)
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+
+    # --- before start: direct use ----------------------------------------------------------
+
+    def open(self) -> None:
+        """Open the connection (nothing is sent)."""
+        self._link = open_link(self.connection)
+
+    @property
+    def raw(self) -> Any:
+        """The pymavlink connection, for direct use before :meth:`start`."""
+        return self._link
+
+    def wait_heartbeat(self, timeout_s: float) -> bool:
+        """Wait for the vehicle's heartbeat, sending only GCS heartbeats; True when seen."""
+        self.target = wait_vehicle_heartbeat(self._link, timeout_s)
+        if self.target is not None:
+            with self._lock:
+                self._state = replace(self._state, heartbeat_s=time.monotonic())
+        return self.target is not None
+
+    # --- reader thread -----------------------------------------------------------------------
+
+    def start(self) -> None:
+        """Start the reader thread (heartbeats out, telemetry in)."""
+        if self.target is None:
+            raise RuntimeError(f"{self.name}: no vehicle heartbeat yet")
+        self._thread = threading.Thread(target=self._run, name=f"link-{self.name}",
+                                        daemon=True)
+        self._thread.start()
+
+    def _run(self) -> None:
+        next_beat = 0.0
+        while not self._stop.is_set():
+            now = time.monotonic()
+            if now >= next_beat:
+                self._send(lambda mav: mav.heartbeat_send(
+                    MAV_TYPE_GCS, mavlink2.MAV_AUTOPILOT_INVALID, 0, 0, 0))
+                next_beat = now + 1.0
+            try:
+                msg = self._link.recv_match(blocking=True, timeout=0.05)
+            except (OSError, ValueError) as exc:  # a closed socket while stopping
+                if not self._stop.is_set():
+                    LOG.warning("%s: link read failed: %s", self.name, exc)
+                    self._stop.wait(0.1)
+                continue
+            if msg is None:
+                continue
+            self._handle(msg, time.monotonic())
+
+    def _handle(self, msg: Any, now: float) -> None:
+        if self._on_packet is not None:
+            buf = msg.get_msgbuf()
+            if buf:
+                self._on_packet(self.name, bytes(buf))
+        if self.target is None or msg.get_srcSystem() != self.target[0]:
+            return
+        kind = msg.get_type()
+        with self._lock:
+            s = self._state
+            if kind == "HEARTBEAT" and msg.type != MAV_TYPE_GCS:
+                s = replace(s, heartbeat_s=now, custom_mode=int(msg.custom_mode),
+                             armed=bool(msg.base_mode & MAV_MODE_FLAG_SAFETY_ARMED))
+            elif kind == "GPS_RAW_INT":
+                s = replace(s, fix_type=int(msg.fix_type))
+            elif kind == "GLOBAL_POSITION_INT":
+                self._clock.append((now, int(msg.time_boot_ms)))
+                s = replace(s, lat_deg=msg.lat * 1e-7, lon_deg=msg.lon * 1e-7,
+                             vx_mps=msg.vx * 0.01, vy_mps=msg.vy * 0.01,
+                             heading_deg=None if msg.hdg == 65535 else msg.hdg * 0.01,
+                             time_boot_ms=int(msg.time_boot_ms), position_s=now,
+                             clock=tuple(self._clock))
+            elif kind == "MISSION_CURRENT":
+                s = replace(s, mission_seq=int(msg.seq))
+            elif kind == "MISSION_ITEM_REACHED":
+                s = replace(s, reached_seq=int(msg.seq))
+            elif kind == "COMMAND_ACK" and int(msg.result) != MAV_RESULT_IN_PROGRESS:
+                self._acks[int(msg.command)] = int(msg.result)
+                self._ack_ready.notify_all()
+            self._state = s
+
+    def state(self) -> VesselState:
+        """A snapshot of what the vessel last reported."""
+        with self._lock:
+            return self._state
+
+    # --- sending -----------------------------------------------------------------------------
+
+    def _send(self, action: Callable[[Any], None]) -> None:
+        with self._send_lock:
+            try:
+                action(self._link.mav)
+            except OSError as exc:
+                LOG.warning("%s: send failed: %s", self.name, exc)
+
+    def command(self, command: int, params: tuple[float, ...], *, timeout_s: float = 1.0,
+                retries: int = 3) -> CommandResult:
+        """Send COMMAND_LONG and wait for its COMMAND_ACK, re-sending on silence.
+
+        ``params`` holds param1... (padded with zeros to 7).
+        """
+        if self.target is None:
+            raise RuntimeError(f"{self.name}: no vehicle heartbeat yet")
+        p = tuple(float(v) for v in params) + (0.0,) * (7 - len(params))
+        system, component = self.target
+        result: int | None = None
+        attempts = 0
+        for attempt in range(retries + 1):
+            attempts = attempt + 1
+            with self._lock:
+                self._acks.pop(command, None)
+            def send(mav: Any, confirmation: int = attempt) -> None:
+                mav.command_long_send(system, component, command, confirmation, *p)
+
+            self._send(send)
+            deadline = time.monotonic() + timeout_s
+            with self._lock:
+                while command not in self._acks and time.monotonic() < deadline:
+                    self._ack_ready.wait(max(deadline - time.monotonic(), 0.0))
+                result = self._acks.pop(command, None)
+            if result is not None:
+                break
+        return CommandResult(self.name, command, p, result, attempts)
+
+    def close(self) -> None:
+        """Stop the reader thread and close the connection (safe to call twice)."""
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout=2.0)
+            self._thread = None
+        if self._link is not None:
+            try:
+                self._link.close()
+            except OSError:
+                pass
+            self._link = None
