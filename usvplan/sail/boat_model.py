@@ -233,8 +233,8 @@ def step(state: BoatState, demand: Demand, limits: BoatLimits, water: Water, dt_
         rate = HEADING_GAIN_PER_S * wrap_rad(demand.heading_rad - heading)
         rate = min(max(rate, -limits.turn_rate_rad_s), limits.turn_rate_rad_s)
         heading = wrap_rad(heading + rate * dt_s)
-    moved = BoatState(state.x_m, state.y_m, heading, speed)
-    ve, vn = moved.ground_velocity_mps(water)
+    ve = speed * math.cos(heading) + water.current_east_mps
+    vn = speed * math.sin(heading) + water.current_north_mps
     return BoatState(state.x_m + ve * dt_s, state.y_m + vn * dt_s, heading, speed)
 
 

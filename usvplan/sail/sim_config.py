@@ -103,12 +103,12 @@ class SimBoatConfig:
 
 
 def config_to_args(config: SimBoatConfig) -> list[str]:
-    """The ``usvplan sim-boat`` options that give ``config`` (only those not at their default)."""
+    """The ``usvplan sim-boat`` options that give ``config`` (``--connect`` and non-defaults)."""
     default = SimBoatConfig()
     args: list[str] = []
     for f in fields(SimBoatConfig):
         value = getattr(config, f.name)
-        if value == getattr(default, f.name):
+        if value == getattr(default, f.name) and f.name != "connect":
             continue
         option = "--" + f.name.replace("_", "-")
         if isinstance(value, bool):

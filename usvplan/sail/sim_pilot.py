@@ -150,6 +150,7 @@ class _Auto:
     nav_seq: int = 0
     origin_xy: tuple[float, float] | None = None
     target_xy: tuple[float, float] = (0.0, 0.0)
+    end_speed_mps: float = 0.0
     hold_until_s: float | None = None
     loiter_xy: tuple[float, float] | None = None
     reached: bool = False
@@ -354,7 +355,9 @@ class Autopilot:
             target = self.home_xy or self._auto.target_xy
         else:
             target = self.plane.to_xy_m(item.lat_deg, item.lon_deg)
-        self._auto = _Auto(started=True, nav_seq=seq, origin_xy=origin, target_xy=target)
+        end = 0.0 if self._stops_at(seq) else self._turn_speed_mps(seq, origin, target)
+        self._auto = _Auto(started=True, nav_seq=seq, origin_xy=origin, target_xy=target,
+                           end_speed_mps=end)
         self.current_seq = seq
         self._events.append(PilotEvent("current", seq))
 
@@ -394,12 +397,14 @@ class Autopilot:
         nxt = self._next_nav(seq)
         if nxt is None or self.mission[nxt].command == MAV_CMD_NAV_RETURN_TO_LAUNCH:
             return 0.0
+        if math.hypot(target[0] - origin[0], target[1] - origin[1]) < 1e-9:
+            return 0.0
         after = self.plane.to_xy_m(self.mission[nxt].lat_deg, self.mission[nxt].lon_deg)
         a_in = math.atan2(target[1] - origin[1], target[0] - origin[0])
         a_out = math.atan2(after[1] - target[1], after[0] - target[0])
         half = 0.5 * abs(wrap_rad(a_out - a_in))
         if half < 1e-6:
-            return self.speed_mps
+            return math.inf
         return self.settings.wp_radius_m * self.limits.turn_rate_rad_s / math.tan(half)
 
     def _auto_demand(self, state: BoatState, t_s: float) -> Demand:
@@ -419,9 +424,8 @@ class Autopilot:
         distance = math.hypot(auto.target_xy[0] - state.x_m, auto.target_xy[1] - state.y_m)
         if distance <= self.settings.wp_radius_m or (leg.length_m > 0 and leg.to_go_m <= 0):
             return self._arrive(state, t_s, item)
-        end = 0.0 if self._stops_at(auto.nav_seq) else self._turn_speed_mps(
-            auto.nav_seq, origin, auto.target_xy)
-        speed = min(self.speed_mps, arrival_speed(distance, end, self.limits.accel_mps2))
+        speed = min(self.speed_mps, arrival_speed(distance, auto.end_speed_mps,
+                                                  self.limits.accel_mps2))
         return Demand(leg.heading_rad, speed)
 
     def _arrive(self, state: BoatState, t_s: float, item: MissionItem) -> Demand:

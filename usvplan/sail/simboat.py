@@ -79,8 +79,9 @@ def _configs(n: int, per_boat: Sequence[Mapping[str, Any]] | None, config: Mappi
     if len(extra) > n:
         raise ValueError(f"per_boat has {len(extra)} entries for {n} boats")
     extra += [{}] * (n - len(extra))
+    stem = config.get("name", "sim")
     base = SimBoatConfig(**config)
-    return [replace(base, **{"sysid": k + 1, "name": f"sim{k + 1}",
+    return [replace(base, **{"sysid": k + 1, "name": f"{stem}{k + 1}",
                              "connect": "udpin:127.0.0.1:0", **extra[k]}) for k in range(n)]
 
 
@@ -93,7 +94,8 @@ def start_fleet_sims(n: int, *, processes: bool = False,
     Parameters
     ----------
     n : int
-        Number of boats; boat k (from 0) is system k + 1 named ``sim{k+1}``.
+        Number of boats; boat k (from 0) is system k + 1 named ``{name}{k+1}``
+        (``name`` from ``config``, default "sim").
     processes : bool, optional
         Run each as a ``usvplan sim-boat`` process instead of a thread.
     per_boat : sequence of mappings, optional
