@@ -280,3 +280,20 @@ def slot_errors_m(ref: FormationRef, leader_xy_m: Sequence[float], leader_t_s: f
 def formation_error_m(errors_m: Sequence[float]) -> float:
     """The fleet's formation error: the largest slot error (0 for a lone vessel)."""
     return float(max(errors_m, default=0.0))
+
+
+def scheduled_formation_errors_m(tracks: Sequence[PlannedTrack], ref: FormationRef,
+                                 times_s: Sequence[float]) -> NDArray[np.float64]:
+    """The formation error of the missions themselves, sailed exactly on the clock.
+
+    Every vessel at its planned position at each time (leader ``tracks[0]``), the
+    followers measured as :func:`slot_errors_m` does at sea: the baseline a voyage's
+    formation error is compared with.
+    """
+    by_name = {t.name: t for t in tracks}
+    lead = tracks[0]
+    out = np.zeros(len(times_s))
+    for k, t in enumerate(times_s):
+        followers = [by_name[n].position_at(t) for n in ref.follower_names]
+        out[k] = formation_error_m(list(slot_errors_m(ref, lead.position_at(t), t, followers)))
+    return out

@@ -226,7 +226,7 @@ class _Voyage:
                 r = self.fleet.links[name].command(*self.tracker.speed_command(speed),
                                                    timeout_s=0.5, retries=2)
                 self.fleet.record(r)
-                self.tracker.speed_sent(name, speed, r.ok, states[name], time.monotonic())
+                self.tracker.speed_sent(name, speed, r.ok, states[name])
             time.sleep(max(period - (time.monotonic() - now), 0.0))
 
     def _held(self, hold: Hold) -> bool:

@@ -13,7 +13,8 @@ loop acts on and logs, without doing any I/O itself:
   than :data:`SPEED_STEP_MPS` from the one the autopilot uses (the last we sent
   while the vessel is still on the same mission item, else the leg's planned
   speed, which the mission's own DO_CHANGE_SPEED items set), at most every
-  :data:`SPEED_EVERY_S` wall seconds per vessel;
+  :data:`SPEED_EVERY_S` plan seconds per vessel (plan time, so a time-scaled
+  simulator is corrected as often, per simulated second, as a boat);
 - the figures of the voyage: formation error mean and max over the steps, the
   arrival spread (plan times at which the vessels reached their last waypoint).
 """
@@ -34,7 +35,7 @@ from usvplan.sail.run_folder import VoyagePlan
 __all__ = ["SPEED_EVERY_S", "SPEED_STEP_MPS", "Fix", "Step", "VoyageStats", "VoyageTracker"]
 
 SPEED_STEP_MPS = 0.02
-SPEED_EVERY_S = 0.5
+SPEED_EVERY_S = 1.0
 SPEED_TYPE_GROUND = 1.0
 
 
@@ -185,7 +186,7 @@ class VoyageTracker:
         slot = self._slot_errors(xy, taus)
         done = all(self._arrived(n, s, times[n]) for n, s in states.items())
         orders, ref = self._orders(lags, where, done)
-        commands = {} if self.held else self._due(orders, states, now_s)
+        commands = {} if self.held else self._due(orders, states, times)
         samples, fixes = self._records(states, xy, where, times, lags, slot, orders, ref)
         fleet = None
         timed = len(lags) == len(plan.names)
@@ -236,7 +237,7 @@ class VoyageTracker:
         return orders, ref
 
     def _due(self, orders: Mapping[str, SpeedOrder], states: Mapping[str, VesselState],
-             now_s: float) -> dict[str, float]:
+             times: Mapping[str, float | None]) -> dict[str, float]:
         due: dict[str, float] = {}
         for name, order in orders.items():
             v, s = self.vessels[name], states[name]
@@ -245,7 +246,9 @@ class VoyageTracker:
             using = (v.sent_speed if v.sent_speed is not None and v.sent_seq == s.mission_seq
                      else track.planned_speed_mps(leg))
             speed = min(order.speed_mps, track.top_speed_mps)
-            if abs(speed - using) > SPEED_STEP_MPS and now_s - v.sent_at >= SPEED_EVERY_S:
+            t = times.get(name)
+            if (t is not None and abs(speed - using) > SPEED_STEP_MPS
+                    and t - v.sent_at >= SPEED_EVERY_S):
                 due[name] = speed
             v.commanded = speed
         return due
@@ -290,11 +293,11 @@ class VoyageTracker:
         """MAV_CMD_DO_CHANGE_SPEED: ground speed ``speed_mps``, throttle unchanged."""
         return MAV_CMD_DO_CHANGE_SPEED, (SPEED_TYPE_GROUND, float(speed_mps), -1.0)
 
-    def speed_sent(self, name: str, speed_mps: float, ok: bool, state: VesselState,
-                   now_s: float) -> None:
-        """Record a DO_CHANGE_SPEED sent to ``name`` (accepted or not)."""
+    def speed_sent(self, name: str, speed_mps: float, ok: bool, state: VesselState) -> None:
+        """Record a DO_CHANGE_SPEED sent to ``name`` (accepted or not), at its plan time."""
         v = self.vessels[name]
-        v.sent_at = now_s
+        t = self.plan_time_s(name, state)
+        v.sent_at = -math.inf if t is None else t
         self.commands += 1
         if ok:
             v.sent_speed, v.sent_seq = speed_mps, state.mission_seq

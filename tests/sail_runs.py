@@ -1,0 +1,79 @@
+"""Tiny geo-referenced runs and sim-boat fleets for the ``usvplan run`` tests.
+
+The chart is the paper's 10 x 10 special map (charts/paper_10x10.txt) drawn as a
+PNG (blue water, green land, 10 px a cell) with a world file putting 20 m cells
+near 30.5 N, so ``usvplan plan`` writes real missions and fences for it.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import threading
+from collections.abc import Iterator, Sequence
+from pathlib import Path
+from typing import Any
+
+import cv2
+import numpy as np
+
+from usvplan.cli.main import main
+from usvplan.sail.simboat import SimBoat, SimBoatConfig
+
+ROOT = Path(__file__).resolve().parents[1]
+NAMES = ("leader", "follower1", "follower2")
+
+
+def draw_chart(text_map: Path, out_png: Path, *, px: int = 10, cell_m: float = 20.0) -> Path:
+    rows = [ln.rstrip("\n") for ln in text_map.read_text().splitlines() if ln.strip()]
+    land = np.array([[ch == "@" for ch in r] for r in rows])
+    bgr = np.where(land[..., None], np.array([60, 160, 60], np.uint8),
+                   np.array([200, 120, 40], np.uint8))
+    cv2.imwrite(str(out_png), np.repeat(np.repeat(bgr, px, 0), px, 1))
+    m = cell_m / px
+    lat0, lon0 = 30.5, 114.3
+    dlat, dlon = m / 111320.0, m / (111320.0 * np.cos(np.radians(lat0)))
+    out_png.with_suffix(".pgw").write_text(f"{dlon:.12f}\n0\n0\n{-dlat:.12f}\n{lon0:.12f}\n"
+                                           f"{lat0:.12f}\n")
+    return out_png
+
+
+def tiny_triangle_run(base: Path) -> Path:
+    """``usvplan plan --fleet triangle`` on the 10 x 10 map: three missions, ~455 s."""
+    chart = draw_chart(ROOT / "charts" / "paper_10x10.txt", base / "p10.png")
+    grid = base / "p10.grid.npz"
+    assert main(["ingest", str(chart), "--cell-px", "10", "-o", str(grid)]) == 0
+    run = base / "tri"
+    assert main(["plan", str(grid), "--fleet", "triangle", "--out", str(run), "-q",
+                 "--ants", "10", "--iterations", "10", "--start-cell", "8,1",
+                 "--goal-cell", "0,9", "--no-figures", "--no-log"]) == 0
+    return run
+
+
+@contextlib.contextmanager
+def sim_boats(configs: Sequence[dict[str, Any]], **common: Any
+              ) -> Iterator[tuple[list[str], list[SimBoat], list[threading.Event]]]:
+    """Start one SimBoat thread per config (each with its own stop event)."""
+    boats, stops, threads = [], [], []
+    for k, cfg in enumerate(configs):
+        boat = SimBoat(SimBoatConfig(**({"connect": "udpin:127.0.0.1:0", "sysid": k + 1,
+                                         "name": f"sim{k + 1}"} | common | cfg)))
+        stop = threading.Event()
+        thread = threading.Thread(target=boat.serve, args=(stop,), daemon=True)
+        thread.start()
+        boats.append(boat)
+        stops.append(stop)
+        threads.append(thread)
+    try:
+        yield [b.wait_ready(20.0) for b in boats], boats, stops
+    finally:
+        for stop in stops:
+            stop.set()
+        for thread in threads:
+            thread.join(timeout=5.0)
+
+
+def connect_args(connections: Sequence[str], names: Sequence[str] = NAMES) -> list[str]:
+    out: list[str] = []
+    for name, connection in zip(names, connections, strict=True):
+        out += ["--connect", f"{name}={connection}"]
+    return out

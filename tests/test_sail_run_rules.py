@@ -1,0 +1,160 @@
+"""``usvplan run``'s safety rules broken by sim-boats, bad input, a wrong mission, Ctrl-C."""
+
+from __future__ import annotations
+
+import io
+import json
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+import pytest
+from conftest import assert_one_line_error
+from mcap.reader import make_reader
+from sail_runs import NAMES, connect_args, sim_boats, tiny_triangle_run
+
+from usvplan.errors import SafetyError
+from usvplan.sail.link import MODE_AUTO, MODE_LOITER
+from usvplan.sail.run_folder import load_voyage_plan
+from usvplan.sail.supervisor import ResumePolicy, RunOptions, run_voyage
+
+SCALE = 40.0
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory):
+    return tiny_triangle_run(tmp_path_factory.mktemp("rules"))
+
+
+def voyage(run_dir, configs, **options):
+    plan = load_voyage_plan(run_dir, list(NAMES))
+    opts = RunOptions(**({"upload": True, "resume": ResumePolicy("end"), "link_timeout_s": 1.0,
+                          "message_rate_hz": 20.0, "control_hz": 20.0} | options))
+    return plan, opts
+
+
+def when_started(boat, then, delay_s=0.3):
+    def watch():
+        deadline = time.monotonic() + 20
+        while boat.view().mode != MODE_AUTO and time.monotonic() < deadline:
+            time.sleep(0.02)
+        time.sleep(delay_s)
+        then()
+    threading.Thread(target=watch, daemon=True).start()
+
+
+def test_silent_boat_holds_the_fleet(run_dir):
+    plan, opts = voyage(run_dir, None)
+    with sim_boats([{}, {}, {}], time_scale=SCALE) as (connections, boats, stops):
+        when_started(boats[2], stops[2].set)
+        outcome = run_voyage(plan, dict(zip(NAMES, connections, strict=True)), opts,
+                             out=io.StringIO())
+        modes = [b.view().mode for b in boats[:2]]
+    assert outcome.status == "held"
+    assert (outcome.holds[0].rule, outcome.holds[0].vessel) == ("link", "follower2")
+    assert modes == [MODE_LOITER, MODE_LOITER]
+
+
+def test_boats_steered_together_hold_on_separation(run_dir):
+    # follower1 sails west of the leader; a strong current sets it east onto the leader
+    plan, opts = voyage(run_dir, None, off_track_m=1000.0)
+    configs = [{}, {"current_mps": 1.5, "current_deg": 90.0}, {}]
+    with sim_boats(configs, time_scale=SCALE) as (connections, boats, _):
+        outcome = run_voyage(plan, dict(zip(NAMES, connections, strict=True)), opts,
+                             out=io.StringIO())
+        modes = [b.view().mode for b in boats]
+    assert outcome.status == "held"
+    assert outcome.holds[0].rule == "separation"
+    assert outcome.holds[0].vessel == "leader+follower1"
+    assert modes == [MODE_LOITER] * 3
+
+
+def test_boat_pushed_off_its_track_holds(run_dir):
+    plan, opts = voyage(run_dir, None)
+    configs = [{}, {}, {"current_mps": 0.9, "current_deg": 315.0}]
+    with sim_boats(configs, time_scale=SCALE) as (connections, boats, _):
+        outcome = run_voyage(plan, dict(zip(NAMES, connections, strict=True)), opts,
+                             out=io.StringIO())
+        modes = [b.view().mode for b in boats]
+    assert outcome.status == "held"
+    assert (outcome.holds[0].rule, outcome.holds[0].vessel) == ("track", "follower2")
+    assert f"limit {plan.off_track_m:.1f} m" in outcome.holds[0].detail
+    assert modes == [MODE_LOITER] * 3
+    _, holds = read_holds(outcome.log_path)
+    assert [h["action"] for h in holds] == ["hold", "end"] and holds[0]["rule"] == "track"
+
+
+def read_holds(path):
+    with open(path, "rb") as f:
+        reader = make_reader(f)
+        status = {m.name: m.metadata for m in reader.iter_metadata()}["usvplan.status"]
+        holds = [json.loads(m.data) for _, _, m in reader.iter_messages(topics=["/voyage/holds"])]
+    return status, holds
+
+
+def test_fleet_whose_missions_differ_is_not_started(run_dir):
+    plan, opts = voyage(run_dir, None, upload=False)
+    with sim_boats([{}, {}, {}], time_scale=SCALE) as (connections, boats, _):
+        with pytest.raises(SafetyError, match="does not hold the mission"):
+            run_voyage(plan, dict(zip(NAMES, connections, strict=True)), opts,
+                       out=io.StringIO())
+        views = [b.view() for b in boats]
+    assert not any(v.armed for v in views)
+    assert all(v.mode != MODE_AUTO for v in views)
+
+
+def test_bad_input_exits_2_and_sends_nothing(run_dir, run_cli, tmp_path):
+    from export_runs import text_run
+    from mavlink_vehicle import free_udp_port
+
+    with sim_boats([{}, {}], time_scale=SCALE) as (connections, boats, _):
+        good = connections + [f"udpout:127.0.0.1:{free_udp_port()}"]
+        base = ["run", str(run_dir), "--upload", "--heartbeat-timeout", "0.5"]
+        result = run_cli(*base, *connect_args(good))
+        assert_one_line_error(result, "'follower2'", "no heartbeat", "nothing was sent")
+        result = run_cli(*base, *connect_args(good, ["leader", "follower1", "ghost"]))
+        assert_one_line_error(result, "'ghost'", "is not in the run")
+        result = run_cli(*base, *connect_args(connections, ["leader", "follower1"]))
+        assert_one_line_error(result, "'follower2'", "has no --connect")
+        result = run_cli(*base, "--connect", "leader=localhost:1")
+        assert_one_line_error(result, "'localhost:1'", "not a MAVLink connection")
+        result = run_cli(*base, "--resume", "sometimes", *connect_args(good))
+        assert_one_line_error(result, "--resume 'sometimes'")
+        views = [b.view() for b in boats]
+    assert all(v.mission_items <= 1 and not v.armed for v in views)  # nothing uploaded
+    result = run_cli("run", str(text_run(tmp_path)), "--connect", "leader=udpout:127.0.0.1:9",
+                     "--connect", "f1=udpout:127.0.0.1:9")
+    assert_one_line_error(result, "has no missions")
+    result = run_cli("run", str(tmp_path / "nope"), "--connect", "leader=udpout:127.0.0.1:9")
+    assert_one_line_error(result, "run folder not found")
+    assert not list(run_dir.glob("voyage-*.mcap.*"))  # no half-written log
+
+
+def test_ctrl_c_holds_every_vessel_and_finishes_the_log(run_dir):
+    with sim_boats([{}, {}, {}], time_scale=5.0) as (connections, boats, _):
+        before = set(run_dir.glob("voyage-*.mcap"))
+        proc = subprocess.Popen(
+            [sys.executable, "-m", "usvplan.cli.main", "run", str(run_dir), "--upload",
+             *connect_args(connections)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+            stdin=subprocess.DEVNULL, text=True, env=os.environ | {"PYTHONUNBUFFERED": "1"})
+        try:
+            deadline = time.monotonic() + 60
+            while time.monotonic() < deadline:
+                line = proc.stdout.readline()
+                if "fleet started" in line or not line:
+                    break
+            time.sleep(0.5)
+            assert [b.view().mode for b in boats] == [MODE_AUTO] * 3
+            proc.send_signal(signal.SIGINT)
+            out, err = proc.communicate(timeout=30)
+        finally:
+            proc.kill()
+        modes = [b.view().mode for b in boats]
+    assert proc.returncode == 130, err
+    assert modes == [MODE_LOITER] * 3
+    (log,) = set(run_dir.glob("voyage-*.mcap")) - before
+    status, _ = read_holds(log)
+    assert status["status"] == "interrupted"
