@@ -195,8 +195,12 @@ class SimBoat:
                 self._last_demand = demand
             self._steps += 1
             self._flush_events(links)
+        self._refresh_view()
+
+    def _refresh_view(self) -> None:
+        view = self._make_view()
         with self._lock:
-            self._view = self._make_view()
+            self._view = view
 
     def _flush_events(self, links: _Links) -> None:
         for event in self._pilot.take_events():
@@ -319,6 +323,7 @@ class SimBoat:
         return "ACCEPTED", ""
 
     def _ack(self, msg: Any, command: int, result: str, reason: str, links: _Links) -> None:
+        self._refresh_view()  # what the ACK says is already in view()
         self._mav.command_ack_send(command, _RESULTS[result], 0, 0, msg.get_srcSystem(),
                                    msg.get_srcComponent())
         if reason:
@@ -347,6 +352,7 @@ class SimBoat:
         if not self._ever_armed and self.config.heading_deg is None and self._state is not None:
             self._state = replace(self._state, heading_rad=self._first_leg_heading(items))
         self._pilot.load_mission(items, self._state)
+        self._refresh_view()
 
     def _first_leg_heading(self, items: tuple[Any, ...]) -> float:
         navs = [self._plane.to_xy_m(i.lat_deg, i.lon_deg) for i in items[1:]
