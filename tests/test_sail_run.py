@@ -21,6 +21,7 @@ from usvplan.sail.run_folder import load_voyage_plan
 from usvplan.sail.supervisor import ResumePolicy, RunOptions, run_voyage
 
 TOL_S, TOL_M = 3.0, 3.0
+SCALE, RATE_HZ = 40.0, 20.0
 
 
 @pytest.fixture(scope="module")
@@ -43,9 +44,9 @@ def voyage(run_dir):
     plan = load_voyage_plan(run_dir, list(NAMES))
     options = RunOptions(law=SpeedLaw(tolerance_s=TOL_S, tolerance_m=TOL_M, horizon_s=30.0),
                          upload=True, resume=ResumePolicy("end"), link_timeout_s=3.0,
-                         message_rate_hz=20.0, control_hz=20.0)
+                         message_rate_hz=RATE_HZ, control_hz=20.0)
     configs = [{}, {"speed_bias": 0.9}, {}]
-    with sim_boats(configs, time_scale=40.0, current_mps=0.1, current_deg=90.0) as (
+    with sim_boats(configs, time_scale=SCALE, current_mps=0.1, current_deg=90.0) as (
             connections, boats, _):
         out = io.StringIO()
         outcome = run_voyage(plan, dict(zip(NAMES, connections, strict=True)), options, out=out)
@@ -60,7 +61,10 @@ def test_voyage_completes_in_formation(voyage):
     end = max(t.end_t_s for t in plan.tracks)
     planned = scheduled_formation_errors_m(plan.tracks, plan.formation, np.arange(0.0, end, 1.0))
     assert outcome.formation_error_max_m <= planned.max() + TOL_M, (outcome, planned.max())
-    assert outcome.arrival_spread_s is not None and outcome.arrival_spread_s < 2 * TOL_S
+    # each within +-TOL_S of the fleet's clock, arrivals seen to one telemetry sample each
+    sample_s = SCALE / RATE_HZ
+    assert outcome.arrival_spread_s is not None
+    assert outcome.arrival_spread_s < 2 * TOL_S + 2 * sample_s
     assert outcome.speed_commands > 0  # the slow boat needed them
 
 
@@ -115,3 +119,21 @@ def test_voyage_mcap_opens_and_validates(voyage):
     lags = [json.loads(m.data)["lag_s"] for _, c, m in messages
             if c.topic == "/voyage/follower1/schedule"]
     assert len(lags) > 50 and max(abs(v) for v in lags) < 3 * TOL_S
+
+
+def test_report_writes_the_figures(voyage, run_cli, tmp_path):
+    import cv2
+    from conftest import assert_one_line_error
+
+    _, outcome, _, _ = voyage
+    result = run_cli("report", outcome.log_path, "--out-dir", tmp_path, "--tolerance-s", TOL_S)
+    assert result.code == 0, result.err
+    stem = outcome.log_path.stem
+    for kind in ("tracks", "lag", "formation"):
+        image = cv2.imread(str(tmp_path / f"{stem}-{kind}.png"))
+        assert image is not None and image.shape[0] > 300
+    assert "voyage complete, 3 vessels" in result.out
+    assert f"max {outcome.formation_error_max_m:.1f} m (the missions on the clock" in result.out
+    assert_one_line_error(run_cli("report", tmp_path / "none.mcap"), "not found")
+    (tmp_path / "junk.mcap").write_bytes(b"not an mcap")
+    assert_one_line_error(run_cli("report", tmp_path / "junk.mcap"), "junk.mcap")

@@ -19,7 +19,7 @@ from usvplan.errors import SafetyError, UsvplanError
 # Each name is a module usvplan.cli.<name> (hyphens as underscores) with add_parser(subparsers)
 # and run(args) -> int.
 COMMANDS: tuple[str, ...] = ("ingest", "plan", "fleets", "simulate", "check", "upload", "bench",
-                             "sim-boat", "run")
+                             "sim-boat", "run", "report")
 
 EXIT_OK = 0
 EXIT_FAILED = 1

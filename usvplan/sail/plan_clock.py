@@ -283,7 +283,8 @@ def formation_error_m(errors_m: Sequence[float]) -> float:
 
 
 def scheduled_formation_errors_m(tracks: Sequence[PlannedTrack], ref: FormationRef,
-                                 times_s: Sequence[float]) -> NDArray[np.float64]:
+                                 times_s: Sequence[float] | NDArray[np.float64]
+                                 ) -> NDArray[np.float64]:
     """The formation error of the missions themselves, sailed exactly on the clock.
 
     Every vessel at its planned position at each time (leader ``tracks[0]``), the
