@@ -104,7 +104,12 @@ class ResumePolicy:
 
 @dataclass(frozen=True, slots=True)
 class RunOptions:
-    """Options of a voyage (the ``usvplan run`` flags)."""
+    """Options of a voyage (the ``usvplan run`` flags).
+
+    ``correct_speeds`` and ``enforce_rules`` are for measurement only (the open-loop
+    arm of ``benchmarks/bench_voyage.py``: the missions flown as uploaded, watched
+    and logged); ``usvplan run`` always corrects and enforces.
+    """
 
     law: SpeedLaw = field(default_factory=SpeedLaw)
     link_timeout_s: float = 5.0
@@ -117,6 +122,8 @@ class RunOptions:
     control_hz: float = 10.0
     mission_timeout_s: float = 1.5
     mission_retries: int = 3
+    correct_speeds: bool = True
+    enforce_rules: bool = True
 
 
 @dataclass(frozen=True, slots=True)
@@ -165,7 +172,8 @@ class _Voyage:
             link_timeout_s=options.link_timeout_s, min_separation_m=plan.min_separation_m,
             off_track_m=options.off_track_m if options.off_track_m else plan.off_track_m,
             fences=plan.fences)
-        self.tracker = VoyageTracker(plan, options.law, limits)
+        self.tracker = VoyageTracker(plan, options.law, limits, correct=options.correct_speeds,
+                                     enforce=options.enforce_rules)
         self.holds: list[Hold] = []
         self.moving = False
 

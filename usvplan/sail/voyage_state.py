@@ -95,6 +95,8 @@ class VoyageTracker:
     plan: VoyagePlan
     law: SpeedLaw
     limits: RuleLimits
+    correct: bool = True
+    enforce: bool = True
     start_s: float | None = None
     vessels: dict[str, _Vessel] = field(default_factory=dict)
     errors_m: list[float] = field(default_factory=list)
@@ -201,7 +203,7 @@ class VoyageTracker:
                      self.vessels[n].commanded)
             for n, s in states.items())
         lead_t = times.get(plan.names[0])
-        hold = None if done else self._rules(states, now_s, xy, where)
+        hold = None if done or not self.enforce else self._rules(states, now_s, xy, where)
         return Step(rows, samples, fixes, fleet, lead_t, hold, done, commands)
 
     def _slot_errors(self, xy: Mapping[str, tuple[float, float]],
@@ -226,7 +228,7 @@ class VoyageTracker:
     def _orders(self, lags: Mapping[str, float], where: Mapping[str, tuple[float, float, int]],
                 done: bool) -> tuple[dict[str, SpeedOrder], float]:
         sailing = [n for n in lags if self.vessels[n].arrived_t_s is None]
-        if done or self.held or not sailing:
+        if done or self.held or not sailing or not self.correct:
             return {}, 0.0
         schedules = [VesselSchedule(n, lags[n], self.plan.track(n).planned_speed_mps(where[n][2]),
                                     self.plan.track(n).top_speed_mps, self.vessels[n].correcting)
