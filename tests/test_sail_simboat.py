@@ -277,6 +277,38 @@ def test_hold_stops_or_drifts_with_the_current_and_auto_resumes(tmp_path, gcs_fo
         assert still.recv("MISSION_CURRENT", 2.0).seq >= seq
 
 
+def test_loiter_keeps_station_against_the_current(tmp_path, gcs_for):
+    run = geo_run(tmp_path)
+    with start_fleet_sims(1, time_scale=40, current_mps=0.3, current_deg=180.0) as fleet:
+        assert upload_missions(run, {"leader": fleet[0]}, timeout_s=0.5)[0].ok
+        gcs = gcs_for(fleet[0])
+        start_auto(gcs)
+        gcs.recv("GLOBAL_POSITION_INT", 2.0, lambda m: m.vy > 50)
+        assert gcs.mode(LOITER) == ACCEPTED
+        entered = gcs.position()
+        plane = TangentPlane(entered.lat / 1e7, entered.lon / 1e7)
+        far = 0.0
+        while True:  # 60 s of the boat's clock
+            msg = gcs.position()
+            far = max(far, math.hypot(*plane.to_xy_m(msg.lat / 1e7, msg.lon / 1e7)))
+            if msg.time_boot_ms - entered.time_boot_ms > 60_000:
+                break
+        # it coasts past the point (1 m/s, 1 m/s²), then holds within LOIT_RADIUS (2 m)
+        assert far < 3.0
+        end = fleet.boats[0].view()
+        assert math.hypot(*plane.to_xy_m(end.lat_deg, end.lon_deg)) <= 2.1
+
+
+def test_tcp_link_and_mission_set_current(tmp_path, gcs_for):
+    run = zigzag_run(tmp_path)
+    with start_fleet_sims(1, per_boat=[{"connect": "tcpin:127.0.0.1:0"}]) as fleet:
+        assert fleet[0].startswith("tcp:127.0.0.1:")
+        assert upload_missions(run, {"leader": fleet[0]}, timeout_s=0.5)[0].ok
+        gcs = gcs_for(fleet[0])
+        gcs.link.mav.mission_set_current_send(1, 1, 5)
+        assert gcs.recv("MISSION_CURRENT", 2.0, lambda m: m.seq == 5) is not None
+
+
 def test_current_and_speed_bias_push_the_boat_as_configured(tmp_path, gcs_for):
     run = zigzag_run(tmp_path)  # its first leg: 75 m east at 1 m/s
     per_boat = [{"speed_bias": 0.8}, {"current_mps": 0.3, "current_deg": 90.0},

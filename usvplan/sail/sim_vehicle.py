@@ -209,6 +209,7 @@ class SimBoat:
             elif event.kind == "current":
                 send_stream(self._mav, MSG_MISSION_CURRENT, self._make_view())
             else:
+                LOG.info("sim-boat %s: t = %.1f s: %s", self.config.name, self.t_s, event.text)
                 self._say(event.text, event.severity, links)
 
     def _send_due(self, now: float, links: _Links) -> None:

@@ -117,8 +117,8 @@ def start_fleet_sims(n: int, *, processes: bool = False,
         return
     stop = threading.Event()
     boats = [SimBoat(c) for c in configs]
-    threads = [threading.Thread(target=b.serve, args=(stop,), name=f"sim-boat-{b.config.name}",
-                                daemon=True) for b in boats]
+    threads = [threading.Thread(target=_serve_quietly, args=(b, stop),
+                                name=f"sim-boat-{b.config.name}", daemon=True) for b in boats]
     for thread in threads:
         thread.start()
     try:
@@ -127,6 +127,12 @@ def start_fleet_sims(n: int, *, processes: bool = False,
         stop.set()
         for thread in threads:
             thread.join(timeout=5.0)
+
+
+def _serve_quietly(boat: SimBoat, stop: threading.Event) -> None:
+    """Serve ``boat``; a link that cannot open is reported by ``wait_ready``."""
+    with contextlib.suppress(OSError):
+        boat.serve(stop)
 
 
 @contextlib.contextmanager
