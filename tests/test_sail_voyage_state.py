@@ -51,6 +51,9 @@ def test_a_hold_pauses_the_plan_clock(plan):
     assert tracker.plan_time_s("leader", back["leader"]) == pytest.approx(10.0)
     step = tracker.step(back, 50.0)
     assert step.hold is None and abs(step.samples["leader"]["lag_s"]) < 0.5
+    # entering AUTO again reset the autopilot's speed: every vessel is told its speed at once
+    assert set(step.speed_commands) == set(NAMES)
+    assert all(v <= plan.track(n).top_speed_mps for n, v in step.speed_commands.items())
 
 
 def test_resume_policy_parse():

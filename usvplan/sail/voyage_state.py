@@ -14,7 +14,8 @@ loop acts on and logs, without doing any I/O itself:
   while the vessel is still on the same mission item, else the leg's planned
   speed, which the mission's own DO_CHANGE_SPEED items set), at most every
   :data:`SPEED_EVERY_S` plan seconds per vessel (plan time, so a time-scaled
-  simulator is corrected as often, per simulated second, as a boat);
+  simulator is corrected as often, per simulated second, as a boat); and at
+  once after a resume, because entering AUTO resets Rover's speed to WP_SPEED;
 - the figures of the voyage: formation error mean and max over the steps, the
   arrival spread (plan times at which the vessels reached their last waypoint).
 """
@@ -86,6 +87,7 @@ class _Vessel:
     arrived_t_s: float | None = None
     last_fix_s: float | None = None
     commanded: float | None = None
+    unknown_speed: bool = False
 
 
 @dataclass(slots=True)
@@ -129,6 +131,7 @@ class VoyageTracker:
             if boot is not None and v.pause_boot_ms is not None:
                 v.paused_s += (boot - v.pause_boot_ms) / 1000.0
             v.pause_boot_ms = None
+            v.unknown_speed = True  # entering AUTO resets the speed to WP_SPEED (Rover)
 
     def plan_time_s(self, name: str, state: VesselState) -> float | None:
         """The vessel's plan time at its latest position, or None before it is known."""
@@ -249,7 +252,9 @@ class VoyageTracker:
                      else track.planned_speed_mps(leg))
             speed = min(order.speed_mps, track.top_speed_mps)
             t = times.get(name)
-            if (t is not None and abs(speed - using) > SPEED_STEP_MPS
+            if t is not None and v.unknown_speed:
+                due[name] = speed
+            elif (t is not None and abs(speed - using) > SPEED_STEP_MPS
                     and t - v.sent_at >= SPEED_EVERY_S):
                 due[name] = speed
             v.commanded = speed
@@ -303,6 +308,7 @@ class VoyageTracker:
         self.commands += 1
         if ok:
             v.sent_speed, v.sent_seq = speed_mps, state.mission_seq
+            v.unknown_speed = False
 
     def summary(self) -> VoyageStats:
         """The voyage's figures so far."""
