@@ -11,7 +11,8 @@ and runs a real-time loop until its stop event is set:
 2. advance the simulated clock by the wall time since the last turn times
    ``time_scale``, in fixed steps of ``step_s`` (the wall time taken per turn is
    bounded by ``max_wall_step_s``, so a stalled process slows the simulation
-   instead of jumping it); each step asks the autopilot
+   instead of jumping it, and a loop that cannot keep up says so every 10 s in
+   a warning and a STATUSTEXT); each step asks the autopilot
    (:mod:`usvplan.sail.sim_pilot`) for a demand and moves the hull
    (:mod:`usvplan.sail.boat_model`);
 3. send what is due (:mod:`usvplan.sail.sim_telemetry`): HEARTBEAT at 1 Hz,
@@ -78,6 +79,7 @@ LOG = logging.getLogger(__name__)
 __all__ = ["SimBoat"]
 
 ANNOUNCE_EVERY_S = 10.0
+LAG_CHECK_EVERY_S = 10.0
 HEARTBEAT_EVERY_S = 1.0
 _LOOP_WAIT_S = 0.01
 _RESULTS = {"ACCEPTED": mavlink2.MAV_RESULT_ACCEPTED, "DENIED": mavlink2.MAV_RESULT_DENIED,
@@ -94,6 +96,8 @@ class _Links:
     next_announce_s: float = math.inf
     gcs_seen: bool = False
     chunk_id: int = 0
+    dropped_wall_s: float = 0.0
+    next_lag_check_s: float = 0.0
 
 
 class SimBoat:
@@ -172,16 +176,34 @@ class SimBoat:
         LOG.info("sim-boat %s: SIMULATOR listening on %s (system %d)", self.config.name,
                  self.config.connect, self.config.sysid)
         wall = time.monotonic()
+        links.next_lag_check_s = wall + LAG_CHECK_EVERY_S
         while not stop.is_set():
             msg = link.recv_match(blocking=True, timeout=_LOOP_WAIT_S)
             while msg is not None:
                 self._on_message(msg, missions, links)
                 msg = link.recv_match(blocking=False)
             now = time.monotonic()
-            self._advance(min(now - wall, self.config.max_wall_step_s), links)
+            elapsed = now - wall
+            links.dropped_wall_s += max(elapsed - self.config.max_wall_step_s, 0.0)
+            self._advance(min(elapsed, self.config.max_wall_step_s), links)
             wall = now
+            if now >= links.next_lag_check_s:
+                self._check_lag(links)
+                links.next_lag_check_s = now + LAG_CHECK_EVERY_S
             missions.tick(now)
             self._send_due(now, links)
+
+    def _check_lag(self, links: _Links) -> None:
+        """Warn when the loop could not keep up with the time scale (it dropped wall time)."""
+        share = links.dropped_wall_s / LAG_CHECK_EVERY_S
+        links.dropped_wall_s = 0.0
+        if share < 0.02:
+            return
+        achieved = self.config.time_scale * (1.0 - min(share, 1.0))
+        text = (f"sim-boat {self.config.name} lags: time x{achieved:.0f}, not "
+                f"x{self.config.time_scale:g}; lower --time-scale")
+        LOG.warning("%s", text)
+        self._say(text, mavlink2.MAV_SEVERITY_WARNING, links)
 
     def _advance(self, wall_s: float, links: _Links) -> None:
         """Run the whole steps of simulated time that ``wall_s`` of wall time buys."""
