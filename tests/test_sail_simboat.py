@@ -17,6 +17,7 @@ from conftest import assert_one_line_error
 from export_fixtures import make_grid, make_plan, make_track
 from export_runs import geo_run, write_run
 
+from usvplan.export.summary import read_summary
 from usvplan.export.upload import open_link, upload_missions
 from usvplan.export.waypoints import read_waypoints
 from usvplan.sail.boat_model import TangentPlane
@@ -383,3 +384,48 @@ def test_sim_boat_processes_upload_and_stop_cleanly(tmp_path):
 ])
 def test_bad_options_are_one_line_exit_2(run_cli, args, needle):
     assert_one_line_error(run_cli("sim-boat", *args), needle)
+
+
+@pytest.fixture(scope="module")
+def planned_triangle(tmp_path_factory):
+    """A real ``usvplan plan --fleet triangle`` run folder (the run tests' tiny chart)."""
+    from sail_runs import tiny_triangle_run
+
+    return tiny_triangle_run(tmp_path_factory.mktemp("planned"))
+
+
+@pytest.mark.slow
+def test_a_planned_triangle_uploads_and_sails_on_its_clock(planned_triangle, run_cli, gcs_for):
+    run = planned_triangle
+    names = ("leader", "follower1", "follower2")
+    planned_s = {v["name"]: v["waypoints"][-1]["t_s"] for v in read_summary(run)["vessels"]}
+    with start_fleet_sims(3, time_scale=100) as fleet:
+        result = run_cli("upload", run, *[a for n, c in zip(names, fleet, strict=True)
+                                          for a in ("--connect", f"{n}={c}")])
+        assert result.code == 0 and result.out.count("read back identical") == 3, result.out
+        stations = [gcs_for(c) for c in fleet]
+        for gcs in stations:  # 50 Hz of wall clock: 2 s of the boats' clock at x100
+            assert gcs.command(MAV_CMD_SET_MESSAGE_INTERVAL, 33, 20_000) == ACCEPTED
+        started = [start_auto(gcs) for gcs in stations]
+        last_seq = {n: len(read_waypoints(run / f"{n}.waypoints")) - 1 for n in names}
+        arrived: dict[str, int] = {}
+        off: dict[str, float] = dict.fromkeys(names, 0.0)
+        home = read_waypoints(run / "leader.waypoints")[0]
+        plane = TangentPlane(home.lat_deg, home.lon_deg)
+        lines = {n: mission_xy(run, n, plane) for n in names}
+        deadline = time.monotonic() + 15.0
+        while len(arrived) < 3 and time.monotonic() < deadline:
+            for name, gcs in zip(names, stations, strict=True):
+                msg = gcs.recv("GLOBAL_POSITION_INT", 0.2)
+                if msg is None or name in arrived:
+                    continue
+                p = np.array(plane.to_xy_m(msg.lat / 1e7, msg.lon / 1e7))
+                off[name] = max(off[name], distance_to_polyline(p, lines[name]))
+                if last_seq[name] in gcs.reached:
+                    arrived[name] = msg.time_boot_ms
+        assert set(arrived) == set(names), arrived
+        for k, name in enumerate(names):
+            sailed_s = (arrived[name] - started[k]) / 1000.0
+            # open loop, no disturbance: on the plan's clock within 3 % (plus the 2 s sampling)
+            assert sailed_s == pytest.approx(planned_s[name], rel=0.03, abs=2.0), name
+            assert off[name] < 3.0, (name, off[name])
