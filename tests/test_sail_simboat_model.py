@@ -141,3 +141,25 @@ def test_config_rejects_bad_values_by_option_name():
         SimBoatConfig(speed_bias=0.0)
     with pytest.raises(ParameterError, match="connection"):
         SimBoatConfig(connect="udpin:localhost")
+
+
+def test_a_zero_lat_lon_waypoint_is_where_the_boat_is():
+    from usvplan.export.mission import MissionItem
+
+    plane = TangentPlane(30.5, 114.3)
+    lat, lon = plane.to_latlon_deg(40.0, 0.0)
+    items = [MissionItem(0, 1, 0, 16, (0, 0, 0, 0), 30.5, 114.3, 0.0),
+             MissionItem(1, 0, 3, 16, (0, 0, 0, 0), 30.5, 114.3, 0.0),
+             MissionItem(2, 0, 3, 16, (0, 0, 0, 0), 0.0, 0.0, 0.0),
+             MissionItem(3, 0, 3, 16, (0, 0, 0, 0), lat, lon, 0.0)]
+    pilot = Autopilot(BoatLimits(), PilotSettings(), plane)
+    pilot.load_mission(items, None)
+    s = BoatState(0.0, 0.0, 0.0)
+    pilot.arm(True, has_fix=True, here_xy=(0.0, 0.0))
+    pilot.set_mode(MODE_AUTO, s)
+    reached, t = [], 0.0
+    while 3 not in reached and t < 100.0:
+        s = step(s, pilot.demand(s, t), BoatLimits(), Water(), 0.05)
+        t += 0.05
+        reached += [e.seq for e in pilot.take_events() if e.kind == "reached"]
+    assert reached[:3] == [1, 2, 3] and abs(s.y_m) < 0.5 and 36.0 < s.x_m < 41.0

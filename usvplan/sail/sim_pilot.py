@@ -37,8 +37,10 @@ link. It follows ArduPilot Rover as it documents itself and as its source
   item), then AUTO.
 
 MISSION_ITEM_REACHED is reported for every item AUTO completes, DO items
-included (ArduPilot's ``verify_command_callback``). Times are the simulated
-clock in seconds.
+included (ArduPilot's ``verify_command_callback``). Switching to AUTO after the
+mission completed starts it again from the first item, as AP_Mission does.
+Fences are stored (:mod:`~usvplan.sail.sim_missions`) but not enforced: the
+boat goes where it is steered. Times are the simulated clock in seconds.
 """
 
 from __future__ import annotations
@@ -353,6 +355,8 @@ class Autopilot:
             return
         if item.command == MAV_CMD_NAV_RETURN_TO_LAUNCH:
             target = self.home_xy or self._auto.target_xy
+        elif item.lat_deg == 0 and item.lon_deg == 0:
+            target = origin  # ArduPilot: a zero lat/lon is the vehicle's current position
         else:
             target = self.plane.to_xy_m(item.lat_deg, item.lon_deg)
         end = 0.0 if self._stops_at(seq) else self._turn_speed_mps(seq, origin, target)
