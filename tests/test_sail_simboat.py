@@ -16,6 +16,7 @@ import pytest
 from conftest import assert_one_line_error
 from export_fixtures import make_grid, make_plan, make_track
 from export_runs import geo_run, write_run
+from pymavlink.dialects.v20 import ardupilotmega as m2
 
 from usvplan.export.summary import read_summary
 from usvplan.export.upload import open_link, upload_missions
@@ -23,15 +24,16 @@ from usvplan.export.waypoints import read_waypoints
 from usvplan.sail.boat_model import TangentPlane
 from usvplan.sail.simboat import start_fleet_sims
 
-MAV_CMD_ARM = 400
-MAV_CMD_DO_SET_MODE = 176
-MAV_CMD_MISSION_START = 300
-MAV_CMD_DO_CHANGE_SPEED = 178
-MAV_CMD_REQUEST_MESSAGE = 512
-MAV_CMD_SET_MESSAGE_INTERVAL = 511
-ACCEPTED, DENIED, UNSUPPORTED, FAILED = 0, 2, 3, 4
-HOLD, LOITER, AUTO = 4, 5, 10
-ARMED_FLAG = 128
+MAV_CMD_ARM = m2.MAV_CMD_COMPONENT_ARM_DISARM
+MAV_CMD_DO_SET_MODE = m2.MAV_CMD_DO_SET_MODE
+MAV_CMD_MISSION_START = m2.MAV_CMD_MISSION_START
+MAV_CMD_DO_CHANGE_SPEED = m2.MAV_CMD_DO_CHANGE_SPEED
+MAV_CMD_REQUEST_MESSAGE = m2.MAV_CMD_REQUEST_MESSAGE
+MAV_CMD_SET_MESSAGE_INTERVAL = m2.MAV_CMD_SET_MESSAGE_INTERVAL
+ACCEPTED, DENIED = m2.MAV_RESULT_ACCEPTED, m2.MAV_RESULT_DENIED
+UNSUPPORTED, FAILED = m2.MAV_RESULT_UNSUPPORTED, m2.MAV_RESULT_FAILED
+HOLD, LOITER, AUTO = m2.ROVER_MODE_HOLD, m2.ROVER_MODE_LOITER, m2.ROVER_MODE_AUTO
+ARMED_FLAG = m2.MAV_MODE_FLAG_SAFETY_ARMED
 
 # A zig-zag with three right-angle turns in the water of the export fixtures' reach
 # (plane metres), flown at 1 m/s: 405 m.

@@ -50,6 +50,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Literal
 
+from pymavlink.dialects.v20 import ardupilotmega as mavlink2
+
 from usvplan.export.mission import MAV_CMD_DO_CHANGE_SPEED, MAV_CMD_NAV_WAYPOINT, MissionItem
 from usvplan.sail.boat_model import (
     BoatLimits,
@@ -76,23 +78,23 @@ __all__ = [
     "PilotSettings",
 ]
 
-MODE_MANUAL = 0
-MODE_HOLD = 4
-MODE_LOITER = 5
-MODE_AUTO = 10
-MODE_RTL = 11
-MODE_GUIDED = 15
+MODE_MANUAL = mavlink2.ROVER_MODE_MANUAL  # 0
+MODE_HOLD = mavlink2.ROVER_MODE_HOLD  # 4
+MODE_LOITER = mavlink2.ROVER_MODE_LOITER  # 5
+MODE_AUTO = mavlink2.ROVER_MODE_AUTO  # 10
+MODE_RTL = mavlink2.ROVER_MODE_RTL  # 11
+MODE_GUIDED = mavlink2.ROVER_MODE_GUIDED  # 15
 MODE_NAMES = {MODE_MANUAL: "MANUAL", MODE_HOLD: "HOLD", MODE_LOITER: "LOITER",
               MODE_AUTO: "AUTO", MODE_RTL: "RTL", MODE_GUIDED: "GUIDED"}
-MAV_CMD_NAV_LOITER_UNLIM = 17
-MAV_CMD_NAV_LOITER_TIME = 19
-MAV_CMD_NAV_RETURN_TO_LAUNCH = 20
+MAV_CMD_NAV_LOITER_UNLIM = mavlink2.MAV_CMD_NAV_LOITER_UNLIM
+MAV_CMD_NAV_LOITER_TIME = mavlink2.MAV_CMD_NAV_LOITER_TIME
+MAV_CMD_NAV_RETURN_TO_LAUNCH = mavlink2.MAV_CMD_NAV_RETURN_TO_LAUNCH
 _NAV_COMMANDS = (MAV_CMD_NAV_WAYPOINT, MAV_CMD_NAV_LOITER_UNLIM, MAV_CMD_NAV_LOITER_TIME,
                  MAV_CMD_NAV_RETURN_TO_LAUNCH)
 _SPEED_MIN_MPS = 0.05  # AR_WPNav's floor on a set speed
-SEVERITY_WARNING = 4
-SEVERITY_NOTICE = 5
-SEVERITY_INFO = 6
+SEVERITY_WARNING = mavlink2.MAV_SEVERITY_WARNING
+SEVERITY_NOTICE = mavlink2.MAV_SEVERITY_NOTICE
+SEVERITY_INFO = mavlink2.MAV_SEVERITY_INFO
 
 #: A COMMAND_ACK result and, for a refusal, the reason said as STATUSTEXT (or "").
 CommandResult = tuple[Literal["ACCEPTED", "DENIED", "FAILED", "UNSUPPORTED"], str]
