@@ -56,7 +56,8 @@ def sim_boats(configs: Sequence[dict[str, Any]], **common: Any
     boats, stops, threads = [], [], []
     for k, cfg in enumerate(configs):
         boat = SimBoat(SimBoatConfig(**({"connect": "udpin:127.0.0.1:0", "sysid": k + 1,
-                                         "name": f"sim{k + 1}"} | common | cfg)))
+                                         "name": f"sim{k + 1}", "fix_delay_s": 0.2}
+                                        | common | cfg)))
         stop = threading.Event()
         thread = threading.Thread(target=boat.serve, args=(stop,), daemon=True)
         thread.start()

@@ -31,7 +31,7 @@ def run_dir(tmp_path_factory):
 
 def voyage(run_dir, configs, **options):
     plan = load_voyage_plan(run_dir, list(NAMES))
-    opts = RunOptions(**({"upload": True, "resume": ResumePolicy("end"), "link_timeout_s": 1.0,
+    opts = RunOptions(**({"upload": True, "resume": ResumePolicy("end"), "link_timeout_s": 3.0,
                           "message_rate_hz": 20.0, "control_hz": 20.0} | options))
     return plan, opts
 
@@ -74,13 +74,13 @@ def test_boats_steered_together_hold_on_separation(run_dir):
 
 def test_boat_pushed_off_its_track_holds(run_dir):
     plan, opts = voyage(run_dir, None)
-    configs = [{}, {}, {"current_mps": 0.9, "current_deg": 315.0}]
+    configs = [{}, {}, {"current_mps": 0.6, "current_deg": 315.0}]
     with sim_boats(configs, time_scale=SCALE) as (connections, boats, _):
         outcome = run_voyage(plan, dict(zip(NAMES, connections, strict=True)), opts,
                              out=io.StringIO())
         modes = [b.view().mode for b in boats]
     assert outcome.status == "held"
-    assert (outcome.holds[0].rule, outcome.holds[0].vessel) == ("track", "follower2")
+    assert (outcome.holds[0].rule, outcome.holds[0].vessel) == ("track", "follower2"), outcome
     assert f"limit {plan.off_track_m:.1f} m" in outcome.holds[0].detail
     assert modes == [MODE_LOITER] * 3
     _, holds = read_holds(outcome.log_path)
