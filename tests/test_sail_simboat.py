@@ -368,11 +368,16 @@ def test_says_it_is_a_simulator_boat(gcs_for):
         assert beat.base_mode & 1  # MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
 
 
-def test_sim_boat_processes_upload_and_stop_cleanly(tmp_path):
+def test_sim_boat_processes_upload_and_stop_cleanly(tmp_path, gcs_for):
     run = geo_run(tmp_path)
-    with start_fleet_sims(2, processes=True, time_scale=5) as fleet:
+    with start_fleet_sims(2, processes=True, time_scale=5,
+                          per_boat=[{}, {"name": "beta"}]) as fleet:
         reports = upload_missions(run, {"leader": fleet[0], "f1": fleet[1]}, timeout_s=0.5)
         assert [r.ok for r in reports] == [True, True], [r.detail for r in reports]
+        assert "(system 2)" in reports[1].line()
+        gcs = gcs_for(fleet[1])  # the process took its options: name, time scale
+        text = gcs.recv("STATUSTEXT", 3.0, lambda m: "SIMULATOR" in m.text)
+        assert text.text == "usvplan sim-boat: SIMULATOR beta time x5"
         procs = fleet.processes
     assert [p.returncode for p in procs] == [0, 0]
 

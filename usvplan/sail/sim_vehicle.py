@@ -19,7 +19,9 @@ and runs a real-time loop until its stop event is set:
    the streams at ``stream_hz`` (wall clock; MAV_CMD_SET_MESSAGE_INTERVAL
    changes them), MISSION_CURRENT and MISSION_ITEM_REACHED as they happen,
    the autopilot's STATUSTEXTs, and "usvplan sim-boat: SIMULATOR ..." after
-   the first packet from a ground station and every 10 s.
+   the first packet from a ground station and every 10 s; a ground station
+   heard for the first time (a new UDP client, a new TCP connection) gets a
+   HEARTBEAT and that text at once.
 
 Its position: ``start`` (lat, lon) or, without it, the home (item 0) of the
 first mission uploaded, or its first waypoint where home is 0, 0. Until then
@@ -95,6 +97,7 @@ class _Links:
     next_heartbeat_s: float = 0.0
     next_announce_s: float = math.inf
     gcs_seen: bool = False
+    peers: object = None
     chunk_id: int = 0
     dropped_wall_s: float = 0.0
     next_lag_check_s: float = 0.0
@@ -182,6 +185,10 @@ class SimBoat:
             while msg is not None:
                 self._on_message(msg, missions, links)
                 msg = link.recv_match(blocking=False)
+            peers = _peers_of(link)
+            if peers != links.peers:  # a new ground station: greet it at once
+                links.peers = peers
+                links.next_announce_s = links.next_heartbeat_s = 0.0
             now = time.monotonic()
             elapsed = now - wall
             links.dropped_wall_s += max(elapsed - self.config.max_wall_step_s, 0.0)
@@ -249,9 +256,9 @@ class SimBoat:
             links.next_due_s[msg_id] = now + interval
 
     def _announce(self, links: _Links) -> None:
-        c = self.config
-        self._say(f"usvplan sim-boat: SIMULATOR {c.name}, not a vessel; time x{c.time_scale:g}",
-                  mavlink2.MAV_SEVERITY_NOTICE, links)
+        head, tail = "usvplan sim-boat: SIMULATOR ", f" time x{self.config.time_scale:g}"
+        name = self.config.name[:50 - len(head) - len(tail)]  # one 50-byte STATUSTEXT
+        self._say(head + name + tail, mavlink2.MAV_SEVERITY_NOTICE, links)
 
     def _say(self, text: str, severity: int, links: _Links) -> None:
         links.chunk_id = links.chunk_id % 65535 + 1
@@ -416,6 +423,16 @@ class SimBoat:
             return 0
         return round(100.0 * min(demand.speed_mps, self._limits.max_speed_mps)
                      / self._limits.max_speed_mps)
+
+
+def _peers_of(link: Any) -> object:
+    """Who is connected: the UDP clients heard (udpin), the TCP client (tcpin), else None."""
+    clients = getattr(link, "clients", None)
+    if getattr(link, "udp_server", False) and clients is not None:
+        return frozenset(clients)
+    if hasattr(link, "listen"):
+        return link.port
+    return None
 
 
 def _gcs_connection_of(connect: str, link: Any) -> str:
