@@ -9,6 +9,7 @@ telemetry. Skipped when the native ``mavsdk`` (4.x) is not installed.
 from __future__ import annotations
 
 import math
+import socket
 import time
 from collections.abc import Iterator
 from typing import Any
@@ -107,3 +108,22 @@ def test_mavsdk_uploads_arms_and_starts_a_mission(tmp_path, ground_station):
                 math.radians(p.latitude_deg))
             time.sleep(0.1)
         assert moved >= 20.0, f"the boat went {moved:.1f} m east along its first leg"
+
+
+def test_a_boat_that_dials_out_to_a_listening_mavsdk():
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+    station = mavsdk.Mavsdk(
+        mavsdk.Configuration.create_with_component_type(mavsdk.ComponentType.GROUND_STATION))
+    try:
+        assert station.add_any_connection(f"udpin://127.0.0.1:{port}") == 0
+        boat = {"connect": f"udpout:127.0.0.1:{port}"}
+        with start_fleet_sims(1, per_boat=[boat], start=(30.5, 114.3)) as fleet:
+            assert fleet[0] == f"udpin:127.0.0.1:{port}"  # where a ground station listens
+            system = station.first_autopilot(5.0)
+            assert system is not None and system.get_system_id() == 1
+            p = _position(Telemetry(system))
+            assert (p.latitude_deg, p.longitude_deg) == pytest.approx((30.5, 114.3), abs=1e-7)
+    finally:
+        station.destroy()

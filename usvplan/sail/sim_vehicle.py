@@ -441,10 +441,14 @@ def _gcs_connection_of(connect: str, link: Any) -> str:
     host = rest.rpartition(":")[0] or "127.0.0.1"
     if host in ("0.0.0.0", ""):
         host = "127.0.0.1"
-    if scheme == "udpin":
+    if scheme in ("udpin", "udp"):  # pymavlink's legacy udp: listens, as udpin: does
         return f"udpout:{host}:{link.port.getsockname()[1]}"
     if scheme == "tcpin":
         return f"tcp:{host}:{link.listen.getsockname()[1]}"
+    if scheme == "udpout":  # the boat sends to a ground station that listens
+        return f"udpin:{rest}"
+    if scheme == "tcp":
+        return f"tcpin:{rest}"
     return connect
 
 
