@@ -127,10 +127,11 @@ class SimBoat:
         self._ever_armed = False
         self._last_demand: Demand | None = None
         self._pilot = Autopilot(self._limits, config.settings(), self._plane)
-        self._view: BoatView = self._make_view()
+        self._view: BoatView = self._make_view()  # refreshed below, once placed
         self._mav: Any = None
         if config.start is not None:
             self._place(*config.start)
+        self._refresh_view()
 
     # --- public ----------------------------------------------------------------------------
 
