@@ -158,3 +158,43 @@ def test_ctrl_c_holds_every_vessel_and_finishes_the_log(run_dir):
     (log,) = set(run_dir.glob("voyage-*.mcap")) - before
     status, _ = read_holds(log)
     assert status["status"] == "interrupted"
+
+
+def test_operator_resume_then_ctrl_c(run_dir):
+    import _thread
+
+    plan, opts = voyage(run_dir, None, resume=ResumePolicy("operator"))
+    configs = [{}, {}, {"current_mps": 0.6, "current_deg": 315.0}]
+    read_fd, write_fd = os.pipe()
+    typed = []
+
+    def operator(boat):
+        def wait_mode(mode):
+            deadline = time.monotonic() + 30
+            while boat.view().mode != mode and time.monotonic() < deadline:
+                time.sleep(0.02)
+        wait_mode(MODE_AUTO)
+        wait_mode(MODE_LOITER)  # held
+        os.write(write_fd, b"resume\n")
+        typed.append("resume")
+        wait_mode(MODE_AUTO)  # resumed
+        wait_mode(MODE_LOITER)  # still off its track: held again
+        time.sleep(0.3)
+        _thread.interrupt_main()
+
+    stdin = open(read_fd, encoding="utf-8")  # noqa: SIM115 - closed after its reader ends
+    with sim_boats(configs, time_scale=SCALE) as (connections, boats, _):
+        threading.Thread(target=operator, args=(boats[0],), daemon=True).start()
+        with pytest.raises(KeyboardInterrupt):
+            run_voyage(plan, dict(zip(NAMES, connections, strict=True)), opts,
+                       out=io.StringIO(), stdin=stdin)
+        modes = [b.view().mode for b in boats]
+    os.close(write_fd)  # EOF ends the reader thread, then the file can close
+    time.sleep(0.2)
+    stdin.close()
+    assert typed == ["resume"] and modes == [MODE_LOITER] * 3
+    (log,) = sorted(run_dir.glob("voyage-*.mcap"), key=os.path.getmtime)[-1:]
+    status, holds = read_holds(log)
+    assert status["status"] == "interrupted"
+    assert [h["action"] for h in holds][:3] == ["hold", "resume", "hold"]
+    assert {h["rule"] for h in holds} == {"track"}
