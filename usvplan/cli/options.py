@@ -95,3 +95,30 @@ def non_negative_float(text: str) -> float:
     if value < 0:
         raise argparse.ArgumentTypeError(f"needs a number >= 0, got {text!r}")
     return value
+
+
+def connect_arg(text: str) -> tuple[str, str]:
+    """``VESSEL=CONNECTION`` of ``--connect`` (``upload``, ``run``) as a pair."""
+    name, sep, connection = text.partition("=")
+    if not sep or not name or not connection:
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is not VESSEL=CONNECTION (e.g. leader=udpout:192.168.1.10:14550)")
+    return name, connection
+
+
+def connections_of(pairs: list[tuple[str, str]]) -> dict[str, str]:
+    """The ``--connect`` pairs as vessel -> connection.
+
+    Raises
+    ------
+    ParameterError
+        When a vessel is named twice.
+    """
+    from usvplan.errors import ParameterError
+
+    connections: dict[str, str] = {}
+    for name, connection in pairs:
+        if name in connections:
+            raise ParameterError(f"--connect names vessel {name!r} twice")
+        connections[name] = connection
+    return connections

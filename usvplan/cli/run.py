@@ -16,9 +16,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from usvplan.cli.options import non_negative_int, positive_float
-from usvplan.cli.upload import _connect_arg
-from usvplan.errors import ParameterError
+from usvplan.cli.options import connect_arg, connections_of, non_negative_int, positive_float
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -31,7 +29,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
         "the voyage to RUN/voyage-YYYYmmdd-HHMMSS.mcap.",
     )
     p.add_argument("run_dir", metavar="RUN", type=Path, help="a missions/RUN folder")
-    p.add_argument("--connect", metavar="VESSEL=CONNECTION", type=_connect_arg, action="append",
+    p.add_argument("--connect", metavar="VESSEL=CONNECTION", type=connect_arg, action="append",
                    required=True, help="vessel name and pymavlink connection, e.g. "
                    "leader=udpout:192.168.1.10:14550 (one per vessel of the run)")
     p.add_argument("--upload", action="store_true",
@@ -73,11 +71,8 @@ def run(args: argparse.Namespace) -> int:
     from usvplan.sail.run_folder import load_voyage_plan
     from usvplan.sail.supervisor import ResumePolicy, RunOptions, run_voyage
 
-    connections: dict[str, str] = {}
-    for name, connection in args.connect:
-        if name in connections:
-            raise ParameterError(f"--connect names vessel {name!r} twice")
-        connections[name] = validate_connection(connection)
+    connections = {name: validate_connection(c)
+                   for name, c in connections_of(args.connect).items()}
     options = RunOptions(
         law=SpeedLaw(tolerance_s=args.tolerance_s, tolerance_m=args.tolerance_m,
                      horizon_s=args.horizon_s),

@@ -12,16 +12,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from usvplan.cli.options import non_negative_int, positive_float
-from usvplan.errors import ParameterError
-
-
-def _connect_arg(text: str) -> tuple[str, str]:
-    name, sep, connection = text.partition("=")
-    if not sep or not name or not connection:
-        raise argparse.ArgumentTypeError(
-            f"{text!r} is not VESSEL=CONNECTION (e.g. leader=udpout:192.168.1.10:14550)")
-    return name, connection
+from usvplan.cli.options import connect_arg, connections_of, non_negative_int, positive_float
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -37,7 +28,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     p.add_argument(
         "--connect",
         metavar="VESSEL=CONNECTION",
-        type=_connect_arg,
+        type=connect_arg,
         action="append",
         required=True,
         help="vessel name and pymavlink connection, e.g. leader=udpout:192.168.1.10:14550 "
@@ -58,14 +49,9 @@ def run(args: argparse.Namespace) -> int:
     """Upload and print one line per vessel."""
     from usvplan.export.upload import upload_missions
 
-    connections: dict[str, str] = {}
-    for name, connection in args.connect:
-        if name in connections:
-            raise ParameterError(f"--connect names vessel {name!r} twice")
-        connections[name] = connection
     reports = upload_missions(
         args.run_dir,
-        connections,
+        connections_of(args.connect),
         timeout_s=args.timeout,
         retries=args.retries,
         heartbeat_timeout_s=args.heartbeat_timeout,
