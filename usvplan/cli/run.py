@@ -88,8 +88,8 @@ def run(args: argparse.Namespace) -> int:
     spread = ("-" if outcome.arrival_spread_s is None
               else f"{outcome.arrival_spread_s:.1f} s")
     print(f"voyage {outcome.status}: formation error mean {outcome.formation_error_mean_m:.1f} m"
-          f" / max {outcome.formation_error_max_m:.1f} m (plan's max "
-          f"{plan.plan_formation_error_max_m:.1f} m), arrival spread {spread}, "
+          f" / max {outcome.formation_error_max_m:.1f} m (the missions on the clock: max "
+          f"{outcome.scheduled_formation_error_max_m:.1f} m), arrival spread {spread}, "
           f"{outcome.speed_commands} speed commands")
     print(f"wrote {outcome.log_path}")
     if outcome.status != "complete":

@@ -41,6 +41,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TextIO
 
+import numpy as np
+
 from usvplan.errors import ParameterError, SafetyError
 from usvplan.export.palette import vessel_rgb
 from usvplan.sail.control import SpeedLaw
@@ -54,6 +56,7 @@ from usvplan.sail.link import (
     VesselState,
 )
 from usvplan.sail.live_table import LiveTable
+from usvplan.sail.plan_clock import scheduled_formation_errors_m
 from usvplan.sail.rules import Hold, RuleLimits
 from usvplan.sail.run_folder import VoyagePlan
 from usvplan.sail.voyage_log import VoyageLog, voyage_file_name
@@ -141,6 +144,16 @@ class VoyageOutcome:
     formation_error_max_m: float
     arrival_spread_s: float | None
     speed_commands: int
+    scheduled_formation_error_max_m: float
+
+
+def _scheduled_max_m(plan: VoyagePlan) -> float:
+    """The largest formation error of the missions sailed exactly on the clock (1 s steps)."""
+    if plan.formation is None:
+        return 0.0
+    end = max(t.end_t_s for t in plan.tracks)
+    times = np.arange(0.0, end + 1.0, 1.0)
+    return float(scheduled_formation_errors_m(plan.tracks, plan.formation, times).max())
 
 
 def _stdin_lines(stream: TextIO | None) -> queue.Queue[str]:
@@ -334,6 +347,6 @@ def run_voyage(plan: VoyagePlan, connections: Mapping[str, str], options: RunOpt
         stats = voyage.tracker.summary()
         return VoyageOutcome(status, path, tuple(voyage.holds), stats.formation_error_mean_m,
                              stats.formation_error_max_m, stats.arrival_spread_s,
-                             stats.speed_commands)
+                             stats.speed_commands, _scheduled_max_m(plan))
     finally:
         fleet.close()
