@@ -7,10 +7,12 @@ Sequence (:func:`run_voyage`):
 2. ask for GLOBAL_POSITION_INT, GPS_RAW_INT and MISSION_CURRENT at
    ``message_rate_hz`` (MAV_CMD_SET_MESSAGE_INTERVAL), wait for a 3D GPS fix on
    every vessel, arm all (each acknowledged), then MAV_CMD_DO_SET_MODE AUTO and
-   MAV_CMD_MISSION_START (0, 0: the whole mission) to all at once. Each vessel's
-   plan time is its own ``time_boot_ms`` since the moment its AUTO was
-   acknowledged (mapped through its position stream), less the time the fleet
-   was held: a held fleet's schedule is paused, not lost;
+   MAV_CMD_MISSION_START (0, 0: the whole mission) to all at once, then each its
+   first leg's speed (entering AUTO sets Rover's default WP_SPEED until the
+   mission's first DO_CHANGE_SPEED item). Each vessel's plan time is its own
+   ``time_boot_ms`` since the start (midway between sending AUTO and its
+   acknowledgements, mapped through each vessel's position stream), less the
+   time the fleet was held: a held fleet's schedule is paused, not lost;
 3. the control loop (``control_hz``): each vessel's progress, lag and slot error
    (:mod:`usvplan.sail.plan_clock`), the safety rules (:mod:`usvplan.sail.rules`),
    the speed law (:mod:`usvplan.sail.control`) turned into MAV_CMD_DO_CHANGE_SPEED
@@ -200,11 +202,20 @@ class _Voyage:
         self._wait_fix()
         fleet.require(fleet.command_all(MAV_CMD_COMPONENT_ARM_DISARM, (1.0,)), "arming")
         self.moving = True
+        sent = time.monotonic()
         started = fleet.set_mode_all(MODE_AUTO)
         acked = time.monotonic()
         fleet.require(started, "AUTO")
         fleet.require(fleet.command_all(MAV_CMD_MISSION_START, (0.0, 0.0)), "MISSION_START")
-        self.tracker.started(acked)
+        # entering AUTO sets Rover's WP_SPEED until the mission's first DO_CHANGE_SPEED item:
+        # tell every vessel its first leg's speed at once
+        for name in self.plan.names:
+            speed = self.plan.track(name).planned_speed_mps(1)
+            link = fleet.links[name]
+            r = link.command(*self.tracker.speed_command(speed), timeout_s=0.5, retries=2)
+            fleet.record(r)
+            self.tracker.speed_sent(name, speed, r.ok, link.state())
+        self.tracker.started(0.5 * (sent + acked))
         self.say("info", f"fleet started: {', '.join(self.plan.names)} in AUTO")
 
     def _wait_fix(self) -> None:
