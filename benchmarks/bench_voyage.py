@@ -82,7 +82,9 @@ def markdown(args: argparse.Namespace, plan: VoyagePlan, baseline: np.ndarray,
         f"{args.tolerance_s:g} s / {args.tolerance_m:g} m, horizon {args.horizon_s:g} s, "
         f"telemetry and control at {args.rate:g} Hz wall. Formation error: eq. 19 slot "
         "error next to the actual leader, largest over the followers, at every control "
-        "step; arrival spread: plan times at which the vessels reached their last waypoint.",
+        "step; arrival spread: plan times at which the vessels reached their last waypoint. "
+        "Open loop's speed commands are the start's: each vessel told its first leg's planned "
+        "speed (entering AUTO sets Rover's WP_SPEED), then no correction.",
         "",
         "| sailed | status | formation error mean m | max m | arrival spread s | "
         "speed commands | holds | wall s |",
