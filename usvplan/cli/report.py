@@ -1,55 +1,38 @@
-"""Plain-text tables of a run's results for the terminal."""
+"""``usvplan report RUN/voyage-....mcap``: a voyage log as figures.
+
+Planned vs actual tracks, each vessel's lag over plan time and the fleet's
+formation error over time, as PNGs beside the log (``--out-dir`` elsewhere),
+and a few lines of figures on stdout. A missing or unreadable log: exit 2.
+"""
 
 from __future__ import annotations
 
-from usvplan.export.run import RunOutcome
+import argparse
+from pathlib import Path
+
+from usvplan.cli.options import positive_float
 
 
-def _m(value: float | None) -> str:
-    return "-" if value is None else f"{value:.2f}"
+def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    """Register ``usvplan report``."""
+    p = sub.add_parser(
+        "report",
+        help="turn a voyage log (voyage-....mcap) into figures",
+        description="Draw a voyage logged by usvplan run: planned vs actual tracks, lag over "
+        "time per vessel, formation error over time (PNG files beside the log).",
+    )
+    p.add_argument("voyage", metavar="VOYAGE.mcap", type=Path, help="a RUN/voyage-....mcap")
+    p.add_argument("--out-dir", type=Path, default=None, metavar="DIR",
+                   help="write the figures here (default: beside the log)")
+    p.add_argument("--tolerance-s", type=positive_float, default=None, metavar="S",
+                   help="draw this lag tolerance band on the lag figure")
+    p.set_defaults(run=run)
 
 
-def plan_table(outcome: RunOutcome) -> str:
-    """Per-vessel lengths and turns (paper Table 4 columns), then the fleet's metrics."""
-    plan = outcome.plan
-    rows = [("vessel", "role", "length raw m", "length m", "turns raw", "turns", "arrive s")]
-    for t in plan.tracks:
-        arrive = t.waypoints[-1].t_s if t.waypoints else float(t.times_s[-1])
-        rows.append(
-            (
-                t.name,
-                t.role,
-                f"{t.length_raw_m:.2f}",
-                f"{t.length_m:.2f}",
-                str(t.turns_raw),
-                str(t.turns),
-                f"{arrive:.1f}",
-            )
-        )
-    widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
-    lines = [
-        "  ".join(
-            cell.rjust(w) if i > 1 else cell.ljust(w)
-            for i, (cell, w) in enumerate(zip(row, widths, strict=True))
-        )
-        for row in rows
-    ]
-    m = plan.metrics
-    lines += [
-        "",
-        f"runtime {m.runtime_s:.2f} s, {m.iterations} iterations, best at iteration "
-        f"{m.best_iteration}, {m.arrival_rate:.0%} of ants arrived in the last",
-        f"min separation {_m(m.min_separation_m)} m, min clearance {m.min_clearance_m:.2f} m, "
-        f"formation error mean {m.formation_error_mean_m:.2f} m / max "
-        f"{m.formation_error_max_m:.2f} m, out of formation {m.out_of_formation_share:.0%}",
-    ]
-    if outcome.simulation is not None:
-        s = outcome.simulation
-        lines.append(
-            f"simulated: min separation {_m(s.min_separation_m)} m, "
-            f"min clearance {s.min_clearance_m:.2f} m, no violations"
-        )
-    if plan.interrupted:
-        lines.append("interrupted: this is the best plan found before Ctrl-C")
-    lines.append(f"wrote {outcome.run_dir}/: " + ", ".join(p.name for p in outcome.files))
-    return "\n".join(lines)
+def run(args: argparse.Namespace) -> int:
+    """Read the log, write the figures, print the figures' lines."""
+    from usvplan.sail.voyage_report import report_voyage
+
+    report = report_voyage(args.voyage, out_dir=args.out_dir, tolerance_s=args.tolerance_s)
+    print("\n".join(report.lines))
+    return 0
