@@ -42,27 +42,73 @@ _K_SCHEDULE = 0.5  # 1/s, arc-length schedule gain
 
 @numba.njit(cache=True, nogil=True)
 def _wrap(a: float) -> float:
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
+    """``a`` wrapped to [-π, π), as ``(a + π) % 2π - π`` (the modulo only when needed)."""
+    s = a + math.pi
+    if 0.0 <= s < 2.0 * math.pi:
+        return s - math.pi
+    return s % (2.0 * math.pi) - math.pi
+
+
+# leg table columns: bearing components and length, bearing, the speed limit for the turn at its end
+_LX, _LY, _LL, _ALPHA, _VTURN = 0, 1, 2, 3, 4
 
 
 @numba.njit(cache=True, nogil=True)
-def _interp_s(t: float, wt: NDArray[np.float64], ws: NDArray[np.float64], n: int) -> float:
+def _leg_table(
+    wxy: NDArray[np.float64], wn: NDArray[np.int64], vmax: NDArray[np.float64], rmax: float
+) -> NDArray[np.float64]:
+    """Per vessel and leg: ``lx, ly, length, bearing, turn speed`` (turn speed < 0: no turn).
+
+    The turn is the one at the leg's end, to the next leg of non-zero length; its
+    speed is the fastest at which a unicycle of turn rate ``rmax`` makes it.
+    """
+    nv = wxy.shape[0]
+    legs = np.zeros((nv, max(wxy.shape[1] - 1, 1), 5))
+    for v in range(nv):
+        n = wn[v]
+        nxt = -1  # the next leg of non-zero length after leg i
+        for i in range(n - 2, -1, -1):
+            lx = wxy[v, i + 1, 0] - wxy[v, i, 0]
+            ly = wxy[v, i + 1, 1] - wxy[v, i, 1]
+            ll = math.sqrt(lx * lx + ly * ly)
+            alpha = math.atan2(ly, lx)
+            legs[v, i, _LX] = lx
+            legs[v, i, _LY] = ly
+            legs[v, i, _LL] = ll
+            legs[v, i, _ALPHA] = alpha
+            legs[v, i, _VTURN] = -1.0
+            if nxt >= 0:
+                turn = abs(_wrap(legs[v, nxt, _ALPHA] - alpha))
+                if turn > 1e-6:
+                    l_next = min(ll, legs[v, nxt, _LL])
+                    v_turn = max(rmax * l_next / turn, 0.05 * vmax[v])
+                    legs[v, i, _VTURN] = max(v_turn, vmax[v] * max(math.cos(turn), 0.0))
+            if ll > 1e-9:
+                nxt = i
+    return legs
+
+
+@numba.njit(cache=True, nogil=True)
+def _clock_s(
+    t: float, wt: NDArray[np.float64], ws: NDArray[np.float64], n: int, lo: int
+) -> tuple[float, int]:
+    """Planned arc length (m) at time ``t``, linear between waypoint times; and the cursor.
+
+    ``lo`` is where the previous call found ``t`` (``wt[lo] <= t < wt[lo + 1]``);
+    the times asked for rise, so the cursor moves a step or two, not a search.
+    """
     if t <= wt[0]:
-        return float(ws[0])
+        return float(ws[0]), lo
     if t >= wt[n - 1]:
-        return float(ws[n - 1])
-    lo = 0
-    hi = n - 1
-    while hi - lo > 1:
-        mid = (lo + hi) // 2
-        if wt[mid] <= t:
-            lo = mid
-        else:
-            hi = mid
-    span = wt[hi] - wt[lo]
+        return float(ws[n - 1]), lo
+    while wt[lo + 1] <= t:
+        lo += 1
+    while wt[lo] > t:
+        lo -= 1
+    span = wt[lo + 1] - wt[lo]
     if span <= 0.0:
-        return float(ws[hi])
-    return float(ws[lo] + (t - wt[lo]) / span * (ws[hi] - ws[lo]))
+        return float(ws[lo + 1]), lo
+    return float(ws[lo] + (t - wt[lo]) / span * (ws[lo + 1] - ws[lo])), lo
 
 
 @numba.njit(cache=True, nogil=True)
@@ -78,6 +124,53 @@ def _square_dist(x: float, y: float, r: int, c: int, rows: int, cell: float) -> 
 
 
 @numba.njit(cache=True, nogil=True)
+def _land_candidates(
+    near: NDArray[np.int64],
+) -> tuple[NDArray[np.int32], NDArray[np.int32]]:
+    """Per cell, the distinct nearest land cells of it and its 8 neighbours, and their count.
+
+    The clearance of a point is measured to these squares (the 3x3 cells around
+    it and each one's nearest raw land cell); neighbours mostly share their
+    nearest land, so the list holds two or three cells, not nine.
+    """
+    rows, cols = near.shape[0], near.shape[1]
+    lands = np.zeros((rows, cols, 9, 2), dtype=np.int32)
+    count = np.zeros((rows, cols), dtype=np.int32)
+    for r in range(rows):
+        for c in range(cols):
+            m = 0
+            for dr in range(-1, 2):
+                for dc in range(-1, 2):
+                    rr = min(max(r + dr, 0), rows - 1)
+                    cc = min(max(c + dc, 0), cols - 1)
+                    lr, lc = near[rr, cc, 0], near[rr, cc, 1]
+                    seen = False
+                    for k in range(m):
+                        if lands[r, c, k, 0] == lr and lands[r, c, k, 1] == lc:
+                            seen = True
+                    if not seen:
+                        lands[r, c, m, 0] = lr
+                        lands[r, c, m, 1] = lc
+                        m += 1
+            count[r, c] = m
+    return lands, count
+
+
+@numba.njit(cache=True, nogil=True)
+def _speed_command(
+    v_plan: float, s_plan: float, s_act: float, err: float, v_turn: float, dist_end: float,
+    vmax: float, stopped: bool,
+) -> float:  # fmt: skip
+    """Speed (m/s): the clock's plus a correction on the arc length, eased for turns."""
+    cmd = v_plan + _K_SCHEDULE * (s_plan - s_act)
+    cmd *= max(math.cos(err), 0.0)
+    if v_turn >= 0.0:  # slow for a sharp turn: arrive no faster than lets it be made
+        cmd = min(cmd, v_turn + 1.0 * dist_end)
+    cmd = min(max(cmd, 0.0), vmax)
+    return 0.0 if stopped else cmd
+
+
+@numba.njit(cache=True, nogil=True)
 def _simulate(
     wxy: NDArray[np.float64], wt: NDArray[np.float64], ws: NDArray[np.float64],
     wn: NDArray[np.int64], vmax: NDArray[np.float64], rmax: float, dt: float, look: float,
@@ -87,6 +180,16 @@ def _simulate(
     NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64],
     NDArray[np.float64], NDArray[np.float64],
 ]:  # fmt: skip
+    """Step every vessel ``dt`` at a time to ``t_end``, checking at every step.
+
+    One loop body (no per-step calls with array arguments: their reference
+    counting would cost more than the step). Returns the recorded samples
+    (every ``every``-th step and the last) as ``(x, y, heading, speed)`` per
+    vessel, their times and least separation; per vessel the first grounding
+    ``(t, x, y)`` (nan if none) and the least clearance; and ``info``: the first
+    separation breach ``(t, a, b, d, ax, ay, bx, by)`` then the least
+    separation ``(d, t, a, b)``.
+    """
     nv = wxy.shape[0]
     rows, cols = occ.shape
     steps = int(math.ceil(t_end / dt))
@@ -94,73 +197,51 @@ def _simulate(
     rec = np.zeros((n_rec, nv, 4))
     rec_t = np.zeros(n_rec)
     rec_sep = np.full(n_rec, np.inf)
-    # per vessel: grounding time, x, y (nan if none); min clearance
     ground = np.full((nv, 3), np.nan)
     clear = np.full(nv, np.inf)
-    # first separation breach: t, a, b, d, ax, ay, bx, by ; and overall min: d, t, a, b
     breach = np.full(8, np.nan)
     best = np.array([np.inf, np.nan, -1.0, -1.0])
-    x = np.zeros(nv)
-    y = np.zeros(nv)
+    legs = _leg_table(wxy, wn, vmax, rmax)
+    lands, n_lands = _land_candidates(near)
+    x = wxy[:, 0, 0].copy()
+    y = wxy[:, 0, 1].copy()
     psi = np.zeros(nv)
     u = np.zeros(nv)
     leg = np.zeros(nv, dtype=np.int64)
-    for v in range(nv):
-        x[v] = wxy[v, 0, 0]
-        y[v] = wxy[v, 0, 1]
-        psi[v] = 0.0
+    cursor = np.zeros(nv, dtype=np.int64)
+    for v in range(nv):  # the first heading: along the first leg of non-zero length
         for k in range(wn[v] - 1):
-            dx = wxy[v, k + 1, 0] - wxy[v, k, 0]
-            dy = wxy[v, k + 1, 1] - wxy[v, k, 1]
-            if dx * dx + dy * dy > 1e-18:
-                psi[v] = math.atan2(dy, dx)
+            if legs[v, k, _LX] * legs[v, k, _LX] + legs[v, k, _LY] * legs[v, k, _LY] > 1e-18:
+                psi[v] = legs[v, k, _ALPHA]
                 break
     k_rec = 0
     for step in range(steps + 1):
         t = step * dt
-        # --- checks at this instant
+        # --- checks at this instant: grounding, clearance to land, separation
         min_here = np.inf
         for a in range(nv):
-            # grounding
             col = int(math.floor(x[a] / cell))
             row = int(math.floor(rows - y[a] / cell))
             off = row < 0 or col < 0 or row >= rows or col >= cols
             if (off or occ[row, col]) and np.isnan(ground[a, 0]):
-                ground[a, 0] = t
-                ground[a, 1] = x[a]
-                ground[a, 2] = y[a]
+                ground[a, 0], ground[a, 1], ground[a, 2] = t, x[a], y[a]
             if has_land and not off:
-                for dr in range(-1, 2):
-                    for dc in range(-1, 2):
-                        rr = min(max(row + dr, 0), rows - 1)
-                        cc = min(max(col + dc, 0), cols - 1)
-                        d = _square_dist(x[a], y[a], near[rr, cc, 0], near[rr, cc, 1], rows, cell)
-                        if d < clear[a]:
-                            clear[a] = d
+                for k in range(n_lands[row, col]):
+                    lr, lc = lands[row, col, k, 0], lands[row, col, k, 1]
+                    d = _square_dist(x[a], y[a], lr, lc, rows, cell)
+                    clear[a] = min(clear[a], d)
             for b in range(a + 1, nv):
                 d = math.sqrt((x[a] - x[b]) ** 2 + (y[a] - y[b]) ** 2)
-                if d < min_here:
-                    min_here = d
+                min_here = min(min_here, d)
                 if d < best[0]:
-                    best[0] = d
-                    best[1] = t
-                    best[2] = a
-                    best[3] = b
+                    best[0], best[1], best[2], best[3] = d, t, a, b
                 if d < sep - 1e-9 and np.isnan(breach[0]):
-                    breach[0] = t
-                    breach[1] = a
-                    breach[2] = b
-                    breach[3] = d
-                    breach[4] = x[a]
-                    breach[5] = y[a]
-                    breach[6] = x[b]
-                    breach[7] = y[b]
+                    breach[0], breach[1], breach[2], breach[3] = t, a, b, d
+                    breach[4], breach[5], breach[6], breach[7] = x[a], y[a], x[b], y[b]
         if step % every == 0 or step == steps:
             for v in range(nv):
-                rec[k_rec, v, 0] = x[v]
-                rec[k_rec, v, 1] = y[v]
-                rec[k_rec, v, 2] = psi[v]
-                rec[k_rec, v, 3] = u[v]
+                rec[k_rec, v, 0], rec[k_rec, v, 1] = x[v], y[v]
+                rec[k_rec, v, 2], rec[k_rec, v, 3] = psi[v], u[v]
             rec_t[k_rec] = t
             rec_sep[k_rec] = min_here
             k_rec += 1
@@ -169,70 +250,36 @@ def _simulate(
         # --- guidance and motion
         for v in range(nv):
             n = wn[v]
-            # advance past finished legs
-            while leg[v] < n - 1:
+            while leg[v] < n - 1:  # advance past finished legs (zero-length ones at once)
                 i = leg[v]
-                lx = wxy[v, i + 1, 0] - wxy[v, i, 0]
-                ly = wxy[v, i + 1, 1] - wxy[v, i, 1]
-                ll = math.sqrt(lx * lx + ly * ly)
-                if ll < 1e-9:
-                    leg[v] += 1
-                    continue
-                along = ((x[v] - wxy[v, i, 0]) * lx + (y[v] - wxy[v, i, 1]) * ly) / ll
-                if along >= ll:
+                ll = legs[v, i, _LL]
+                if ll < 1e-9 or ((x[v] - wxy[v, i, 0]) * legs[v, i, _LX]
+                                 + (y[v] - wxy[v, i, 1]) * legs[v, i, _LY]) / ll >= ll:
                     leg[v] += 1
                     continue
                 break
             i = leg[v]
-            if i >= n - 1:
-                # past the last leg: head for the final point and stop there
+            v_turn = -1.0
+            if i >= n - 1:  # past the last leg: head for the final point and stop there
                 gx = wxy[v, n - 1, 0] - x[v]
                 gy = wxy[v, n - 1, 1] - y[v]
-                gd = math.sqrt(gx * gx + gy * gy)
-                s_act = ws[v, n - 1] - gd
-                alpha = math.atan2(gy, gx) if gd > 1e-6 else psi[v]
-                psi_d = alpha
-                dist_end = gd
-                turn_next = 0.0
-                l_next = 1e9
-            else:
-                lx = wxy[v, i + 1, 0] - wxy[v, i, 0]
-                ly = wxy[v, i + 1, 1] - wxy[v, i, 1]
-                ll = math.sqrt(lx * lx + ly * ly)
-                alpha = math.atan2(ly, lx)
+                dist_end = math.sqrt(gx * gx + gy * gy)
+                s_act = ws[v, n - 1] - dist_end
+                psi_d = math.atan2(gy, gx) if dist_end > 1e-6 else psi[v]
+            else:  # line of sight on leg i
+                lx, ly, ll = legs[v, i, _LX], legs[v, i, _LY], legs[v, i, _LL]
                 ex = x[v] - wxy[v, i, 0]
                 ey = y[v] - wxy[v, i, 1]
                 along = (ex * lx + ey * ly) / ll
-                e = (-ex * ly + ey * lx) / ll
-                psi_d = alpha - math.atan2(e, look)
+                psi_d = legs[v, i, _ALPHA] - math.atan2((-ex * ly + ey * lx) / ll, look)
                 s_act = ws[v, i] + max(min(along, ll), 0.0)
                 dist_end = max(ll - along, 0.0)
-                # the turn at the end of this leg
-                turn_next = 0.0
-                l_next = ll
-                for k in range(i + 1, n - 1):
-                    mx = wxy[v, k + 1, 0] - wxy[v, k, 0]
-                    my = wxy[v, k + 1, 1] - wxy[v, k, 1]
-                    ml = math.sqrt(mx * mx + my * my)
-                    if ml > 1e-9:
-                        turn_next = abs(_wrap(math.atan2(my, mx) - alpha))
-                        l_next = min(ll, ml)
-                        break
-            # speed on the clock
-            s_plan = _interp_s(t, wt[v], ws[v], n)
-            s_ahead = _interp_s(t + dt, wt[v], ws[v], n)
-            v_plan = (s_ahead - s_plan) / dt
-            cmd = v_plan + _K_SCHEDULE * (s_plan - s_act)
+                v_turn = legs[v, i, _VTURN]
+            s_plan, cursor[v] = _clock_s(t, wt[v], ws[v], n, cursor[v])
+            s_ahead, cursor[v] = _clock_s(t + dt, wt[v], ws[v], n, cursor[v])
             err = _wrap(psi_d - psi[v])
-            cmd *= max(math.cos(err), 0.0)
-            if turn_next > 1e-6:
-                # slow for a sharp turn: arrive no faster than lets the turn be made
-                v_turn = max(rmax * l_next / turn_next, 0.05 * vmax[v])
-                v_turn = max(v_turn, vmax[v] * max(math.cos(turn_next), 0.0))
-                cmd = min(cmd, v_turn + 1.0 * dist_end)
-            cmd = min(max(cmd, 0.0), vmax[v])
-            if i >= n - 1 and dist_end < 1e-3:
-                cmd = 0.0
+            cmd = _speed_command((s_ahead - s_plan) / dt, s_plan, s_act, err, v_turn, dist_end,
+                                 vmax[v], i >= n - 1 and dist_end < 1e-3)  # fmt: skip
             r = min(max(_K_HEADING * err, -rmax), rmax)
             u[v] = cmd
             psi[v] = _wrap(psi[v] + r * dt)
