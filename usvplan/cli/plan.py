@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 from usvplan.cli.options import cell_arg, latlon_arg, non_negative_int
@@ -71,6 +72,13 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     p.add_argument("--no-simulate", action="store_true", help="skip the kinematic simulation")
     p.add_argument("--no-figures", action="store_true", help="do not draw the PNG figures")
     p.add_argument("--quiet", "-q", action="store_true", help="no progress bar")
+    p.add_argument(
+        "-v",
+        "--verbose",
+        dest="plan_verbose",
+        action="store_true",
+        help="print the time of every stage at the end (as `usvplan -v plan`)",
+    )
     add_dataclass_options(
         p.add_argument_group("colony (LF-ACO) parameters, paper Table 2"),
         AcoParams,
@@ -127,9 +135,20 @@ def run(args: argparse.Namespace) -> int:
         figures=not args.no_figures,
         chart_path=resolved.chart_path,
     )
-    with IterationProgress(aco.iterations, enabled=not args.quiet) as progress:
-        outcome = execute_run(request, on_iteration=progress.update)
+    from usvplan.stages import StageClock
+
+    clock = StageClock()
+    verbose = bool(getattr(args, "verbose", 0) or args.plan_verbose)
+    try:
+        with IterationProgress(aco.iterations, enabled=not args.quiet) as progress:
+            outcome = execute_run(request, on_iteration=progress.update, clock=clock)
+    except BaseException:
+        if verbose and clock.times_s:  # where a failed run spent its time, before the error
+            print(f"stages (until it stopped):\n{clock.table()}", file=sys.stderr)
+        raise
     from usvplan.cli.report import plan_table
 
     print(plan_table(outcome))
+    if verbose:
+        print(f"stages:\n{clock.table()}")
     return 0

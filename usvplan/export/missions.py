@@ -19,6 +19,7 @@ from usvplan.export.fence import water_fence
 from usvplan.export.names import safe_vessel_filename
 from usvplan.export.qgc_plan import write_plan
 from usvplan.export.waypoints import write_waypoints
+from usvplan.stages import StageClock
 from usvplan.types import FleetPlan, Grid, LatLon
 
 LOG = logging.getLogger(__name__)
@@ -57,6 +58,7 @@ def write_missions(
     *,
     acceptance_radius_m: float = 2.0,
     fence_margin_m: float = 1.0,
+    clock: StageClock | None = None,
 ) -> list[Path]:
     """Write and verify ``VESSEL.waypoints`` and ``VESSEL.plan`` for every vessel.
 
@@ -72,6 +74,8 @@ def write_missions(
         Waypoints closer than this (metres) are thinned; NAV_WAYPOINT param2.
     fence_margin_m : float, optional
         Least distance (metres) from any waypoint to the geofence's edge.
+    clock : StageClock, optional
+        Receives the time spent making the geofence, as stage ``fence``.
 
     Returns
     -------
@@ -93,7 +97,8 @@ def write_missions(
                  grid.source_name)
         return []
     stems = vessel_stems([t.name for t in plan.tracks])
-    fence = water_fence(grid, plan.tracks, margin_m=fence_margin_m)
+    with (StageClock() if clock is None else clock).stage("fence"):
+        fence = water_fence(grid, plan.tracks, margin_m=fence_margin_m)
     folder = Path(run_dir)
     written: list[Path] = []
     try:

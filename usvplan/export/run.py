@@ -5,6 +5,11 @@ file is written and checked, so two runs never mix and a reader never sees half
 a run. If the run fails on bad input, nothing is left; if it fails a safety check,
 is interrupted during export or hits an internal error, the folder that
 appears holds only the finished ``run.mcap`` log, for inspection.
+
+Every stage runs on a :class:`~usvplan.stages.StageClock` (``plan`` or the
+planner's own stages from ``FleetPlan.stage_times_s``, ``simulate``, ``mcap``,
+``grid copy``, ``preview``, ``summary``, ``fence``, ``missions``, ``figures``,
+``check``, ``publish``); the outcome carries it for ``usvplan -v plan``.
 """
 
 from __future__ import annotations
@@ -15,7 +20,7 @@ import os
 import shutil
 import time
 from collections.abc import Callable, Iterator
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -33,6 +38,7 @@ from usvplan.fileio import write_bytes_atomic
 from usvplan.plan.fleet import plan_fleet, validate_endpoints
 from usvplan.plan.params import AcoParams, FleetParams
 from usvplan.plan.simulate import simulate_fleet
+from usvplan.stages import StageClock
 from usvplan.types import Cell, FleetPlan, Formation, Grid, IterationRecord, SimulationResult
 
 LOG = logging.getLogger(__name__)
@@ -69,6 +75,7 @@ class RunOutcome:
     simulation: SimulationResult | None
     run_dir: Path
     files: tuple[Path, ...]
+    clock: StageClock = field(default_factory=StageClock)
 
 
 def _versions() -> dict[str, str]:
@@ -153,27 +160,70 @@ def _keep_only_log(staging: Path, out_dir: Path) -> None:
 
 
 @contextlib.contextmanager
-def _optional_log(req: RunRequest, staging: Path) -> Iterator[RunLog | None]:
+def _optional_log(req: RunRequest, staging: Path, clock: StageClock) -> Iterator[RunLog | None]:
+    """The run's MCAP log (or None with ``--no-log``); opening and closing it count as ``mcap``."""
     if not req.write_log:
         yield None
         return
-    preview = _write_preview(req.grid, staging)
-    with RunLog.create(
-        staging / LOG_FILE,
-        grid=req.grid,
-        parameters=_parameters(req),
-        seed=req.seed,
-        versions=_versions(),
-        chart_path=req.chart_path,
-        preview_png=preview,
-    ) as log:
+    with clock.stage("preview"):
+        preview = _write_preview(req.grid, staging)
+    with clock.stage("mcap"):
+        log = RunLog.create(
+            staging / LOG_FILE,
+            grid=req.grid,
+            parameters=_parameters(req),
+            seed=req.seed,
+            versions=_versions(),
+            chart_path=req.chart_path,
+            preview_png=preview,
+        )
+    try:
         yield log
+    except BaseException as exc:
+        log.__exit__(type(exc), exc, exc.__traceback__)
+        raise
+    with clock.stage("mcap"):
+        log.__exit__(None, None, None)
+
+
+def _timed_plan(req: RunRequest, clock: StageClock,
+                on_iteration: Callable[[IterationRecord], None]) -> FleetPlan:
+    """Run the planner; its own stages (``FleetPlan.stage_times_s``) replace ``plan``.
+
+    What the planner does not time itself is kept as ``plan (other)``.
+    """
+    started = time.perf_counter()
+    plan = plan_fleet(
+        req.grid,
+        req.formation,
+        req.start,
+        req.goal,
+        aco=req.aco,
+        fleet=req.fleet,
+        rng=np.random.default_rng(req.seed),
+        on_iteration=on_iteration,
+    )
+    elapsed_s = time.perf_counter() - started
+    inner = dict(plan.stage_times_s)
+    if not inner:
+        clock.add({"plan": elapsed_s})
+        return plan
+    clock.add(inner)
+    clock.add({"plan (other)": max(elapsed_s - sum(inner.values()), 0.0)})
+    return plan
 
 
 def execute_run(
-    req: RunRequest, *, on_iteration: Callable[[IterationRecord], None] | None = None
+    req: RunRequest,
+    *,
+    on_iteration: Callable[[IterationRecord], None] | None = None,
+    clock: StageClock | None = None,
 ) -> RunOutcome:
     """Plan, simulate, check and export one run into ``req.out_dir``.
+
+    ``clock`` (default a new one) receives the wall time of every stage; the
+    outcome carries it. A caller that passes its own sees the stages of a run
+    that failed, too.
 
     Raises
     ------
@@ -185,9 +235,10 @@ def execute_run(
     validate_endpoints(req.grid, req.start, req.goal)  # bad input fails before any file
     new_parents = [p for p in req.out_dir.parents if not p.exists()]
     staging = _claim_run_dir(req.out_dir, req.force)
+    clock = StageClock() if clock is None else clock
     started = time.perf_counter()
     try:
-        with _optional_log(req, staging) as log:
+        with _optional_log(req, staging, clock) as log:
 
             def _iteration(record: IterationRecord) -> None:
                 if log is not None:
@@ -195,33 +246,31 @@ def execute_run(
                 if on_iteration is not None:
                     on_iteration(record)
 
-            plan = plan_fleet(
-                req.grid,
-                req.formation,
-                req.start,
-                req.goal,
-                aco=req.aco,
-                fleet=req.fleet,
-                rng=np.random.default_rng(req.seed),
-                on_iteration=_iteration,
-            )
+            plan = _timed_plan(req, clock, _iteration)
             if log is not None:
-                log.fleet_plan(plan)
-                if plan.interrupted:
-                    log.log(3, "colony interrupted: exporting the best path found so far")
-            simulation = simulate_fleet(req.grid, plan) if req.simulate else None
+                with clock.stage("mcap"):
+                    log.fleet_plan(plan)
+                    if plan.interrupted:
+                        log.log(3, "colony interrupted: exporting the best path found so far")
+            simulation = None
+            if req.simulate:
+                with clock.stage("simulate"):
+                    simulation = simulate_fleet(req.grid, plan)
             if log is not None and simulation is not None:
-                log.simulation(simulation)
+                with clock.stage("mcap"):
+                    log.simulation(simulation)
             if simulation is not None and not simulation.ok:
                 if log is not None:
                     for line in simulation.violations:
                         log.log(4, line)
                 raise SafetyError(simulation.violations[0])
-            files = _write_outputs(req, staging, plan, simulation)
-            check_run(staging, req.grid)
+            files = _write_outputs(req, staging, plan, simulation, clock)
+            with clock.stage("check"):
+                check_run(staging, req.grid)
             if log is not None:
                 log.log(2, f"run finished in {time.perf_counter() - started:.2f} s")
-        _publish(staging, req.out_dir)
+        with clock.stage("publish"):
+            _publish(staging, req.out_dir)
     except UsvplanError:
         shutil.rmtree(staging, ignore_errors=True)  # bad input: leave nothing behind
         for folder in new_parents:  # innermost first; only folders this run created
@@ -234,29 +283,41 @@ def execute_run(
     files = tuple(req.out_dir / p.name for p in files)
     if req.write_log:
         files = (*files, req.out_dir / LOG_FILE)
-    return RunOutcome(plan, simulation, req.out_dir, files)
+    return RunOutcome(plan, simulation, req.out_dir, files, clock)
 
 
 def _write_outputs(
-    req: RunRequest, staging: Path, plan: FleetPlan, simulation: SimulationResult | None
+    req: RunRequest,
+    staging: Path,
+    plan: FleetPlan,
+    simulation: SimulationResult | None,
+    clock: StageClock,
 ) -> tuple[Path, ...]:
     """Write grid copy, summary, missions and figures into ``staging``."""
     written: list[Path] = []
-    save_grid(req.grid, staging / GRID_COPY)
+    with clock.stage("grid copy"):
+        save_grid(req.grid, staging / GRID_COPY)
     written.append(staging / GRID_COPY)
-    written.append(_write_preview(req.grid, staging))
-    written.append(write_summary(staging, req.grid, plan))
+    with clock.stage("preview"):
+        written.append(_write_preview(req.grid, staging))
+    with clock.stage("summary"):
+        written.append(write_summary(staging, req.grid, plan))
     if req.grid.georef is not None:
-        written.extend(write_missions(staging, req.grid, plan))
+        fence_before_s = clock.times_s.get("fence", 0.0)
+        started = time.perf_counter()
+        written.extend(write_missions(staging, req.grid, plan, clock=clock))
+        fence_s = clock.times_s.get("fence", 0.0) - fence_before_s
+        clock.add({"missions": time.perf_counter() - started - fence_s})
     else:
         LOG.info("text grid without geo-reference: no mission files written")
     if req.figures:
-        route_figure(staging / "route.png", req.grid, plan, sim=simulation)
-        convergence_figure(
-            staging / "convergence.png", plan.convergence, title=f"{req.formation.name} fleet"
-        )
-        written += [staging / "route.png", staging / "convergence.png"]
-        if simulation is not None and len(plan.tracks) > 1:
-            formation_figure(staging / "formation.png", simulation)
-            written.append(staging / "formation.png")
+        with clock.stage("figures"):
+            route_figure(staging / "route.png", req.grid, plan, sim=simulation)
+            convergence_figure(
+                staging / "convergence.png", plan.convergence, title=f"{req.formation.name} fleet"
+            )
+            written += [staging / "route.png", staging / "convergence.png"]
+            if simulation is not None and len(plan.tracks) > 1:
+                formation_figure(staging / "formation.png", simulation)
+                written.append(staging / "formation.png")
     return tuple(written)
