@@ -42,7 +42,7 @@ import math
 import mimetypes
 import time
 import types
-from dataclasses import asdict
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any, BinaryIO, Self
 
@@ -57,7 +57,7 @@ from usvplan.export.chart_outline import obstacle_outlines
 from usvplan.export.palette import LAND_RGB, WATER_RGB, vessel_hex, vessel_rgb
 from usvplan.fileio import atomic_output
 from usvplan.frames import GeoFrame, cells_to_xy_m
-from usvplan.types import FleetPlan, Grid, IterationRecord, SimulationResult
+from usvplan.types import FleetPlan, Grid, IterationRecord, SimulationResult, VesselTrace
 
 LOGGER = logging.getLogger(__name__)
 
@@ -72,6 +72,9 @@ TOPIC_LOG = "/log"
 BEST_PATH_ID = "aco/best_path"
 
 _NS = 1_000_000_000
+#: The encoder of :func:`usvplan.export.foxglove_messages.dumps`, built once (a run
+#: writes tens of thousands of messages; ``json.dumps`` with options builds one each call).
+_ENCODER = json.JSONEncoder(allow_nan=False, separators=(",", ":"))
 
 
 def fix_topic(vessel: str) -> str:
@@ -549,23 +552,25 @@ class RunLog:
             for idx in keep.tolist():
                 events.append((base + round(max(0.0, float(t_s[idx])) * _NS), k, idx))
         events.sort()
+        # per trace once, as Python values: what every one of its messages reads
+        rows = [_TraceRows.of(trace, ll, k) for k, (trace, ll) in
+                enumerate(zip(sim.traces, latlon, strict=True))]  # fmt: skip
         for t, k, idx in events:
-            trace = sim.traces[k]
-            x, y = (float(v) for v in trace.xy_m[idx])
-            heading = _sample(trace.heading_rad, idx)
-            ll = latlon[k]
-            if ll is not None and np.isfinite(ll[idx]).all():
+            row = rows[k]
+            heading = row.headings[idx]
+            if row.fix_ok[idx]:
                 fix = fm.location_fix(
                     t,
-                    trace.name,
-                    float(ll[idx, 0]),
-                    float(ll[idx, 1]),
+                    row.name,
+                    row.lat[idx],
+                    row.lon[idx],
                     heading_rad=heading,
-                    speed_mps=_sample(trace.speed_mps, idx),
-                    rgb=vessel_rgb(k),
+                    speed_mps=row.speeds[idx],
+                    rgb=row.rgb,
                 )
-                self._write(fix_topic(trace.name), "foxglove.LocationFix", t, fix)
-            tf = fm.frame_transform(t, trace.name, x, y, heading if heading is not None else 0.0)
+                self._write(row.topic, "foxglove.LocationFix", t, fix)
+            x, y = row.xy[idx]
+            tf = fm.frame_transform(t, row.name, x, y, heading if heading is not None else 0.0)
             self._write(TOPIC_TF, "foxglove.FrameTransform", t, tf)
         if events:
             self._cursor_ns = max(self._cursor_ns, events[-1][0])
@@ -668,19 +673,51 @@ class RunLog:
             channel_id=self._channels[topic],
             log_time=t_ns,
             publish_time=t_ns,
-            data=fm.dumps(payload),
+            data=_ENCODER.encode(payload).encode("utf-8"),  # = fm.dumps, one encoder
             sequence=self._messages,
         )
         self._last_ns[topic] = t_ns
         self._messages += 1
 
 
-def _sample(values: NDArray[np.float64], idx: int) -> float | None:
-    """``values[idx]`` as a finite float, or None (missing or non-finite)."""
-    if idx >= len(values):
-        return None
-    value = float(values[idx])
-    return value if math.isfinite(value) else None
+@dataclass(frozen=True, slots=True)
+class _TraceRows:
+    """One simulated trace's samples as Python values, for its messages."""
+
+    name: str
+    topic: str
+    rgb: tuple[float, float, float]
+    xy: list[tuple[float, float]]
+    headings: list[float | None]
+    speeds: list[float | None]
+    lat: list[float]
+    lon: list[float]
+    fix_ok: list[bool]
+
+    @classmethod
+    def of(cls, trace: VesselTrace, latlon: NDArray[np.float64] | None, index: int) -> _TraceRows:
+        """The rows of ``trace`` (vessel ``index``), with its lat/lon (nan where not computed)."""
+        xy = np.asarray(trace.xy_m, dtype=np.float64).reshape(-1, 2)
+        n = len(xy)
+        if latlon is None:
+            lat = lon = [math.nan] * n
+            fix_ok = [False] * n
+        else:
+            lat, lon = latlon[:, 0].tolist(), latlon[:, 1].tolist()
+            finite = np.asarray(np.isfinite(latlon).all(axis=1), dtype=bool)
+            fix_ok = [bool(v) for v in finite.tolist()]
+        return cls(trace.name, fix_topic(trace.name), vessel_rgb(index),
+                   [(a, b) for a, b in xy.tolist()], _samples(trace.heading_rad, n),
+                   _samples(trace.speed_mps, n), lat, lon, fix_ok)  # fmt: skip
+
+
+def _samples(values: NDArray[np.float64], n: int) -> list[float | None]:
+    """The first ``n`` of ``values`` as floats, None where missing or not finite."""
+    out: list[float | None] = [None] * n
+    finite = np.asarray(values, dtype=np.float64)[:n]
+    for i, value in enumerate(finite.tolist()):
+        out[i] = value if math.isfinite(value) else None
+    return out
 
 
 def _hex(rgb: tuple[float, float, float]) -> str:
