@@ -196,24 +196,28 @@ def report(cmds: list[Command], now: dict[str, Result], base: dict[str, Result] 
         "cache warm after one untimed run); seconds are the median of "
         f"{runs} run(s) (min-max). Post-colony = wall minus the colony (the planner's "
         "`colony` stage from `-v`, or its whole `plan` stage while the planner does not time "
-        "its own stages).",
+        "its own stages); outside stages = wall minus every `-v` stage (interpreter start-up, "
+        "imports, loading cached kernels, argument parsing, reading the grid).",
         "",
         f"Machine: {platform.machine()}, {os.cpu_count()} cores, Python "
         f"{platform.python_version()}, {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}. "
         f"Baseline `python -c pass`: {python_s:.3f} s.",
         "",
-        "| command | wall s | min-max | × python | colony s | post-colony s | target | exit |"
+        "| command | wall s | min-max | × python | colony s | post-colony s | outside stages s "
+        "| target | exit |"
         + (" before s | after/before |" if base else ""),
-        "|---|---|---|---|---|---|---|---|" + ("---|---|" if base else ""),
+        "|---|---|---|---|---|---|---|---|---|" + ("---|---|" if base else ""),
     ]
     for cmd in cmds:
         res = now[cmd.label]
         med = res.stage_medians()
         col = colony_s(med)
         post = "-" if col is None else f"{res.median() - col:.2f}"
+        outside = f"{res.median() - sum(med.values()):.2f}" if med else "-"  # start-up, imports
         row = (f"| `{cmd.label}` | {res.median():.2f} | {min(res.walls_s):.2f}-"
                f"{max(res.walls_s):.2f} | {res.median() / python_s:.1f} | "
-               f"{'-' if col is None else f'{col:.2f}'} | {post} | {cmd.target or '-'} | "
+               f"{'-' if col is None else f'{col:.2f}'} | {post} | {outside} | "
+               f"{cmd.target or '-'} | "
                f"{','.join(str(c) for c in sorted(set(res.codes)))} |")  # fmt: skip
         if base:
             old = base[cmd.label]
