@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 from usvplan.cli.options import cell_arg, latlon_arg, non_negative_int, positive_int
@@ -79,6 +80,13 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
         help="most geofence vertices the boats store, all polygons together (default: 255, "
         "ArduPilot 4.x; when no fence fits, the missions are written without one)",
     )
+    p.add_argument(
+        "-v",
+        "--verbose",
+        dest="plan_verbose",
+        action="store_true",
+        help="print the time of every stage at the end (as `usvplan -v plan`)",
+    )
     add_dataclass_options(
         p.add_argument_group("colony (LF-ACO) parameters, paper Table 2"),
         AcoParams,
@@ -139,9 +147,20 @@ def run(args: argparse.Namespace) -> int:
         chart_path=resolved.chart_path,
         fence_max_items=args.fence_max_items,
     )
-    with IterationProgress(aco.iterations, enabled=not args.quiet) as progress:
-        outcome = execute_run(request, on_iteration=progress.update)
+    from usvplan.stages import StageClock
+
+    clock = StageClock()
+    verbose = bool(getattr(args, "verbose", 0) or args.plan_verbose)
+    try:
+        with IterationProgress(aco.iterations, enabled=not args.quiet) as progress:
+            outcome = execute_run(request, on_iteration=progress.update, clock=clock)
+    except BaseException:
+        if verbose and clock.times_s:  # where a failed run spent its time, before the error
+            print(f"stages (until it stopped):\n{clock.table()}", file=sys.stderr)
+        raise
     from usvplan.cli.tables import plan_table
 
     print(plan_table(outcome))
+    if verbose:
+        print(f"stages:\n{clock.table()}")
     return 0
