@@ -311,7 +311,8 @@ def _write_outputs(
         with clock.stage("missions"):
             written.extend(write_missions(staging, req.grid, plan, fence=fence))
     else:
-        written.append(write_summary(staging, req.grid, plan))
+        with clock.stage("summary"):
+            written.append(write_summary(staging, req.grid, plan))
         LOG.info("text grid without geo-reference: no mission files written")
     if req.figures:
         with clock.stage("figures"):
