@@ -18,7 +18,9 @@ from usvplan.errors import SafetyError, UsvplanError
 
 # Each name is a module usvplan.cli.<name> (hyphens as underscores) with add_parser(subparsers)
 # and run(args) -> int.
-COMMANDS: tuple[str, ...] = ("ingest", "plan", "fleets", "simulate", "check", "upload", "bench")
+COMMANDS: tuple[str, ...] = (
+    "ingest", "plan", "fleets", "simulate", "check", "upload", "bench", "batch",
+)  # fmt: skip
 
 EXIT_OK = 0
 EXIT_FAILED = 1

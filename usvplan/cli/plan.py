@@ -4,8 +4,13 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from usvplan.cli.options import cell_arg, latlon_arg, non_negative_int
+from usvplan.cli.options import cell_arg, latlon_arg, non_negative_int, positive_int
+
+if TYPE_CHECKING:
+    from usvplan.cli.resolve import ResolvedGrid
+    from usvplan.export.run import RunRequest
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -71,6 +76,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     p.add_argument("--no-simulate", action="store_true", help="skip the kinematic simulation")
     p.add_argument("--no-figures", action="store_true", help="do not draw the PNG figures")
     p.add_argument("--quiet", "-q", action="store_true", help="no progress bar")
+    add_seeds_options(p)
     add_dataclass_options(
         p.add_argument_group("colony (LF-ACO) parameters, paper Table 2"),
         AcoParams,
@@ -84,10 +90,13 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     p.set_defaults(run=run)
 
 
-def run(args: argparse.Namespace) -> int:
-    """Run ``usvplan plan``."""
+def request_from_args(args: argparse.Namespace) -> tuple[RunRequest, ResolvedGrid]:
+    """The run ``usvplan plan ARGS`` makes, and the grid it resolved (for its note and stem).
+
+    ``usvplan batch`` builds its missions through this too, so a row means what
+    the same words mean here.
+    """
     from usvplan.cli.params import dataclass_from_args
-    from usvplan.cli.progress import IterationProgress
     from usvplan.cli.resolve import (
         default_run_dir,
         load_formation,
@@ -95,12 +104,10 @@ def run(args: argparse.Namespace) -> int:
         resolve_grid,
     )
     from usvplan.errors import ParameterError
-    from usvplan.export.run import RunRequest, execute_run
+    from usvplan.export.run import RunRequest
     from usvplan.plan.params import AcoParams, FleetParams
 
     resolved = resolve_grid(args.grid)
-    if resolved.note:
-        print(resolved.note)
     grid = resolved.grid
     formation = load_formation(args.fleet)
     start, goal = resolve_endpoints(grid, args.start, args.start_cell, args.goal, args.goal_cell)
@@ -127,7 +134,40 @@ def run(args: argparse.Namespace) -> int:
         figures=not args.no_figures,
         chart_path=resolved.chart_path,
     )
-    with IterationProgress(aco.iterations, enabled=not args.quiet) as progress:
+    return request, resolved
+
+
+def add_seeds_options(p: argparse.ArgumentParser) -> None:
+    """``--seeds N --keep best|all`` and where those runs go (``--scheduler``, ``--workers``)."""
+    from usvplan.cli.batch import add_executor_options
+
+    group = p.add_argument_group("best of several seeds (run on Dask distributed)")
+    group.add_argument(
+        "--seeds", type=positive_int, default=1, metavar="N",
+        help="plan with seeds SEED..SEED+N-1 in parallel and keep the best: the earliest "
+        "fleet arrival, then the shortest fleet length, then the lowest seed (default: 1)",
+    )  # fmt: skip
+    group.add_argument(
+        "--keep", choices=("best", "all"), default="best",
+        help="with --seeds: keep only the best run folder (renamed to --out when given), "
+        "or all of them (default: best)",
+    )  # fmt: skip
+    add_executor_options(group)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``usvplan plan``."""
+    from usvplan.cli.progress import IterationProgress
+    from usvplan.export.run import execute_run
+
+    request, resolved = request_from_args(args)
+    if resolved.note:
+        print(resolved.note)
+    if args.seeds > 1:
+        from usvplan.cli.plan_seeds import run_seeds
+
+        return run_seeds(args, request, resolved)
+    with IterationProgress(request.aco.iterations, enabled=not args.quiet) as progress:
         outcome = execute_run(request, on_iteration=progress.update)
     from usvplan.cli.report import plan_table
 

@@ -1,0 +1,153 @@
+"""One mission of a batch: the ``usvplan plan`` pipeline on a worker, its outcome as a value.
+
+:func:`run_mission` calls :func:`usvplan.export.run.execute_run`, the very
+function ``usvplan plan`` calls, so a mission's run folder is byte for byte
+the one ``usvplan plan`` writes alone with the same inputs and seed. What
+``usvplan plan`` would print as its one error line becomes the mission's
+``reason``, and the other missions go on.
+"""
+
+from __future__ import annotations
+
+import shutil
+from dataclasses import dataclass
+from enum import Enum
+from pathlib import Path
+
+from usvplan.errors import SafetyError, UsvplanError
+from usvplan.export.run import RunOutcome, RunRequest, execute_run
+from usvplan.export.summary import SUMMARY_FILE
+from usvplan.types import FleetPlan, Track
+
+#: How ``usvplan plan`` starts its stderr lines (cli.main); a failed mission's reason says the same.
+PLAN_PREFIX = "usvplan plan"
+
+
+class Status(Enum):
+    """A mission's outcome."""
+
+    OK = "ok"
+    FAILED = "failed"
+    INTERRUPTED = "interrupted"
+
+
+@dataclass(frozen=True, slots=True)
+class MissionMetrics:
+    """A finished mission's figures (the summary.json values the summary table shows).
+
+    Attributes
+    ----------
+    fleet_length_m : float
+        Summed smoothed track length of every vessel, metres (plane frame).
+    fleet_arrival_s : float
+        When the last vessel reaches its goal, seconds from the start.
+    formation_error_mean_m, formation_error_max_m : float
+        Distance of the followers from their slots, metres (summary.json metrics).
+    min_separation_m : float or None
+        Closest approach of two vessels, metres; None for a single vessel.
+    runtime_s : float
+        The run's planning time, seconds (summary.json ``runtime_s``).
+    best_iteration : int
+        Colony iteration of the best leader path.
+    arrival_rate : float
+        Share of ants that reached the goal in the last iteration.
+    """
+
+    fleet_length_m: float
+    fleet_arrival_s: float
+    formation_error_mean_m: float
+    formation_error_max_m: float
+    min_separation_m: float | None
+    runtime_s: float
+    best_iteration: int
+    arrival_rate: float
+
+    @property
+    def ranking_key(self) -> tuple[float, float]:
+        """Best-of-seeds order: earliest fleet arrival, then shortest fleet length."""
+        return (self.fleet_arrival_s, self.fleet_length_m)
+
+
+@dataclass(frozen=True, slots=True)
+class MissionResult:
+    """What became of one mission.
+
+    Attributes
+    ----------
+    status : Status
+        ok, failed or interrupted.
+    reason : str
+        Empty when ok; else the line ``usvplan plan`` prints on stderr for it.
+    run_dir : str
+        The mission's run folder (written only when ok).
+    metrics : MissionMetrics or None
+        The mission's figures when ok.
+    """
+
+    status: Status
+    reason: str
+    run_dir: str
+    metrics: MissionMetrics | None = None
+
+
+def _arrival_s(track: Track) -> float:
+    return track.waypoints[-1].t_s if track.waypoints else float(track.times_s[-1])
+
+
+def plan_metrics(plan: FleetPlan) -> MissionMetrics:
+    """The summary-table figures of a fleet plan."""
+    m = plan.metrics
+    return MissionMetrics(
+        fleet_length_m=float(sum(t.length_m for t in plan.tracks)),
+        fleet_arrival_s=max(_arrival_s(t) for t in plan.tracks),
+        formation_error_mean_m=m.formation_error_mean_m,
+        formation_error_max_m=m.formation_error_max_m,
+        min_separation_m=m.min_separation_m,
+        runtime_s=m.runtime_s,
+        best_iteration=m.best_iteration,
+        arrival_rate=m.arrival_rate,
+    )
+
+
+def failure(run_dir: str, exc: BaseException, *, line: str | None = None) -> MissionResult:
+    """The failed result for ``exc``, its reason the line ``usvplan plan`` would print."""
+    if line is not None:
+        return MissionResult(Status.FAILED, line, run_dir)
+    if isinstance(exc, UsvplanError):
+        line = f"{PLAN_PREFIX}: error: {exc}"
+    elif isinstance(exc, SafetyError):
+        line = f"{PLAN_PREFIX}: safety check failed: {exc}"
+    else:
+        line = (
+            f"{PLAN_PREFIX}: internal error: {type(exc).__name__}: {exc} "
+            "(run with -vv for a traceback)"
+        )
+    return MissionResult(Status.FAILED, line, run_dir)
+
+
+def outcome_result(outcome: RunOutcome) -> MissionResult:
+    """The ok result of a finished run."""
+    return MissionResult(Status.OK, "", str(outcome.run_dir), plan_metrics(outcome.plan))
+
+
+def run_mission(request: RunRequest) -> MissionResult:
+    """Plan and export one mission as ``usvplan plan`` does; a failure becomes the result."""
+    try:
+        outcome = execute_run(request)
+    except Exception as exc:  # noqa: BLE001 - one mission's failure must not stop the batch
+        return failure(str(request.out_dir), exc)
+    return outcome_result(outcome)
+
+
+def discard_unfinished(out_dir: Path, *, existed_before: bool) -> None:
+    """Remove what an interrupted mission left of ``out_dir``: no half-written run stays.
+
+    A worker killed mid-run leaves its hidden ``.NAME.partial-PID`` staging
+    folder; one interrupted during export leaves ``out_dir`` holding just the
+    log (:func:`usvplan.export.run.execute_run`). A finished run (its
+    ``summary.json`` present) and a folder that was there before are kept.
+    """
+    for staging in out_dir.parent.glob(f".{out_dir.name}.partial-*"):
+        shutil.rmtree(staging, ignore_errors=True)
+    if not existed_before and out_dir.is_dir() and not (out_dir / SUMMARY_FILE).exists():
+        shutil.rmtree(out_dir, ignore_errors=True)
