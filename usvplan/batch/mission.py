@@ -9,12 +9,13 @@ the one ``usvplan plan`` writes alone with the same inputs and seed. What
 
 from __future__ import annotations
 
+import json
 import shutil
 from dataclasses import dataclass
 from enum import Enum
 from pathlib import Path
 
-from usvplan.errors import SafetyError, UsvplanError
+from usvplan.errors import InputFileError, SafetyError, UsvplanError
 from usvplan.export.run import RunOutcome, RunRequest, execute_run
 from usvplan.export.summary import SUMMARY_FILE
 from usvplan.types import FleetPlan, Track
@@ -109,6 +110,34 @@ def plan_metrics(plan: FleetPlan) -> MissionMetrics:
     )
 
 
+def read_metrics(run_dir: Path) -> MissionMetrics:
+    """The figures of a finished run folder, from its ``summary.json``.
+
+    Raises
+    ------
+    InputFileError
+        The summary is missing or is not a run summary.
+    """
+    path = run_dir / SUMMARY_FILE
+    try:
+        doc = json.loads(path.read_text(encoding="utf-8"))
+        vessels, m = doc["vessels"], doc["metrics"]
+        arrivals = [v["waypoints"][-1]["t_s"] if v["waypoints"] else v["times_s"][-1]
+                    for v in vessels]  # fmt: skip
+        return MissionMetrics(
+            fleet_length_m=float(sum(v["length_m"] for v in vessels)),
+            fleet_arrival_s=float(max(arrivals)),
+            formation_error_mean_m=float(m["formation_error_mean_m"]),
+            formation_error_max_m=float(m["formation_error_max_m"]),
+            min_separation_m=m["min_separation_m"],
+            runtime_s=float(m["runtime_s"]),
+            best_iteration=int(m["best_iteration"]),
+            arrival_rate=float(m["arrival_rate"]),
+        )
+    except (OSError, ValueError, KeyError, IndexError, TypeError) as exc:
+        raise InputFileError(path, f"not a readable run summary ({exc})") from None
+
+
 def failure(run_dir: str, exc: BaseException, *, line: str | None = None) -> MissionResult:
     """The failed result for ``exc``, its reason the line ``usvplan plan`` would print."""
     if line is not None:
@@ -137,6 +166,22 @@ def run_mission(request: RunRequest) -> MissionResult:
     except Exception as exc:  # noqa: BLE001 - one mission's failure must not stop the batch
         return failure(str(request.out_dir), exc)
     return outcome_result(outcome)
+
+
+def settle_interrupted(out_dir: Path, *, existed_before: bool) -> MissionResult:
+    """The result of a mission whose outcome never came back because the batch was stopped.
+
+    A run folder that appeared whole in the meantime (a worker published it
+    just before or after Ctrl-C) is ok, its figures read from ``summary.json``;
+    anything else is interrupted, and what it left is removed.
+    """
+    if not existed_before and (out_dir / SUMMARY_FILE).exists():
+        try:
+            return MissionResult(Status.OK, "", str(out_dir), read_metrics(out_dir))
+        except InputFileError:
+            pass
+    discard_unfinished(out_dir, existed_before=existed_before)
+    return MissionResult(Status.INTERRUPTED, "stopped by Ctrl-C before it finished", str(out_dir))
 
 
 def discard_unfinished(out_dir: Path, *, existed_before: bool) -> None:

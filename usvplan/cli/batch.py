@@ -162,7 +162,7 @@ def _run_rows(
 ) -> list[tuple[int, MissionResult]]:
     """Plan every task; on Ctrl-C, clean up the unfinished ones and write the summary first."""
     from usvplan.batch.executor import ExecutorSpec, iter_completed
-    from usvplan.batch.mission import MissionResult, Status, discard_unfinished
+    from usvplan.batch.mission import settle_interrupted
     from usvplan.batch.summary import write_summary_csv
 
     rows = list(tasks)
@@ -179,8 +179,7 @@ def _run_rows(
         for row in rows:
             if row not in done:
                 out = Path(tasks[row].out_dir)
-                discard_unfinished(out, existed_before=existed[row])
-                done[row] = MissionResult(Status.INTERRUPTED, "stopped by Ctrl-C", str(out))
+                done[row] = settle_interrupted(out, existed_before=existed[row])
         write_summary_csv(summary_path, sorted(done.items()))
         print(f"usvplan batch: wrote {summary_path}", file=sys.stderr)
         raise

@@ -33,8 +33,8 @@ def run_seeds(args: argparse.Namespace, request: RunRequest, resolved: ResolvedG
 
     validate_endpoints(request.grid, request.start, request.goal)  # as plan: bad input first
     dirs = _seed_dirs(args, request, resolved.stem)
-    requests = [
-        replace(request, seed=k, out_dir=d)
+    requests = [  # absolute: a remote worker runs in a folder of its own
+        replace(request, seed=k, out_dir=d.absolute())
         for k, d in zip(range(args.seed, args.seed + args.seeds), dirs, strict=True)
     ]
     outcome = best_of_seeds(
@@ -44,13 +44,16 @@ def run_seeds(args: argparse.Namespace, request: RunRequest, resolved: ResolvedG
         spec=ExecutorSpec(scheduler=args.scheduler, workers=args.workers),
         progress=not args.quiet,
     )
+    kept = None
+    if outcome.best is not None:
+        kept = args.out if args.out is not None and args.keep == "best" else dirs[outcome.best]
     print(f"{'seed':>6}  {'status':<7} {'arrive s':>9} {'fleet length m':>15}  run folder / reason")
     for i, (seed, result) in enumerate(zip(outcome.seeds, outcome.results, strict=True)):
         m = result.metrics
         mark = "*" if i == outcome.best else " "
-        where = result.run_dir if result.status is Status.OK else result.reason
-        if i == outcome.best and outcome.kept_dir is not None:
-            where = str(outcome.kept_dir)
+        where = str(dirs[i]) if result.status is Status.OK else result.reason
+        if i == outcome.best:
+            where = str(kept)
         elif result.status is Status.OK and args.keep == "best":
             where = "(deleted)"
         arrive = "-" if m is None else f"{m.fleet_arrival_s:.1f}"
@@ -61,6 +64,6 @@ def run_seeds(args: argparse.Namespace, request: RunRequest, resolved: ResolvedG
         return 1
     print(
         f"best: seed {outcome.seeds[outcome.best]} (earliest fleet arrival, then shortest "
-        f"fleet length), kept in {outcome.kept_dir}"
+        f"fleet length), kept in {kept}"
     )
     return 0
