@@ -159,3 +159,32 @@ def test_ctrl_c_leaves_only_complete_missions(tmp_path):
         if row["status"] == "ok":
             assert (tmp_path / row["run_dir"] / "summary.json").exists()
     assert not [p for p in tmp_path.rglob("*") if ".partial-" in p.name or p.suffix == ".tmp"]
+
+
+def test_bench_seeds_on_the_cluster_give_the_serial_runs(scheduler):
+    from dataclasses import replace
+
+    import numpy as np
+
+    from usvplan.batch.executor import ExecutorSpec, task_mapper
+    from usvplan.bench.single import Problem, bench_problem
+    from usvplan.chart.grid import coordination_cells
+    from usvplan.plan.baselines import AcaParams
+    from usvplan.plan.params import AcoParams
+    from usvplan.types import Cell
+
+    occ = np.zeros((8, 8), dtype=bool)
+    occ[2:6, 4] = True
+    prob = Problem("tiny", occ, coordination_cells(occ), Cell(4, 0), Cell(4, 7))
+    kwargs = dict(seeds=[0, 1, 2], params=AcoParams(ants=6, iterations=4),
+                  aca_params=AcaParams(ants=6, iterations=4), with_pmp=False)  # fmt: skip
+    serial = bench_problem(prob, **kwargs)
+    with task_mapper(ExecutorSpec(scheduler=scheduler)) as mapper:
+        spread = bench_problem(prob, **kwargs, mapper=mapper)
+
+    def untimed(report):
+        return [replace(r, runtime_s=0.0, smoothing_s=None) for r in report.runs]
+
+    assert untimed(spread) == untimed(serial)
+    assert [r.seed for r in spread.runs] == [r.seed for r in serial.runs]
+    assert spread.closed_cells == serial.closed_cells

@@ -37,6 +37,9 @@ from usvplan.errors import ParameterError
 T = TypeVar("T")
 R = TypeVar("R")
 
+#: ``mapper(fn, items) -> [fn(item) for item in items]``, wherever the work runs.
+Mapper = Callable[[Callable[[Any], Any], Sequence[Any]], list[Any]]
+
 LOG = logging.getLogger(__name__)
 
 
@@ -230,3 +233,39 @@ def run_tasks(
     ):
         results[index] = result
     return results  # type: ignore[return-value]  # every slot filled above
+
+
+def serial_map(fn: Callable[[T], R], items: Sequence[T]) -> list[R]:
+    """The in-process :data:`Mapper`: ``[fn(item) for item in items]``."""
+    return [fn(item) for item in items]
+
+
+@contextlib.contextmanager
+def task_mapper(
+    spec: ExecutorSpec | None = None,
+    *,
+    setup: Callable[[], object] | None = None,
+) -> Iterator[Mapper]:
+    """A :data:`Mapper` on one cluster for the whole block (many maps, one start-up).
+
+    ``setup`` runs once in this process (in-process spec) or on every worker,
+    before the first task. The cluster closes when the block ends.
+    """
+    spec = spec or ExecutorSpec()
+    if spec.in_process:
+        if setup is not None:
+            setup()
+        yield serial_map
+        return
+    with _client(spec) as client:
+        if setup is not None:
+            client.run(setup)
+
+        def mapper(fn: Callable[[Any], Any], items: Sequence[Any]) -> list[Any]:
+            futures = [client.submit(fn, item, pure=False) for item in items]
+            try:
+                return list(client.gather(futures))
+            finally:
+                client.cancel([f for f in futures if not f.done()], force=True)
+
+        yield mapper

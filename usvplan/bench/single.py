@@ -33,11 +33,13 @@ import statistics
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
+from functools import partial
 from pathlib import Path
 
 import numpy as np
 from numpy.typing import NDArray
 
+from usvplan.batch.executor import ExecutorSpec, Mapper, serial_map, task_mapper
 from usvplan.bench import MOVINGAI_MAPS, PAPER_MAPS
 from usvplan.chart.bundled import bundled_dir, bundled_map_path, default_chart_path
 from usvplan.chart.grid import coordination_cells
@@ -372,6 +374,37 @@ def _warm_up(params: AcoParams, aca: AcaParams) -> None:
         smoother(occ, np.array([[0, 0], [1, 1], [2, 2]], dtype=np.int64))
 
 
+@dataclass(frozen=True, slots=True)
+class _SeedTask:
+    """Every planner variant on one problem with one seed: one task for the executor."""
+
+    problem: Problem
+    seed: int
+    variants: tuple[tuple[str, AcoParams], ...]
+    aca_params: AcaParams
+
+
+def _seed_runs(task: _SeedTask) -> tuple[tuple[Run, ...], int]:
+    """The runs of one seed (LF-ACO variants, then ACA) and LF-ACO's closed-cell count."""
+    problem, seed, smoother = task.problem, task.seed, _smoother()
+    runs: list[Run] = []
+    closed = 0
+    for label, p in task.variants:
+        t0 = time.perf_counter()
+        res = plan_leader(problem.occupancy, problem.coordination, problem.start,
+                          problem.goal, p, rng=np.random.default_rng(seed))  # fmt: skip
+        if label == "LF-ACO":
+            closed = res.closed_cells
+        runs.append(_run_from_result(label, problem, seed, res, time.perf_counter() - t0,
+                                     smoother))  # fmt: skip
+    t0 = time.perf_counter()
+    res = plan_aca(problem.occupancy, problem.start, problem.goal, task.aca_params,
+                   rng=np.random.default_rng(seed))  # fmt: skip
+    runs.append(_run_from_result("ACA", problem, seed, res, time.perf_counter() - t0,
+                                 smoother))  # fmt: skip
+    return tuple(runs), closed
+
+
 def bench_problem(
     problem: Problem,
     *,
@@ -380,33 +413,25 @@ def bench_problem(
     aca_params: AcaParams,
     with_pmp: bool,
     with_paper_heuristic: bool = True,
+    mapper: Mapper = serial_map,
 ) -> ProblemReport:
-    """Run every planner on ``problem`` for every seed."""
-    smoother = _smoother()
+    """Run every planner on ``problem`` for every seed.
+
+    ``mapper`` runs the seeds (:func:`usvplan.batch.executor.task_mapper` puts
+    them on Dask workers); the runs come back in seed order either way.
+    """
     notes: list[str] = []
     th = theta_star(problem.occupancy, problem.start, problem.goal)
     a = astar(problem.occupancy, problem.start, problem.goal)
-    runs: list[Run] = []
-    closed = 0
     variants = [("LF-ACO", params)]
     if with_paper_heuristic:
         for kind in HEURISTICS:
             if params.heuristic_for(1) != kind:
                 variants.append((heuristic_label(kind), replace(params, heuristic=kind)))
-    for seed in seeds:
-        for label, p in variants:
-            t0 = time.perf_counter()
-            res = plan_leader(problem.occupancy, problem.coordination, problem.start,
-                              problem.goal, p, rng=np.random.default_rng(seed))  # fmt: skip
-            if label == "LF-ACO":
-                closed = res.closed_cells
-            runs.append(_run_from_result(label, problem, seed, res, time.perf_counter() - t0,
-                                         smoother))  # fmt: skip
-        t0 = time.perf_counter()
-        res = plan_aca(problem.occupancy, problem.start, problem.goal, aca_params,
-                       rng=np.random.default_rng(seed))  # fmt: skip
-        runs.append(_run_from_result("ACA", problem, seed, res, time.perf_counter() - t0,
-                                     smoother))  # fmt: skip
+    tasks = [_SeedTask(problem, seed, tuple(variants), aca_params) for seed in seeds]
+    per_seed: list[tuple[tuple[Run, ...], int]] = mapper(_seed_runs, tasks)
+    runs = [run for seed_runs, _ in per_seed for run in seed_runs]
+    closed = per_seed[-1][1] if per_seed else 0
     pmp_cells = problem.shape[0] * problem.shape[1]
     if with_pmp and pmp_cells <= PMP_MAX_CELLS:
         for seed in list(seeds)[:PMP_MAX_SEEDS]:
@@ -492,6 +517,7 @@ def run_benchmark(
     large: bool = True,
     with_pmp: bool = True,
     progress: Callable[[str], None] | None = None,
+    spec: ExecutorSpec | None = None,
 ) -> BenchReport:
     """Run the whole single-vessel benchmark.
 
@@ -513,6 +539,10 @@ def run_benchmark(
         Include python-motion-planning's ant colony where installed.
     progress : callable, optional
         Called with a short line before each problem.
+    spec : ExecutorSpec, optional
+        Where the per-seed runs of each problem go (default: this process, so
+        no two timed runs share a core); the large grids always run here, as
+        their peak memory is this process's.
 
     Returns
     -------
@@ -544,11 +574,15 @@ def run_benchmark(
     problems += movingai_problems([m for m in chosen if m in MOVINGAI_MAPS],
                                   per_map=1 if quick else 3)  # fmt: skip
     reports = []
-    for problem in problems:
-        if progress is not None:
-            progress(f"{problem.name} ({problem.shape[0]}x{problem.shape[1]})")
-        reports.append(bench_problem(problem, seeds=seed_list, params=params,
-                                     aca_params=aca_params, with_pmp=have_pmp))  # fmt: skip
+    spec = spec or ExecutorSpec(workers=0)
+    setup = None if spec.in_process else partial(_warm_up, params, aca_params)
+    with task_mapper(spec, setup=setup) as mapper:
+        for problem in problems:
+            if progress is not None:
+                progress(f"{problem.name} ({problem.shape[0]}x{problem.shape[1]})")
+            reports.append(bench_problem(problem, seeds=seed_list, params=params,
+                                         aca_params=aca_params, with_pmp=have_pmp,
+                                         mapper=mapper))  # fmt: skip
     larges = []
     if "chart" in chosen or "chart1000" in chosen:
         base = chart_problem(cell_px=1)

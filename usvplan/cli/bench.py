@@ -49,6 +49,13 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[
         "--suite", choices=("all", "single", "fleet"), default="all",
         help="single: Table 3 and the baselines; fleet: Tables 4-6 and F_k on/off (default: all)",
     )  # fmt: skip
+    from usvplan.cli.batch import add_executor_options
+
+    add_executor_options(parser.add_argument_group(
+        "executor (the single suite's per-seed runs; default --workers 0: this process, "
+        "so no two timed runs share a core)"
+    ))  # fmt: skip
+    parser.set_defaults(workers=0)
     group = parser.add_argument_group("LF-ACO parameters (paper Table 2)")
     add_dataclass_options(group, AcoParams, prefix="aco_")
     parser.set_defaults(run=run)
@@ -56,6 +63,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[
 
 def run(args: argparse.Namespace) -> int:
     """Run the benchmark, print a summary table, write the report."""
+    from usvplan.batch.executor import ExecutorSpec
     from usvplan.bench.fleet import run_fleet_bench
     from usvplan.bench.single import render_markdown, run_benchmark, summarise
     from usvplan.plan.baselines import AcaParams
@@ -75,6 +83,7 @@ def run(args: argparse.Namespace) -> int:
     report = run_benchmark(
         maps=args.maps, seeds=args.seeds, quick=args.quick, params=params, aca_params=aca,
         large=not args.no_large, with_pmp=not args.no_pmp, progress=progress,
+        spec=ExecutorSpec(scheduler=args.scheduler, workers=args.workers),
     )  # fmt: skip
     command = "usvplan bench " + " ".join(shlex.quote(a) for a in sys.argv[2:])
     text = render_markdown(report, command=command.strip())
