@@ -108,3 +108,12 @@ def test_run_tasks_in_process_keeps_order_and_checks_its_spec():
     assert run_tasks(abs, [-3, 1, -2], workers=0, progress=False) == [3, 1, 2]
     with pytest.raises(ParameterError, match="tcp://HOST:8786"):
         ExecutorSpec(scheduler="localhost:8786")
+
+
+def test_seeds_refuse_a_taken_folder_before_planning(tmp_path, run_cli, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "run-seed1").mkdir()
+    result = run_cli("plan", CHARTS / "paper_10x10.txt", "--seeds", "2", "--out", "run",
+                     "--workers", "0", "--quiet")  # fmt: skip
+    assert_one_line_error(result, "run-seed1", "already exists")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run-seed1"]

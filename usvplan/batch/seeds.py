@@ -101,11 +101,14 @@ def best_of_seeds(
     Raises
     ------
     OutputError
-        ``final_dir`` exists and the requests do not force, or cannot be written.
+        A seed's folder or ``final_dir`` exists and the requests do not force, or
+        ``final_dir`` cannot be written.
     """
-    if final_dir is not None and final_dir.exists() and not requests[0].force:
+    folders = [r.out_dir for r in requests] + ([] if final_dir is None else [final_dir])
+    taken = [f for f in folders if f.exists()]
+    if taken and not requests[0].force:  # as execute_run would say, before any seed runs
         raise OutputError(
-            f"{final_dir}: run folder already exists; "
+            f"{taken[0]}: run folder already exists; "
             "choose another --out or pass --force to replace it"
         )
     spec = spec or ExecutorSpec()
