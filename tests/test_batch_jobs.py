@@ -117,3 +117,14 @@ def test_seeds_refuse_a_taken_folder_before_planning(tmp_path, run_cli, monkeypa
                      "--workers", "0", "--quiet")  # fmt: skip
     assert_one_line_error(result, "run-seed1", "already exists")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run-seed1"]
+
+
+def test_an_unreachable_scheduler_is_one_line_exit_2(tmp_path, run_cli, monkeypatch):
+    from batch_cluster import free_port
+
+    monkeypatch.chdir(tmp_path)
+    jobs = _write(tmp_path / "jobs.csv", f"grid,ants\n{CHARTS / 'paper_10x10.txt'},6\n")
+    address = f"tcp://127.0.0.1:{free_port()}"  # nothing listens there
+    result = run_cli("batch", jobs, "--scheduler", address, "--quiet")
+    assert_one_line_error(result, address, "cannot reach the Dask scheduler")
+    assert not (tmp_path / "missions").exists()

@@ -118,7 +118,7 @@ def _client(spec: ExecutorSpec) -> Iterator[Any]:
         n_workers=spec.local_workers(),
         threads_per_worker=1,
         processes=True,
-        dashboard_address=None,
+        dashboard_address=":0",  # a free port: never "8787 is already in use"
         silence_logs=logging.ERROR,
     )
     try:

@@ -175,13 +175,14 @@ def _run_rows(
         with contextlib.closing(finished):
             for index, result in finished:
                 done[rows[index]] = result
-    except BaseException:
+    except BaseException as exc:
         for row in rows:
             if row not in done:
                 out = Path(tasks[row].out_dir)
                 done[row] = settle_interrupted(out, existed_before=existed[row])
-        write_summary_csv(summary_path, sorted(done.items()))
-        print(f"usvplan batch: wrote {summary_path}", file=sys.stderr)
+        if isinstance(exc, KeyboardInterrupt):  # else the error is the one line to print
+            write_summary_csv(summary_path, sorted(done.items()))
+            print(f"usvplan batch: wrote {summary_path}", file=sys.stderr)
         raise
     results = sorted(done.items())
     write_summary_csv(summary_path, results)
