@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from usvplan.cli.options import cell_arg, latlon_arg, non_negative_int, positive_int
+from usvplan.cli.options import cell_arg, latlon_arg, non_negative_int
 
 if TYPE_CHECKING:
     from usvplan.cli.resolve import ResolvedGrid
@@ -16,6 +16,7 @@ if TYPE_CHECKING:
 def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     """Register ``usvplan plan``."""
     from usvplan.cli.params import add_dataclass_options
+    from usvplan.cli.plan_seeds import add_seeds_options
     from usvplan.plan.params import AcoParams, FleetParams
 
     p = sub.add_parser(
@@ -76,7 +77,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     p.add_argument("--no-simulate", action="store_true", help="skip the kinematic simulation")
     p.add_argument("--no-figures", action="store_true", help="do not draw the PNG figures")
     p.add_argument("--quiet", "-q", action="store_true", help="no progress bar")
-    add_seeds_options(p)
+    add_seeds_options(p)  # usvplan.cli.plan_seeds
     add_dataclass_options(
         p.add_argument_group("colony (LF-ACO) parameters, paper Table 2"),
         AcoParams,
@@ -135,24 +136,6 @@ def request_from_args(args: argparse.Namespace) -> tuple[RunRequest, ResolvedGri
         chart_path=resolved.chart_path,
     )
     return request, resolved
-
-
-def add_seeds_options(p: argparse.ArgumentParser) -> None:
-    """``--seeds N --keep best|all`` and where those runs go (``--scheduler``, ``--workers``)."""
-    from usvplan.cli.batch import add_executor_options
-
-    group = p.add_argument_group("best of several seeds (run on Dask distributed)")
-    group.add_argument(
-        "--seeds", type=positive_int, default=1, metavar="N",
-        help="plan with seeds SEED..SEED+N-1 in parallel and keep the best: the earliest "
-        "fleet arrival, then the shortest fleet length, then the lowest seed (default: 1)",
-    )  # fmt: skip
-    group.add_argument(
-        "--keep", choices=("best", "all"), default="best",
-        help="with --seeds: keep only the best run folder (renamed to --out when given), "
-        "or all of them (default: best)",
-    )  # fmt: skip
-    add_executor_options(group)
 
 
 def run(args: argparse.Namespace) -> int:

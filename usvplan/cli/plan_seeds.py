@@ -5,13 +5,37 @@ from __future__ import annotations
 import argparse
 from dataclasses import replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from usvplan.cli.resolve import ResolvedGrid, default_run_dir
-from usvplan.export.run import RunRequest
+from usvplan.cli.options import positive_int
+
+if TYPE_CHECKING:
+    from usvplan.cli.resolve import ResolvedGrid
+    from usvplan.export.run import RunRequest
+
+
+def add_seeds_options(p: argparse.ArgumentParser) -> None:
+    """``--seeds N --keep best|all`` and where those runs go (``--scheduler``, ``--workers``)."""
+    from usvplan.cli.batch import add_executor_options
+
+    group = p.add_argument_group("best of several seeds (run on Dask distributed)")
+    group.add_argument(
+        "--seeds", type=positive_int, default=1, metavar="N",
+        help="plan with seeds SEED..SEED+N-1 in parallel and keep the best: the earliest "
+        "fleet arrival, then the shortest fleet length, then the lowest seed (default: 1)",
+    )  # fmt: skip
+    group.add_argument(
+        "--keep", choices=("best", "all"), default="best",
+        help="with --seeds: keep only the best run folder (renamed to --out when given), "
+        "or all of them (default: best)",
+    )  # fmt: skip
+    add_executor_options(group)
 
 
 def _seed_dirs(args: argparse.Namespace, request: RunRequest, stem: str) -> list[Path]:
     """Each seed's folder: ``OUT-seedK`` with --out, else the one ``plan --seed K`` would use."""
+    from usvplan.cli.resolve import default_run_dir
+
     seeds = range(args.seed, args.seed + args.seeds)
     if args.out is not None:
         return [args.out.parent / f"{args.out.name}-seed{k}" for k in seeds]
