@@ -68,6 +68,38 @@ def batch_s(folder: Path, jobs: Path, workers: int) -> float:
     return time.perf_counter() - t0
 
 
+def report(args: argparse.Namespace, serial: list[float], batch: list[float]) -> None:
+    s_med, b_med = statistics.median(serial), statistics.median(batch)
+    n = args.missions
+    command = "benchmarks/bench_batch.py " + " ".join(sys.argv[1:])
+    lines = [
+        "# `usvplan batch` throughput",
+        "",
+        f"Measured with `.venv/bin/python {command.strip()}` on {platform.node()} "
+        f"({os.cpu_count()} cores, Python {platform.python_version()}); the machine was "
+        "shared with other work, so compare the two columns of one run, not runs.",
+        "",
+        f"{n} missions ({', '.join(MAPS)} x fleets {', '.join(FLEETS)}, seeds 0..{n - 1}, "
+        f"ants {COLONY[0]}, iterations {COLONY[1]}, every output written); a serial loop of "
+        f"`usvplan plan` processes against one `usvplan batch --workers {args.workers}` "
+        f"(local Dask cluster, one thread a worker). Median of {len(serial)} alternating "
+        f"runs (of {args.repeats} asked); 1-minute load average at the end: "
+        f"{os.getloadavg()[0]:.1f}.",
+        "",
+        "| | median wall s | missions / min | runs (s) |",
+        "|---|---:|---:|---|",
+        f"| serial `usvplan plan` loop | {s_med:.1f} | {60 * n / s_med:.1f} | "
+        f"{', '.join(f'{v:.1f}' for v in serial)} |",
+        f"| `usvplan batch --workers {args.workers}` | {b_med:.1f} | {60 * n / b_med:.1f} | "
+        f"{', '.join(f'{v:.1f}' for v in batch)} |",
+        "",
+        f"Throughput ratio batch / serial: **{s_med / b_med:.2f}x**.",
+        "",
+    ]
+    write_text_atomic(args.out, "\n".join(lines))
+    print("\n".join(lines))
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=3)
@@ -87,33 +119,7 @@ def main() -> int:
             batch.append(batch_s(folder, jobs, args.workers))
             print(f"repeat {i + 1}: serial {serial[-1]:.1f} s, batch {batch[-1]:.1f} s",
                   file=sys.stderr)  # fmt: skip
-    s_med, b_med = statistics.median(serial), statistics.median(batch)
-    n = args.missions
-    command = "benchmarks/bench_batch.py " + " ".join(sys.argv[1:])
-    lines = [
-        "# `usvplan batch` throughput",
-        "",
-        f"Measured with `.venv/bin/python {command.strip()}` on {platform.node()} "
-        f"({os.cpu_count()} cores, Python {platform.python_version()}); the machine was "
-        "shared with other work, so compare the two columns of one run, not runs.",
-        "",
-        f"{n} missions ({', '.join(MAPS)} x fleets {', '.join(FLEETS)}, seeds 0..{n - 1}, "
-        f"ants {COLONY[0]}, iterations {COLONY[1]}, every output written); a serial loop of "
-        f"`usvplan plan` processes against one `usvplan batch --workers {args.workers}` "
-        f"(local Dask cluster, one thread a worker). Median of {args.repeats} alternating runs.",
-        "",
-        "| | median wall s | missions / min | runs (s) |",
-        "|---|---:|---:|---|",
-        f"| serial `usvplan plan` loop | {s_med:.1f} | {60 * n / s_med:.1f} | "
-        f"{', '.join(f'{v:.1f}' for v in serial)} |",
-        f"| `usvplan batch --workers {args.workers}` | {b_med:.1f} | {60 * n / b_med:.1f} | "
-        f"{', '.join(f'{v:.1f}' for v in batch)} |",
-        "",
-        f"Throughput ratio batch / serial: **{s_med / b_med:.2f}x**.",
-        "",
-    ]
-    write_text_atomic(args.out, "\n".join(lines))
-    print("\n".join(lines))
+            report(args, serial, batch)  # after every repeat: a cut run keeps what it measured
     return 0
 
 
