@@ -119,7 +119,7 @@ def _client(spec: ExecutorSpec) -> Iterator[Any]:
         threads_per_worker=1,
         processes=True,
         dashboard_address=":0",  # a free port: never "8787 is already in use"
-        silence_logs=logging.ERROR,
+        silence_logs=logging.CRITICAL,  # no worker tracebacks as the cluster shuts down
     )
     try:
         client = Client(cluster)

@@ -18,7 +18,6 @@ from pathlib import Path
 from usvplan.errors import InputFileError, SafetyError, UsvplanError
 from usvplan.export.run import RunOutcome, RunRequest, execute_run
 from usvplan.export.summary import SUMMARY_FILE
-from usvplan.types import FleetPlan, Track
 
 #: How ``usvplan plan`` starts its stderr lines (cli.main); a failed mission's reason says the same.
 PLAN_PREFIX = "usvplan plan"
@@ -91,25 +90,6 @@ class MissionResult:
     metrics: MissionMetrics | None = None
 
 
-def _arrival_s(track: Track) -> float:
-    return track.waypoints[-1].t_s if track.waypoints else float(track.times_s[-1])
-
-
-def plan_metrics(plan: FleetPlan) -> MissionMetrics:
-    """The summary-table figures of a fleet plan."""
-    m = plan.metrics
-    return MissionMetrics(
-        fleet_length_m=float(sum(t.length_m for t in plan.tracks)),
-        fleet_arrival_s=max(_arrival_s(t) for t in plan.tracks),
-        formation_error_mean_m=m.formation_error_mean_m,
-        formation_error_max_m=m.formation_error_max_m,
-        min_separation_m=m.min_separation_m,
-        runtime_s=m.runtime_s,
-        best_iteration=m.best_iteration,
-        arrival_rate=m.arrival_rate,
-    )
-
-
 def read_metrics(run_dir: Path) -> MissionMetrics:
     """The figures of a finished run folder, from its ``summary.json``.
 
@@ -155,17 +135,16 @@ def failure(run_dir: str, exc: BaseException, *, line: str | None = None) -> Mis
 
 
 def outcome_result(outcome: RunOutcome) -> MissionResult:
-    """The ok result of a finished run."""
-    return MissionResult(Status.OK, "", str(outcome.run_dir), plan_metrics(outcome.plan))
+    """The ok result of a finished run, its figures read back from the summary.json it wrote."""
+    return MissionResult(Status.OK, "", str(outcome.run_dir), read_metrics(outcome.run_dir))
 
 
 def run_mission(request: RunRequest) -> MissionResult:
     """Plan and export one mission as ``usvplan plan`` does; a failure becomes the result."""
     try:
-        outcome = execute_run(request)
+        return outcome_result(execute_run(request))
     except Exception as exc:  # noqa: BLE001 - one mission's failure must not stop the batch
         return failure(str(request.out_dir), exc)
-    return outcome_result(outcome)
 
 
 def settle_interrupted(out_dir: Path, *, existed_before: bool) -> MissionResult:

@@ -12,7 +12,6 @@ the kept folder is byte for byte what ``usvplan plan --seed K`` writes alone.
 from __future__ import annotations
 
 import contextlib
-import os
 import shutil
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -60,18 +59,14 @@ def best_index(results: Sequence[MissionResult], seeds: Sequence[int]) -> int | 
 
 
 def _move_into_place(source: Path, target: Path) -> None:
-    """Rename ``source`` to ``target``, replacing an old ``target`` only once ``source`` is in."""
+    """Rename ``source`` to ``target`` (an old ``target`` is removed first: ``--force``)."""
     try:
         if target.exists():
-            old = target.parent / f".{target.name}.old-{os.getpid()}"
-            target.rename(old)
-            source.rename(target)
-            shutil.rmtree(old, ignore_errors=True)
-        else:
-            source.rename(target)
+            shutil.rmtree(target)
+        source.rename(target)
     except OSError as exc:
         raise OutputError(
-            f"{target}: cannot move the best run here ({exc.strerror or exc})"
+            f"{target}: cannot move the best run here from {source} ({exc.strerror or exc})"
         ) from None
 
 
