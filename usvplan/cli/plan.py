@@ -5,13 +5,19 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from usvplan.cli.options import cell_arg, latlon_arg, non_negative_int, positive_int
+
+if TYPE_CHECKING:
+    from usvplan.cli.resolve import ResolvedGrid
+    from usvplan.export.run import RunRequest
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     """Register ``usvplan plan``."""
     from usvplan.cli.params import add_dataclass_options
+    from usvplan.cli.plan_seeds import add_seeds_options
     from usvplan.plan.params import AcoParams, FleetParams
 
     p = sub.add_parser(
@@ -87,6 +93,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
         action="store_true",
         help="print the time of every stage at the end (as `usvplan -v plan`)",
     )
+    add_seeds_options(p)  # usvplan.cli.plan_seeds
     add_dataclass_options(
         p.add_argument_group("colony (LF-ACO) parameters, paper Table 2"),
         AcoParams,
@@ -100,10 +107,13 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     p.set_defaults(run=run)
 
 
-def run(args: argparse.Namespace) -> int:
-    """Run ``usvplan plan``."""
+def request_from_args(args: argparse.Namespace) -> tuple[RunRequest, ResolvedGrid]:
+    """The run ``usvplan plan ARGS`` makes, and the grid it resolved (for its note and stem).
+
+    ``usvplan batch`` builds its missions through this too, so a row means what
+    the same words mean here.
+    """
     from usvplan.cli.params import dataclass_from_args
-    from usvplan.cli.progress import IterationProgress
     from usvplan.cli.resolve import (
         default_run_dir,
         load_formation,
@@ -121,12 +131,10 @@ def run(args: argparse.Namespace) -> int:
     except (TypeError, ValueError) as exc:
         raise ParameterError(str(exc)) from None
     resolved = resolve_grid(args.grid)
-    if resolved.note:
-        print(resolved.note)
     grid = resolved.grid
     formation = load_formation(args.fleet)
     start, goal = resolve_endpoints(grid, args.start, args.start_cell, args.goal, args.goal_cell)
-    from usvplan.export.run import RunRequest, execute_run
+    from usvplan.export.run import RunRequest
 
     out_dir = args.out or default_run_dir(
         Path("missions"), resolved.stem, formation.name, args.seed
@@ -147,12 +155,26 @@ def run(args: argparse.Namespace) -> int:
         chart_path=resolved.chart_path,
         fence_max_items=args.fence_max_items,
     )
+    return request, resolved
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``usvplan plan``."""
+    request, resolved = request_from_args(args)
+    if resolved.note:
+        print(resolved.note)
+    if args.seeds > 1:
+        from usvplan.cli.plan_seeds import run_seeds
+
+        return run_seeds(args, request, resolved)
+    from usvplan.cli.progress import IterationProgress
+    from usvplan.export.run import execute_run
     from usvplan.stages import StageClock
 
     clock = StageClock()
     verbose = bool(getattr(args, "verbose", 0) or args.plan_verbose)
     try:
-        with IterationProgress(aco.iterations, enabled=not args.quiet) as progress:
+        with IterationProgress(request.aco.iterations, enabled=not args.quiet) as progress:
             outcome = execute_run(request, on_iteration=progress.update, clock=clock)
     except BaseException:
         if verbose and clock.times_s:  # where a failed run spent its time, before the error
