@@ -41,7 +41,12 @@ from numpy.typing import NDArray
 
 from usvplan.batch.executor import ExecutorSpec, Mapper, serial_map, task_mapper
 from usvplan.bench import MOVINGAI_MAPS, PAPER_MAPS
-from usvplan.chart.bundled import bundled_dir, bundled_map_path, default_chart_path
+from usvplan.chart.bundled import (
+    YANGTZE_WUHAN_CHART,
+    bundled_chart_path,
+    bundled_dir,
+    bundled_map_path,
+)
 from usvplan.chart.grid import coordination_cells
 from usvplan.chart.ingest import ingest_chart
 from usvplan.errors import ParameterError
@@ -204,7 +209,7 @@ def movingai_problems(
 
 def chart_problem(cell_px: int = 1) -> Problem:
     """The bundled default chart ingested at ``cell_px`` pixels a cell, default start/goal."""
-    grid = ingest_chart(default_chart_path(), cell_px=cell_px).grid
+    grid = ingest_chart(bundled_chart_path(YANGTZE_WUHAN_CHART), cell_px=cell_px).grid
     if grid.default_start is None or grid.default_goal is None:
         raise ParameterError("the bundled default chart has no default start/goal")
     rows, cols = grid.rows, grid.cols
