@@ -78,10 +78,12 @@ def test_a_lone_vessels_track_is_taut_yet_keeps_the_clearance(seed):
     assert lead.length_m <= theta.length_cells * grid.cell_size_m
     xy = np.array([[w.xy.x_m, w.xy.y_m] for w in lead.waypoints])
     assert min_clearance_m(grid, xy) >= fleet.track_clearance_cells * grid.cell_size_m
-    assert plan.parameters["resolved"]["raw_tick_share"]["leader"] == 0.0
+    assert plan.parameters["resolved"]["leader_route"] == "taut"  # no stretch stepped back
     speeds = [w.speed_mps for w in lead.waypoints[1:]]
     assert max(speeds) <= lead.max_speed_mps + 1e-9
-    assert max(speeds) - min(speeds) < 1e-6  # one speed: no formation to keep
+    # top speed (no formation to keep), eased only where an arc would need more than the
+    # top turn rate (paper 6.5)
+    assert max(speeds) == pytest.approx(lead.max_speed_mps, rel=1e-9)
 
 
 def test_triangle_keeps_the_rules(narrow):

@@ -7,11 +7,12 @@ spanning a slow leg and a fast one asked up to 1.3x the top speed (1.8 m/s of
 """
 
 import math
+from functools import partial
 
 import numpy as np
 import pytest
 
-import usvplan.plan.fleet as fleet_mod
+import usvplan.plan.grid_fleet as fleet_mod
 from usvplan.chart.bundled import bundled_map_path, default_grid
 from usvplan.chart.ingest import ingest_chart
 from usvplan.errors import SafetyError
@@ -21,6 +22,9 @@ from usvplan.plan.params import AcoParams, FleetParams
 from usvplan.plan.smooth import smooth_track
 from usvplan.plan.timing import TimedTrack, VesselMotion, check_leg_speeds, time_tracks
 from usvplan.types import Cell
+
+# these tests hold the paper's grid followers on the tick clock to their rules
+PaperFleet = partial(FleetParams, followers="paper")
 
 FAST = AcoParams(ants=20, iterations=10)
 
@@ -67,7 +71,7 @@ def _assert_within_top_speed(plan):
 def test_yangtze_fleet_legs_within_top_speed(yangtze, name, spacing, seed):
     plan = plan_fleet(
         yangtze, formation_by_name(name), Cell(36, 1), Cell(152, 150), aco=FAST,
-        fleet=FleetParams(spacing_cells=spacing), rng=np.random.default_rng(seed),
+        fleet=PaperFleet(spacing_cells=spacing), rng=np.random.default_rng(seed),
     )  # fmt: skip
     _assert_within_top_speed(plan)
 
@@ -77,7 +81,7 @@ def test_yangtze_fleet_legs_within_top_speed(yangtze, name, spacing, seed):
 def test_bundled_formation_maps_legs_within_top_speed(chart, name):
     grid = ingest_chart(bundled_map_path(chart)).grid
     plan = plan_fleet(grid, formation_by_name(name), grid.default_start, grid.default_goal,
-                      aco=FAST, fleet=FleetParams(spacing_cells=2), rng=0)  # fmt: skip
+                      aco=FAST, fleet=PaperFleet(spacing_cells=2), rng=0)  # fmt: skip
     _assert_within_top_speed(plan)
 
 
@@ -96,7 +100,7 @@ def test_final_gate_refuses_a_too_fast_plan(yangtze, monkeypatch):
     monkeypatch.setattr(fleet_mod, "_timed_tracks", rushed)
     with pytest.raises(SafetyError, match=r"vessel 'leader': leg \d+ .* more than its top speed"):
         plan_fleet(yangtze, formation_by_name("triangle"), Cell(36, 1), Cell(152, 150),
-                   aco=FAST, fleet=FleetParams(spacing_cells=2), rng=0)  # fmt: skip
+                   aco=FAST, fleet=PaperFleet(spacing_cells=2), rng=0)  # fmt: skip
 
 
 def test_check_leg_speeds():
@@ -139,7 +143,7 @@ def test_spacing_one_is_smoothed_not_raw_and_keeps_the_rules(yangtze, name, seed
     # now only the ticks where a rule would break are flown raw
     plan = plan_fleet(
         yangtze, formation_by_name(name), Cell(36, 1), Cell(152, 150), aco=FAST,
-        fleet=FleetParams(spacing_cells=1), rng=np.random.default_rng(seed),
+        fleet=PaperFleet(spacing_cells=1), rng=np.random.default_rng(seed),
     )  # fmt: skip
     _assert_within_top_speed(plan)
     share = plan.parameters["resolved"]["raw_tick_share"]
@@ -160,10 +164,10 @@ def test_smoothing_keeps_the_formation_about_as_well_as_the_tick_motion(yangtze,
     kw = dict(aco=AcoParams(ants=50, iterations=25), rng=np.random.default_rng(seed))
     cells = (Cell(36, 1), Cell(152, 150))
     smooth = plan_fleet(yangtze, formation_by_name(name), *cells,
-                        fleet=FleetParams(spacing_cells=spacing), **kw)  # fmt: skip
+                        fleet=PaperFleet(spacing_cells=spacing), **kw)  # fmt: skip
     kw["rng"] = np.random.default_rng(seed)
     raw = plan_fleet(yangtze, formation_by_name(name), *cells,
-                     fleet=FleetParams(spacing_cells=spacing, smooth=False), **kw)  # fmt: skip
+                     fleet=PaperFleet(spacing_cells=spacing, smooth=False), **kw)  # fmt: skip
     assert [tr.cells.cells_rc.tolist() for tr in smooth.tracks] == [
         tr.cells.cells_rc.tolist() for tr in raw.tracks
     ]

@@ -12,15 +12,19 @@ Layout (``format_version`` :data:`FORMAT_VERSION`)::
      "vessels": [{"name", "role", "cells": [[row, col], ...], "times_s": [...],
                   "track_xy_m": [[x, y], ...],
                   "waypoints": [{"x_m", "y_m", "lat", "lon", "t_s", "speed_mps"}, ...],
-                  "length_raw_m", "length_m", "turns_raw", "turns", "max_speed_mps"}, ...],
+                  "length_raw_m", "length_m", "turns_raw", "turns", "max_speed_mps",
+                  "arrival_s"}, ...],
      "metrics": {"runtime_s", "iterations", "best_iteration", "arrival_rate",
                  "min_separation_m", "min_clearance_m", "formation_error_mean_m",
-                 "formation_error_max_m", "out_of_formation_share"},
+                 "formation_error_max_m", "out_of_formation_share", "arrival_s"},
      "convergence": [{"iteration", "best_index", "mean_index", "arrived", "dead"}, ...]}
 
 Plane coordinates are metres east/north of the grid's bottom-left corner (for
 text grids the paper's cell-unit frame, cell size 1 m); ``lat``/``lon`` are
 WGS84 degrees, null on text grids; times are seconds on the fleet's common clock.
+``arrival_s`` (added in version 1 without changing other fields, so files
+without it still read) is a vessel's last waypoint time, and for the fleet the
+latest of them.
 """
 
 from __future__ import annotations
@@ -121,7 +125,13 @@ def _vessel_json(track: Track) -> dict[str, Any]:
         "turns_raw": int(track.turns_raw),
         "turns": int(track.turns),
         "max_speed_mps": _finite(track.max_speed_mps, f"{what} max_speed_mps"),
+        "arrival_s": _finite(_arrival_s(track), f"{what} arrival_s"),
     }
+
+
+def _arrival_s(track: Track) -> float:
+    """When the vessel reaches its last waypoint, seconds on the common clock."""
+    return float(track.waypoints[-1].t_s) if track.waypoints else 0.0
 
 
 def _convergence_json(record: IterationRecord) -> dict[str, Any]:
@@ -155,6 +165,7 @@ def summary_document(grid: Grid, plan: FleetPlan) -> dict[str, Any]:
             metrics_json[key] = int(value)
         else:
             metrics_json[key] = _finite(value, f"metric {key}")
+    metrics_json["arrival_s"] = _finite(max(_arrival_s(t) for t in plan.tracks), "arrival_s")
     parameters = _plain(plan.parameters)
     parameters["seed"] = int(plan.seed)
     return {
@@ -297,6 +308,8 @@ def _validate(doc: Any) -> None:
     _need(metrics, _METRIC_KEYS, "metrics")
     for key in _METRIC_KEYS:
         _check_number(metrics[key], f"metrics {key}", optional=key == "min_separation_m")
+    if "arrival_s" in metrics:
+        _check_number(metrics["arrival_s"], "metrics arrival_s")
     convergence = doc["convergence"]
     if not isinstance(convergence, list):
         raise _Invalid("convergence is not a list")

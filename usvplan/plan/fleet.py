@@ -1,667 +1,54 @@
 """``plan_fleet``: the LF-ACO fleet pipeline, stage by stage (paper Algorithm 1, sections 3-5).
 
-1. Validate the leader's start and goal before any colony runs: on the grid, on
-   water, in one connected water region (regions are 4-connected, which equals
-   8-moves without corner cutting).
-2. LF-ACO (:func:`usvplan.plan.lfaco.plan_leader`) with our ``follower_index``
-   hook: the followers of every iteration's best leader are generated
-   (:mod:`usvplan.plan.followers`) and their F_k (eq. 14) enters the pheromone
-   (eq. 12) when ``follower_feedback`` is on.
-3. The followers of the final best leader path, tick by tick.
-4. Every vessel's tick path pruned (TPOA, eq. 20) and smoothed (tangent arcs,
-   eq. 21-25), keeping its waits, then timed on the common clock by
-   :func:`usvplan.plan.timing.time_tracks`: tick ``k`` lasts
-   ``budget_k * cell_size / cruise_speed`` (the leader's move length, one cell
-   when it waits), so every tick move is within its vessel's top speed
-   (followers move at most ``ratio`` times the leader's move); between kept
-   waypoints a vessel runs at constant speed (a pruned leg is no longer than
-   the tick moves it replaces, so no faster than their mean), and an arc is
-   flown at constant speed between its tangent points (no longer than the
-   corner it cuts, in the same time).
-5. Exact separation, clearance and speed checks of the timed tracks; where two
-   vessels would come too close, a smoothed leg would graze an obstacle, or a
-   smoothed run would need more than the top speed, the vessels involved fly
-   the raw tick motion (which the follower stage checked exactly) over those
-   ticks, widened a tick more each round, and the rest of each track is
-   smoothed again, until every rule holds. This is done at each smoothing
-   level (:data:`SMOOTH_LEVELS`, one for the whole fleet: a pruning that keeps
-   a clearance, speed changes kept, no arcs, the raw tick motion) and the
-   level giving the shortest fleet is kept among those that leave the fleet
-   out of formation at most :data:`FORMATION_SLACK` more often than the raw
-   tick motion, so the rules hold by construction; then :func:`usvplan.plan.safety.check_fleet` and
-   :func:`usvplan.plan.timing.check_leg_speeds` as the final gate (raise
-   :class:`~usvplan.errors.SafetyError`). (Stepping the whole fleet back a
-   level at the first conflict left the raw tick motion on 28 of 34 Yangtze
-   plans at 20 ants; the local fallback left it on none.)
-6. Metrics: formation error is the distance of each follower from its ideal
-   eq. 19 point (unrounded) next to the leader's timed position, at every tick.
+Each stage is a module with one job; this one runs them in order and times
+them in a :class:`~usvplan.stages.StageClock` (``FleetPlan.stage_times_s``):
+
+1. ``colony``: the endpoints validated and the settings resolved
+   (:mod:`usvplan.plan.fleet_setup`), then LF-ACO
+   (:func:`usvplan.plan.lfaco.plan_leader`) with our ``follower_index`` hook:
+   the paper's grid followers of every iteration's best leader
+   (:func:`usvplan.plan.grid_fleet.followers_for`) give F_k (eq. 14), which
+   enters the pheromone (eq. 12) when ``follower_feedback`` is on.
+2. ``smoothing``, ``followers``, ``schedule``: the follower strategy named by
+   ``FleetParams.followers`` (one interface, :mod:`usvplan.plan.fleet_stage`):
+   ``track`` (default; :mod:`usvplan.plan.track_followers`) or ``paper``
+   (:mod:`usvplan.plan.grid_fleet`).
+3. ``checks``: the exact safety gate and the plan's tracks and metrics
+   (:mod:`usvplan.plan.fleet_checks`).
 """
 
 from __future__ import annotations
 
 import logging
-import math
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, replace
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy import ndimage
 
 from usvplan.errors import ParameterError, PlanningError
-from usvplan.frames import GeoFrame, cells_to_xy_m
-from usvplan.plan.clearance import MAX_CLEARANCE_CELLS, prune_with_clearance
-from usvplan.plan.followers import (
-    FollowerRun,
-    follower_index_of,
-    min_tick_separation,
-    run_followers,
-)
-from usvplan.plan.formation import (
-    formation_to_dict,
-    leader_headings,
-    slot_offsets,
-    slot_offsets_rc,
-)
-from usvplan.plan.lfaco import plan_leader
-from usvplan.plan.moves import count_turns, path_length_cells
+from usvplan.plan.fleet_checks import clearance_m, formation_figures, gate, plan_tracks
+from usvplan.plan.fleet_setup import FleetSetup, resolve_setup, validate_endpoints
+from usvplan.plan.fleet_stage import FleetContext, FleetMotion, FollowerStage
+from usvplan.plan.followers import follower_index_of
+from usvplan.plan.formation import formation_to_dict
+from usvplan.plan.grid_fleet import followers_for, plan_grid_followers
+from usvplan.plan.lfaco import AcoResult, plan_leader
 from usvplan.plan.params import AcoParams, FleetParams
-from usvplan.plan.prune import timing_keep_mask
-from usvplan.plan.safety import check_fleet, min_clearance_m, position_at
-from usvplan.plan.smooth import SmoothedTrack, smooth_cells, smooth_track
-from usvplan.plan.timing import TimedTrack, VesselMotion, check_leg_speeds, time_tracks
-from usvplan.types import (
-    Cell,
-    CellPath,
-    FleetMetrics,
-    FleetPlan,
-    Formation,
-    Grid,
-    IterationRecord,
-    LatLon,
-    PlaneXY,
-    Track,
-    Waypoint,
-)
+from usvplan.plan.track_followers import plan_track_followers
+from usvplan.stages import StageClock
+from usvplan.types import Cell, FleetMetrics, FleetPlan, Formation, Grid, IterationRecord
+
+__all__ = ["FOLLOWER_STAGES", "plan_fleet", "validate_endpoints"]
 
 LOG = logging.getLogger(__name__)
 
-SMOOTH_LEVELS = 5
-"""Smoothing levels tried for the fleet, most smoothing first (each with raw windows).
-
-0. TPOA as the paper (eq. 20) + tangent arcs (eq. 21-25), waits kept;
-1. clearance-keeping TPOA (:mod:`usvplan.plan.clearance`) + arcs, waits kept;
-2. as 1, and every speed change kept as a waypoint;
-3. as 2 without arcs;
-4. the raw tick motion (what the follower stage checked exactly).
-"""
-
-
-
-
-@dataclass(frozen=True, slots=True)
-class _Setup:
-    """Resolved lengths and speeds of one plan (cells and metres)."""
-
-    cell_m: float
-    spacing_cells: float
-    sep_cells: float
-    plan_sep_cells: float
-    cruise_mps: float
-    ratios: NDArray[np.float64]
-    chart_heading_rad: float
-    tolerance_m: float
-
-    @property
-    def alone(self) -> bool:
-        """One vessel, no followers: no formation to keep on the clock."""
-        return self.ratios.size == 0
-
-
-# --- validation --------------------------------------------------------------------------------
-
-
-def water_regions(occupancy: NDArray[np.bool_]) -> NDArray[np.int32]:
-    """Label of every cell's connected water region (0 on obstacles).
-
-    Regions are 4-connected: a diagonal 8-move without corner cutting needs both
-    orthogonal neighbours free, so it never joins cells 4-connectivity does not.
-    """
-    labels, _ = ndimage.label(~np.asarray(occupancy, dtype=bool))
-    return np.asarray(labels, dtype=np.int32)
-
-
-def _nearest_water(occ: NDArray[np.bool_], cell: Cell) -> Cell | None:
-    free = np.argwhere(~occ)
-    if free.size == 0:
-        return None
-    d = (free[:, 0] - cell.row) ** 2 + (free[:, 1] - cell.col) ** 2
-    r, c = free[int(np.argmin(d))]
-    return Cell(int(r), int(c))
-
-
-def validate_endpoints(grid: Grid, start: Cell, goal: Cell) -> NDArray[np.int32]:
-    """Check the leader's start and goal; return the water-region labels.
-
-    Raises
-    ------
-    PlanningError
-        A cell off the grid, on an obstacle (naming the nearest water cell),
-        start and goal the same cell, or in different water regions.
-    """
-    occ = np.asarray(grid.occupancy, dtype=bool)
-    for what, cell in (("start", start), ("goal", goal)):
-        if not grid.contains(cell):
-            raise PlanningError(
-                f"{what} cell ({cell.row}, {cell.col}) lies outside the {grid.rows}x{grid.cols} "
-                f"grid; use a row in 0..{grid.rows - 1} and a column in 0..{grid.cols - 1}"
-            )
-        if occ[cell.row, cell.col]:
-            near = _nearest_water(occ, cell)
-            hint = (
-                f"the nearest water cell is ({near.row}, {near.col})"
-                if near is not None else "the grid has no water"
-            )
-            raise PlanningError(
-                f"{what} cell ({cell.row}, {cell.col}) is on land or an obstacle; {hint}"
-            )
-    if start == goal:
-        raise PlanningError(
-            f"start and goal are the same cell ({start.row}, {start.col}); pick a different goal"
-        )
-    labels = water_regions(occ)
-    if labels[start.row, start.col] != labels[goal.row, goal.col]:
-        raise PlanningError(
-            f"goal cell ({goal.row}, {goal.col}) cannot be reached from start cell "
-            f"({start.row}, {start.col}): they lie in different water regions; pick a goal in "
-            "the start's region"
-        )
-    return labels
-
-
-def _resolve(grid: Grid, formation: Formation, start: Cell, goal: Cell,
-             fleet: FleetParams) -> _Setup:  # fmt: skip
-    cell_m = float(grid.cell_size_m)
-    if fleet.spacing_m is not None:
-        spacing_cells = fleet.spacing_m / cell_m
-    elif fleet.spacing_cells is not None:
-        spacing_cells = float(fleet.spacing_cells)
-    else:
-        spacing_cells = 1.0
-    spacing_m = spacing_cells * cell_m
-    sep_m = 0.5 * spacing_m if fleet.min_separation_m is None else fleet.min_separation_m
-    if formation.followers and sep_m >= spacing_m * min(s.distance for s in formation.followers):
-        raise ParameterError(
-            f"min_separation_m {sep_m:g} m is not below the formation's closest slot "
-            f"({spacing_m * min(s.distance for s in formation.followers):g} m); lower it or "
-            "widen the spacing"
-        )
-    speeds = [formation.leader_max_speed_mps, *(s.max_speed_mps for s in formation.followers)]
-    if fleet.cruise_speed_mps is not None:
-        cruise = fleet.cruise_speed_mps
-    elif formation.followers:
-        cruise = min(speeds) / fleet.catch_up_ratio
-    else:
-        cruise = formation.leader_max_speed_mps
-    if fleet.cruise_speed_mps is None:
-        cruise = min(cruise, fleet.max_turn_rate_rad_s * fleet.turn_radius_cells * cell_m)
-    if cruise > formation.leader_max_speed_mps + 1e-12:
-        raise ParameterError(
-            f"cruise_speed_mps {cruise:g} exceeds the leader's top speed "
-            f"{formation.leader_max_speed_mps:g} m/s"
-        )
-    ratios = []
-    for s in formation.followers:
-        if s.max_speed_mps < cruise - 1e-12:
-            raise ParameterError(
-                f"follower {s.name!r} tops out at {s.max_speed_mps:g} m/s, below the cruise speed "
-                f"{cruise:g} m/s; lower cruise_speed_mps"
-            )
-        ratios.append(min(s.max_speed_mps / cruise, fleet.catch_up_ratio))
-    if fleet.chart_heading_deg is not None:
-        heading = math.radians(fleet.chart_heading_deg)
-    elif start != goal:
-        heading = math.atan2(start.row - goal.row, goal.col - start.col)
-    else:
-        heading = math.pi / 2
-    tol = fleet.formation_tolerance_m
-    if tol is None:
-        tol = max(cell_m, 0.5 * spacing_m)
-    sep_cells = sep_m / cell_m
-    plan_sep = sep_cells + fleet.separation_margin_cells if formation.followers else 0.0
-    return _Setup(cell_m, spacing_cells, sep_cells, plan_sep, cruise, np.array(ratios, float),
-                  heading, tol)  # fmt: skip
-
-
-def _place(
-    occ: NDArray[np.bool_], labels: NDArray[np.int32], region: int, ideal: NDArray[np.int64],
-    taken: list[tuple[int, int]], sep_cells: float, avoid: NDArray[np.int64],
-) -> tuple[int, int] | None:  # fmt: skip
-    """The free cell of ``region`` nearest to ``ideal`` and at least ``sep`` from ``taken``.
-
-    Cells within ``max(sep, 1)`` of a cell of ``avoid`` (the leader's way out of
-    its start, or into its goal) are not used. Ties go to the smaller row, then
-    column. Searched in a window first, then in the whole region.
-    """
-    rows, cols = occ.shape
-    r0, c0 = int(ideal[0]), int(ideal[1])
-    taken_a = np.asarray(taken, dtype=np.float64).reshape(-1, 2)
-    for radius in (8, max(rows, cols)):
-        rl, rh = max(r0 - radius, 0), min(r0 + radius + 1, rows)
-        cl, ch = max(c0 - radius, 0), min(c0 + radius + 1, cols)
-        if rl >= rh or cl >= ch:
-            continue
-        rr, cc = np.nonzero(labels[rl:rh, cl:ch] == region)
-        if rr.size == 0:
-            continue
-        cand = np.stack([rr + rl, cc + cl], axis=1)
-        gap = cand[:, None, :].astype(np.float64) - taken_a[None, :, :]
-        ok = (np.hypot(gap[..., 0], gap[..., 1]) >= max(sep_cells, 0.5) - 1e-9).all(axis=1)
-        if avoid.shape[0]:
-            gap = cand[:, None, :].astype(np.float64) - avoid[None, :, :].astype(np.float64)
-            ok &= (np.hypot(gap[..., 0], gap[..., 1]) >= max(sep_cells, 1.0) - 1e-9).all(axis=1)
-        cand = cand[ok]
-        if cand.shape[0] == 0:
-            continue
-        d2 = (cand[:, 0] - r0) ** 2 + (cand[:, 1] - c0) ** 2
-        order = np.lexsort((cand[:, 1], cand[:, 0], d2))
-        best = cand[order[0]]
-        if radius >= max(rows, cols) or d2[order[0]] <= radius**2:
-            return int(best[0]), int(best[1])
-    return None
-
-
-def _ends(occ: NDArray[np.bool_], labels: NDArray[np.int32], leader_cell: NDArray[np.int64],
-          offsets: NDArray[np.int64], sep_cells: float,
-          way: NDArray[np.int64]) -> NDArray[np.int64] | None:  # fmt: skip
-    """Follower cells around ``leader_cell``: the slots, or the nearest free cells.
-
-    The followers keep off ``way`` (the leader's next or last moves) when they
-    can, so they do not stand in its way out of the start or into the goal.
-    """
-    region = int(labels[leader_cell[0], leader_cell[1]])
-    for avoid in (way, np.zeros((0, 2), dtype=np.int64)):
-        taken = [(int(leader_cell[0]), int(leader_cell[1]))]
-        out = np.zeros((offsets.shape[0], 2), dtype=np.int64)
-        for f in range(offsets.shape[0]):
-            got = _place(occ, labels, region, leader_cell + offsets[f], taken, sep_cells, avoid)
-            if got is None:
-                break
-            out[f] = got
-            taken.append(got)
-        else:
-            return out
-    return None
-
-
-def _followers_for(
-    grid: Grid, formation: Formation, setup: _Setup, fleet: FleetParams,
-    labels: NDArray[np.int32], leader_rc: NDArray[np.int64],
-) -> tuple[FollowerRun, NDArray[np.float64]] | None:  # fmt: skip
-    """The followers' tick run behind ``leader_rc`` and the headings, or None if impossible."""
-    occ = np.asarray(grid.occupancy, dtype=bool)
-    headings = leader_headings(
-        leader_rc, frame=fleet.frame, window=fleet.heading_window,
-        chart_heading_rad=setup.chart_heading_rad,
-    )  # fmt: skip
-    slots = slot_offsets_rc(formation, headings, setup.spacing_cells)
-    k = int(math.ceil(setup.plan_sep_cells)) + 3
-    starts = _ends(occ, labels, leader_rc[0], slots[0], setup.plan_sep_cells, leader_rc[1 : k + 1])
-    goals = _ends(occ, labels, leader_rc[-1], slots[-1], setup.plan_sep_cells,
-                  leader_rc[-k - 1 : -1])  # fmt: skip
-    if starts is None or goals is None:
-        return None
-    run = run_followers(
-        occ, leader_rc, slots, starts, goals, speed_ratio=setup.ratios,
-        min_separation_cells=setup.plan_sep_cells,
-    )  # fmt: skip
-    return run, headings
-
-
-# --- timing and smoothing ----------------------------------------------------------------------
-
-
-def _polyline_track(xy_m: NDArray[np.float64], arc_spacing_m: float) -> SmoothedTrack:
-    """A polyline flown as it is (no arcs), in the form the clock takes."""
-    n = xy_m.shape[0]
-    steps = np.hypot(*np.diff(xy_m, axis=0).T) if n > 1 else np.zeros(0)
-    return SmoothedTrack(
-        track_xy_m=xy_m.copy(),
-        input_xy_m=xy_m.copy(),
-        input_param=np.arange(n, dtype=np.float64),
-        source_index=np.arange(n, dtype=np.int64),
-        arc_interior=np.zeros(n, dtype=bool),
-        leg_radius_m=np.full(n, np.inf),
-        corner_radius_m=np.full(n, np.nan),
-        s_m=np.concatenate([[0.0], np.cumsum(steps)]),
-        arc_spacing_m=arc_spacing_m,
-    )
-
-
-def _smooth_vessel(
-    grid: Grid, name: str, cells: NDArray[np.int64], max_speed_mps: float, level: int,
-    fleet: FleetParams, setup: _Setup,
-) -> tuple[VesselMotion, int]:  # fmt: skip
-    """The kept ticks and track of (a run of) a vessel's tick path at ``level``, and its turns."""
-    occ = np.asarray(grid.occupancy, dtype=bool)
-    spacing = fleet.arc_spacing_m if fleet.arc_spacing_m is not None else 0.5 * setup.cell_m
-    if level >= SMOOTH_LEVELS - 1 or not fleet.smooth:
-        xy = cells_to_xy_m(cells, grid.rows, setup.cell_m)
-        kept = np.arange(cells.shape[0], dtype=np.int64)
-        motion = VesselMotion(name, cells, kept, _polyline_track(xy, spacing), max_speed_mps)
-        return motion, count_turns(cells)
-    keep = timing_keep_mask(cells, speed_ratio_tol=None if level <= 1 else 1.01)
-    band = min(1.05 * fleet.track_clearance_cells, MAX_CLEARANCE_CELLS)
-    if level == 0:
-        # Shortest in-sight pruning (never longer than Algorithm 2); a vessel on its own
-        # may also be pulled taut, which moves its vertices off the tick cells, and
-        # keeps the track clearance as it does (else the safety gate would fly it raw
-        # round every corner it wraps).
-        kept, smoothed = smooth_cells(
-            occ, setup.cell_m, cells, must_keep=keep, lam=fleet.lam,
-            arc_spacing_m=fleet.arc_spacing_m, pruning="shortest", tighten=setup.alone,
-            clearance_cells=band if setup.alone else 0.0,
-        )  # fmt: skip
-    else:
-        kept = prune_with_clearance(occ, cells, clearance_cells=band, must_keep=keep)
-        pts = cells_to_xy_m(cells[kept], grid.rows, setup.cell_m)
-        if level == 3:
-            motion = VesselMotion(name, cells, kept, _polyline_track(pts, spacing), max_speed_mps)
-            return motion, count_turns(pts)
-        smoothed = smooth_track(
-            occ, grid.rows, setup.cell_m, pts, lam=fleet.lam, arc_spacing_m=fleet.arc_spacing_m
-        )
-    return VesselMotion(name, cells, kept, smoothed, max_speed_mps), smoothed.turns
-
-
-FORMATION_SLACK = 0.10
-"""A smoothing level may leave the fleet out of formation at this share of the
-ticks more than the raw tick motion does. Measured on the Yangtze chart (50
-ants): levels 0 and 1 average catch-up steps over long legs and put up to 61% of
-the ticks out of formation where the tick motion had 5%, for under 1% of
-length; level 2 keeps speed changes and stays within a few points."""
-
-_MAX_REPAIRS = 40  # rounds of local fallback before a level's whole tracks go raw
-
-
-@dataclass(frozen=True, slots=True)
-class _Built:
-    """One vessel's track at a smoothing level with raw windows, as the repair sees it."""
-
-    timed: TimedTrack
-    turns: int
-    pieces: tuple[tuple[int, int, int, int], ...]
-    """Smoothed pieces: (first tick, last tick, first vertex, last vertex) in ``timed``."""
-    too_fast: tuple[tuple[int, int], ...]
-    """Pieces whose smoothing would exceed the top speed (flown raw here): tick ranges."""
-
-
-def _raw_runs(raw: NDArray[np.bool_]) -> list[tuple[int, int, bool]]:
-    """Maximal runs of tick steps, raw or smoothed: (first tick, last tick, raw)."""
-    runs: list[tuple[int, int, bool]] = []
-    if raw.shape[0] == 0:
-        return [(0, 0, True)]
-    edges = np.flatnonzero(np.diff(raw.astype(np.int8))) + 1
-    starts = np.concatenate([[0], edges])
-    ends = np.concatenate([edges, [raw.shape[0]]])
-    for k0, k1 in zip(starts, ends, strict=True):
-        runs.append((int(k0), int(k1), bool(raw[k0])))
-    return runs
-
-
-def _build(
-    grid: Grid, name: str, cells: NDArray[np.int64], speed: float, level: int,
-    raw: NDArray[np.bool_], tick_t: NDArray[np.float64], fleet: FleetParams, setup: _Setup,
-    cache: dict[tuple[int, int, int], tuple[VesselMotion, TimedTrack | None]],
-) -> _Built:  # fmt: skip
-    """The vessel's track: smoothing ``level`` on its tick steps outside ``raw``.
-
-    ``raw[k]`` True flies tick step ``k -> k + 1`` as the tick motion (the
-    straight move between cell centres, timed on the tick), which the follower
-    stage checked exactly. Each run of smoothed steps is pruned, smoothed and
-    timed on its own (:func:`usvplan.plan.timing.time_tracks` on the ticks'
-    times), so the vessel is at its tick cell at the run's first and last tick.
-    """
-    centres = cells_to_xy_m(cells, grid.rows, setup.cell_m)
-    xy_parts: list[NDArray[np.float64]] = [centres[:1]]
-    t_parts: list[NDArray[np.float64]] = [tick_t[:1]]
-    kept_parts: list[NDArray[np.float64]] = [centres[:1]]
-    pieces: list[tuple[int, int, int, int]] = []
-    too_fast: list[tuple[int, int]] = []
-    count = 1
-    for k0, k1, is_raw in _raw_runs(raw):
-        timed = None
-        if not is_raw:
-            key = (level, k0, k1)
-            if key not in cache:
-                motion, _ = _smooth_vessel(grid, name, cells[k0 : k1 + 1], speed, level, fleet,
-                                           setup)  # fmt: skip
-                try:
-                    sub = time_tracks([motion], tick_times_s=tick_t[k0 : k1 + 1] - tick_t[k0],
-                                      constant_speed=setup.alone)  # fmt: skip
-                    cache[key] = (motion, sub.tracks[0])
-                except ParameterError as exc:
-                    LOG.debug("smoothing level %d of %s, ticks %d-%d too fast: %s",
-                              level, name, k0, k1, exc)  # fmt: skip
-                    cache[key] = (motion, None)
-            motion, timed = cache[key]
-            if timed is None:
-                too_fast.append((k0, k1))
-        if timed is None:
-            xy, t = centres[k0 + 1 : k1 + 1], tick_t[k0 + 1 : k1 + 1]
-            kept = xy
-        else:
-            xy, t = timed.xy_m[1:], timed.t_s[1:] + tick_t[k0]
-            kept = motion.smoothed.input_xy_m[1:]
-            pieces.append((k0, k1, count - 1, count + xy.shape[0] - 1))
-        xy_parts.append(xy)
-        t_parts.append(t)
-        kept_parts.append(kept)
-        count += xy.shape[0]
-    xy = np.concatenate(xy_parts)
-    t = np.concatenate(t_parts)
-    t[0] = 0.0
-    length = np.hypot(*np.diff(xy, axis=0).T)
-    duration = np.diff(t)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        v = np.where((length > 1e-12) & (duration > 0), length / duration, 0.0)
-    ticks = np.interp(t, tick_t, np.arange(tick_t.shape[0], dtype=np.float64))
-    track = TimedTrack(name, xy, t, np.concatenate([[0.0], v]), ticks, tick_t, speed)
-    return _Built(track, count_turns(np.concatenate(kept_parts)), tuple(pieces), tuple(too_fast))
-
-
-def _grazing(obstacles: Grid, xy: NDArray[np.float64], need: float) -> list[tuple[int, int]]:
-    """Vertex ranges ``(i, j)`` of polyline ``xy`` whose legs pass closer than ``need`` metres.
-
-    Bisection with :func:`usvplan.plan.safety.min_clearance_m`; each range
-    found is a single leg.
-    """
-    out: list[tuple[int, int]] = []
-    stack = [(0, xy.shape[0] - 1)]
-    while stack:
-        i, j = stack.pop()
-        if j <= i or min_clearance_m(obstacles, xy[i : j + 1]) >= need:
-            continue
-        if j - i == 1:
-            out.append((i, j))
-            continue
-        mid = (i + j) // 2
-        stack.extend([(i, mid), (mid, j)])
-    return out
-
-
-def _close_times(a: TimedTrack, b: TimedTrack, sep_m: float) -> NDArray[np.float64]:
-    """(k, 2) time intervals (s) in which two vessels come closer than ``sep_m``.
-
-    Between the union of both tracks' breakpoints both move linearly; the
-    closest approach on each interval is taken in closed form (as
-    :func:`usvplan.plan.safety.separation_along`, which stays the exact gate).
-    """
-    times = np.unique(np.concatenate([a.t_s, b.t_s]))
-    d = position_at(a, times) - position_at(b, times)
-    if times.shape[0] == 1:
-        return np.array([[times[0], times[0]]]) if np.hypot(*d[0]) < sep_m else np.zeros((0, 2))
-    d0, w = d[:-1], np.diff(d, axis=0)
-    ww = np.einsum("ij,ij->i", w, w)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        tau = np.clip(np.where(ww > 0, -np.einsum("ij,ij->i", d0, w) / ww, 0.0), 0.0, 1.0)
-    closest = d0 + tau[:, None] * w
-    bad = np.hypot(closest[:, 0], closest[:, 1]) < sep_m - 1e-9
-    return np.stack([times[:-1][bad], times[1:][bad]], axis=1)
-
-
-def _timed_tracks(
-    grid: Grid, names: list[str], speeds: list[float], run: FollowerRun,
-    tick_t: NDArray[np.float64], fleet: FleetParams, setup: _Setup,
-    out_of_formation: Callable[[list[TimedTrack]], float],
-) -> tuple[list[TimedTrack], list[int], list[int], list[float]]:  # fmt: skip
-    """Smoothed, timed tracks that keep the separation, clearance and speed rules.
-
-    For each smoothing level (:data:`SMOOTH_LEVELS`, one for the whole fleet,
-    so the vessels stay in step) the tracks are smoothed and timed; wherever
-    two vessels come too close, a smoothed leg grazes an obstacle or a
-    smoothed run would be too fast, the vessels involved fly the raw tick
-    motion over those ticks (widened by a tick more each round) and the rest
-    is smoothed again, until every rule holds (at worst all raw, which the
-    follower stage checked exactly). Of the levels whose share of ticks out
-    of formation (``out_of_formation`` of the tracks) is at most
-    :data:`FORMATION_SLACK` above the raw tick motion's, the one with the
-    shortest fleet is kept.
-
-    Returns
-    -------
-    tracks, levels, turns, raw_share
-        Per vessel its timed track, smoothing level, turns and the share of
-        its moving tick steps flown raw.
-    """
-    nv = len(names)
-    n = run.cells_rc.shape[0]
-    sep_m = setup.plan_sep_cells * setup.cell_m
-    obstacles = replace(
-        grid, land_fraction=np.asarray(grid.occupancy, dtype=np.float32), expansion_rate=1.0
-    )
-    need = fleet.track_clearance_cells * setup.cell_m
-    tick_axis = np.arange(n, dtype=np.float64)
-    moving = [
-        np.any(np.diff(run.cells_rc[:, v, :], axis=0) != 0, axis=1) for v in range(nv)
-    ]
-    caches: list[dict[tuple[int, int, int], tuple[VesselMotion, TimedTrack | None]]] = [
-        {} for _ in range(nv)
-    ]
-
-    def build(v: int, level: int, raw: NDArray[np.bool_]) -> _Built:
-        return _build(grid, names[v], run.cells_rc[:, v, :], speeds[v], level, raw, tick_t,
-                      fleet, setup, caches[v])  # fmt: skip
-
-    def steps_of(t0: float, t1: float) -> tuple[int, int]:
-        k0 = int(math.floor(float(np.interp(t0, tick_t, tick_axis)) + 1e-9))
-        k1 = int(math.ceil(float(np.interp(t1, tick_t, tick_axis)) - 1e-9))
-        return max(k0, 0), min(max(k1, k0 + 1), n - 1)
-
-    def repaired(level: int) -> tuple[list[_Built], list[NDArray[np.bool_]]]:
-        raw = [np.full(n - 1, level >= SMOOTH_LEVELS - 1) for _ in range(nv)]
-        for rnd in range(_MAX_REPAIRS + 1):
-            built = [build(v, level, raw[v]) for v in range(nv)]
-            if rnd == _MAX_REPAIRS:
-                break
-            marks = [np.zeros(n - 1, dtype=bool) for _ in range(nv)]
-            for v, bv in enumerate(built):
-                for k0, k1 in bv.too_fast:
-                    marks[v][k0:k1] = True
-                for _k0, _k1, i0, i1 in bv.pieces:
-                    piece = bv.timed.xy_m[i0 : i1 + 1]
-                    for i, j in _grazing(obstacles, piece, need):
-                        s0, s1 = steps_of(bv.timed.t_s[i0 + i], bv.timed.t_s[i0 + j])
-                        marks[v][s0:s1] = True
-            for va in range(nv):
-                for vb in range(va + 1, nv):
-                    for t0, t1 in _close_times(built[va].timed, built[vb].timed, sep_m):
-                        s0, s1 = steps_of(float(t0), float(t1))
-                        marks[va][s0:s1] = True
-                        marks[vb][s0:s1] = True
-            if not any(m.any() for m in marks):
-                return built, raw
-            grown = False
-            for v in range(nv):
-                if not marks[v].any():
-                    continue
-                wide = ndimage.binary_dilation(marks[v], iterations=rnd + 1)
-                grown |= bool((wide & ~raw[v]).any())
-                raw[v] |= wide
-            if not grown:
-                break  # nothing left to step back locally
-        # the raw tick motion everywhere
-        raw = [np.ones(n - 1, dtype=bool) for _ in range(nv)]
-        return [build(v, level, raw[v]) for v in range(nv)], raw
-
-    # the raw tick motion first: its out-of-formation share is the reference
-    tried = []
-    for level in ([SMOOTH_LEVELS - 1, *range(SMOOTH_LEVELS - 1)] if fleet.smooth
-                  else [SMOOTH_LEVELS - 1]):  # fmt: skip
-        built, raw = repaired(level)
-        total = sum(float(np.hypot(*np.diff(b.timed.xy_m, axis=0).T).sum()) for b in built)
-        out = out_of_formation([b.timed for b in built])
-        LOG.debug("smoothing level %d: fleet length %.1f m, out of formation %.3f, raw steps %s",
-                  level, total, out, [int(r.sum()) for r in raw])  # fmt: skip
-        tried.append((total, level, out, built, raw))
-    limit = tried[0][2] + FORMATION_SLACK
-    total, level, _, built, raw = min(
-        (c for c in tried if c[2] <= limit + 1e-12), key=lambda c: (c[0], -c[1])
-    )
-    share = [
-        float((raw[v] & moving[v]).sum() / max(int(moving[v].sum()), 1)) for v in range(nv)
-    ]
-    return [b.timed for b in built], [level] * nv, [b.turns for b in built], share
-
-
-def _position_at(t_s: NDArray[np.float64], xy: NDArray[np.float64],
-                 t: NDArray[np.float64]) -> NDArray[np.float64]:  # fmt: skip
-    x = np.interp(t, t_s, xy[:, 0])
-    y = np.interp(t, t_s, xy[:, 1])
-    return np.stack([x, y], axis=1)
-
-
-def _waypoints(timed: TimedTrack, geo: GeoFrame | None) -> tuple[Waypoint, ...]:
-    """The timed vertices as waypoints, with lat/lon where the chart is geo-referenced."""
-    xy, ts, speed = timed.xy_m, timed.t_s, timed.speed_mps
-    lat = geo.xy_m_to_latlon(xy) if geo is not None else None
-    out = []
-    for k in range(xy.shape[0]):
-        ll = None if lat is None else LatLon(float(lat[k, 0]), float(lat[k, 1]))
-        out.append(
-            Waypoint(PlaneXY(float(xy[k, 0]), float(xy[k, 1])), float(ts[k]), float(speed[k]), ll)
-        )
-    return tuple(out)
-
-
-def formation_error_m(
-    formation: Formation, leader_xy_m: NDArray[np.float64], follower_xy_m: NDArray[np.float64],
-    headings_rad: NDArray[np.float64], spacing_m: float,
-) -> NDArray[np.float64]:  # fmt: skip
-    """Distance of each follower from its ideal eq. 19 point, metres.
-
-    Parameters
-    ----------
-    leader_xy_m : (k, 2) float
-        The leader's positions (plane metres) at k instants.
-    follower_xy_m : (k, F, 2) float
-        The followers' positions at the same instants.
-    headings_rad : (k,) float
-        The formation heading θ at each instant.
-    spacing_m : float
-        The formation spacing (l_d = 1), metres.
-
-    Returns
-    -------
-    (k, F) float
-    """
-    ideal = leader_xy_m[:, None, :] + slot_offsets(formation, headings_rad) * spacing_m
-    d = follower_xy_m - ideal
-    return np.hypot(d[..., 0], d[..., 1])
-
-
-# --- the pipeline ------------------------------------------------------------------------------
+FOLLOWER_STAGES: dict[str, FollowerStage] = {
+    "track": plan_track_followers,
+    "paper": plan_grid_followers,
+}
+"""The follower strategies by ``FleetParams.followers``."""
 
 
 def plan_fleet(
@@ -717,16 +104,66 @@ def plan_fleet(
     t0 = time.perf_counter()
     if not isinstance(fleet, FleetParams):
         raise ParameterError(f"fleet must be FleetParams, got {type(fleet).__name__}")
-    labels = validate_endpoints(grid, start, goal)
-    setup = _resolve(grid, formation, start, goal, fleet)
-    rng = np.random.default_rng(rng)
-    aco = aco.for_vessels(formation.size)
+    clock = StageClock()
+    with clock.stage("colony"):
+        labels = validate_endpoints(grid, start, goal)
+        setup = resolve_setup(grid, formation, start, goal, fleet)
+        rng = np.random.default_rng(rng)
+        aco = aco.for_vessels(formation.size)
+        result = _colony(grid, formation, start, goal, aco, fleet, setup, labels, rng,
+                         on_iteration)  # fmt: skip
+    assert result.cells is not None
+    leader_rc = np.asarray(result.cells.cells_rc, dtype=np.int64)
+    ctx = FleetContext(grid, formation, fleet, setup, labels, leader_rc, clock)
+    motion = _motion(ctx)
+    with clock.stage("checks"):
+        safety = gate(grid, motion, setup)
+        tracks = plan_tracks(grid, motion, ctx.names, ctx.speeds_mps)
+        err_mean, err_max, out_share = formation_figures(motion, setup.tolerance_m)
+        metrics = FleetMetrics(
+            runtime_s=time.perf_counter() - t0,
+            iterations=len(result.history),
+            best_iteration=int(result.best_iteration or 0),
+            arrival_rate=float(result.arrival_rate),
+            min_separation_m=safety.min_separation_m,
+            min_clearance_m=clearance_m(grid, safety.min_clearance_m, motion.timed),
+            formation_error_mean_m=err_mean,
+            formation_error_max_m=err_max,
+            out_of_formation_share=out_share,
+        )
+    parameters: dict[str, object] = {
+        "fleet": formation.name,
+        "vessels": ctx.names,
+        "formation": formation_to_dict(formation),
+        "start_cell": [start.row, start.col],
+        "goal_cell": [goal.row, goal.col],
+        "aco": aco.as_dict(),
+        "fleet_params": asdict(fleet),
+        "resolved": _resolved(setup, motion),
+    }
+    return FleetPlan(
+        formation=formation,
+        tracks=tracks,
+        metrics=metrics,
+        convergence=result.history,
+        parameters=parameters,
+        seed=_seed_of(rng),
+        interrupted=result.interrupted,
+        stage_times_s=dict(clock.times_s),
+    )
 
+
+def _colony(
+    grid: Grid, formation: Formation, start: Cell, goal: Cell, aco: AcoParams,
+    fleet: FleetParams, setup: FleetSetup, labels: NDArray[np.int32], rng: np.random.Generator,
+    on_iteration: Callable[[IterationRecord], None] | None,
+) -> AcoResult:  # fmt: skip
+    """LF-ACO for the leader, with the followers' F_k hook (eq. 12, 14) when asked."""
     hook = None
     if formation.followers and fleet.follower_feedback:
 
         def hook(leader_rc: NDArray[np.int64]) -> float | None:
-            got = _followers_for(grid, formation, setup, fleet, labels, leader_rc)
+            got = followers_for(grid, formation, setup, fleet, labels, leader_rc)
             if got is None or not got[0].ok:
                 return None
             return follower_index_of(got[0])
@@ -742,130 +179,41 @@ def plan_fleet(
             f"({start.row}, {start.col}) in {len(result.history)} iterations; try more ants or "
             f"{hint}"
         )
-    leader_rc = np.asarray(result.cells.cells_rc, dtype=np.int64)
-    names = [formation.leader_name, *(s.name for s in formation.followers)]
-    if formation.followers:
-        got = _followers_for(grid, formation, setup, fleet, labels, leader_rc)
-        if got is None:
-            raise PlanningError(
-                f"formation {formation.name!r} cannot be placed at the start or goal: no free "
-                "cells for the followers in the leader's water region; use a smaller spacing"
-            )
-        run, headings = got
-        if not run.ok:
-            raise PlanningError(
-                f"formation {formation.name!r} cannot follow the leader's path: {run.reason}; "
-                "try a smaller spacing, a smaller min separation, or the column formation"
-            )
-    else:
-        run = run_followers(
-            grid.occupancy, leader_rc, np.zeros((len(leader_rc), 0, 2), np.int64),
-            np.zeros((0, 2), np.int64), np.zeros((0, 2), np.int64), speed_ratio=[],
-            min_separation_cells=0.0,
-        )  # fmt: skip
-        headings = np.zeros(len(leader_rc))
-    if formation.followers:
-        tick_sep = min_tick_separation(run)
-        if tick_sep < setup.plan_sep_cells - 1e-9:
-            raise PlanningError(
-                f"internal: followers came {tick_sep * setup.cell_m:.3f} m apart, below the "
-                f"minimum separation {setup.sep_cells * setup.cell_m:g} m"
-            )
+    return result
 
-    tick_dt = run.budget_cells * setup.cell_m / setup.cruise_mps
-    tick_t = np.concatenate([[0.0], np.cumsum(tick_dt)])
-    speeds = [formation.leader_max_speed_mps, *(s.max_speed_mps for s in formation.followers)]
-    spacing_m = setup.spacing_cells * setup.cell_m
-    slot_headings = headings[run.leader_index]
 
-    def errors(tracks: list[TimedTrack]) -> NDArray[np.float64]:
-        """Each follower's distance from its ideal point at every tick (k, F), metres."""
-        lead = _position_at(tracks[0].t_s, tracks[0].xy_m, tick_t)
-        foll = np.stack([_position_at(tr.t_s, tr.xy_m, tick_t) for tr in tracks[1:]], axis=1)
-        return formation_error_m(formation, lead, foll, slot_headings, spacing_m)
+def _motion(ctx: FleetContext) -> FleetMotion:
+    """The follower strategy's motion; where track followers cannot hold, the paper's.
 
-    def out_of_formation(tracks: list[TimedTrack]) -> float:
-        """Share of (tick, follower) pairs farther than the tolerance from the ideal point."""
-        if len(tracks) < 2:
-            return 0.0
-        return float(np.mean(errors(tracks) > setup.tolerance_m))
+    Track followers fail only where even single file on the leader's track
+    would come too near land or another vessel (a passage narrower than the
+    file); the paper's grid followers may still wait and pass one at a time.
+    """
+    kind = ctx.fleet.followers
+    try:
+        return FOLLOWER_STAGES[kind](ctx)
+    except PlanningError as exc:
+        if kind != "track":
+            raise
+        LOG.info("track followers cannot hold (%s); using the paper's grid followers", exc)
+        motion = plan_grid_followers(ctx)
+        resolved = {**motion.resolved, "followers": "paper", "track_followers_failed": str(exc)}
+        return replace(motion, resolved=resolved)
 
-    timed, levels, turns, raw_share = _timed_tracks(grid, names, speeds, run, tick_t, fleet,
-                                                    setup, out_of_formation)  # fmt: skip
-    safety = check_fleet(grid, timed, setup.sep_cells * setup.cell_m)
-    check_leg_speeds(timed)
 
-    geo = GeoFrame.for_grid(grid) if grid.georef is not None else None
-    tracks = []
-    for v, name in enumerate(names):
-        cells = run.cells_rc[:, v, :]
-        track = timed[v]
-        steps = np.diff(track.xy_m, axis=0)
-        tracks.append(
-            Track(
-                name=name,
-                role="leader" if v == 0 else "follower",
-                cells=CellPath(cells),
-                times_s=tick_t,
-                track_xy_m=track.xy_m,
-                waypoints=_waypoints(track, geo),
-                length_raw_m=path_length_cells(cells) * setup.cell_m,
-                length_m=float(np.hypot(steps[:, 0], steps[:, 1]).sum()),
-                turns_raw=count_turns(cells),
-                turns=turns[v],
-                max_speed_mps=speeds[v],
-            )
-        )
-
-    # formation error at every tick, on the timed (smoothed) tracks
-    if formation.followers:
-        err = errors(timed)
-        err_mean, err_max = float(err.mean()), float(err.max())
-        out_share = float(np.mean(err > setup.tolerance_m))
-    else:
-        err_mean = err_max = out_share = 0.0
-    metrics = FleetMetrics(
-        runtime_s=time.perf_counter() - t0,
-        iterations=len(result.history),
-        best_iteration=int(result.best_iteration or 0),
-        arrival_rate=float(result.arrival_rate),
-        min_separation_m=safety.min_separation_m,
-        min_clearance_m=_clearance(grid, safety.min_clearance_m, timed),
-        formation_error_mean_m=err_mean,
-        formation_error_max_m=err_max,
-        out_of_formation_share=out_share,
-    )
-    parameters: dict[str, object] = {
-        "fleet": formation.name,
-        "vessels": names,
-        "formation": formation_to_dict(formation),
-        "start_cell": [start.row, start.col],
-        "goal_cell": [goal.row, goal.col],
-        "aco": aco.as_dict(),
-        "fleet_params": asdict(fleet),
-        "resolved": {
-            "spacing_m": setup.spacing_cells * setup.cell_m,
-            "spacing_cells": setup.spacing_cells,
-            "min_separation_m": setup.sep_cells * setup.cell_m,
-            "planned_separation_m": setup.plan_sep_cells * setup.cell_m,
-            "cruise_speed_mps": setup.cruise_mps,
-            "chart_heading_rad": setup.chart_heading_rad,
-            "formation_tolerance_m": setup.tolerance_m,
-            "smoothing_levels": dict(zip(names, levels, strict=True)),
-            "raw_tick_share": dict(zip(names, raw_share, strict=True)),
-            "heading_rad": [float(h) for h in headings[run.leader_index]],
-        },
+def _resolved(setup: FleetSetup, motion: FleetMotion) -> dict[str, object]:
+    """The resolved settings and the strategy's own figures, for ``parameters["resolved"]``."""
+    return {
+        "spacing_m": setup.spacing_m,
+        "spacing_cells": setup.spacing_cells,
+        "min_separation_m": setup.sep_cells * setup.cell_m,
+        "planned_separation_m": setup.plan_sep_cells * setup.cell_m,
+        "cruise_speed_mps": setup.cruise_mps,
+        "chart_heading_rad": setup.chart_heading_rad,
+        "formation_tolerance_m": setup.tolerance_m,
+        **motion.resolved,
+        "heading_rad": [float(h) for h in motion.headings_rad],
     }
-    seed = _seed_of(rng)
-    return FleetPlan(
-        formation=formation,
-        tracks=tuple(tracks),
-        metrics=metrics,
-        convergence=result.history,
-        parameters=parameters,
-        seed=seed,
-        interrupted=result.interrupted,
-    )
 
 
 def _seed_of(rng: np.random.Generator) -> int:
@@ -873,16 +221,3 @@ def _seed_of(rng: np.random.Generator) -> int:
     seq = getattr(rng.bit_generator, "seed_seq", None)
     entropy = getattr(seq, "entropy", None)
     return int(entropy) if isinstance(entropy, int) and entropy < 2**63 else 0
-
-
-def _clearance(grid: Grid, land_m: float, timed: list[TimedTrack]) -> float:
-    """Clearance to land, or (no land on the chart) to the grid's edge, metres."""
-    if math.isfinite(land_m):
-        return float(land_m)
-    w = grid.cols * grid.cell_size_m
-    h = grid.rows * grid.cell_size_m
-    best = math.inf
-    for tr in timed:
-        x, y = tr.xy_m[:, 0], tr.xy_m[:, 1]
-        best = min(best, float(np.min(np.minimum.reduce([x, y, w - x, h - y]))))
-    return best

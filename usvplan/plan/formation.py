@@ -295,6 +295,32 @@ def slot_offsets(formation: Formation, heading_rad: ArrayLike) -> NDArray[np.flo
     return np.stack([-dist * np.cos(ang), -dist * np.sin(ang)], axis=-1)
 
 
+def formation_error_m(
+    formation: Formation, leader_xy_m: NDArray[np.float64], follower_xy_m: NDArray[np.float64],
+    headings_rad: NDArray[np.float64], spacing_m: float,
+) -> NDArray[np.float64]:  # fmt: skip
+    """Distance of each follower from its ideal eq. 19 point, metres.
+
+    Parameters
+    ----------
+    leader_xy_m : (k, 2) float
+        The leader's positions (plane metres) at k instants.
+    follower_xy_m : (k, F, 2) float
+        The followers' positions at the same instants.
+    headings_rad : (k,) float
+        The formation heading θ at each instant.
+    spacing_m : float
+        The formation spacing (l_d = 1), metres.
+
+    Returns
+    -------
+    (k, F) float
+    """
+    ideal = leader_xy_m[:, None, :] + slot_offsets(formation, headings_rad) * spacing_m
+    d = follower_xy_m - ideal
+    return np.hypot(d[..., 0], d[..., 1])
+
+
 def leader_headings(
     leader_cells_rc: ArrayLike,
     *,

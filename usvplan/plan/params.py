@@ -18,6 +18,7 @@ from usvplan.errors import ParameterError
 HeuristicKind = Literal["auto", "index", "geodesic", "paper"]
 ConcreteHeuristic = Literal["index", "geodesic", "paper"]
 FrameName = Literal["heading", "chart"]
+FollowerKind = Literal["track", "paper"]
 MAX_ANTS = 10_000  # one iteration keeps every ant's walk in memory
 MAX_ITERATIONS = 100_000
 
@@ -220,6 +221,13 @@ class FleetParams:
     track_clearance_cells : float
         A smoothed track passing closer than this (cells) to an obstacle cell is
         stepped back to less smoothing (the raw tick motion keeps half a cell).
+    followers : {"track", "paper"}
+        ``track`` (default): followers hold their heading-relative slot along
+        the leader's smoothed track, fall in on its wake where the water is too
+        narrow, and the fleet sails on a schedule at top speed
+        (:mod:`usvplan.plan.track_followers`, :mod:`usvplan.plan.schedule`).
+        ``paper``: the paper's grid followers, tick by tick, on the tick clock
+        (:mod:`usvplan.plan.grid_fleet`), as Tables 4-6 are reproduced.
     """
 
     spacing_m: float | None = None
@@ -239,6 +247,7 @@ class FleetParams:
     formation_tolerance_m: float | None = None
     separation_margin_cells: float = 0.15
     track_clearance_cells: float = 0.1
+    followers: FollowerKind = "track"
 
     def __post_init__(self) -> None:
         positive = ("spacing_m", "spacing_cells", "cruise_speed_mps", "arc_spacing_m",
@@ -255,6 +264,8 @@ class FleetParams:
             value = getattr(self, name)
             if not (math.isfinite(value) and 0 <= value <= 0.3):
                 raise ParameterError(f"{name} {value!r} must be in [0, 0.3] cells")
+        if self.followers not in ("track", "paper"):
+            raise ParameterError(f"followers {self.followers!r} is not 'track' or 'paper'")
         if self.frame not in ("heading", "chart"):
             raise ParameterError(f"frame {self.frame!r} is not 'heading' or 'chart'")
         if self.chart_heading_deg is not None and not math.isfinite(self.chart_heading_deg):

@@ -85,13 +85,15 @@ class FleetSafety:
 def _segment_square_distance(
     p0: NDArray[np.float64], p1: NDArray[np.float64], corners: NDArray[np.float64]
 ) -> NDArray[np.float64]:
-    """Distances (grid units) from segment ``p0 p1`` to unit squares with top-left ``corners``.
+    """Distances (grid units) from segments ``p0 p1`` to unit squares with top-left ``corners``.
 
-    ``corners`` is ``(k, 2)`` as ``(col, row)``; square j is
-    ``[c, c + 1] x [r, r + 1]``. Zero when the segment touches the square. Two
-    disjoint convex polygons are closest between a vertex of one and the other,
-    so the distance is the least of the segment's ends to the square and the
-    square's corners to the segment; contact is found by separating axes.
+    Points are ``(col, row)``; square j is ``[c, c + 1] x [r, r + 1]``. The
+    arrays broadcast against each other (one segment against ``(k, 2)``
+    squares, or ``(k, 2)`` segments against their ``(k, 2)`` squares). Zero
+    when the segment touches the square. Two disjoint convex polygons are
+    closest between a vertex of one and the other, so the distance is the
+    least of the segment's ends to the square and the square's corners to the
+    segment; contact is found by separating axes.
     """
     lo = corners
     hi = corners + 1.0
@@ -99,29 +101,78 @@ def _segment_square_distance(
     dists = []
     for p in (p0, p1):
         gap = np.maximum(np.maximum(lo - p, p - hi), 0.0)
-        dists.append(np.hypot(gap[:, 0], gap[:, 1]))
+        dists.append(np.hypot(gap[..., 0], gap[..., 1]))
     # square corners to the segment
     d = p1 - p0
-    dd = float(d @ d)
+    dd = np.sum(d * d, axis=-1)
     for ox, oy in ((0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0)):
         q = corners + np.array([ox, oy])
-        if dd > 0.0:
-            t = np.clip(((q - p0) @ d) / dd, 0.0, 1.0)
-        else:
-            t = np.zeros(q.shape[0])
-        foot = p0 + t[:, None] * d
-        dists.append(np.hypot(*(q - foot).T))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = np.where(dd > 0.0, np.sum((q - p0) * d, axis=-1) / dd, 0.0)
+        t = np.clip(t, 0.0, 1.0)
+        foot = p0 + t[..., None] * d
+        gap = q - foot
+        dists.append(np.hypot(gap[..., 0], gap[..., 1]))
     best = np.minimum.reduce(dists)
     # contact (separating axis theorem on x, y and the segment's normal)
     seg_lo = np.minimum(p0, p1)
     seg_hi = np.maximum(p0, p1)
-    overlap = (seg_lo[0] <= hi[:, 0]) & (seg_hi[0] >= lo[:, 0])
-    overlap &= (seg_lo[1] <= hi[:, 1]) & (seg_hi[1] >= lo[:, 1])
-    normal = np.array([-d[1], d[0]])
+    overlap = (seg_lo[..., 0] <= hi[..., 0]) & (seg_hi[..., 0] >= lo[..., 0])
+    overlap &= (seg_lo[..., 1] <= hi[..., 1]) & (seg_hi[..., 1] >= lo[..., 1])
+    normal = np.stack([-d[..., 1], d[..., 0]], axis=-1)
     centre = corners + 0.5
-    reach = 0.5 * (abs(normal[0]) + abs(normal[1]))
-    overlap &= np.abs((centre - p0) @ normal) <= reach
-    return np.where(overlap, 0.0, best)
+    reach = 0.5 * (np.abs(normal[..., 0]) + np.abs(normal[..., 1]))
+    overlap &= np.abs(np.sum((centre - p0) * normal, axis=-1)) <= reach
+    return np.asarray(np.where(overlap, 0.0, best), dtype=np.float64)
+
+
+def segment_clearances_cells(
+    occupancy: NDArray[np.bool_], p0: NDArray[np.float64], p1: NDArray[np.float64],
+    *, reach_cells: float = 1.0,
+) -> NDArray[np.float64]:  # fmt: skip
+    """Exact distance (cells) of every short segment to the obstacle cells, up to a reach.
+
+    Parameters
+    ----------
+    occupancy : (rows, cols) bool
+        Obstacle cells (closed unit squares); outside the grid counts as obstacle.
+    p0, p1 : (k, 2) float
+        Segment ends in grid units ``(col, row)`` (as :func:`usvplan.frames.xy_m_to_grid_f`).
+    reach_cells : float
+        Distances beyond this are reported as ``reach_cells`` (only the
+        obstacle cells that near are searched).
+
+    Returns
+    -------
+    (k,) float
+        ``min(distance to the nearest obstacle square, reach_cells)``; 0 where
+        a segment touches one.
+    """
+    occ = np.asarray(occupancy, dtype=bool)
+    a = np.asarray(p0, dtype=np.float64).reshape(-1, 2)
+    b = np.asarray(p1, dtype=np.float64).reshape(-1, 2)
+    out = np.full(a.shape[0], float(reach_cells))
+    if a.shape[0] == 0:
+        return out
+    half = 0.5 * np.hypot(*(b - a).T)
+    k = int(math.ceil(float(half.max()) + reach_cells)) + 1
+    pad = np.pad(occ, k, constant_values=True)
+    mid = 0.5 * (a + b)
+    col = np.floor(mid[:, 0]).astype(np.int64)
+    row = np.floor(mid[:, 1]).astype(np.int64)
+    inside = (col >= -k) & (col < occ.shape[1] + k) & (row >= -k) & (row < occ.shape[0] + k)
+    out[~inside] = 0.0
+    idx = np.flatnonzero(inside)
+    for dr in range(-k, k + 1):
+        for dc in range(-k, k + 1):
+            r, c = row[idx] + dr, col[idx] + dc
+            hit = pad[r + k, c + k]
+            if not hit.any():
+                continue
+            j = idx[hit]
+            corners = np.stack([c[hit], r[hit]], axis=1).astype(np.float64)
+            out[j] = np.minimum(out[j], _segment_square_distance(a[j], b[j], corners))
+    return out
 
 
 def _land_mask(grid: Grid) -> NDArray[np.bool_]:

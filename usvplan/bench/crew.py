@@ -1,0 +1,213 @@
+"""What a crew sees of a fleet plan (issue 11's table), for the bundled and a winding chart.
+
+Every case plans a triangle and, on the same grid, start, goal and seed, a
+lone vessel (``--fleet single``), then measures
+
+- arrival ÷ route: the fleet's arrival time over the shortest water route
+  (Theta*, :func:`usvplan.plan.baselines.theta_star`) at the slowest top speed;
+- leader ÷ lone: the leader's track length over the lone vessel's;
+- turning ratio: the leader's total heading change over the lone vessel's
+  (``-`` where the lone vessel's route is straight);
+- formation error mean and max over the spacing, the share of the voyage out
+  of formation and the single-file stretches (where: the leader's x range);
+- the simulated violations (:func:`usvplan.plan.simulate.simulate_fleet`),
+  which must stay 0, and the planner's post-colony seconds.
+
+Cases are picklable ``(function, args)`` tasks run through one ``mapper``
+(builtin :func:`map` by default, so a Dask executor's ``map`` can be plugged in).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from usvplan.bench.winding import winding_channel_grid
+from usvplan.chart.bundled import bundled_dir
+from usvplan.chart.ingest import ingest_chart
+from usvplan.errors import UsvplanError
+from usvplan.plan.baselines import theta_star
+from usvplan.plan.fleet import plan_fleet
+from usvplan.plan.formation import formation_by_name
+from usvplan.plan.params import AcoParams, FleetParams
+from usvplan.plan.simulate import simulate_fleet
+from usvplan.types import Cell, FleetPlan, Grid
+
+BUNDLED_CHART = "yangtze_wuhan.png"
+"""The chart of Table 6, by name (another chart may become the default)."""
+UPPER_ARM = (Cell(36, 1), Cell(152, 150))
+"""The bundled 161x161 chart's route through the upper arm (it bends)."""
+
+
+@dataclass(frozen=True, slots=True)
+class CrewCase:
+    """One problem: a chart by name, the ends (None: the chart's defaults), the settings."""
+
+    chart: str
+    """``"bundled:PX"`` (the Yangtze chart at PX pixels a cell, rate 5 %) or ``"winding"``."""
+    followers: str
+    seed: int
+    ends: tuple[Cell, Cell] | None = None
+    spacing_m: float | None = None
+
+    @property
+    def label(self) -> str:
+        """A short name for the table."""
+        where = "" if self.ends is None else " upper arm"
+        name = "winding channel"
+        if self.chart != "winding":
+            name = self.chart.replace(":", " ") + " px"
+        return f"{name}{where}"
+
+
+@dataclass(frozen=True, slots=True)
+class CrewFigures:
+    """The crew's figures of one case (None where the plan failed)."""
+
+    case: CrewCase
+    error: str | None = None
+    arrival_ratio: float | None = None
+    leader_ratio: float | None = None
+    turning_ratio: float | None = None
+    error_mean: float | None = None
+    error_max: float | None = None
+    out_share: float | None = None
+    single_file: str = ""
+    sim_violations: int = 0
+    post_colony_s: float | None = None
+
+
+def chart_grid(chart: str) -> Grid:
+    """The grid a case names."""
+    if chart == "winding":
+        return winding_channel_grid()
+    px = int(chart.split(":", 1)[1])
+    return ingest_chart(bundled_dir() / BUNDLED_CHART, cell_px=px, expansion_rate=0.05).grid
+
+
+def heading_change_rad(xy_m: np.ndarray) -> float:
+    """Total absolute heading change along a polyline, radians."""
+    step = np.diff(np.asarray(xy_m, dtype=np.float64), axis=0)
+    step = step[np.hypot(step[:, 0], step[:, 1]) > 1e-9]
+    if step.shape[0] < 2:
+        return 0.0
+    heading = np.arctan2(step[:, 1], step[:, 0])
+    return float(np.abs(np.angle(np.exp(1j * np.diff(heading)))).sum())
+
+
+def _stretches(plan: FleetPlan) -> str:
+    """Single-file stretches, as the leader's x range (metres) at their times."""
+    resolved = plan.parameters.get("resolved", {})
+    got = resolved.get("single_file_s", {}) if isinstance(resolved, dict) else {}
+    lead = plan.tracks[0]
+    t = np.array([w.t_s for w in lead.waypoints])
+    x = np.array([w.xy.x_m for w in lead.waypoints])
+    parts = []
+    for name, spans in (got.items() if isinstance(got, dict) else ()):
+        for t0, t1 in spans:
+            x0, x1 = np.interp([t0, t1], t, x)
+            parts.append(f"{name} x {x0:.0f}-{x1:.0f} m")
+    return "; ".join(parts)
+
+
+def crew_task(case: CrewCase) -> CrewFigures:
+    """Plan, measure and simulate one case (a top-level function, so it pickles)."""
+    grid = chart_grid(case.chart)
+    start, goal = case.ends or (grid.default_start, grid.default_goal)
+    assert start is not None and goal is not None
+    aco = AcoParams()
+    fleet = FleetParams(followers=case.followers, spacing_m=case.spacing_m)  # type: ignore[arg-type]
+    tri = formation_by_name("triangle")
+    try:
+        plan = plan_fleet(grid, tri, start, goal, aco=aco, fleet=fleet, rng=case.seed)
+        lone = plan_fleet(grid, formation_by_name("single"), start, goal, aco=aco, fleet=fleet,
+                          rng=case.seed)  # fmt: skip
+    except UsvplanError as exc:
+        return CrewFigures(case, error=str(exc))
+    route = theta_star(grid.occupancy, start, goal)
+    slowest = min(t.max_speed_mps for t in plan.tracks)
+    arrival = max(t.waypoints[-1].t_s for t in plan.tracks)
+    route_s = None if route is None else route.length_cells * grid.cell_size_m / slowest
+    lone_turn = heading_change_rad(lone.tracks[0].track_xy_m)
+    spacing = float(plan.parameters["resolved"]["spacing_m"])  # type: ignore[index]
+    m = plan.metrics
+    sim = simulate_fleet(grid, plan)
+    post = sum(v for k, v in plan.stage_times_s.items() if k != "colony")
+    return CrewFigures(
+        case,
+        arrival_ratio=None if not route_s else arrival / route_s,
+        leader_ratio=plan.tracks[0].length_m / lone.tracks[0].length_m,
+        turning_ratio=(heading_change_rad(plan.tracks[0].track_xy_m) / lone_turn
+                       if lone_turn > 1e-6 else None),  # fmt: skip
+        error_mean=m.formation_error_mean_m / spacing,
+        error_max=m.formation_error_max_m / spacing,
+        out_share=m.out_of_formation_share,
+        single_file=_stretches(plan),
+        sim_violations=len(sim.violations),
+        post_colony_s=post,
+    )
+
+
+Task = tuple[Callable[..., CrewFigures], tuple[Any, ...]]
+"""A picklable ``(top-level function, args)`` pair."""
+
+
+def crew_cases(seeds: Sequence[int]) -> list[Task]:
+    """The cases of the crew table, both follower strategies, as ``(function, args)`` tasks."""
+    cases = []
+    for followers in ("track", "paper"):
+        for seed in seeds:
+            for px in (10, 5, 3):
+                cases.append(CrewCase(f"bundled:{px}", followers, seed))
+            cases.append(CrewCase("bundled:3", followers, seed, ends=UPPER_ARM))
+            cases.append(CrewCase("winding", followers, seed, spacing_m=20.0))
+    return [(crew_task, (c,)) for c in cases]
+
+
+def _call(task: Task) -> CrewFigures:
+    fn, args = task
+    return fn(*args)
+
+
+def run_crew(tasks: Iterable[Task], *,
+             mapper: Callable[..., Iterable[CrewFigures]] = map) -> list[CrewFigures]:  # fmt: skip
+    """Evaluate the tasks through ``mapper`` (builtin ``map``, or an executor's)."""
+    return list(mapper(_call, list(tasks)))
+
+
+def _med(values: Iterable[float | None]) -> str:
+    vals = [v for v in values if v is not None and math.isfinite(v)]
+    return f"{float(np.median(vals)):.3f}" if vals else "-"
+
+
+def crew_table(figures: Sequence[CrewFigures]) -> list[str]:
+    """The crew table (medians over seeds), one row per problem and follower strategy."""
+    lines = [
+        "| problem | followers | planned | arrival ÷ route at top speed | leader ÷ lone | "
+        "turning ratio | formation error mean ÷ spacing | max ÷ spacing | share out of "
+        "formation | sim violations | post-colony s | single file (first seed) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    keys: list[tuple[str, str]] = []
+    for f in figures:
+        if (f.case.label, f.case.followers) not in keys:
+            keys.append((f.case.label, f.case.followers))
+    for label, followers in keys:
+        rows = [f for f in figures if (f.case.label, f.case.followers) == (label, followers)]
+        ok = [f for f in rows if f.error is None]
+        lines.append(
+            f"| {label} | {followers} | {len(ok)}/{len(rows)} | "
+            f"{_med(f.arrival_ratio for f in ok)} | {_med(f.leader_ratio for f in ok)} | "
+            f"{_med(f.turning_ratio for f in ok)} | {_med(f.error_mean for f in ok)} | "
+            f"{_med(f.error_max for f in ok)} | {_med(f.out_share for f in ok)} | "
+            f"{sum(f.sim_violations for f in ok)} | {_med(f.post_colony_s for f in ok)} | "
+            f"{(ok[0].single_file or 'none') if ok else '-'} |"
+        )
+    fails = [f for f in figures if f.error is not None]
+    lines += ["", *(f"- failed: {f.case.label} {f.case.followers} seed {f.case.seed}: {f.error}"
+                    for f in fails)]  # fmt: skip
+    return lines
