@@ -106,7 +106,9 @@ def test_triangle_keeps_the_rules(narrow):
     assert plan.metrics.min_separation_m == pytest.approx(safety.min_separation_m)
     assert plan.metrics.formation_error_max_m >= plan.metrics.formation_error_mean_m >= 0
     assert 0 <= plan.metrics.out_of_formation_share <= 1
-    # followers start behind the leader on both sides (paper 6.2)
+    # the paper's grid followers start behind the leader on both sides (paper 6.2)
+    plan = plan_fleet(narrow, formation_by_name("triangle"), narrow.default_start,
+                      narrow.default_goal, aco=FAST, fleet=FleetParams(followers="paper"), rng=3)
     assert plan.tracks[1].cells.start == Cell(18, 0)
     assert plan.tracks[2].cells.start == Cell(19, 1)
     assert plan.tracks[1].cells.end == Cell(0, 18)

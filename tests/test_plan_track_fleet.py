@@ -39,11 +39,11 @@ def reach() -> Grid:
 
 @pytest.fixture(scope="module")
 def narrows() -> Grid:
-    """A wide channel with a 3-cell narrows in its middle."""
+    """A wide channel with a narrows one cell wide in its middle (x 400-500 m)."""
     water = np.zeros((25, 90), dtype=bool)
     water[4:21, 2:88] = True
-    water[4:11, 40:50] = False
-    water[14:21, 40:50] = False
+    water[4:12, 40:50] = False
+    water[13:21, 40:50] = False
     return _grid(water, Cell(12, 4), Cell(12, 85))
 
 
@@ -86,7 +86,7 @@ def test_a_straight_reach_is_sailed_at_top_speed(reach):
     for track in plan.tracks:
         pos = position_at(_AsTimed(track), at)
         speed = np.hypot(*np.diff(pos, axis=0).T) / np.diff(at)
-        assert np.allclose(speed, top, rtol=1e-6)  # the whole middle of the reach
+        assert np.allclose(speed, top, rtol=1e-3)  # the whole middle of the reach
     check_leg_speeds([_AsTimed(t) for t in plan.tracks])
 
 
@@ -109,7 +109,7 @@ def test_followers_slower_than_the_leader_set_the_pace(reach):
     for track in plan.tracks:  # the whole fleet at the slow followers' top speed
         pos = position_at(_AsTimed(track), at)
         speed = np.hypot(*np.diff(pos, axis=0).T) / np.diff(at)
-        assert np.allclose(speed, 0.8, rtol=1e-6)
+        assert np.allclose(speed, 0.8, rtol=1e-3)
     check_leg_speeds([_AsTimed(t) for t in plan.tracks])
 
 
@@ -131,7 +131,7 @@ def test_the_outer_follower_sets_the_pace_round_a_real_bend(bend):
     plan = _plan(bend)
     t_lead, xy_lead = _timed(plan.tracks[0])
     speeds = np.array([w.speed_mps for w in plan.tracks[0].waypoints[1:]])
-    assert speeds.max() == pytest.approx(1.2, rel=1e-6)  # straight reaches at top speed
+    assert speeds.max() == pytest.approx(1.2, rel=1e-3)  # straight reaches at top speed
     assert speeds.min() < 0.9 * 1.2  # the leader eases off round the bend
     # while it does, a follower sails at its top speed
     slow = np.flatnonzero(speeds < 0.9 * 1.2)

@@ -23,12 +23,21 @@ from __future__ import annotations
 
 import statistics
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, replace
+from functools import partial
 
 import numpy as np
 
-from usvplan.chart.bundled import bundled_map_path, default_chart_path
+from usvplan.bench.crew import (
+    BUNDLED_CHART,
+    UPPER_ARM,
+    CrewFigures,
+    crew_cases,
+    crew_table,
+    run_crew,
+)
+from usvplan.chart.bundled import bundled_dir, bundled_map_path
 from usvplan.chart.ingest import ingest_chart
 from usvplan.errors import PlanningError
 from usvplan.plan.fleet import plan_fleet
@@ -66,6 +75,10 @@ PAPER_TABLE6: dict[tuple[int, float], tuple[float, float, float, int, float, str
     (3, 0.05): (225.1826, 226.9694, 226.6619, 19, 34.9412, "161x161"),
     (1, 0.05): None,
 }
+
+
+PAPER_FLEET = partial(FleetParams, followers="paper")
+"""Tables 4-6 and F_k on/off are the paper's grid followers on the tick clock."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -184,7 +197,31 @@ def _ends_of(grid: Grid) -> tuple[Cell, Cell]:
 
 
 def _chart(px: int, rate: float) -> Grid:
-    return ingest_chart(default_chart_path(), cell_px=px, expansion_rate=rate).grid
+    # Table 6's chart by name (the default chart may become another one)
+    return ingest_chart(bundled_dir() / BUNDLED_CHART, cell_px=px, expansion_rate=rate).grid
+
+
+def _crew_section(n_seeds: int, mapper: Callable[..., Iterable[CrewFigures]]) -> list[str]:
+    """Issue 11's table: what a crew sees, track followers (default) against the paper's."""
+    figures = run_crew(crew_cases(list(range(n_seeds))), mapper=mapper)
+    return [
+        "### What a crew sees: arrival, smoothness, formation (issue 11)",
+        "",
+        "A triangle (default spacing; 20 m on the winding channel, a synthetic 100x180 grid "
+        "of 10 m cells with three bends, two islands and a 5-cell narrows, "
+        "`usvplan.bench.winding`) and, on the same grid, start, goal and seed, a lone "
+        "vessel. Arrival ÷ route: the fleet's arrival over Theta*'s length at the slowest "
+        "top speed. Leader ÷ lone: track lengths. Turning ratio: total heading change of "
+        "the leader over the lone vessel's (`-`: the lone route is straight). Formation "
+        "error at every tick over the spacing; share of ticks farther than the tolerance "
+        "from the slot; single file: the stretches each follower sails on the leader's "
+        "wake (first seed, the leader's x range). Post-colony s: the planner's wall time "
+        f"after the colony. Medians over {n_seeds} seed(s); bundled chart "
+        f"`{BUNDLED_CHART}` by name at 5 % expansion.",
+        "",
+        *crew_table(figures),
+        "",
+    ]
 
 
 def run_fleet_bench(
@@ -194,6 +231,8 @@ def run_fleet_bench(
     aco: AcoParams | None = None,
     large: bool = True,
     progress: Callable[[str], None] | None = None,
+    mapper: Callable[..., Iterable[CrewFigures]] = map,
+    crew_seeds: int = 3,
 ) -> str:
     """Run the fleet benchmark and return its Markdown report.
 
@@ -209,6 +248,11 @@ def run_fleet_bench(
         Include the 483x483 chart (1 px a cell).
     progress : callable, optional
         Called with a line of text after each problem.
+    mapper : callable
+        Runs the crew table's tasks (:mod:`usvplan.bench.crew`): builtin ``map``
+        by default, or an executor's ``map``.
+    crew_seeds : int
+        Seeds of the crew table (at most ``seeds``).
     """
     aco = AcoParams() if aco is None else aco
     n_seeds = min(seeds, 3) if quick else seeds
@@ -219,7 +263,7 @@ def run_fleet_bench(
 
     # JIT warm-up (compiled kernels load from numba's cache once per process)
     warm = ingest_chart(bundled_map_path("formation_4_narrow")).grid
-    run_problem("warm-up", warm, tri, *_ends_of(warm), aco=aco, fleet=FleetParams(),
+    run_problem("warm-up", warm, tri, *_ends_of(warm), aco=aco, fleet=PAPER_FLEET(),
                 seeds=[0])  # fmt: skip
 
     lines = [
@@ -245,7 +289,7 @@ def run_fleet_bench(
     fk_problems: list[tuple[str, Grid, Cell, Cell, FleetParams]] = []
     for name in TABLE4_MAPS:
         g = ingest_chart(bundled_map_path(name)).grid
-        fleet = FleetParams(frame="chart")
+        fleet = PAPER_FLEET(frame="chart")
         runs = run_problem(name, g, tri, *_ends_of(g), aco=aco, fleet=fleet, seeds=seed_list)
         everything += runs
         fk_problems.append((name, g, *_ends_of(g), fleet))
@@ -284,7 +328,7 @@ def run_fleet_bench(
     for label, params in (("defaults", aco),
                           ("U=15, b=5", replace(aco, straight_bonus=15.0, weight_turns=5.0))):
         runs = run_problem(f"10x10 {label}", g10, tri, *_ends_of(g10), aco=params,
-                           fleet=FleetParams(frame="chart"), seeds=seed_list)
+                           fleet=PAPER_FLEET(frame="chart"), seeds=seed_list)
         everything += runs
         paper = PAPER_TABLE5[label]
         t5 = _f(_med([r.runtime_s for r in _ok(runs)]), 3)
@@ -296,7 +340,7 @@ def run_fleet_bench(
                 f"{paper[6] if v == 0 else ''} | {paper[7] if v == 0 else ''} |"
             )
         say(f"table 5 {label}: {len(_ok(runs))}/{len(runs)} planned")
-    fk_problems.append(("paper_10x10", g10, *_ends_of(g10), FleetParams(frame="chart")))
+    fk_problems.append(("paper_10x10", g10, *_ends_of(g10), PAPER_FLEET(frame="chart")))
     lines.append("")
 
     # --- Table 6
@@ -314,12 +358,14 @@ def run_fleet_bench(
             continue
         g = _chart(px, rate)
         these = [0] if (px == 1 and quick) else seed_list
-        fleet = FleetParams()
+        fleet = PAPER_FLEET()
         runs = run_problem(f"chart {px}px {rate:.0%}", g, tri, *_ends_of(g), aco=aco,
                            fleet=fleet, seeds=these)  # fmt: skip
         everything += runs
         if px == 3 and rate == 0.05:
             fk_problems.append((f"chart 3px {rate:.0%}", g, *_ends_of(g), fleet))
+            fk_problems.append((f"chart 3px {rate:.0%} upper arm, track followers", g,
+                                *UPPER_ARM, FleetParams()))  # fmt: skip
         ok = _ok(runs)
         secs = [r.runtime_s for r in ok]
         timing[f"{g.rows}x{g.cols}"] = (_med(secs), max(secs) if secs else float("nan"))
@@ -369,6 +415,8 @@ def run_fleet_bench(
             )
         say(f"F_k {name}: done")
     lines += ["", "Safety over every run above: " + _safety_line(everything), ""]
+    lines += _crew_section(min(crew_seeds, n_seeds), mapper)
+    say("crew table: done")
     failures = [r for r in everything if not r.ok]
     if failures:
         lines += ["Plans that failed:", ""]

@@ -160,8 +160,8 @@ def segment_clearances_cells(
     mid = 0.5 * (a + b)
     col = np.floor(mid[:, 0]).astype(np.int64)
     row = np.floor(mid[:, 1]).astype(np.int64)
-    inside = (col >= -k) & (col < occ.shape[1] + k) & (row >= -k) & (row < occ.shape[0] + k)
-    out[~inside] = 0.0
+    inside = (col >= 0) & (col < occ.shape[1]) & (row >= 0) & (row < occ.shape[0])
+    out[~inside] = 0.0  # a midpoint off the grid is on the grid's edge or beyond it
     idx = np.flatnonzero(inside)
     for dr in range(-k, k + 1):
         for dc in range(-k, k + 1):

@@ -86,29 +86,44 @@ def schedule_stations(pos_m: NDArray[np.float64], speeds_mps: Sequence[float],
     return np.concatenate([[0.0], np.cumsum(dt)])
 
 
+def _within(xy_m: NDArray[np.float64], t_s: NDArray[np.float64], i: int, j: int,
+            tol_m: float) -> bool:  # fmt: skip
+    """Whether every station strictly between ``i`` and ``j`` is within ``tol_m`` of the leg."""
+    if j <= i + 1:
+        return True
+    k = np.arange(i + 1, j)
+    span = t_s[j] - t_s[i]
+    f = (t_s[k] - t_s[i]) / span if span > 0 else np.zeros(k.shape[0])
+    lerp = xy_m[i] + f[:, None] * (xy_m[j] - xy_m[i])
+    return bool(np.hypot(*(xy_m[k] - lerp).T).max() <= tol_m)
+
+
 def keep_space_time(xy_m: NDArray[np.float64], t_s: NDArray[np.float64],
                     tol_m: float) -> NDArray[np.int64]:  # fmt: skip
     """Stations to keep so the constant-velocity legs between them stay within ``tol_m``.
 
-    Greedy: from each kept station, the farthest later one such that every
-    station between is within ``tol_m`` of where a vessel sailing straight at
-    constant speed between the two would be at that station's time.
+    From each kept station the next is found by doubling the reach while the
+    leg holds every station between within ``tol_m`` of where a vessel sailing
+    straight at constant speed would be at that station's time, then by
+    bisection; every leg kept is checked against all the stations it replaces.
     """
     n = xy_m.shape[0]
     kept = [0]
     i = 0
     while i < n - 1:
-        j = i + 1
-        while j + 1 < n:
-            k = np.arange(i + 1, j + 1)
-            span = t_s[j + 1] - t_s[i]
-            f = (t_s[k] - t_s[i]) / span if span > 0 else np.zeros(k.shape[0])
-            lerp = xy_m[i] + f[:, None] * (xy_m[j + 1] - xy_m[i])
-            if np.hypot(*(xy_m[k] - lerp).T).max() > tol_m:
-                break
-            j += 1
-        kept.append(j)
-        i = j
+        good, reach = i + 1, 1
+        while good + reach < n and _within(xy_m, t_s, i, good + reach, tol_m):
+            good += reach
+            reach *= 2
+        lo, hi = good, min(good + reach, n)  # good holds; hi - 1 may not
+        while hi - lo > 1:
+            mid = (lo + hi) // 2
+            if _within(xy_m, t_s, i, mid, tol_m):
+                lo = mid
+            else:
+                hi = mid
+        kept.append(lo)
+        i = lo
     return np.asarray(kept, dtype=np.int64)
 
 

@@ -1,36 +1,41 @@
 """Followers as offsets of the leader's smoothed track (``FleetParams.followers = "track"``).
 
-The leader's route is smoothed as a lone vessel's (:mod:`usvplan.plan.leader_route`).
-Along it, at stations ``s`` (arclength, metres) no farther apart than
-:data:`STATION_CELLS` of a cell and at every vertex of the track:
+The leader's route is smoothed as a lone vessel's (:mod:`usvplan.plan.leader_route`),
+then, for a fleet, shifted towards open water where a bank is nearer than the
+formation's half-width on one side (:func:`usvplan.plan.leader_route.keep_off_banks`:
+a taut route hugs the inside of every bend, just where the inner slot is over
+the bank; the shift is kept within 1.5 % of the length). Along it, at stations
+``s`` (arclength, metres) no farther apart than :data:`STATION_CELLS` of a cell
+(and a quarter spacing), at every vertex of the track and at each vertex plus
+each follower's wake distance:
 
 - the formation heading θ(s) (eq. 18) is the bearing of the chord from
   ``P(s - w/2)`` to ``P(s + w/2)``, ``w`` = :data:`HEADING_SPACINGS` spacings
   (at least two cells), so slots turn smoothly through an arc and do not jump
-  at an arc's tangent points; beyond the ends the track is extended along its
-  end tangents. With ``frame="chart"`` θ is the fixed chart heading;
+  at an arc's tangent points. With ``frame="chart"`` θ is the fixed chart heading;
 - follower f's slot is ``Q_f(s) = P(s) - l_d (cos(φ_d + θ), sin(φ_d + θ))``
   times the spacing (eq. 19), an offset of the continuous track;
-- its wake point is ``W_f(s) = P(s - b_f)``, on the leader's own track
-  ``b_f`` behind: the followers in order of their slots' depth behind the
-  leader, each at least its slot's depth and a gap of 1.2x the planned
-  separation behind the previous one (single file);
-- it sails ``F_f(s) = a Q_f + (1 - a) W_f``, where ``a`` rises linearly from
-  0 to 1 over :data:`BLEND_SPACINGS` spacings of leader travel away from the
-  nearest station at which the slot cannot be held, so a follower falls in on
-  the wake before a narrows and moves back out past it over a distance, not in
-  a jump.
+- its wake point is ``W_f(s) = P(s - b_f(s))`` on the leader's own track: the
+  followers in order of their slots' depth behind the leader, each at least
+  its slot's depth and :data:`WAKE_GAP` planned separations behind the one
+  ahead, farther round a corner until the chord to every vessel ahead is that
+  gap (single file); before the leader is ``b_f`` along, the wake runs from the
+  follower's start (its slot, or the paper's start cell where the slot is over
+  the bank) to the leader's start;
+- it sails ``F_f(s) = a Q_f + (1 - a) W_f``. The room ``a`` allows is the
+  largest tenth whose point keeps the track clearance (plus a margin) from the
+  obstacles; ``a`` is the largest share within the room everywhere that changes
+  by at most 1 per :data:`BLEND_SPACINGS` spacings of leader travel, so a
+  follower moves towards the wake before a narrows, as far as it must, and back
+  out past it over a distance, not in a jump.
 
-A slot cannot be held where its point is closer than the track clearance (plus
-a margin) to an obstacle cell, where it would move backwards (a tight inner
-bend), where the blended track's leg comes too near an obstacle, or where two
+Where a follower's leg then comes too near an obstacle, backs up, or two
 vessels would come within the planned separation at any time between two
-stations (every vessel's motion is linear between stations on the common
-schedule, so the closest approach of a pair is exact: :mod:`usvplan.plan.safety`).
-Those stations are marked and the blend redone until nothing new is marked.
-When even single file does not hold (the wake itself too close to land or a
-vessel), :class:`~usvplan.errors.PlanningError` says so and the planner
-falls back to the paper's grid followers.
+stations (every vessel moves linearly between stations on the common schedule,
+so the closest approach of a pair is exact), the room there is lowered by
+a quarter and the blend redone until nothing is in conflict. When even single
+file on the wake does not hold, :class:`~usvplan.errors.PlanningError` says so
+and :mod:`usvplan.plan.fleet` falls back to the paper's grid followers.
 
 The stations are then timed by :mod:`usvplan.plan.schedule` (top speed).
 """
@@ -49,7 +54,7 @@ from usvplan.frames import cells_to_xy_m, xy_m_to_cells, xy_m_to_grid_f
 from usvplan.plan.fleet_stage import FleetContext, FleetMotion
 from usvplan.plan.formation import slot_offsets, slot_offsets_rc
 from usvplan.plan.grid_fleet import end_cells
-from usvplan.plan.leader_route import LeaderRoute, leader_route
+from usvplan.plan.leader_route import LeaderRoute, keep_off_banks, leader_route
 from usvplan.plan.moves import count_turns, path_length_cells
 from usvplan.plan.safety import segment_clearances_cells
 from usvplan.plan.schedule import schedule_stations, stretches_over, timed_tracks
@@ -71,7 +76,10 @@ LEG_CLEARANCE_SHARE = 0.5
 """A follower's legs keep this share of the track clearance: single file on the
 wake is sampled at other stations than the leader's vertices, so its chords cut
 the leader's arcs by a sagitta of a few thousandths of a cell."""
-_MAX_ROUNDS = 60
+SINGLE_FILE_SHARE = 0.25
+"""A follower within this share of its slot offset from the wake is reported single file."""
+_MAX_ROUNDS = 80
+_SHARE_STEP = 0.25  # a conflict lowers a follower's share of its slot by this much a round
 _WAKE_STEPS = 40
 
 
@@ -144,6 +152,12 @@ def _headings(ctx: FleetContext, st: _Stations) -> NDArray[np.float64]:
     return np.arctan2(d[:, 1], d[:, 0])
 
 
+def _lateral_m(ctx: FleetContext) -> float:
+    """How far the widest slot sits to the side of the leader's track, metres (plus margin)."""
+    side = max(abs(s.distance * math.sin(s.angle_rad)) for s in ctx.formation.followers)
+    return side * ctx.setup.spacing_m + 0.5 * ctx.setup.cell_m
+
+
 def _wake_distances(ctx: FleetContext) -> NDArray[np.float64]:
     """How far behind the leader, along its track, each follower sails single file (metres)."""
     spacing = ctx.setup.spacing_m
@@ -158,15 +172,17 @@ def _wake_distances(ctx: FleetContext) -> NDArray[np.float64]:
     return out
 
 
-def _blend(s_m: _F, blocked: NDArray[np.bool_], blend_m: float) -> _F:
-    """Share of the slot (1) against the wake (0) at every station."""
-    where = s_m[blocked]
-    if where.size == 0:
-        return np.ones(s_m.shape[0])
-    i = np.clip(np.searchsorted(where, s_m), 1, where.size) - 1
-    j = np.clip(i + 1, 0, where.size - 1)
-    near = np.minimum(np.abs(s_m - where[i]), np.abs(s_m - where[j]))
-    return np.clip(near / blend_m, 0.0, 1.0)
+def _envelope(s_m: _F, room: _F, blend_m: float) -> _F:
+    """The largest share at most ``room`` everywhere that changes by at most 1 per ``blend_m``.
+
+    Two passes of a distance transform with slope ``1 / blend_m``: a follower
+    moves between its slot and the wake over ``blend_m`` of leader travel.
+    """
+    r = np.minimum(np.asarray(room, dtype=np.float64), 1.0)
+    u = s_m / blend_m
+    ahead = u + np.minimum.accumulate(r - u)
+    behind = -u + np.minimum.accumulate((r + u)[::-1])[::-1]
+    return np.asarray(np.minimum(ahead, behind), dtype=np.float64)
 
 
 def _close_pairs(a: _F, b: _F, sep_m: float) -> NDArray[np.bool_]:
@@ -180,6 +196,15 @@ def _close_pairs(a: _F, b: _F, sep_m: float) -> NDArray[np.bool_]:
     return np.asarray(np.hypot(closest[:, 0], closest[:, 1]) < sep_m, dtype=bool)
 
 
+def _clear_points(ctx: FleetContext, xy_m: _F, need_cells: float) -> NDArray[np.bool_]:
+    """Points (any leading shape, plane metres) at least ``need_cells`` from every obstacle."""
+    flat = xy_m.reshape(-1, 2)
+    g = xy_m_to_grid_f(flat, ctx.grid.rows, ctx.setup.cell_m)
+    occ = np.asarray(ctx.grid.occupancy, dtype=bool)
+    dist = segment_clearances_cells(occ, g, g, reach_cells=need_cells + 0.5)
+    return np.asarray(dist >= need_cells, dtype=bool).reshape(xy_m.shape[:-1])
+
+
 def _grazing(ctx: FleetContext, xy_m: _F, need_cells: float) -> NDArray[np.bool_]:
     """Legs of the station polyline closer than ``need_cells`` to an obstacle cell."""
     g = xy_m_to_grid_f(xy_m, ctx.grid.rows, ctx.setup.cell_m)
@@ -188,40 +213,52 @@ def _grazing(ctx: FleetContext, xy_m: _F, need_cells: float) -> NDArray[np.bool_
     return np.asarray(dist < need_cells, dtype=bool)
 
 
-def _slot_blocked(ctx: FleetContext, st: _Stations, slots: _F) -> NDArray[np.bool_]:
-    """(F, n) stations where a slot point is too near land or would move backwards."""
+def _room(ctx: FleetContext, slots: _F, wakes: _F) -> _F:
+    """(F, n) the largest share of the slot (in tenths) whose point keeps off the obstacles.
+
+    The point ``a Q + (1 - a) W`` is tested for ``a`` = 1, 0.9, ..., 0: where
+    the slot is over the bank a follower moves only as far towards the wake as
+    it must (the wake itself, on the leader's track, always keeps off).
+    """
     need = ctx.fleet.track_clearance_cells + CLEARANCE_MARGIN_CELLS
-    occ = np.asarray(ctx.grid.occupancy, dtype=bool)
-    step = np.diff(st.leader_xy_m, axis=0)
-    out = np.zeros((slots.shape[1], slots.shape[0]), dtype=bool)
-    for f in range(slots.shape[1]):
-        g = xy_m_to_grid_f(slots[:, f, :], ctx.grid.rows, ctx.setup.cell_m)
-        out[f] = segment_clearances_cells(occ, g, g, reach_cells=need + 0.5) < need
-        back = np.einsum("ij,ij->i", np.diff(slots[:, f, :], axis=0), step) <= 0.0
-        out[f, :-1] |= back
-        out[f, 1:] |= back
-    return out
+    shares = np.linspace(0.0, 1.0, 11)
+    q = slots.transpose(1, 0, 2)  # (F, n, 2)
+    pts = shares[:, None, None, None] * q + (1.0 - shares)[:, None, None, None] * wakes
+    ok = _clear_points(ctx, pts, need)  # (11, F, n)
+    # the largest share a with every share from 0 to a clear (no jump over a bank)
+    upto = np.cumprod(ok, axis=0).astype(bool)
+    best = np.where(upto.any(axis=0), shares[np.argmax(~upto, axis=0) - 1], 0.0)
+    return np.asarray(np.where(upto.all(axis=0), 1.0, best), dtype=np.float64)
 
 
-def _mark_conflicts(ctx: FleetContext, pos: NDArray[np.float64], share: NDArray[np.float64],
-                    blocked: NDArray[np.bool_]) -> tuple[int, int]:  # fmt: skip
-    """Mark stations whose legs graze land or bring two vessels too close.
+def _lower(room: _F, share: _F, f: int, legs: NDArray[np.bool_]) -> int:
+    """Lower follower ``f``'s room at both ends of the ``legs`` in conflict; return how many."""
+    idx = np.flatnonzero(legs)
+    idx = np.unique(np.concatenate([idx, idx + 1]))
+    new = np.maximum(np.minimum(room[f, idx], share[f, idx] - _SHARE_STEP), 0.0)
+    changed = int(np.count_nonzero(new < room[f, idx] - 1e-12))
+    room[f, idx] = new
+    return changed
+
+
+def _mark_conflicts(ctx: FleetContext, pos: _F, share: _F, room: _F) -> tuple[int, int]:
+    """Lower the room where legs graze land, back up, or bring two vessels too close.
 
     Returns
     -------
-    conflicts, marked : int
-        Legs in conflict, and stations newly marked.
+    conflicts, lowered : int
+        Legs in conflict, and stations whose room was lowered.
     """
     need = LEG_CLEARANCE_SHARE * ctx.fleet.track_clearance_cells
     sep_m = ctx.setup.plan_sep_cells * ctx.setup.cell_m
-    before = int(blocked.sum())
-    conflicts = 0
+    conflicts = lowered = 0
     nf = pos.shape[0] - 1
+    lead_step = np.diff(pos[0], axis=0)
     for f in range(nf):
         bad = _grazing(ctx, pos[f + 1], need)
+        bad |= np.einsum("ij,ij->i", np.diff(pos[f + 1], axis=0), lead_step) < -1e-9
         conflicts += int(bad.sum())
-        blocked[f, :-1] |= bad
-        blocked[f, 1:] |= bad
+        lowered += _lower(room, share, f, bad) if bad.any() else 0
     for a in range(nf + 1):
         for b in range(a + 1, nf + 1):
             bad = _close_pairs(pos[a], pos[b], sep_m)
@@ -230,19 +267,20 @@ def _mark_conflicts(ctx: FleetContext, pos: NDArray[np.float64], share: NDArray[
             conflicts += int(bad.sum())
             # the later follower gives way, unless it is single file there already
             f = b - 1 if a == 0 or (share[b - 1, :-1][bad] > 0).any() else a - 1
-            blocked[f, :-1] |= bad
-            blocked[f, 1:] |= bad
-    return conflicts, int(blocked.sum()) - before
+            lowered += _lower(room, share, f, bad)
+    return conflicts, lowered
 
 
-def _anchors(ctx: FleetContext, slots: _F, blocked: NDArray[np.bool_], heading_rad: float) -> _F:
-    """(F, 2) start positions: the slot, or where its point is blocked the paper's start cell.
+def _anchors(ctx: FleetContext, slots: _F, heading_rad: float) -> _F:
+    """(F, 2) start positions: the slot, or where it is over the bank the paper's start cell.
 
     The paper's start cells (:func:`usvplan.plan.grid_fleet.end_cells`) are the
     free cells nearest the slots, clear of each other and of the leader's way out.
     """
     out: _F = np.array(slots[0], dtype=np.float64)
-    if not blocked[:, 0].any():
+    need = ctx.fleet.track_clearance_cells + CLEARANCE_MARGIN_CELLS
+    blocked = ~_clear_points(ctx, out, need)
+    if not blocked.any():
         return out
     setup = ctx.setup
     offsets = slot_offsets_rc(ctx.formation, np.array([heading_rad]), setup.spacing_cells)[0]
@@ -254,8 +292,7 @@ def _anchors(ctx: FleetContext, slots: _F, blocked: NDArray[np.bool_], heading_r
             f"formation {ctx.formation.name!r} cannot be placed at the start: no free cells "
             "for the followers in the leader's water region; use a smaller spacing"
         )
-    centres = cells_to_xy_m(cells, ctx.grid.rows, setup.cell_m)
-    out[blocked[:, 0]] = centres[blocked[:, 0]]
+    out[blocked] = cells_to_xy_m(cells, ctx.grid.rows, setup.cell_m)[blocked]
     return out
 
 
@@ -277,41 +314,44 @@ def _wake_behind(ctx: FleetContext, st: _Stations) -> _F:
         low = np.maximum(nominal[f], ahead[-1] + gap)
         cand = low[:, None] + steps[None, :]  # (n, K)
         here = st.at((st.s_m[:, None] - cand).ravel()).reshape(n, -1, 2)
-        ok = np.ones(cand.shape, dtype=bool)
+        chord = np.full(cand.shape, np.inf)
         for b in ahead:
             there = st.at(st.s_m - b)
-            ok &= np.hypot(*(here - there[:, None, :]).transpose(2, 0, 1)) >= gap
+            chord = np.minimum(chord, np.hypot(*(here - there[:, None, :]).transpose(2, 0, 1)))
+        ok = chord >= gap
         first = np.where(ok.any(axis=1), np.argmax(ok, axis=1), _WAKE_STEPS)
-        out[f] = cand[np.arange(n), first]
+        rows = np.arange(n)
+        # between the last candidate short of the gap and the first past it, by the chord
+        prev = np.maximum(first - 1, 0)
+        c0, c1 = chord[rows, prev], chord[rows, first]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            frac = np.where((first > 0) & (c1 > c0), (gap - c0) / (c1 - c0), 1.0)
+        b_f = cand[rows, prev] + np.clip(frac, 0.0, 1.0) * (cand[rows, first] - cand[rows, prev])
+        # the wake point never moves back along the track
+        out[f] = st.s_m - np.maximum.accumulate(st.s_m - b_f)
         ahead.append(out[f])
     return out
 
 
-def _positions(ctx: FleetContext, st: _Stations, slots: _F, blocked: NDArray[np.bool_],
-               anchors: _F, behind: _F) -> tuple[_F, _F]:  # fmt: skip
-    """(V, n, 2) positions of every vessel at every station, and (F, n) slot shares.
+def _wakes(st: _Stations, behind: _F, anchors: _F) -> _F:
+    """(F, n, 2) every follower's wake point at every station.
 
     Before the leader is ``b_f`` along its track, a follower's wake point runs
     straight from its start position to the leader's start.
     """
-    blend_m = max(BLEND_SPACINGS * ctx.setup.spacing_m, 2.0 * ctx.setup.cell_m)
-    nf = slots.shape[1]
-    pos = np.zeros((nf + 1, st.s_m.shape[0], 2))
-    pos[0] = st.leader_xy_m
-    share = np.zeros((nf, st.s_m.shape[0]))
-    for f in range(nf):
-        share[f] = _blend(st.s_m, blocked[f], blend_m)
+    out = np.zeros((behind.shape[0], st.s_m.shape[0], 2))
+    for f in range(behind.shape[0]):
         wake = st.at(st.s_m - behind[f])
         early = st.s_m < behind[f]
         frac = (st.s_m[early] / behind[f][early])[:, None]
         wake[early] = anchors[f] + frac * (st.leader_xy_m[0] - anchors[f])
-        pos[f + 1] = share[f][:, None] * slots[:, f, :] + (1.0 - share[f])[:, None] * wake
-    return pos, share
+        out[f] = wake
+    return out
 
 
 def follower_stations(ctx: FleetContext, st: _Stations,
                       headings: NDArray[np.float64]) -> tuple[_F, _F, _F]:  # fmt: skip
-    """Every vessel's position at the stations, the slots and the slot shares.
+    """Every vessel's position at the stations (V, n, 2), the slots (n, F, 2) and shares (F, n).
 
     Raises
     ------
@@ -320,15 +360,19 @@ def follower_stations(ctx: FleetContext, st: _Stations,
     """
     spacing = ctx.setup.spacing_m
     slots = st.leader_xy_m[:, None, :] + slot_offsets(ctx.formation, headings) * spacing
-    blocked = _slot_blocked(ctx, st, slots)
-    anchors = _anchors(ctx, slots, blocked, float(headings[0]))
-    behind = _wake_behind(ctx, st)
+    wakes = _wakes(st, _wake_behind(ctx, st), _anchors(ctx, slots, float(headings[0])))
+    room = _room(ctx, slots, wakes)
+    blend_m = max(BLEND_SPACINGS * ctx.setup.spacing_m, 2.0 * ctx.setup.cell_m)
     for _ in range(_MAX_ROUNDS):
-        pos, share = _positions(ctx, st, slots, blocked, anchors, behind)
-        conflicts, marked = _mark_conflicts(ctx, pos, share, blocked)
+        share = np.stack([_envelope(st.s_m, r, blend_m) for r in room])
+        pos = np.concatenate([
+            st.leader_xy_m[None],
+            share[..., None] * slots.transpose(1, 0, 2) + (1.0 - share[..., None]) * wakes,
+        ])  # fmt: skip
+        conflicts, lowered = _mark_conflicts(ctx, pos, share, room)
         if conflicts == 0:
             return pos, slots, share
-        if marked == 0:
+        if lowered == 0:
             break
     raise PlanningError(
         f"formation {ctx.formation.name!r}: even single file on the leader's track comes "
@@ -347,6 +391,8 @@ def plan_track_followers(ctx: FleetContext) -> FleetMotion:
     setup = ctx.setup
     with ctx.clock.stage("smoothing"):
         route = leader_route(ctx.grid, ctx.leader_rc, ctx.fleet)
+        if ctx.formation.followers:
+            route = keep_off_banks(ctx.grid, route, _lateral_m(ctx), ctx.fleet)
         step = STATION_CELLS * setup.cell_m
         if ctx.formation.followers:
             step = min(step, 0.25 * setup.spacing_m)
@@ -372,7 +418,7 @@ def plan_track_followers(ctx: FleetContext) -> FleetMotion:
         "followers": "track",
         "leader_route": route.level,
         "single_file_s": {
-            ctx.names[f + 1]: stretches_over(t_s, share[f] <= 0.0)
+            ctx.names[f + 1]: stretches_over(t_s, share[f] <= SINGLE_FILE_SHARE)
             for f in range(nv - 1)
         },
     }
