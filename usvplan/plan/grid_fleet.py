@@ -347,6 +347,30 @@ def _close_times(a: TimedTrack, b: TimedTrack, sep_m: float) -> NDArray[np.float
     return np.stack([times[:-1][bad], times[1:][bad]], axis=1)
 
 
+def _conflict_marks(
+    built: list[_Built], obstacles: Grid, need_m: float, sep_m: float,
+    steps_of: Callable[[float, float], tuple[int, int]], n: int,
+) -> list[NDArray[np.bool_]]:  # fmt: skip
+    """Per vessel, the tick steps to fly raw: too fast, grazing, or too near another vessel."""
+    nv = len(built)
+    marks = [np.zeros(n - 1, dtype=bool) for _ in range(nv)]
+    for v, bv in enumerate(built):
+        for k0, k1 in bv.too_fast:
+            marks[v][k0:k1] = True
+        for _k0, _k1, i0, i1 in bv.pieces:
+            piece = bv.timed.xy_m[i0 : i1 + 1]
+            for i, j in _grazing(obstacles, piece, need_m):
+                s0, s1 = steps_of(bv.timed.t_s[i0 + i], bv.timed.t_s[i0 + j])
+                marks[v][s0:s1] = True
+    for va in range(nv):
+        for vb in range(va + 1, nv):
+            for t0, t1 in _close_times(built[va].timed, built[vb].timed, sep_m):
+                s0, s1 = steps_of(float(t0), float(t1))
+                marks[va][s0:s1] = True
+                marks[vb][s0:s1] = True
+    return marks
+
+
 def _timed_tracks(
     grid: Grid, names: list[str], speeds: list[float], run: FollowerRun,
     tick_t: NDArray[np.float64], fleet: FleetParams, setup: FleetSetup,
@@ -401,21 +425,7 @@ def _timed_tracks(
             built = [build(v, level, raw[v]) for v in range(nv)]
             if rnd == _MAX_REPAIRS:
                 break
-            marks = [np.zeros(n - 1, dtype=bool) for _ in range(nv)]
-            for v, bv in enumerate(built):
-                for k0, k1 in bv.too_fast:
-                    marks[v][k0:k1] = True
-                for _k0, _k1, i0, i1 in bv.pieces:
-                    piece = bv.timed.xy_m[i0 : i1 + 1]
-                    for i, j in _grazing(obstacles, piece, need):
-                        s0, s1 = steps_of(bv.timed.t_s[i0 + i], bv.timed.t_s[i0 + j])
-                        marks[v][s0:s1] = True
-            for va in range(nv):
-                for vb in range(va + 1, nv):
-                    for t0, t1 in _close_times(built[va].timed, built[vb].timed, sep_m):
-                        s0, s1 = steps_of(float(t0), float(t1))
-                        marks[va][s0:s1] = True
-                        marks[vb][s0:s1] = True
+            marks = _conflict_marks(built, obstacles, need, sep_m, steps_of, n)
             if not any(m.any() for m in marks):
                 return built, raw
             grown = False
