@@ -211,6 +211,8 @@ def test_paper_followers_keep_the_tick_clock(reach):
 def test_the_planner_times_its_stages_and_the_summary_its_arrivals(reach):
     plan = _plan(reach)
     assert list(plan.stage_times_s) == ["colony", "smoothing", "followers", "schedule", "checks"]
+    paper = _plan(reach, fleet=FleetParams(spacing_m=20.0, followers="paper"))
+    assert set(paper.stage_times_s) == set(plan.stage_times_s)
     doc = summary_document(reach, plan)
     arrivals = [v["arrival_s"] for v in doc["vessels"]]
     assert doc["metrics"]["arrival_s"] == pytest.approx(max(arrivals))

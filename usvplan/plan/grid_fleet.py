@@ -511,7 +511,9 @@ def plan_grid_followers(ctx: FleetContext) -> FleetMotion:
     setup, formation = ctx.setup, ctx.formation
     with ctx.clock.stage("followers"):
         run, headings = _tick_run(ctx)
-    tick_t = np.concatenate([[0.0], np.cumsum(run.budget_cells * setup.cell_m / setup.cruise_mps)])
+    with ctx.clock.stage("schedule"):  # the tick clock: a tick lasts its move at the cruise speed
+        tick_t = np.concatenate([[0.0],
+                                 np.cumsum(run.budget_cells * setup.cell_m / setup.cruise_mps)])
     slot_headings = headings[run.leader_index]
 
     def errors(tracks: list[TimedTrack]) -> NDArray[np.float64]:
