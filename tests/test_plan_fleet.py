@@ -78,10 +78,12 @@ def test_a_lone_vessels_track_is_taut_yet_keeps_the_clearance(seed):
     assert lead.length_m <= theta.length_cells * grid.cell_size_m
     xy = np.array([[w.xy.x_m, w.xy.y_m] for w in lead.waypoints])
     assert min_clearance_m(grid, xy) >= fleet.track_clearance_cells * grid.cell_size_m
-    assert plan.parameters["resolved"]["raw_tick_share"]["leader"] == 0.0
+    assert plan.parameters["resolved"]["leader_route"] == "taut"  # no stretch stepped back
     speeds = [w.speed_mps for w in lead.waypoints[1:]]
     assert max(speeds) <= lead.max_speed_mps + 1e-9
-    assert max(speeds) - min(speeds) < 1e-6  # one speed: no formation to keep
+    # top speed (no formation to keep), eased only where an arc would need more than the
+    # top turn rate (paper 6.5)
+    assert max(speeds) == pytest.approx(lead.max_speed_mps, rel=1e-9)
 
 
 def test_triangle_keeps_the_rules(narrow):
@@ -104,7 +106,9 @@ def test_triangle_keeps_the_rules(narrow):
     assert plan.metrics.min_separation_m == pytest.approx(safety.min_separation_m)
     assert plan.metrics.formation_error_max_m >= plan.metrics.formation_error_mean_m >= 0
     assert 0 <= plan.metrics.out_of_formation_share <= 1
-    # followers start behind the leader on both sides (paper 6.2)
+    # the paper's grid followers start behind the leader on both sides (paper 6.2)
+    plan = plan_fleet(narrow, formation_by_name("triangle"), narrow.default_start,
+                      narrow.default_goal, aco=FAST, fleet=FleetParams(followers="paper"), rng=3)
     assert plan.tracks[1].cells.start == Cell(18, 0)
     assert plan.tracks[2].cells.start == Cell(19, 1)
     assert plan.tracks[1].cells.end == Cell(0, 18)

@@ -1,0 +1,435 @@
+"""Followers as offsets of the leader's smoothed track (``FleetParams.followers = "track"``).
+
+The leader's route is smoothed as a lone vessel's (:mod:`usvplan.plan.leader_route`),
+then, for a fleet, shifted towards open water where a bank is nearer than the
+formation's half-width on one side (:func:`usvplan.plan.leader_route.keep_off_banks`:
+a taut route hugs the inside of every bend, just where the inner slot is over
+the bank; the shift is kept within 1.5 % of the length). Along it, at stations
+``s`` (arclength, metres) no farther apart than :data:`STATION_CELLS` of a cell
+(and a quarter spacing), at every vertex of the track and at each vertex plus
+each follower's wake distance:
+
+- the formation heading θ(s) (eq. 18) is the bearing of the chord from
+  ``P(s - w/2)`` to ``P(s + w/2)``, ``w`` = :data:`HEADING_SPACINGS` spacings
+  (at least two cells), so slots turn smoothly through an arc and do not jump
+  at an arc's tangent points. With ``frame="chart"`` θ is the fixed chart heading;
+- follower f's slot is ``Q_f(s) = P(s) - l_d (cos(φ_d + θ), sin(φ_d + θ))``
+  times the spacing (eq. 19), an offset of the continuous track;
+- its wake point is ``W_f(s) = P(s - b_f(s))`` on the leader's own track: the
+  followers in order of their slots' depth behind the leader, each at least
+  its slot's depth and :data:`WAKE_GAP` planned separations behind the one
+  ahead, farther round a corner until the chord to every vessel ahead is that
+  gap (single file); before the leader is ``b_f`` along, the wake runs from the
+  follower's start (its slot, or the paper's start cell where the slot is over
+  the bank) to the leader's start;
+- it sails ``F_f(s) = a Q_f + (1 - a) W_f``. The room ``a`` allows is the
+  largest tenth whose point keeps the track clearance (plus a margin) from the
+  obstacles; ``a`` is the largest share within the room everywhere that changes
+  by at most 1 per :data:`BLEND_SPACINGS` spacings of leader travel, so a
+  follower moves towards the wake before a narrows, as far as it must, and back
+  out past it over a distance, not in a jump.
+
+Where a follower's leg then comes too near an obstacle, backs up, or two
+vessels would come within the planned separation at any time between two
+stations (every vessel moves linearly between stations on the common schedule,
+so the closest approach of a pair is exact), the room there is lowered by
+a quarter and the blend redone until nothing is in conflict. When even single
+file on the wake does not hold, :class:`~usvplan.errors.PlanningError` says so
+and :mod:`usvplan.plan.fleet` falls back to the paper's grid followers.
+
+The stations are then timed by :mod:`usvplan.plan.schedule` (top speed).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from usvplan.errors import PlanningError
+from usvplan.frames import cells_to_xy_m, xy_m_to_cells, xy_m_to_grid_f
+from usvplan.plan.fleet_stage import FleetContext, FleetMotion
+from usvplan.plan.formation import slot_offsets, slot_offsets_rc
+from usvplan.plan.grid_fleet import end_cells
+from usvplan.plan.leader_route import LeaderRoute, keep_off_banks, leader_route
+from usvplan.plan.moves import count_turns, path_length_cells
+from usvplan.plan.safety import segment_clearances_cells
+from usvplan.plan.schedule import schedule_stations, stretches_over, timed_tracks
+
+LOG = logging.getLogger(__name__)
+_F = NDArray[np.float64]
+
+STATION_CELLS = 0.5
+"""Largest gap between stations along the leader's track, cells (and a quarter spacing)."""
+HEADING_SPACINGS = 2.0
+"""Length of the chord the formation heading is taken over, in spacings (>= 2 cells)."""
+BLEND_SPACINGS = 2.0
+"""Leader travel over which a follower moves between its slot and the wake, spacings."""
+WAKE_GAP = 1.05
+"""Single-file gap between consecutive vessels, in planned separations."""
+CLEARANCE_MARGIN_CELLS = 0.05
+"""Slot points keep this much more than the track clearance (the legs between them vary)."""
+LEG_CLEARANCE_SHARE = 0.5
+"""A follower's legs keep this share of the track clearance: single file on the
+wake is sampled at other stations than the leader's vertices, so its chords cut
+the leader's arcs by a sagitta of a few thousandths of a cell."""
+SINGLE_FILE_SHARE = 0.25
+"""A follower within this share of its slot offset from the wake is reported single file."""
+_MAX_ROUNDS = 80
+_SHARE_STEP = 0.25  # a conflict lowers a follower's share of its slot by this much a round
+_WAKE_STEPS = 40
+
+
+@dataclass(frozen=True, slots=True)
+class _Stations:
+    """The leader's track sampled along its arclength."""
+
+    s_m: NDArray[np.float64]
+    leader_xy_m: NDArray[np.float64]
+    route: LeaderRoute
+
+    def at(self, s: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The leader's track at arclengths ``s`` (extended along the end tangents)."""
+        xy, s_v = self.route.xy_m, _arclength(self.route.xy_m)
+        x = np.interp(s, s_v, xy[:, 0])
+        y = np.interp(s, s_v, xy[:, 1])
+        out = np.stack([x, y], axis=1)
+        if s_v[-1] <= 0:
+            return out
+        t0 = _unit(xy[min(1, xy.shape[0] - 1)] - xy[0])
+        t1 = _unit(xy[-1] - xy[max(xy.shape[0] - 2, 0)])
+        before, after = s < 0, s > s_v[-1]
+        out[before] = xy[0] + s[before, None] * t0
+        out[after] = xy[-1] + (s[after, None] - s_v[-1]) * t1
+        return out
+
+
+def _unit(v: NDArray[np.float64]) -> NDArray[np.float64]:
+    n = float(np.hypot(*v))
+    return v / n if n > 0 else np.array([1.0, 0.0])
+
+
+def _arclength(xy: NDArray[np.float64]) -> NDArray[np.float64]:
+    return np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(xy, axis=0).T))])
+
+
+def _stations(route: LeaderRoute, step_m: float, behind_m: NDArray[np.float64]) -> _Stations:
+    """Stations along the route: its vertices, the points ``behind_m`` past them, and between.
+
+    A follower single file on the wake then passes exactly through the
+    leader's vertices and never cuts its corners; no gap exceeds ``step_m``.
+    """
+    xy = route.xy_m
+    keep = np.concatenate([[True], np.hypot(*np.diff(xy, axis=0).T) > 1e-9])
+    xy = xy[keep]
+    clean = LeaderRoute(xy, route.turns, route.level)
+    s_v = _arclength(xy)
+    total = float(s_v[-1])
+    marks = np.concatenate([s_v, *(s_v + b for b in behind_m)])
+    marks = np.unique(marks[marks <= total])
+    marks = marks[np.concatenate([[True], np.diff(marks) > 1e-6])]
+    marks[-1] = total
+    parts = [marks[:1]]
+    for lo, hi in zip(marks[:-1], marks[1:], strict=True):
+        k = max(1, math.ceil((hi - lo) / step_m))
+        parts.append(np.linspace(lo, hi, k + 1)[1:])
+    s = np.concatenate(parts)
+    st = _Stations(s, np.zeros((s.shape[0], 2)), clean)
+    pts = st.at(s)
+    pts[np.searchsorted(s, s_v).clip(0, s.shape[0] - 1)] = xy  # the vertices exactly
+    return _Stations(s, pts, clean)
+
+
+def _headings(ctx: FleetContext, st: _Stations) -> NDArray[np.float64]:
+    """θ(s) at every station (eq. 18), from a chord of the smoothed track."""
+    if ctx.fleet.frame == "chart":
+        return np.full(st.s_m.shape[0], ctx.setup.chart_heading_rad)
+    w = max(HEADING_SPACINGS * ctx.setup.spacing_m, 2.0 * ctx.setup.cell_m)
+    d = st.at(st.s_m + 0.5 * w) - st.at(st.s_m - 0.5 * w)
+    return np.arctan2(d[:, 1], d[:, 0])
+
+
+def _lateral_m(ctx: FleetContext) -> float:
+    """How far the widest slot sits to the side of the leader's track, metres (plus margin)."""
+    side = max(abs(s.distance * math.sin(s.angle_rad)) for s in ctx.formation.followers)
+    return side * ctx.setup.spacing_m + 0.5 * ctx.setup.cell_m
+
+
+def _wake_distances(ctx: FleetContext) -> NDArray[np.float64]:
+    """How far behind the leader, along its track, each follower sails single file (metres)."""
+    spacing = ctx.setup.spacing_m
+    gap = WAKE_GAP * ctx.setup.plan_sep_cells * ctx.setup.cell_m
+    depth = np.array([spacing * s.distance * math.cos(s.angle_rad)
+                      for s in ctx.formation.followers])  # fmt: skip
+    out = np.zeros(depth.shape[0])
+    behind = 0.0
+    for f in np.argsort(depth, kind="stable"):  # the shallowest slot nearest the leader
+        behind = max(float(depth[f]), behind + gap)
+        out[f] = behind
+    return out
+
+
+def _envelope(s_m: _F, room: _F, blend_m: float) -> _F:
+    """The largest share at most ``room`` everywhere that changes by at most 1 per ``blend_m``.
+
+    Two passes of a distance transform with slope ``1 / blend_m``: a follower
+    moves between its slot and the wake over ``blend_m`` of leader travel.
+    """
+    r = np.minimum(np.asarray(room, dtype=np.float64), 1.0)
+    u = s_m / blend_m
+    ahead = u + np.minimum.accumulate(r - u)
+    behind = -u + np.minimum.accumulate((r + u)[::-1])[::-1]
+    return np.asarray(np.minimum(ahead, behind), dtype=np.float64)
+
+
+def _close_pairs(a: _F, b: _F, sep_m: float) -> NDArray[np.bool_]:
+    """Station intervals in which two vessels moving linearly come closer than ``sep_m``."""
+    d0 = a[:-1] - b[:-1]
+    w = (a[1:] - b[1:]) - d0
+    ww = np.einsum("ij,ij->i", w, w)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        tau = np.clip(np.where(ww > 0, -np.einsum("ij,ij->i", d0, w) / ww, 0.0), 0.0, 1.0)
+    closest = d0 + tau[:, None] * w
+    return np.asarray(np.hypot(closest[:, 0], closest[:, 1]) < sep_m, dtype=bool)
+
+
+def _clear_points(ctx: FleetContext, xy_m: _F, need_cells: float) -> NDArray[np.bool_]:
+    """Points (any leading shape, plane metres) at least ``need_cells`` from every obstacle."""
+    flat = xy_m.reshape(-1, 2)
+    g = xy_m_to_grid_f(flat, ctx.grid.rows, ctx.setup.cell_m)
+    occ = np.asarray(ctx.grid.occupancy, dtype=bool)
+    dist = segment_clearances_cells(occ, g, g, reach_cells=need_cells + 0.5)
+    return np.asarray(dist >= need_cells, dtype=bool).reshape(xy_m.shape[:-1])
+
+
+def _grazing(ctx: FleetContext, xy_m: _F, need_cells: float) -> NDArray[np.bool_]:
+    """Legs of the station polyline closer than ``need_cells`` to an obstacle cell."""
+    g = xy_m_to_grid_f(xy_m, ctx.grid.rows, ctx.setup.cell_m)
+    occ = np.asarray(ctx.grid.occupancy, dtype=bool)
+    dist = segment_clearances_cells(occ, g[:-1], g[1:], reach_cells=need_cells + 0.5)
+    return np.asarray(dist < need_cells, dtype=bool)
+
+
+def _room(ctx: FleetContext, slots: _F, wakes: _F) -> _F:
+    """(F, n) the largest share of the slot (in tenths) whose point keeps off the obstacles.
+
+    The point ``a Q + (1 - a) W`` is tested for ``a`` = 1, 0.9, ..., 0: where
+    the slot is over the bank a follower moves only as far towards the wake as
+    it must (the wake itself, on the leader's track, always keeps off).
+    """
+    need = ctx.fleet.track_clearance_cells + CLEARANCE_MARGIN_CELLS
+    shares = np.linspace(0.0, 1.0, 11)
+    q = slots.transpose(1, 0, 2)  # (F, n, 2)
+    pts = shares[:, None, None, None] * q + (1.0 - shares)[:, None, None, None] * wakes
+    ok = _clear_points(ctx, pts, need)  # (11, F, n)
+    # the largest share a with every share from 0 to a clear (no jump over a bank)
+    upto = np.cumprod(ok, axis=0).astype(bool)
+    best = np.where(upto.any(axis=0), shares[np.argmax(~upto, axis=0) - 1], 0.0)
+    return np.asarray(np.where(upto.all(axis=0), 1.0, best), dtype=np.float64)
+
+
+def _lower(room: _F, share: _F, f: int, legs: NDArray[np.bool_]) -> int:
+    """Lower follower ``f``'s room at both ends of the ``legs`` in conflict; return how many."""
+    idx = np.flatnonzero(legs)
+    idx = np.unique(np.concatenate([idx, idx + 1]))
+    new = np.maximum(np.minimum(room[f, idx], share[f, idx] - _SHARE_STEP), 0.0)
+    changed = int(np.count_nonzero(new < room[f, idx] - 1e-12))
+    room[f, idx] = new
+    return changed
+
+
+def _mark_conflicts(ctx: FleetContext, pos: _F, share: _F, room: _F) -> tuple[int, int]:
+    """Lower the room where legs graze land, back up, or bring two vessels too close.
+
+    Returns
+    -------
+    conflicts, lowered : int
+        Legs in conflict, and stations whose room was lowered.
+    """
+    need = LEG_CLEARANCE_SHARE * ctx.fleet.track_clearance_cells
+    sep_m = ctx.setup.plan_sep_cells * ctx.setup.cell_m
+    conflicts = lowered = 0
+    nf = pos.shape[0] - 1
+    lead_step = np.diff(pos[0], axis=0)
+    for f in range(nf):
+        bad = _grazing(ctx, pos[f + 1], need)
+        bad |= np.einsum("ij,ij->i", np.diff(pos[f + 1], axis=0), lead_step) < -1e-9
+        conflicts += int(bad.sum())
+        lowered += _lower(room, share, f, bad) if bad.any() else 0
+    for a in range(nf + 1):
+        for b in range(a + 1, nf + 1):
+            bad = _close_pairs(pos[a], pos[b], sep_m)
+            if not bad.any():
+                continue
+            conflicts += int(bad.sum())
+            # the later follower gives way, unless it is single file there already
+            f = b - 1 if a == 0 or (share[b - 1, :-1][bad] > 0).any() else a - 1
+            lowered += _lower(room, share, f, bad)
+    return conflicts, lowered
+
+
+def _anchors(ctx: FleetContext, slots: _F, heading_rad: float) -> _F:
+    """(F, 2) start positions: the slot, or where it is over the bank the paper's start cell.
+
+    The paper's start cells (:func:`usvplan.plan.grid_fleet.end_cells`) are the
+    free cells nearest the slots, clear of each other and of the leader's way out.
+    """
+    out: _F = np.array(slots[0], dtype=np.float64)
+    need = ctx.fleet.track_clearance_cells + CLEARANCE_MARGIN_CELLS
+    blocked = ~_clear_points(ctx, out, need)
+    if not blocked.any():
+        return out
+    setup = ctx.setup
+    offsets = slot_offsets_rc(ctx.formation, np.array([heading_rad]), setup.spacing_cells)[0]
+    k = int(math.ceil(setup.plan_sep_cells)) + 3
+    cells = end_cells(np.asarray(ctx.grid.occupancy, dtype=bool), ctx.labels, ctx.leader_rc[0],
+                      offsets, setup.plan_sep_cells, ctx.leader_rc[1 : k + 1])  # fmt: skip
+    if cells is None:
+        raise PlanningError(
+            f"formation {ctx.formation.name!r} cannot be placed at the start: no free cells "
+            "for the followers in the leader's water region; use a smaller spacing"
+        )
+    out[blocked] = cells_to_xy_m(cells, ctx.grid.rows, setup.cell_m)[blocked]
+    return out
+
+
+def _wake_behind(ctx: FleetContext, st: _Stations) -> _F:
+    """(F, n) how far behind the leader, along its track, each follower's wake point is.
+
+    Nominally :func:`_wake_distances`; round a corner the chord to the vessel
+    ahead in the file is shorter than the arc, so there the distance grows
+    (in steps of 5 % of the gap) until the chord to every vessel ahead is at
+    least the gap. The follower then slows round the corner; it never backs.
+    """
+    gap = WAKE_GAP * ctx.setup.plan_sep_cells * ctx.setup.cell_m
+    nominal = _wake_distances(ctx)
+    n = st.s_m.shape[0]
+    out = np.zeros((nominal.shape[0], n))
+    ahead: list[_F] = [np.zeros(n)]
+    steps = np.arange(_WAKE_STEPS + 1) * (0.05 * gap)
+    for f in np.argsort(nominal, kind="stable"):
+        low = np.maximum(nominal[f], ahead[-1] + gap)
+        cand = low[:, None] + steps[None, :]  # (n, K)
+        here = st.at((st.s_m[:, None] - cand).ravel()).reshape(n, -1, 2)
+        chord = np.full(cand.shape, np.inf)
+        for b in ahead:
+            there = st.at(st.s_m - b)
+            chord = np.minimum(chord, np.hypot(*(here - there[:, None, :]).transpose(2, 0, 1)))
+        ok = chord >= gap
+        first = np.where(ok.any(axis=1), np.argmax(ok, axis=1), _WAKE_STEPS)
+        rows = np.arange(n)
+        # between the last candidate short of the gap and the first past it, by the chord
+        prev = np.maximum(first - 1, 0)
+        c0, c1 = chord[rows, prev], chord[rows, first]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            frac = np.where((first > 0) & (c1 > c0), (gap - c0) / (c1 - c0), 1.0)
+        b_f = cand[rows, prev] + np.clip(frac, 0.0, 1.0) * (cand[rows, first] - cand[rows, prev])
+        # the wake point never moves back along the track
+        out[f] = st.s_m - np.maximum.accumulate(st.s_m - b_f)
+        ahead.append(out[f])
+    return out
+
+
+def _wakes(st: _Stations, behind: _F, anchors: _F) -> _F:
+    """(F, n, 2) every follower's wake point at every station.
+
+    Before the leader is ``b_f`` along its track, a follower's wake point runs
+    straight from its start position to the leader's start.
+    """
+    out = np.zeros((behind.shape[0], st.s_m.shape[0], 2))
+    for f in range(behind.shape[0]):
+        wake = st.at(st.s_m - behind[f])
+        early = st.s_m < behind[f]
+        frac = (st.s_m[early] / behind[f][early])[:, None]
+        wake[early] = anchors[f] + frac * (st.leader_xy_m[0] - anchors[f])
+        out[f] = wake
+    return out
+
+
+def follower_stations(ctx: FleetContext, st: _Stations,
+                      headings: NDArray[np.float64]) -> tuple[_F, _F, _F]:  # fmt: skip
+    """Every vessel's position at the stations (V, n, 2), the slots (n, F, 2) and shares (F, n).
+
+    Raises
+    ------
+    PlanningError
+        When single file does not keep the clearance and separation either.
+    """
+    spacing = ctx.setup.spacing_m
+    slots = st.leader_xy_m[:, None, :] + slot_offsets(ctx.formation, headings) * spacing
+    wakes = _wakes(st, _wake_behind(ctx, st), _anchors(ctx, slots, float(headings[0])))
+    room = _room(ctx, slots, wakes)
+    blend_m = max(BLEND_SPACINGS * ctx.setup.spacing_m, 2.0 * ctx.setup.cell_m)
+    for _ in range(_MAX_ROUNDS):
+        share = np.stack([_envelope(st.s_m, r, blend_m) for r in room])
+        pos = np.concatenate([
+            st.leader_xy_m[None],
+            share[..., None] * slots.transpose(1, 0, 2) + (1.0 - share[..., None]) * wakes,
+        ])  # fmt: skip
+        conflicts, lowered = _mark_conflicts(ctx, pos, share, room)
+        if conflicts == 0:
+            return pos, slots, share
+        if lowered == 0:
+            break
+    raise PlanningError(
+        f"formation {ctx.formation.name!r}: even single file on the leader's track comes "
+        "too near land or another vessel; try a smaller spacing or min separation"
+    )
+
+
+def plan_track_followers(ctx: FleetContext) -> FleetMotion:
+    """The fleet as offsets of the leader's smoothed track, on a schedule at top speed.
+
+    Raises
+    ------
+    PlanningError
+        Single file on the leader's track does not keep the rules either.
+    """
+    setup = ctx.setup
+    with ctx.clock.stage("smoothing"):
+        route = leader_route(ctx.grid, ctx.leader_rc, ctx.fleet)
+        if ctx.formation.followers:
+            route = keep_off_banks(ctx.grid, route, _lateral_m(ctx), ctx.fleet)
+        step = STATION_CELLS * setup.cell_m
+        if ctx.formation.followers:
+            step = min(step, 0.25 * setup.spacing_m)
+        st = _stations(route, step, _wake_distances(ctx))
+    with ctx.clock.stage("followers"):
+        headings = _headings(ctx, st)
+        if ctx.formation.followers:
+            pos, slots, share = follower_stations(ctx, st, headings)
+        else:
+            pos, slots = st.leader_xy_m[None], np.zeros((st.s_m.shape[0], 0, 2))
+            share = np.zeros((0, st.s_m.shape[0]))
+    with ctx.clock.stage("schedule"):
+        t_s = schedule_stations(pos, ctx.speeds_mps, ctx.fleet.max_turn_rate_rad_s)
+        timed = timed_tracks(ctx.names, pos, t_s, ctx.speeds_mps, tol_m=0.01 * setup.cell_m)
+    gap = pos[1:].transpose(1, 0, 2) - slots  # (n, F, 2)
+    err = np.hypot(gap[..., 0], gap[..., 1])
+    nv = pos.shape[0]
+    cells = np.stack([xy_m_to_cells(pos[v], ctx.grid.rows, setup.cell_m) for v in range(nv)],
+                     axis=1)  # fmt: skip
+    cells = np.clip(cells, 0, [ctx.grid.rows - 1, ctx.grid.cols - 1])
+    raw_len = path_length_cells(ctx.leader_rc) * setup.cell_m
+    resolved: dict[str, object] = {
+        "followers": "track",
+        "leader_route": route.level,
+        "single_file_s": {
+            ctx.names[f + 1]: stretches_over(t_s, share[f] <= SINGLE_FILE_SHARE)
+            for f in range(nv - 1)
+        },
+    }
+    return FleetMotion(
+        timed=timed,
+        cells_rc=cells,
+        tick_times_s=t_s,
+        headings_rad=headings,
+        formation_error_m=err,
+        turns=tuple(route.turns for _ in range(nv)),
+        turns_raw=tuple(count_turns(ctx.leader_rc) for _ in range(nv)),
+        length_raw_m=(raw_len, *(float(np.hypot(*np.diff(p, axis=0).T).sum()) for p in pos[1:])),
+        resolved=resolved,
+    )
