@@ -31,7 +31,9 @@ def test_global_verbose_prints_every_export_stage(tmp_path, run_cli, monkeypatch
                   "--out", tmp_path / "run")  # fmt: skip
     assert res.code == 0, res.err
     rows = stage_rows(res.out)
-    for name in ("plan", "simulate", "mcap", "preview", "grid copy", "summary", "fence",
+    # the planner's own stages stand in for "plan"; what they leave is "plan (other)"
+    for name in ("colony", "smoothing", "followers", "schedule", "checks", "plan (other)",
+                 "simulate", "mcap", "preview", "grid copy", "summary", "fence",
                  "missions", "figures", "check", "publish"):  # fmt: skip
         assert name in rows, (name, res.out)
     total = re.search(r"^  total\s+(\d+\.\d{3}) s$", res.out, re.M)
@@ -45,7 +47,7 @@ def test_plan_verbose_after_the_command_and_no_table_without_it(tmp_path, run_cl
                   "--out", tmp_path / "a", "-v")  # fmt: skip
     assert res.code == 0, res.err
     rows = stage_rows(res.out)
-    assert {"plan", "simulate", "summary", "check"} <= set(rows)
+    assert {"colony", "plan (other)", "simulate", "summary", "check"} <= set(rows)
     assert "mcap" not in rows and "figures" not in rows and "fence" not in rows  # not run
     quiet = run_cli("plan", grid, "--fleet", "single", *FAST, "--out", tmp_path / "b")
     assert quiet.code == 0 and "stages:" not in quiet.out and "stages" not in quiet.err
