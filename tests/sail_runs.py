@@ -38,14 +38,21 @@ def draw_chart(text_map: Path, out_png: Path, *, px: int = 10, cell_m: float = 2
 
 
 def tiny_triangle_run(base: Path) -> Path:
-    """``usvplan plan --fleet triangle`` on the 10 x 10 map: three missions, ~455 s."""
+    """``usvplan plan --fleet triangle --followers paper`` on the 10 x 10 map: ~455 s.
+
+    The paper's followers on the tick clock (half the top speed): on this 10-cell map the
+    default track followers sail at top speed with 3 m over the 10 m separation, and the
+    sim-boats' turns there (2 m acceptance radius, no speed left to catch up) bring two
+    followers to 8 m, so ``run`` holds the fleet. The run tests test the supervisor on a
+    plan with room to correct; the margin is noted on issue 11.
+    """
     chart = draw_chart(ROOT / "charts" / "paper_10x10.txt", base / "p10.png")
     grid = base / "p10.grid.npz"
     assert main(["ingest", str(chart), "--cell-px", "10", "-o", str(grid)]) == 0
     run = base / "tri"
     assert main(["plan", str(grid), "--fleet", "triangle", "--out", str(run), "-q",
                  "--ants", "10", "--iterations", "10", "--start-cell", "8,1",
-                 "--goal-cell", "0,9", "--no-figures", "--no-log"]) == 0
+                 "--goal-cell", "0,9", "--no-figures", "--no-log", "--followers", "paper"]) == 0
     return run
 
 

@@ -76,7 +76,7 @@ def test_boats_steered_together_hold_on_separation(run_dir):
 
 def test_boat_pushed_off_its_track_holds(run_dir):
     plan, opts = voyage(run_dir, None)
-    configs = [{}, {}, {"current_mps": 0.6, "current_deg": 315.0}]
+    configs = [{}, {}, {"current_mps": 0.9, "current_deg": 315.0}]
     with sim_boats(configs, time_scale=SCALE) as (connections, boats, _):
         outcome = run_voyage(plan, dict(zip(NAMES, connections, strict=True)), opts,
                              out=io.StringIO())
@@ -166,7 +166,7 @@ def test_operator_resume_then_ctrl_c(run_dir):
     import _thread
 
     plan, opts = voyage(run_dir, None, resume=ResumePolicy("operator"))
-    configs = [{}, {}, {"current_mps": 0.6, "current_deg": 315.0}]
+    configs = [{}, {}, {"current_mps": 0.9, "current_deg": 315.0}]
     read_fd, write_fd = os.pipe()
     typed = []
 
