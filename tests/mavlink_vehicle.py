@@ -66,11 +66,11 @@ class FakeVehicle(threading.Thread):
                 msg = link.recv_match(blocking=True, timeout=0.05)
                 if msg is None or self.mode in ("dead", "silent"):
                     continue
-                self._handle(link, msg)
+                self._answer(link, msg)
         finally:
             link.close()
 
-    def _handle(self, link, msg) -> None:
+    def _answer(self, link, msg) -> None:
         kind = msg.get_type()
         target = (msg.get_srcSystem(), msg.get_srcComponent())
         mtype = getattr(msg, "mission_type", 0)
