@@ -4,6 +4,7 @@ import importlib
 import os
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 from numba.core.registry import CPUDispatcher
@@ -11,7 +12,7 @@ from numba.core.registry import CPUDispatcher
 from usvplan.plan import jit
 
 # The modules whose kernels are declared with usvplan.plan.jit.kernel.
-KERNEL_MODULES = ["ant", "baselines", "heuristic", "lfaco", "moves", "prune"]
+KERNEL_MODULES = ["ant", "baselines", "followers", "heuristic", "lfaco", "moves", "prune"]
 
 # Two small kernels, called in a fresh process; both compile on a cache miss.
 SNIPPET = """
@@ -83,3 +84,48 @@ def test_kernels_called_with_a_zero_counter_compile_once(tmp_path):
     counts = dict(line.split() for line in done.stdout.splitlines())
     # a literal 0 at one call site and a variable at another made two (Literal[int](0), int64)
     assert counts == {"_walk_one": "1", "_trap_filter": "1", "heap_push": "1", "heap_pop": "1"}
+
+
+# A triangle planned end to end (colony, the paper's followers for F_k, smoothing, the
+# simulation) in a fresh process, printing every function numba compiled on the way.
+WHOLE_RUN = """
+import runpy, sys
+from numba.core import event
+
+compiled = set()
+
+class Seen(event.Listener):
+    def on_start(self, ev):
+        f = getattr(ev.data.get("dispatcher"), "py_func", None)
+        if f is not None:
+            compiled.add(f"{f.__module__}.{f.__qualname__}")
+
+    def on_end(self, ev):
+        pass
+
+event.register("numba:compile", Seen())
+sys.argv = ["usvplan", "plan", sys.argv[1], "--fleet", "triangle", "--out", sys.argv[2],
+            "--no-figures", "--ants", "8", "--iterations", "3"]
+try:
+    runpy.run_module("usvplan.cli.main", run_name="__main__")
+except SystemExit as stop:
+    assert not stop.code, stop.code
+print("\\n".join(sorted(compiled)))
+"""
+
+
+@pytest.mark.slow  # compiles every kernel of a fleet run from scratch (about 20 s of CPU)
+def test_a_first_run_compiles_no_string_formatting_in_kernels(tmp_path):
+    # A slice store (a[:n] = b[:n], out[t] = cur) or np.argsort(kind="mergesort") in a kernel
+    # makes numba compile its shape-error messages and a sort: about 5 s of a 25 s first run.
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
+    grid = str(Path(__file__).parents[1] / "charts" / "paper_20x20.txt")
+    done = subprocess.run(
+        [sys.executable, "-c", WHOLE_RUN, grid, str(tmp_path / "run")],
+        env=env, capture_output=True, text=True, timeout=900,
+    )
+    assert done.returncode == 0, done.stderr
+    compiled = done.stdout.split()
+    assert any(name.startswith("usvplan.plan.followers.") for name in compiled), compiled
+    costly = [n for n in compiled if "unicode" in n or "raise_with_shape" in n or "mergesort" in n]
+    assert costly == []

@@ -543,7 +543,9 @@ def _walk_colony(
     for k in range(m):
         if used + max_steps + 1 > buf.shape[0]:
             bigger = np.empty((max(2 * buf.shape[0], used + max_steps + 1), 2), dtype=np.int32)
-            bigger[:used] = buf[:used]
+            for i in range(used):  # element-wise: a slice copy compiles numba's shape errors
+                bigger[i, 0] = buf[i, 0]
+                bigger[i, 1] = buf[i, 1]
             buf = bigger
         n, ok, length, nturn = _walk_one(
             occupancy, coordination, closed, dist, tau, stamp, mark0 + k,

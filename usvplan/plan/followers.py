@@ -64,10 +64,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from usvplan.plan.jit import kernel
 from usvplan.plan.moves import (
     count_turns,
     is_obstacle,
@@ -125,7 +125,31 @@ class FollowerRun:
 # --- compiled helpers ------------------------------------------------------------------------
 
 
-@numba.njit(cache=True, nogil=True)
+@kernel
+def _store_tick(out: NDArray[np.int64], t: int, cur: NDArray[np.int64]) -> None:
+    """``out[t] = cur`` element by element (a slice store compiles numba's shape errors)."""
+    for v in range(cur.shape[0]):
+        out[t, v, 0] = cur[v, 0]
+        out[t, v, 1] = cur[v, 1]
+
+
+@kernel
+def _stable_argsort(keys: NDArray[np.float64], order: NDArray[np.int64]) -> None:
+    """Fill ``order`` with ``np.argsort(keys, kind="mergesort")``: ascending, ties kept in order.
+
+    An insertion sort, as the arrays hold one key a follower; numba's mergesort
+    alone costs more than a second of the first run's compile.
+    """
+    for a in range(keys.shape[0]):
+        order[a] = a
+        b = a
+        while b > 0 and keys[order[b - 1]] > keys[a]:
+            order[b] = order[b - 1]
+            b -= 1
+        order[b] = a
+
+
+@kernel
 def _move_ok(occ: NDArray[np.bool_], r: int, c: int, dr: int, dc: int) -> bool:
     """A straight move of Chebyshev length <= 2: clear segment and legal sub-moves."""
     if dr == 0 and dc == 0:
@@ -149,7 +173,7 @@ def _move_ok(occ: NDArray[np.bool_], r: int, c: int, dr: int, dc: int) -> bool:
     return False
 
 
-@numba.njit(cache=True, nogil=True)
+@kernel
 def _closest(
     a0r: float, a0c: float, a1r: float, a1c: float,
     b0r: float, b0c: float, b1r: float, b1c: float,
@@ -169,7 +193,7 @@ def _closest(
     return math.sqrt(er * er + ec * ec)
 
 
-@numba.njit(cache=True, nogil=True)
+@kernel
 def trail_field(
     occ: NDArray[np.bool_], path_rc: NDArray[np.int64]
 ) -> tuple[NDArray[np.int32], NDArray[np.int32]]:
@@ -214,7 +238,7 @@ def trail_field(
     return dist, index
 
 
-@numba.njit(cache=True, nogil=True)
+@kernel
 def _box_bfs(
     occ: NDArray[np.bool_], sr: int, sc: int, r0: int, c0: int, r1: int, c1: int
 ) -> NDArray[np.int32]:
@@ -248,7 +272,7 @@ def _box_bfs(
     return dist
 
 
-@numba.njit(cache=True, nogil=True)
+@kernel
 def _safe(
     f: int, r: int, c: int, nr: int, nc: int,
     cur: NDArray[np.int64], nxt: NDArray[np.int64], decided: NDArray[np.bool_], sep: float,
@@ -269,7 +293,7 @@ def _safe(
     return True
 
 
-@numba.njit(cache=True, nogil=True)
+@kernel
 def _choose(
     occ: NDArray[np.bool_], f: int, cur: NDArray[np.int64], nxt: NDArray[np.int64],
     decided: NDArray[np.bool_], sep: float, budget: float,
@@ -352,7 +376,7 @@ def _choose(
     return best_r, best_c, found
 
 
-@numba.njit(cache=True, nogil=True)
+@kernel
 def _run_followers(
     occ: NDArray[np.bool_],
     leader: NDArray[np.int64],
@@ -389,10 +413,10 @@ def _run_followers(
         for b in range(a + 1, nv):
             d = math.sqrt((cur[a, 0] - cur[b, 0]) ** 2 + (cur[a, 1] - cur[b, 1]) ** 2)
             if d < sep - _SEP_TOL:
-                out[0] = cur
+                _store_tick(out, 0, cur)
                 lidx[0] = 0
                 return out[:1].copy(), lidx[:1].copy(), budgets[:0].copy(), 2
-    out[0] = cur
+    _store_tick(out, 0, cur)
     li = 0
     lidx[0] = 0
     t = 0
@@ -452,7 +476,7 @@ def _run_followers(
                     er = cur[k + 1, 0] - nxt[0, 0]
                     ec = cur[k + 1, 1] - nxt[0, 1]
                     dist_o[k] = -(er * er + ec * ec)
-                order[:] = np.argsort(dist_o, kind="mergesort")
+                _stable_argsort(dist_o, order)
             for k in range(nf):
                 f = order[k]
                 v = f + 1
@@ -517,7 +541,7 @@ def _run_followers(
             cur[v, 0] = nxt[v, 0]
             cur[v, 1] = nxt[v, 1]
         t += 1
-        out[t] = cur
+        _store_tick(out, t, cur)
         lidx[t] = li
 
 

@@ -75,8 +75,9 @@ def _heap_room(
         return keys, items
     keys2 = np.empty(2 * keys.shape[0], dtype=np.float64)
     items2 = np.empty(2 * keys.shape[0], dtype=np.int64)
-    keys2[:size] = keys[:size]
-    items2[:size] = items[:size]
+    for i in range(size):  # element-wise: a slice copy compiles numba's shape errors (~2 s)
+        keys2[i] = keys[i]
+        items2[i] = items[i]
     return keys2, items2
 
 

@@ -12,7 +12,7 @@ process (a cache miss: numba fires its ``numba:compile`` event only then, not
 when it loads a kernel from the cache), :func:`kernel` logs one warning on the
 ``usvplan`` logger, which the command line prints on stderr::
 
-    usvplan: compiling the planner's kernels for this machine (first run only, about 45 s)
+    usvplan: compiling the planner's kernels for this machine (first run only, about 20 s)
 
 Later misses in the same process stay quiet.
 
@@ -40,10 +40,10 @@ from numba.core import event
 F = TypeVar("F", bound=Callable[..., Any])
 
 #: Seconds a first run of ``usvplan plan --fleet triangle`` spends compiling on
-#: the 2-core reference machine, quoted in the note: issue 12 measured 50 s
-#: unloaded before this module; a fresh venv then took 10 % less CPU (110 s ->
-#: 99 s on a loaded machine, README Quick start), so about 45 s.
-FIRST_RUN_COMPILE_S = 45
+#: the 2-core reference machine, quoted in the note: cold cache 25.3 s wall
+#: against 5.5 s warm (23.4 s against 5.1 s CPU), so about 20 s, after the
+#: kernels stopped compiling numba's string formatting of shape errors.
+FIRST_RUN_COMPILE_S = 20
 
 _log = logging.getLogger("usvplan")
 
