@@ -170,23 +170,32 @@ def test_operator_resume_then_ctrl_c(run_dir):
     read_fd, write_fd = os.pipe()
     typed = []
 
-    def operator(boat):
-        def wait_mode(mode):
+    def operator(modes_set):
+        def wait_for(done):
             deadline = time.monotonic() + 30
-            while boat.view().mode != mode and time.monotonic() < deadline:
+            while not done() and time.monotonic() < deadline:
                 time.sleep(0.02)
-        wait_mode(MODE_AUTO)
-        wait_mode(MODE_LOITER)  # held
+        wait_for(lambda: MODE_LOITER in modes_set)  # started, then held
         os.write(write_fd, b"resume\n")
         typed.append("resume")
-        wait_mode(MODE_AUTO)  # resumed
-        wait_mode(MODE_LOITER)  # still off its track: held again
+        # resumed, and held again at once as it is still off its track: too brief an AUTO for
+        # the view to show, so follow the modes the boat was told
+        wait_for(lambda: modes_set[-2:] == [MODE_AUTO, MODE_LOITER] and modes_set.count(
+            MODE_LOITER) >= 2)
         time.sleep(0.3)
         _thread.interrupt_main()
 
     stdin = open(read_fd, encoding="utf-8")  # noqa: SIM115 - closed after its reader ends
     with sim_boats(configs, time_scale=SCALE) as (connections, boats, _):
-        threading.Thread(target=operator, args=(boats[0],), daemon=True).start()
+        modes_set = []
+        tell_mode = boats[0]._set_mode
+
+        def recording(base_mode, custom_mode):
+            modes_set.append(custom_mode)
+            return tell_mode(base_mode, custom_mode)
+
+        boats[0]._set_mode = recording
+        threading.Thread(target=operator, args=(modes_set,), daemon=True).start()
         with pytest.raises(KeyboardInterrupt):
             run_voyage(plan, dict(zip(NAMES, connections, strict=True)), opts,
                        out=io.StringIO(), stdin=stdin)
