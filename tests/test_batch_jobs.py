@@ -126,5 +126,7 @@ def test_an_unreachable_scheduler_is_one_line_exit_2(tmp_path, run_cli, monkeypa
     jobs = _write(tmp_path / "jobs.csv", f"grid,ants\n{CHARTS / 'paper_10x10.txt'},6\n")
     address = f"tcp://127.0.0.1:{free_port()}"  # nothing listens there
     result = run_cli("batch", jobs, "--scheduler", address, "--quiet")
-    assert_one_line_error(result, address, "cannot reach the Dask scheduler")
+    assert_one_line_error(
+        result, address, "cannot reach the Dask scheduler", "nothing listens there"
+    )
     assert not (tmp_path / "missions").exists()

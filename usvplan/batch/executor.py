@@ -27,6 +27,7 @@ from __future__ import annotations
 import contextlib
 import logging
 import os
+import socket
 import sys
 from collections.abc import Callable, Generator, Iterator, Sequence
 from dataclasses import dataclass
@@ -97,12 +98,38 @@ def _progress_bar(total: int, desc: str, enabled: bool) -> Any:
     )
 
 
+def _refused_at_once(address: str) -> None:
+    """Fail at once when nothing listens at a ``tcp://HOST:PORT`` scheduler address.
+
+    Dask retries a refused connection until its timeout (10 s here), which
+    helps a scheduler that is starting but makes a mistyped port a silent
+    wait; a refusal is the host's own answer that nothing is there. Other
+    addresses and other failures are left to Dask's timeout.
+    """
+    if not address.startswith("tcp://"):
+        return
+    host, sep, port = address.removeprefix("tcp://").rpartition(":")
+    if not sep or not port.isdigit():
+        return
+    try:
+        with socket.create_connection((host.strip("[]"), int(port)), timeout=2.0):
+            return
+    except ConnectionRefusedError as exc:
+        raise ParameterError(
+            f"--scheduler {address}: cannot reach the Dask scheduler (connection refused: "
+            f"nothing listens there; {exc.strerror})"
+        ) from None
+    except OSError:
+        return  # unresolvable, unroutable or slow: Dask says so after its timeout
+
+
 @contextlib.contextmanager
 def _client(spec: ExecutorSpec) -> Iterator[Any]:
     """A Dask client on ``spec``'s cluster, closed (cluster too) however the block ends."""
     from distributed import Client, LocalCluster
 
     if spec.scheduler is not None:
+        _refused_at_once(spec.scheduler)
         try:
             client = Client(spec.scheduler, timeout="10s")
         except (OSError, TimeoutError) as exc:
