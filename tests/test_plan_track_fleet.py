@@ -141,7 +141,9 @@ def test_the_outer_follower_sets_the_pace_round_a_real_bend(bend):
         t, xy = _timed(track)
         k = int(np.searchsorted(t, mid)) - 1
         fastest = max(fastest, float(np.hypot(*(xy[k + 1] - xy[k])) / (t[k + 1] - t[k])))
-    assert fastest == pytest.approx(1.2, rel=1e-3)
+    # top speed between stations; a waypoint leg merging a few stations of a curving
+    # track is a chord of them, so a few thousandths slower
+    assert fastest == pytest.approx(1.2, rel=5e-3)
 
 
 def test_a_narrows_is_passed_single_file_and_the_slot_regained(narrows):

@@ -17,7 +17,6 @@ route steps back to less smoothing, one level at a time (:data:`LEVELS`).
 from __future__ import annotations
 
 import logging
-import math
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -123,75 +122,3 @@ def leader_route(grid: Grid, leader_rc: NDArray[np.int64], fleet: FleetParams) -
         LOG.debug("leader route at level %r grazes an obstacle; stepping back", level)
     xy, turns = _candidate(grid, cells, "raw", fleet)
     return LeaderRoute(xy, turns, "raw")
-
-
-BANK_PASSES = 3
-"""Rounds of measuring the room beside the track and shifting it to the open side."""
-SMOOTH_LATERALS = 3.0
-"""The shifts are smoothed over this many times the formation's half-width of track."""
-
-
-def _side_room(grid: Grid, pts: NDArray[np.float64], normal: NDArray[np.float64],
-               reach_m: float, need_cells: float) -> NDArray[np.float64]:  # fmt: skip
-    """Free distance (metres, at most ``reach_m``) from each point along its ``normal``."""
-    from usvplan.frames import xy_m_to_grid_f  # noqa: PLC0415 (keeps the import list short)
-    from usvplan.plan.safety import segment_clearances_cells  # noqa: PLC0415
-
-    step = min(0.25 * grid.cell_size_m, reach_m / 16.0)
-    k = np.arange(1, int(math.ceil(reach_m / step)) + 1) * step
-    probe = pts[:, None, :] + k[None, :, None] * normal[:, None, :]
-    g = xy_m_to_grid_f(probe.reshape(-1, 2), grid.rows, grid.cell_size_m)
-    occ = np.asarray(grid.occupancy, dtype=bool)
-    ok = (segment_clearances_cells(occ, g, g, reach_cells=need_cells + 0.5) >= need_cells)
-    ok = np.cumprod(ok.reshape(probe.shape[:2]), axis=1).astype(bool)
-    room = np.where(ok.all(axis=1), reach_m, k[np.argmax(~ok, axis=1)] - step)
-    return np.minimum(np.asarray(room, dtype=np.float64), reach_m)
-
-
-def keep_off_banks(grid: Grid, route: LeaderRoute, lateral_m: float, fleet: FleetParams,
-                   *, max_ratio: float = 1.015) -> LeaderRoute:  # fmt: skip
-    """Shift the route towards open water where a bank is nearer than ``lateral_m`` on one side.
-
-    A taut route hugs the inside of every bend, where a follower's slot is over
-    the bank. Along the route (points every half cell), the free room to the
-    left and right (up to ``lateral_m``) is measured and each point moved half
-    the difference towards the roomier side, the shifts smoothed over
-    ``lateral_m`` of track, for :data:`BANK_PASSES` rounds. The shifted route
-    is kept only if its exact clearance still holds and it is at most
-    ``max_ratio`` times longer; else the shift is halved, twice, then dropped.
-    """
-    need_cells = fleet.track_clearance_cells + 0.05
-    step = 0.5 * grid.cell_size_m
-    xy = route.xy_m
-    s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(xy, axis=0).T))])
-    if s[-1] <= 0 or lateral_m <= 0:
-        return route
-    st = np.linspace(0.0, s[-1], max(2, int(math.ceil(s[-1] / step)) + 1))
-    pts = np.stack([np.interp(st, s, xy[:, 0]), np.interp(st, s, xy[:, 1])], axis=1)
-    base = pts.copy()
-    # normals of the route itself (a chord over the window), fixed for every pass
-    win = max(1, int(round(SMOOTH_LATERALS * lateral_m / step)))
-    ahead = base[np.minimum(np.arange(len(base)) + win, len(base) - 1)]
-    behind = base[np.maximum(np.arange(len(base)) - win, 0)]
-    tangent = ahead - behind
-    tangent /= np.maximum(np.hypot(tangent[:, 0], tangent[:, 1]), 1e-12)[:, None]
-    left = np.stack([-tangent[:, 1], tangent[:, 0]], axis=1)
-    kernel = np.ones(2 * win + 1) / (2 * win + 1)
-    total = np.zeros(len(base))
-    for _ in range(BANK_PASSES):
-        here = base + total[:, None] * left
-        d_left = _side_room(grid, here, left, lateral_m, need_cells)
-        d_right = _side_room(grid, here, -left, lateral_m, need_cells)
-        total = total + 0.5 * (d_left - d_right)
-        for _smooth in range(3):  # three box passes: close to a Gaussian, no kinks
-            total = np.convolve(np.pad(total, win, mode="edge"), kernel, mode="valid")
-        total[0] = total[-1] = 0.0  # the start and goal stay
-    pts = base + total[:, None] * left
-    obstacles = obstacle_grid(grid)
-    need_m = fleet.track_clearance_cells * grid.cell_size_m
-    for scale in (1.0, 0.5, 0.25):
-        cand = base + scale * (pts - base)
-        length = float(np.hypot(*np.diff(cand, axis=0).T).sum())
-        if length <= max_ratio * route.length_m and min_clearance_m(obstacles, cand) >= need_m:
-            return LeaderRoute(cand, route.turns, route.level + " off the banks")
-    return route

@@ -186,6 +186,24 @@ class _Corner:
         return np.vstack([self.prev_pt, arc.points, self.next_pt])
 
 
+def heading_change_rad(xy_m: ArrayLike) -> float:
+    """Total absolute heading change along a polyline (plane metres), radians.
+
+    Zero-length steps are skipped; each turn is taken the short way round.
+
+    Examples
+    --------
+    >>> heading_change_rad([[0, 0], [1, 0], [1, 1], [2, 1]])  # left, then right
+    3.141592653589793
+    """
+    step = np.diff(np.asarray(xy_m, dtype=np.float64).reshape(-1, 2), axis=0)
+    step = step[np.hypot(step[:, 0], step[:, 1]) > 1e-9]
+    if step.shape[0] < 2:
+        return 0.0
+    heading = np.arctan2(step[:, 1], step[:, 0])
+    return float(np.abs(np.angle(np.exp(1j * np.diff(heading)))).sum())
+
+
 def _tangent_arc(
     corner: NDArray[np.float64],
     e_in: NDArray[np.float64],

@@ -1,10 +1,10 @@
 """Followers as offsets of the leader's smoothed track (``FleetParams.followers = "track"``).
 
 The leader's route is smoothed as a lone vessel's (:mod:`usvplan.plan.leader_route`),
-then, for a fleet, shifted towards open water where a bank is nearer than the
-formation's half-width on one side (:func:`usvplan.plan.leader_route.keep_off_banks`:
-a taut route hugs the inside of every bend, just where the inner slot is over
-the bank; the shift is kept within 1.5 % of the length). Along it, at stations
+for a fleet pulled taut around the banks grown by the formation's half-width
+where the water is wide enough (:mod:`usvplan.plan.fleet_route`: a route taut at
+the plain clearance hugs the inside of every bend, just where the inner slot is
+over the bank), else kept as it is. Along it, at stations
 ``s`` (arclength, metres) no farther apart than :data:`STATION_CELLS` of a cell
 (and a quarter spacing), at every vertex of the track and at each vertex plus
 each follower's wake distance:
@@ -22,20 +22,30 @@ each follower's wake distance:
   gap (single file); before the leader is ``b_f`` along, the wake runs from the
   follower's start (its slot, or the paper's start cell where the slot is over
   the bank) to the leader's start;
-- it sails ``F_f(s) = a Q_f + (1 - a) W_f``. The room ``a`` allows is the
+- it sails ``F_f(s) = a² Q_f + 2a(1 - a) B_f + (1 - a)² W_f`` (:func:`blend_points`),
+  ``B_f`` the leader's track at the slot's depth: leaving its slot a follower
+  first closes sideways towards the leader's track, then drops back along it
+  into the file, on a curve without corners. The room ``a`` allows is the
   largest tenth whose point keeps the track clearance (plus a margin) from the
   obstacles; ``a`` is the largest share within the room everywhere that changes
   by at most 1 per :data:`BLEND_SPACINGS` spacings of leader travel, so a
-  follower moves towards the wake before a narrows, as far as it must, and back
-  out past it over a distance, not in a jump.
+  follower closes up before a narrows, as far as it must, and back out past it
+  over a distance, not in a jump. At ``a`` <= :data:`SINGLE_FILE_LIMIT` (a
+  quarter of its sideways offset or less) it is reported single file.
 
 Where a follower's leg then comes too near an obstacle, backs up, or two
 vessels would come within the planned separation at any time between two
 stations (every vessel moves linearly between stations on the common schedule,
 so the closest approach of a pair is exact), the room there is lowered by
-a quarter and the blend redone until nothing is in conflict. When even single
+a tenth and the blend redone until nothing is in conflict. When even single
 file on the wake does not hold, :class:`~usvplan.errors.PlanningError` says so
 and :mod:`usvplan.plan.fleet` falls back to the paper's grid followers.
+
+The plan's resolved figures add ``formation_error_max_off_single_file_m``: the
+largest distance of a follower from its slot outside its single-file
+stretches, their blends (:data:`BLEND_SPACINGS` spacings of leader travel on
+either side) and its forming up at the start when the slot there is over the
+bank (:func:`off_single_file`).
 
 The stations are then timed by :mod:`usvplan.plan.schedule` (top speed).
 """
@@ -51,10 +61,11 @@ from numpy.typing import NDArray
 
 from usvplan.errors import PlanningError
 from usvplan.frames import cells_to_xy_m, xy_m_to_cells, xy_m_to_grid_f
+from usvplan.plan.fleet_route import formation_route
 from usvplan.plan.fleet_stage import FleetContext, FleetMotion
 from usvplan.plan.formation import slot_offsets, slot_offsets_rc
 from usvplan.plan.grid_fleet import end_cells
-from usvplan.plan.leader_route import LeaderRoute, keep_off_banks, leader_route
+from usvplan.plan.leader_route import LeaderRoute, leader_route
 from usvplan.plan.moves import count_turns, path_length_cells
 from usvplan.plan.safety import segment_clearances_cells
 from usvplan.plan.schedule import schedule_stations, stretches_over, timed_tracks
@@ -77,9 +88,13 @@ LEG_CLEARANCE_SHARE = 0.5
 wake is sampled at other stations than the leader's vertices, so its chords cut
 the leader's arcs by a sagitta of a few thousandths of a cell."""
 SINGLE_FILE_SHARE = 0.25
-"""A follower within this share of its slot offset from the wake is reported single file."""
+"""A follower within this share of its slot's sideways offset from the leader's track
+(or behind, dropping back along it) is reported single file."""
+SINGLE_FILE_LIMIT = math.sqrt(SINGLE_FILE_SHARE)
+"""The share of the slot at or below which a follower is single file (on a straight,
+:func:`blend_points` leaves it ``a²`` of its sideways offset)."""
 _MAX_ROUNDS = 80
-_SHARE_STEP = 0.25  # a conflict lowers a follower's share of its slot by this much a round
+_SHARE_STEP = 0.1  # a conflict lowers a follower's share of its slot by this much a round
 _WAKE_STEPS = 40
 
 
@@ -172,6 +187,11 @@ def _wake_distances(ctx: FleetContext) -> NDArray[np.float64]:
     return out
 
 
+def _blend_m(ctx: FleetContext) -> float:
+    """Leader travel over which a follower blends between its slot and the wake, metres."""
+    return max(BLEND_SPACINGS * ctx.setup.spacing_m, 2.0 * ctx.setup.cell_m)
+
+
 def _envelope(s_m: _F, room: _F, blend_m: float) -> _F:
     """The largest share at most ``room`` everywhere that changes by at most 1 per ``blend_m``.
 
@@ -213,17 +233,55 @@ def _grazing(ctx: FleetContext, xy_m: _F, need_cells: float) -> NDArray[np.bool_
     return np.asarray(dist < need_cells, dtype=bool)
 
 
-def _room(ctx: FleetContext, slots: _F, wakes: _F) -> _F:
+def blend_points(share: _F, slots: _F, beside: _F, wakes: _F) -> _F:
+    """Where a follower sails at a given share of its slot: ``F(a)`` (any leading shape).
+
+    A quadratic Bézier curve from the wake point ``W`` (``a = 0``) to the slot
+    ``Q`` (``a = 1``) whose control point is ``B``, the leader's track at the
+    slot's depth: ``F = a² Q + 2 a (1 - a) B + (1 - a)² W``. Leaving its slot
+    the follower first closes sideways towards the leader's track (only as far
+    as the bank demands, the formation error no larger), then drops back along
+    it into the single file; the curve has no corner, so neither has the track.
+
+    Parameters
+    ----------
+    share : (..., F, n) float
+        The share ``a`` in [0, 1] of every follower at every station.
+    slots, beside, wakes : (F, n, 2) float
+        ``Q``, ``B`` and ``W``, plane metres.
+
+    Returns
+    -------
+    (..., F, n, 2) float
+        The points, plane metres.
+    """
+    a = np.asarray(share, dtype=np.float64)[..., None]
+    return np.asarray(a * a * slots + 2.0 * a * (1.0 - a) * beside + (1.0 - a) ** 2 * wakes,
+                      dtype=np.float64)  # fmt: skip
+
+
+def _beside(ctx: FleetContext, st: _Stations, wakes: _F) -> _F:
+    """(F, n, 2) the leader's track at each follower's slot depth (the wake before it starts)."""
+    out = np.array(wakes, dtype=np.float64)
+    for f, slot in enumerate(ctx.formation.followers):
+        depth = ctx.setup.spacing_m * slot.distance * max(math.cos(slot.angle_rad), 0.0)
+        there = st.s_m >= depth
+        out[f, there] = st.at(st.s_m[there] - depth)
+    return out
+
+
+def _room(ctx: FleetContext, slots: _F, beside: _F, wakes: _F) -> _F:
     """(F, n) the largest share of the slot (in tenths) whose point keeps off the obstacles.
 
-    The point ``a Q + (1 - a) W`` is tested for ``a`` = 1, 0.9, ..., 0: where
-    the slot is over the bank a follower moves only as far towards the wake as
-    it must (the wake itself, on the leader's track, always keeps off).
+    The point :func:`blend_points` is tested for ``a`` = 1, 0.9, ..., 0: where
+    the slot is over the bank a follower moves only as far towards the
+    leader's track as it must (the wake itself, on that track, always keeps off).
     """
     need = ctx.fleet.track_clearance_cells + CLEARANCE_MARGIN_CELLS
     shares = np.linspace(0.0, 1.0, 11)
     q = slots.transpose(1, 0, 2)  # (F, n, 2)
-    pts = shares[:, None, None, None] * q + (1.0 - shares)[:, None, None, None] * wakes
+    grid_a = np.broadcast_to(shares[:, None, None], (shares.size, *q.shape[:2]))
+    pts = blend_points(grid_a, q, beside, wakes)
     ok = _clear_points(ctx, pts, need)  # (11, F, n)
     # the largest share a with every share from 0 to a clear (no jump over a bank)
     upto = np.cumprod(ok, axis=0).astype(bool)
@@ -349,9 +407,13 @@ def _wakes(st: _Stations, behind: _F, anchors: _F) -> _F:
     return out
 
 
-def follower_stations(ctx: FleetContext, st: _Stations,
-                      headings: NDArray[np.float64]) -> tuple[_F, _F, _F]:  # fmt: skip
+def follower_stations(
+    ctx: FleetContext, st: _Stations, headings: NDArray[np.float64]
+) -> tuple[_F, _F, _F, NDArray[np.bool_]]:
     """Every vessel's position at the stations (V, n, 2), the slots (n, F, 2) and shares (F, n).
+
+    Also (F, n) where each follower is still forming up: it started off its
+    slot (over the bank) and the leader has not yet sailed its wake distance.
 
     Raises
     ------
@@ -360,24 +422,71 @@ def follower_stations(ctx: FleetContext, st: _Stations,
     """
     spacing = ctx.setup.spacing_m
     slots = st.leader_xy_m[:, None, :] + slot_offsets(ctx.formation, headings) * spacing
-    wakes = _wakes(st, _wake_behind(ctx, st), _anchors(ctx, slots, float(headings[0])))
-    room = _room(ctx, slots, wakes)
-    blend_m = max(BLEND_SPACINGS * ctx.setup.spacing_m, 2.0 * ctx.setup.cell_m)
+    behind = _wake_behind(ctx, st)
+    anchors = _anchors(ctx, slots, float(headings[0]))
+    wakes = _wakes(st, behind, anchors)
+    moved = np.hypot(*(anchors - slots[0]).T) > 1e-6  # started off the slot (over the bank)
+    forming = moved[:, None] & (st.s_m[None, :] < behind)
+    beside = _beside(ctx, st, wakes)
+    q = slots.transpose(1, 0, 2)
+    room = _room(ctx, slots, beside, wakes)
+    blend_m = _blend_m(ctx)
     for _ in range(_MAX_ROUNDS):
         share = np.stack([_envelope(st.s_m, r, blend_m) for r in room])
-        pos = np.concatenate([
-            st.leader_xy_m[None],
-            share[..., None] * slots.transpose(1, 0, 2) + (1.0 - share[..., None]) * wakes,
-        ])  # fmt: skip
+        pos = np.concatenate([st.leader_xy_m[None], blend_points(share, q, beside, wakes)])
         conflicts, lowered = _mark_conflicts(ctx, pos, share, room)
         if conflicts == 0:
-            return pos, slots, share
+            return pos, slots, share, forming
         if lowered == 0:
             break
     raise PlanningError(
         f"formation {ctx.formation.name!r}: even single file on the leader's track comes "
         "too near land or another vessel; try a smaller spacing or min separation"
     )
+
+
+def off_single_file(s_m: _F, single: NDArray[np.bool_], reach_m: float) -> NDArray[np.bool_]:
+    """Stations farther than ``reach_m`` of leader travel from every ``single`` station.
+
+    Parameters
+    ----------
+    s_m : (n,) float
+        Stations, arclength along the leader's track, metres (increasing).
+    single : (n,) bool
+        Where the follower sails single file.
+    reach_m : float
+        How far a single-file stretch reaches on either side: the fall-in and
+        fall-out of the blend (:data:`BLEND_SPACINGS` spacings).
+
+    Returns
+    -------
+    (n,) bool
+        True outside every planned single-file stretch and its blends.
+
+    Examples
+    --------
+    >>> s = np.arange(6.0)
+    >>> off_single_file(s, np.array([0, 0, 1, 0, 0, 0], bool), 1.0).tolist()
+    [True, False, False, False, True, True]
+    """
+    at = s_m[np.asarray(single, dtype=bool)]
+    if at.size == 0:
+        return np.ones(s_m.shape[0], dtype=bool)
+    i = np.searchsorted(at, s_m).clip(1, at.size) - 1
+    j = np.searchsorted(at, s_m).clip(0, at.size - 1)
+    near = np.minimum(np.abs(s_m - at[i]), np.abs(s_m - at[j]))
+    return np.asarray(near > reach_m, dtype=bool)
+
+
+def _error_off_single_file_m(st: _Stations, share: _F, err: _F, blend_m: float,
+                             forming: NDArray[np.bool_]) -> float:  # fmt: skip
+    """The largest formation error (metres) outside single file (with its blends) and forming up."""
+    worst = 0.0
+    for f in range(share.shape[0]):
+        off = off_single_file(st.s_m, share[f] <= SINGLE_FILE_LIMIT + 1e-9, blend_m) & ~forming[f]
+        if off.any():
+            worst = max(worst, float(err[off, f].max()))
+    return worst
 
 
 def plan_track_followers(ctx: FleetContext) -> FleetMotion:
@@ -392,7 +501,8 @@ def plan_track_followers(ctx: FleetContext) -> FleetMotion:
     with ctx.clock.stage("smoothing"):
         route = leader_route(ctx.grid, ctx.leader_rc, ctx.fleet)
         if ctx.formation.followers:
-            route = keep_off_banks(ctx.grid, route, _lateral_m(ctx), ctx.fleet)
+            route = formation_route(ctx.grid, ctx.leader_rc, _lateral_m(ctx), ctx.fleet,
+                                    route) or route  # fmt: skip
         step = STATION_CELLS * setup.cell_m
         if ctx.formation.followers:
             step = min(step, 0.25 * setup.spacing_m)
@@ -400,10 +510,11 @@ def plan_track_followers(ctx: FleetContext) -> FleetMotion:
     with ctx.clock.stage("followers"):
         headings = _headings(ctx, st)
         if ctx.formation.followers:
-            pos, slots, share = follower_stations(ctx, st, headings)
+            pos, slots, share, forming = follower_stations(ctx, st, headings)
         else:
             pos, slots = st.leader_xy_m[None], np.zeros((st.s_m.shape[0], 0, 2))
             share = np.zeros((0, st.s_m.shape[0]))
+            forming = np.zeros(share.shape, dtype=bool)
     with ctx.clock.stage("schedule"):
         t_s = schedule_stations(pos, ctx.speeds_mps, ctx.fleet.max_turn_rate_rad_s)
         timed = timed_tracks(ctx.names, pos, t_s, ctx.speeds_mps, tol_m=0.01 * setup.cell_m)
@@ -418,9 +529,11 @@ def plan_track_followers(ctx: FleetContext) -> FleetMotion:
         "followers": "track",
         "leader_route": route.level,
         "single_file_s": {
-            ctx.names[f + 1]: stretches_over(t_s, share[f] <= SINGLE_FILE_SHARE)
+            ctx.names[f + 1]: stretches_over(t_s, share[f] <= SINGLE_FILE_LIMIT + 1e-9)
             for f in range(nv - 1)
         },
+        "formation_error_max_off_single_file_m": _error_off_single_file_m(
+            st, share, err, _blend_m(ctx), forming),
     }
     return FleetMotion(
         timed=timed,
