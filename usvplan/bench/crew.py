@@ -7,14 +7,21 @@ lone vessel (``--fleet single``), then measures
   (Theta*, :func:`usvplan.plan.baselines.theta_star`) at the slowest top speed;
 - leader ÷ lone: the leader's track length over the lone vessel's;
 - turning ratio: the leader's total heading change over the lone vessel's
-  (``-`` where the lone vessel's route is straight);
-- formation error mean and max over the spacing, the share of the voyage out
-  of formation and the single-file stretches (where: the leader's x range);
+  (``-`` where the lone vessel's route is straight), and both in degrees: on a
+  nearly straight lone route the ratio has a tiny denominator;
+- formation error mean and max over the spacing, the max outside the planned
+  single-file stretches (their blends and the forming up at the start
+  included, ``formation_error_max_off_single_file_m``; track followers only),
+  the share of the voyage out of formation and the single-file stretches
+  (where: the leader's x range);
 - the simulated violations (:func:`usvplan.plan.simulate.simulate_fleet`),
   which must stay 0, and the planner's post-colony seconds.
 
-Cases are picklable ``(function, args)`` tasks run through one ``mapper``
-(builtin :func:`map` by default, so a Dask executor's ``map`` can be plugged in).
+The cases: the Wuhan chart of Table 6 at 10, 5 and 3 px a cell and its upper
+arm, the Quick start's default chart (its default cell size, start and goal)
+and the winding channel (:mod:`usvplan.bench.winding`). They are picklable
+``(function, args)`` tasks run through one ``mapper`` (builtin :func:`map` by
+default, so a Dask executor's ``map`` can be plugged in).
 """
 
 from __future__ import annotations
@@ -27,7 +34,7 @@ from typing import Any
 import numpy as np
 
 from usvplan.bench.winding import winding_channel_grid
-from usvplan.chart.bundled import bundled_dir
+from usvplan.chart.bundled import DEFAULT_CHART, bundled_dir, default_grid
 from usvplan.chart.ingest import ingest_chart
 from usvplan.errors import UsvplanError
 from usvplan.plan.baselines import theta_star
@@ -35,6 +42,7 @@ from usvplan.plan.fleet import plan_fleet
 from usvplan.plan.formation import formation_by_name
 from usvplan.plan.params import AcoParams, FleetParams
 from usvplan.plan.simulate import simulate_fleet
+from usvplan.plan.smooth import heading_change_rad
 from usvplan.types import Cell, FleetPlan, Grid
 
 BUNDLED_CHART = "yangtze_wuhan.png"
@@ -48,7 +56,8 @@ class CrewCase:
     """One problem: a chart by name, the ends (None: the chart's defaults), the settings."""
 
     chart: str
-    """``"bundled:PX"`` (the Yangtze chart at PX pixels a cell, rate 5 %) or ``"winding"``."""
+    """``"bundled:PX"`` (the Wuhan chart at PX pixels a cell, rate 5 %), ``"default"`` (the
+    Quick start's chart, its default cell size) or ``"winding"``."""
     followers: str
     seed: int
     ends: tuple[Cell, Cell] | None = None
@@ -58,10 +67,11 @@ class CrewCase:
     def label(self) -> str:
         """A short name for the table."""
         where = "" if self.ends is None else " upper arm"
-        name = "winding channel"
-        if self.chart != "winding":
-            name = self.chart.replace(":", " ") + " px"
-        return f"{name}{where}"
+        if self.chart == "winding":
+            return f"winding channel{where}"
+        if self.chart == "default":
+            return f"default chart ({DEFAULT_CHART}){where}"
+        return f"Wuhan {self.chart.split(':', 1)[1]} px{where}"
 
 
 @dataclass(frozen=True, slots=True)
@@ -75,6 +85,9 @@ class CrewFigures:
     turning_ratio: float | None = None
     error_mean: float | None = None
     error_max: float | None = None
+    error_max_off_single: float | None = None
+    leader_turn_deg: float | None = None
+    lone_turn_deg: float | None = None
     out_share: float | None = None
     single_file: str = ""
     sim_violations: int = 0
@@ -85,24 +98,21 @@ def chart_grid(chart: str) -> Grid:
     """The grid a case names."""
     if chart == "winding":
         return winding_channel_grid()
+    if chart == "default":
+        return default_grid()
     px = int(chart.split(":", 1)[1])
     return ingest_chart(bundled_dir() / BUNDLED_CHART, cell_px=px, expansion_rate=0.05).grid
 
 
-def heading_change_rad(xy_m: np.ndarray) -> float:
-    """Total absolute heading change along a polyline, radians."""
-    step = np.diff(np.asarray(xy_m, dtype=np.float64), axis=0)
-    step = step[np.hypot(step[:, 0], step[:, 1]) > 1e-9]
-    if step.shape[0] < 2:
-        return 0.0
-    heading = np.arctan2(step[:, 1], step[:, 0])
-    return float(np.abs(np.angle(np.exp(1j * np.diff(heading)))).sum())
+def _resolved(plan: FleetPlan) -> dict[str, Any]:
+    """The plan's resolved settings and figures (``parameters["resolved"]``)."""
+    got = plan.parameters.get("resolved", {})
+    return got if isinstance(got, dict) else {}
 
 
 def _stretches(plan: FleetPlan) -> str:
     """Single-file stretches, as the leader's x range (metres) at their times."""
-    resolved = plan.parameters.get("resolved", {})
-    got = resolved.get("single_file_s", {}) if isinstance(resolved, dict) else {}
+    got = _resolved(plan).get("single_file_s", {})
     lead = plan.tracks[0]
     t = np.array([w.t_s for w in lead.waypoints])
     x = np.array([w.xy.x_m for w in lead.waypoints])
@@ -133,18 +143,23 @@ def crew_task(case: CrewCase) -> CrewFigures:
     arrival = max(t.waypoints[-1].t_s for t in plan.tracks)
     route_s = None if route is None else route.length_cells * grid.cell_size_m / slowest
     lone_turn = heading_change_rad(lone.tracks[0].track_xy_m)
-    spacing = float(plan.parameters["resolved"]["spacing_m"])  # type: ignore[index]
+    resolved = _resolved(plan)
+    spacing = float(resolved["spacing_m"])
     m = plan.metrics
+    off = resolved.get("formation_error_max_off_single_file_m")
+    lead_turn = heading_change_rad(plan.tracks[0].track_xy_m)
     sim = simulate_fleet(grid, plan)
     post = sum(v for k, v in plan.stage_times_s.items() if k != "colony")
     return CrewFigures(
         case,
         arrival_ratio=None if not route_s else arrival / route_s,
         leader_ratio=plan.tracks[0].length_m / lone.tracks[0].length_m,
-        turning_ratio=(heading_change_rad(plan.tracks[0].track_xy_m) / lone_turn
-                       if lone_turn > 1e-6 else None),  # fmt: skip
+        turning_ratio=lead_turn / lone_turn if lone_turn > 1e-6 else None,
+        leader_turn_deg=math.degrees(lead_turn),
+        lone_turn_deg=math.degrees(lone_turn),
         error_mean=m.formation_error_mean_m / spacing,
         error_max=m.formation_error_max_m / spacing,
+        error_max_off_single=None if off is None else float(off) / spacing,
         out_share=m.out_of_formation_share,
         single_file=_stretches(plan),
         sim_violations=len(sim.violations),
@@ -164,6 +179,7 @@ def crew_cases(seeds: Sequence[int]) -> list[Task]:
             for px in (10, 5, 3):
                 cases.append(CrewCase(f"bundled:{px}", followers, seed))
             cases.append(CrewCase("bundled:3", followers, seed, ends=UPPER_ARM))
+            cases.append(CrewCase("default", followers, seed))
             cases.append(CrewCase("winding", followers, seed, spacing_m=20.0))
     return [(crew_task, (c,)) for c in cases]
 
@@ -184,13 +200,21 @@ def _med(values: Iterable[float | None]) -> str:
     return f"{float(np.median(vals)):.3f}" if vals else "-"
 
 
+def _med_deg(figures: Sequence[CrewFigures]) -> str:
+    """Median heading change of the leader and of the lone vessel, degrees."""
+    lead = _med(f.leader_turn_deg for f in figures)
+    lone = _med(f.lone_turn_deg for f in figures)
+    return "-" if lead == "-" else f"{float(lead):.0f} / {float(lone):.0f}"
+
+
 def crew_table(figures: Sequence[CrewFigures]) -> list[str]:
     """The crew table (medians over seeds), one row per problem and follower strategy."""
     lines = [
         "| problem | followers | planned | arrival ÷ route at top speed | leader ÷ lone | "
-        "turning ratio | formation error mean ÷ spacing | max ÷ spacing | share out of "
-        "formation | sim violations | post-colony s | single file (first seed) |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "turning ratio | heading change leader / lone, deg | formation error mean ÷ spacing | "
+        "max ÷ spacing | max ÷ spacing off single file | share out of formation | "
+        "sim violations | post-colony s | single file (first seed) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     keys: list[tuple[str, str]] = []
     for f in figures:
@@ -202,8 +226,9 @@ def crew_table(figures: Sequence[CrewFigures]) -> list[str]:
         lines.append(
             f"| {label} | {followers} | {len(ok)}/{len(rows)} | "
             f"{_med(f.arrival_ratio for f in ok)} | {_med(f.leader_ratio for f in ok)} | "
-            f"{_med(f.turning_ratio for f in ok)} | {_med(f.error_mean for f in ok)} | "
-            f"{_med(f.error_max for f in ok)} | {_med(f.out_share for f in ok)} | "
+            f"{_med(f.turning_ratio for f in ok)} | {_med_deg(ok)} | "
+            f"{_med(f.error_mean for f in ok)} | {_med(f.error_max for f in ok)} | "
+            f"{_med(f.error_max_off_single for f in ok)} | {_med(f.out_share for f in ok)} | "
             f"{sum(f.sim_violations for f in ok)} | {_med(f.post_colony_s for f in ok)} | "
             f"{(ok[0].single_file or 'none') if ok else '-'} |"
         )

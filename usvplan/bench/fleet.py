@@ -37,7 +37,7 @@ from usvplan.bench.crew import (
     crew_table,
     run_crew,
 )
-from usvplan.chart.bundled import bundled_dir, bundled_map_path
+from usvplan.chart.bundled import DEFAULT_CHART, bundled_dir, bundled_map_path
 from usvplan.chart.ingest import ingest_chart
 from usvplan.errors import PlanningError
 from usvplan.plan.fleet import plan_fleet
@@ -210,14 +210,20 @@ def _crew_section(n_seeds: int, mapper: Callable[..., Iterable[CrewFigures]]) ->
         "A triangle (default spacing; 20 m on the winding channel, a synthetic 100x180 grid "
         "of 10 m cells with three bends, two islands and a 5-cell narrows, "
         "`usvplan.bench.winding`) and, on the same grid, start, goal and seed, a lone "
-        "vessel. Arrival ÷ route: the fleet's arrival over Theta*'s length at the slowest "
-        "top speed. Leader ÷ lone: track lengths. Turning ratio: total heading change of "
-        "the leader over the lone vessel's (`-`: the lone route is straight). Formation "
-        "error at every tick over the spacing; share of ticks farther than the tolerance "
-        "from the slot; single file: the stretches each follower sails on the leader's "
-        "wake (first seed, the leader's x range). Post-colony s: the planner's wall time "
-        f"after the colony. Medians over {n_seeds} seed(s); bundled chart "
-        f"`{BUNDLED_CHART}` by name at 5 % expansion.",
+        f"vessel. Wuhan: `{BUNDLED_CHART}` (Table 6's chart) by name at 5 % expansion; "
+        f"default chart: `{DEFAULT_CHART}`, the Quick start's, at its default cell size, "
+        "start and goal. Arrival ÷ route: the fleet's arrival over Theta*'s length at the "
+        "slowest top speed. Leader ÷ lone: track lengths. Turning ratio: total heading "
+        "change of the leader over the lone vessel's (`-`: the lone route is straight), "
+        "and both in degrees beside it (a nearly straight lone route makes the ratio's "
+        "denominator tiny). Formation error at every tick over the spacing: mean, max, and "
+        "max outside the planned single-file stretches (a follower within a quarter of "
+        "its sideways offset of the leader's track, the blends two spacings either side, "
+        "and the forming up from a start cell where the slot is over the bank; track "
+        "followers only). Share of ticks farther than the tolerance from the slot; single "
+        "file: the stretches each follower sails on the leader's wake (first seed, the "
+        "leader's x range). Post-colony s: the planner's wall time after the colony. "
+        f"Medians over {n_seeds} seed(s).",
         "",
         *crew_table(figures),
         "",
@@ -232,7 +238,7 @@ def run_fleet_bench(
     large: bool = True,
     progress: Callable[[str], None] | None = None,
     mapper: Callable[..., Iterable[CrewFigures]] = map,
-    crew_seeds: int = 3,
+    crew_seeds: int | None = None,
 ) -> str:
     """Run the fleet benchmark and return its Markdown report.
 
@@ -251,8 +257,8 @@ def run_fleet_bench(
     mapper : callable
         Runs the crew table's tasks (:mod:`usvplan.bench.crew`): builtin ``map``
         by default, or an executor's ``map``.
-    crew_seeds : int
-        Seeds of the crew table (at most ``seeds``).
+    crew_seeds : int, optional
+        Seeds of the crew table (at most ``seeds``; default: ``seeds``).
     """
     aco = AcoParams() if aco is None else aco
     n_seeds = min(seeds, 3) if quick else seeds
@@ -415,7 +421,7 @@ def run_fleet_bench(
             )
         say(f"F_k {name}: done")
     lines += ["", "Safety over every run above: " + _safety_line(everything), ""]
-    lines += _crew_section(min(crew_seeds, n_seeds), mapper)
+    lines += _crew_section(n_seeds if crew_seeds is None else min(crew_seeds, n_seeds), mapper)
     say("crew table: done")
     failures = [r for r in everything if not r.ok]
     if failures:
