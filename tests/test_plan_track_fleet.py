@@ -219,3 +219,30 @@ def test_the_planner_times_its_stages_and_the_summary_its_arrivals(reach):
     arrivals = [v["arrival_s"] for v in doc["vessels"]]
     assert doc["metrics"]["arrival_s"] == pytest.approx(max(arrivals))
     assert arrivals[0] == pytest.approx(plan.tracks[0].waypoints[-1].t_s)
+
+
+@pytest.fixture(scope="module")
+def hairpin() -> Grid:
+    """A channel one cell wide that runs east, turns back and runs west (a hairpin)."""
+    water = np.zeros((14, 40), dtype=bool)
+    water[3:6, 2:8] = True  # a basin at the start
+    water[4, 2:34] = True  # east, one cell wide
+    water[4:11, 33] = True
+    water[10, 2:34] = True  # back west
+    water[9:12, 2:8] = True  # a basin at the goal
+    return _grid(water, Cell(4, 4), Cell(10, 4))
+
+
+def test_where_even_single_file_breaks_a_rule_the_paper_followers_take_over(hairpin):
+    # single file on the leader's track would sail east while the leader, past the
+    # hairpin, sails west: a follower backing up against the leader's way is a conflict
+    # no share of the slot resolves, so the track stage gives up; without the fallback
+    # plan_fleet would raise here
+    from usvplan.plan.simulate import simulate_fleet
+
+    plan = _plan(hairpin, fleet=FleetParams())
+    resolved = plan.parameters["resolved"]
+    assert resolved["followers"] == "paper"
+    assert "even single file" in resolved["track_followers_failed"]
+    assert [t.cells.end for t in plan.tracks][0] == hairpin.default_goal
+    assert simulate_fleet(hairpin, plan).ok  # and the plan that replaces it keeps the rules

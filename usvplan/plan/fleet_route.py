@@ -8,8 +8,11 @@ route off the banks afterwards adds meander (on a 10 px chart a shift is a whole
 half-width* instead, so it is as straight as a lone vessel's wherever the water
 is wide enough for the formation and turns only where the grown banks do:
 
-1. the **tight** water: cells whose centre is nearer than the half-width plus
-   half a cell to an obstacle cell (:func:`scipy.ndimage.distance_transform_edt`);
+1. the **tight** water, on a grid :func:`fine_factor` times finer than the
+   chart's: cells whose centre is within the half-width (plus one fine cell)
+   of an obstacle cell's (:func:`scipy.ndimage.distance_transform_edt`); the
+   obstacles also grow by one ring of fine cells (a fifth or a third of a chart
+   cell, more than the default track clearance; the exact check follows);
 2. an 8-connected least-cost path (:class:`skimage.graph.MCP_Geometric`) from
    the colony's start to its goal within a corridor round the colony's cell
    path (so it passes every island on the colony's side), a tight cell costing
@@ -22,8 +25,13 @@ is wide enough for the formation and turns only where the grown banks do:
    on the grown obstacles, which contain the real ones, so every clearance the
    smoothing keeps holds on the chart too.
 
-The route is taken only if it kept the taut level and is at most ``max_ratio``
-times the plain route's length; else None (the caller keeps the plain route).
+Growing by the whole half-width costs length where the route bends (about the
+half-width times the angle turned: 2.5 % on a winding channel at 20 m spacing),
+so the largest share of it in :data:`GROWTH_SHARES` is taken whose route kept
+the taut level, is at most ``max_ratio`` times the plain route's length and
+turns at most :data:`TURN_RATIO` times as much (plus :data:`TURN_ALLOWANCE_RAD`);
+else None, and the caller keeps the plain route (its followers close up where a
+bank is near).
 """
 
 from __future__ import annotations
@@ -142,7 +150,7 @@ def grown_obstacles(occupancy: NDArray[np.bool_], leader_rc: NDArray[np.int64],
     cells = np.asarray(leader_rc, dtype=np.int64) * k + k // 2
     dist = distance_transform_edt(~occ)
     ring = ~occ & (dist <= 1.5)
-    tight = ~occ & (dist < k * (half_cells + 0.5))
+    tight = ~occ & (dist < k * half_cells + 1.0)  # a free fine cell keeps about the half-width
     on_path = np.zeros_like(occ)
     on_path[cells[:, 0], cells[:, 1]] = True
     corridor = _near(on_path, k * (half_cells + CORRIDOR_CELLS)) & ~occ & ~ring
