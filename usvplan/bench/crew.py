@@ -8,7 +8,8 @@ lone vessel (``--fleet single``), then measures
 - leader ÷ lone: the leader's track length over the lone vessel's;
 - turning ratio: the leader's total heading change over the lone vessel's
   (``-`` where the lone vessel's route is straight), and both in degrees: on a
-  nearly straight lone route the ratio has a tiny denominator;
+  nearly straight lone route the ratio has a tiny denominator; and the most a
+  follower turns over the leader's turning;
 - formation error mean and max over the spacing, the max outside the planned
   single-file stretches (their blends and the forming up at the start
   included, ``formation_error_max_off_single_file_m``; track followers only),
@@ -87,6 +88,7 @@ class CrewFigures:
     error_max: float | None = None
     error_max_off_single: float | None = None
     leader_turn_deg: float | None = None
+    follower_turning: float | None = None
     lone_turn_deg: float | None = None
     out_share: float | None = None
     single_file: str = ""
@@ -156,6 +158,8 @@ def crew_task(case: CrewCase) -> CrewFigures:
         leader_ratio=plan.tracks[0].length_m / lone.tracks[0].length_m,
         turning_ratio=lead_turn / lone_turn if lone_turn > 1e-6 else None,
         leader_turn_deg=math.degrees(lead_turn),
+        follower_turning=(max(heading_change_rad(t.track_xy_m) for t in plan.tracks[1:]) / lead_turn
+                          if lead_turn > 1e-6 and len(plan.tracks) > 1 else None),  # fmt: skip
         lone_turn_deg=math.degrees(lone_turn),
         error_mean=m.formation_error_mean_m / spacing,
         error_max=m.formation_error_max_m / spacing,
@@ -211,10 +215,11 @@ def crew_table(figures: Sequence[CrewFigures]) -> list[str]:
     """The crew table (medians over seeds), one row per problem and follower strategy."""
     lines = [
         "| problem | followers | planned | arrival ÷ route at top speed | leader ÷ lone | "
-        "turning ratio | heading change leader / lone, deg | formation error mean ÷ spacing | "
+        "turning ratio | heading change leader / lone, deg | follower ÷ leader turning | "
+        "formation error mean ÷ spacing | "
         "max ÷ spacing | max ÷ spacing off single file | share out of formation | "
         "sim violations | post-colony s | single file (first seed) |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     keys: list[tuple[str, str]] = []
     for f in figures:
@@ -227,6 +232,7 @@ def crew_table(figures: Sequence[CrewFigures]) -> list[str]:
             f"| {label} | {followers} | {len(ok)}/{len(rows)} | "
             f"{_med(f.arrival_ratio for f in ok)} | {_med(f.leader_ratio for f in ok)} | "
             f"{_med(f.turning_ratio for f in ok)} | {_med_deg(ok)} | "
+            f"{_med(f.follower_turning for f in ok)} | "
             f"{_med(f.error_mean for f in ok)} | {_med(f.error_max for f in ok)} | "
             f"{_med(f.error_max_off_single for f in ok)} | {_med(f.out_share for f in ok)} | "
             f"{sum(f.sim_violations for f in ok)} | {_med(f.post_colony_s for f in ok)} | "

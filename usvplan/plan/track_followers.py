@@ -81,6 +81,8 @@ BLEND_SPACINGS = 2.0
 """Leader travel over which a follower moves between its slot and the wake, spacings."""
 WAKE_GAP = 1.05
 """Single-file gap between consecutive vessels, in planned separations."""
+HOLD_BLENDS = 0.15
+"""A follower holds the least room within this many blends either side (no swinging in and out)."""
 CLEARANCE_MARGIN_CELLS = 0.05
 """Slot points keep this much more than the track clearance (the legs between them vary)."""
 LEG_CLEARANCE_SHARE = 0.5
@@ -192,13 +194,42 @@ def _blend_m(ctx: FleetContext) -> float:
     return max(BLEND_SPACINGS * ctx.setup.spacing_m, 2.0 * ctx.setup.cell_m)
 
 
+def window_min(s_m: _F, values: _F, half_m: float) -> _F:
+    """The least of ``values`` over the stations within ``half_m`` of each station's ``s_m``.
+
+    A range-minimum over a sparse table (``s_m`` increasing): O(n log n).
+
+    Examples
+    --------
+    >>> window_min(np.arange(5.0), np.array([1.0, 0.9, 1.0, 1.0, 1.0]), 1.0).tolist()
+    [0.9, 0.9, 0.9, 1.0, 1.0]
+    """
+    v = np.asarray(values, dtype=np.float64)
+    lo = np.searchsorted(s_m, s_m - half_m, side="left")
+    hi = np.searchsorted(s_m, s_m + half_m, side="right")  # exclusive
+    table = [v]
+    while 2 ** len(table) <= v.shape[0]:
+        prev, step = table[-1], 2 ** (len(table) - 1)
+        table.append(np.minimum(prev[:-step], prev[step:]))
+    level = np.floor(np.log2(np.maximum(hi - lo, 1))).astype(np.int64)
+    out = np.empty_like(v)
+    for k in np.unique(level):
+        at = np.flatnonzero(level == k)
+        span = table[k]
+        out[at] = np.minimum(span[lo[at]], span[hi[at] - 2**k])
+    return out
+
+
 def _envelope(s_m: _F, room: _F, blend_m: float) -> _F:
     """The largest share at most ``room`` everywhere that changes by at most 1 per ``blend_m``.
 
-    Two passes of a distance transform with slope ``1 / blend_m``: a follower
-    moves between its slot and the wake over ``blend_m`` of leader travel.
+    The room is first taken as its least within :data:`HOLD_BLENDS` blends either side, so a
+    follower holds one squeeze through a stretch of dips rather than swinging
+    in and out between neighbouring stations (each swing a turn of its track).
+    Then two passes of a distance transform with slope ``1 / blend_m``: a
+    follower moves between its slot and the wake over ``blend_m`` of leader travel.
     """
-    r = np.minimum(np.asarray(room, dtype=np.float64), 1.0)
+    r = window_min(s_m, np.minimum(np.asarray(room, dtype=np.float64), 1.0), HOLD_BLENDS * blend_m)
     u = s_m / blend_m
     ahead = u + np.minimum.accumulate(r - u)
     behind = -u + np.minimum.accumulate((r + u)[::-1])[::-1]
