@@ -141,7 +141,9 @@ def test_the_outer_follower_sets_the_pace_round_a_real_bend(bend):
         t, xy = _timed(track)
         k = int(np.searchsorted(t, mid)) - 1
         fastest = max(fastest, float(np.hypot(*(xy[k + 1] - xy[k])) / (t[k + 1] - t[k])))
-    assert fastest == pytest.approx(1.2, rel=1e-3)
+    # top speed between stations; a waypoint leg merging a few stations of a curving
+    # track is a chord of them, so a few thousandths slower
+    assert fastest == pytest.approx(1.2, rel=5e-3)
 
 
 def test_a_narrows_is_passed_single_file_and_the_slot_regained(narrows):
@@ -217,3 +219,30 @@ def test_the_planner_times_its_stages_and_the_summary_its_arrivals(reach):
     arrivals = [v["arrival_s"] for v in doc["vessels"]]
     assert doc["metrics"]["arrival_s"] == pytest.approx(max(arrivals))
     assert arrivals[0] == pytest.approx(plan.tracks[0].waypoints[-1].t_s)
+
+
+@pytest.fixture(scope="module")
+def hairpin() -> Grid:
+    """A channel one cell wide that runs east, turns back and runs west (a hairpin)."""
+    water = np.zeros((14, 40), dtype=bool)
+    water[3:6, 2:8] = True  # a basin at the start
+    water[4, 2:34] = True  # east, one cell wide
+    water[4:11, 33] = True
+    water[10, 2:34] = True  # back west
+    water[9:12, 2:8] = True  # a basin at the goal
+    return _grid(water, Cell(4, 4), Cell(10, 4))
+
+
+def test_where_even_single_file_breaks_a_rule_the_paper_followers_take_over(hairpin):
+    # single file on the leader's track would sail east while the leader, past the
+    # hairpin, sails west: a follower backing up against the leader's way is a conflict
+    # no share of the slot resolves, so the track stage gives up; without the fallback
+    # plan_fleet would raise here
+    from usvplan.plan.simulate import simulate_fleet
+
+    plan = _plan(hairpin, fleet=FleetParams())
+    resolved = plan.parameters["resolved"]
+    assert resolved["followers"] == "paper"
+    assert "even single file" in resolved["track_followers_failed"]
+    assert [t.cells.end for t in plan.tracks][0] == hairpin.default_goal
+    assert simulate_fleet(hairpin, plan).ok  # and the plan that replaces it keeps the rules
