@@ -188,3 +188,22 @@ def test_bench_seeds_on_the_cluster_give_the_serial_runs(scheduler):
     assert untimed(spread) == untimed(serial)
     assert [r.seed for r in spread.runs] == [r.seed for r in serial.runs]
     assert spread.closed_cells == serial.closed_cells
+
+
+def test_the_fleet_benchs_crew_cases_on_the_cluster_give_the_serial_figures(scheduler):
+    from dataclasses import replace
+
+    from usvplan.batch.executor import ExecutorSpec, task_mapper
+    from usvplan.bench.crew import CrewCase, crew_task, run_crew
+
+    cases = [CrewCase("bundled:10", followers, 0) for followers in ("track", "paper")]
+    tasks = [(crew_task, (case,)) for case in cases]
+    serial = run_crew(tasks)
+    with task_mapper(ExecutorSpec(scheduler=scheduler)) as mapper:  # as usvplan bench does
+        spread = run_crew(tasks, mapper=mapper)
+
+    def untimed(figures):
+        return [replace(f, post_colony_s=None) for f in figures]
+
+    assert all(f.error is None for f in serial), serial
+    assert untimed(spread) == untimed(serial)

@@ -52,8 +52,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[
     from usvplan.cli.batch import add_executor_options
 
     add_executor_options(parser.add_argument_group(
-        "executor (the single suite's per-seed runs; default --workers 0: this process, "
-        "so no two timed runs share a core)"
+        "executor (the single suite's per-seed runs and the fleet suite's crew cases; default "
+        "--workers 0: this process, so no two timed runs share a core)"
     ))  # fmt: skip
     parser.set_defaults(workers=0)
     group = parser.add_argument_group("LF-ACO parameters (paper Table 2)")
@@ -63,7 +63,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[
 
 def run(args: argparse.Namespace) -> int:
     """Run the benchmark, print a summary table, write the report."""
-    from usvplan.batch.executor import ExecutorSpec
+    from usvplan.batch.executor import ExecutorSpec, task_mapper
     from usvplan.bench.fleet import run_fleet_bench
     from usvplan.bench.single import render_markdown, run_benchmark, summarise
     from usvplan.plan.baselines import AcaParams
@@ -74,23 +74,28 @@ def run(args: argparse.Namespace) -> int:
     def progress(line: str) -> None:
         print(f"bench: {line}", file=sys.stderr, flush=True)
 
+    spec = ExecutorSpec(scheduler=args.scheduler, workers=args.workers)
+
+    def fleet_report() -> str:
+        with task_mapper(spec) as mapper:  # the crew table's cases run on the executor
+            return run_fleet_bench(seeds=args.seeds, quick=args.quick, aco=params,
+                                   large=not args.no_large, progress=progress,
+                                   mapper=mapper)  # fmt: skip
+
     if args.suite == "fleet":
-        text = run_fleet_bench(seeds=args.seeds, quick=args.quick, aco=params,
-                               large=not args.no_large, progress=progress)  # fmt: skip
+        text = fleet_report()
         write_text_atomic(args.out, text)
         print(f"wrote {args.out}")
         return 0
     report = run_benchmark(
         maps=args.maps, seeds=args.seeds, quick=args.quick, params=params, aca_params=aca,
         large=not args.no_large, with_pmp=not args.no_pmp, progress=progress,
-        spec=ExecutorSpec(scheduler=args.scheduler, workers=args.workers),
+        spec=spec,
     )  # fmt: skip
     command = "usvplan bench " + " ".join(shlex.quote(a) for a in sys.argv[2:])
     text = render_markdown(report, command=command.strip())
     if args.suite == "all":
-        fleet = run_fleet_bench(seeds=args.seeds, quick=args.quick, aco=params,
-                                large=not args.no_large, progress=progress)  # fmt: skip
-        text = text.rstrip("\n") + "\n\n" + fleet
+        text = text.rstrip("\n") + "\n\n" + fleet_report()
     write_text_atomic(args.out, text)
     header = f"{'problem':<22} {'planner':<24} {'found':>6} {'raw':>8} {'smooth':>8} " \
         f"{'turns':>5} {'it':>4} {'arrive':>7} {'time s':>8}"  # fmt: skip
