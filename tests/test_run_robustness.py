@@ -15,7 +15,8 @@ from mcap.reader import make_reader
 import usvplan.export.run as run_module
 
 FAST = ("--fleet", "triangle", "--ants", "8", "--iterations", "4", "--quiet", "--no-simulate")
-STAGES = ("write_summary", "write_missions", "route_figure", "check_run", "save_grid")
+STAGES = ("write_summary", "write_missions", "check_run", "save_grid")  # figures: see
+# tests/test_export_figure_process.py (they are drawn in a child process)
 
 
 def _leftovers(root: Path) -> list[str]:

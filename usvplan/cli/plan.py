@@ -11,6 +11,7 @@ from usvplan.cli.options import cell_arg, latlon_arg, non_negative_int, positive
 
 if TYPE_CHECKING:
     from usvplan.cli.resolve import ResolvedGrid
+    from usvplan.export.figure_process import FigureDrawer
     from usvplan.export.run import RunRequest
 
 
@@ -160,13 +161,28 @@ def request_from_args(args: argparse.Namespace) -> tuple[RunRequest, ResolvedGri
 
 def run(args: argparse.Namespace) -> int:
     """Run ``usvplan plan``."""
-    request, resolved = request_from_args(args)
+    drawer = None
+    if not args.no_figures and args.seeds <= 1:
+        from usvplan.export.figure_process import figure_drawer
+
+        drawer = figure_drawer()  # matplotlib loads on the other core from now on
+    try:
+        request, resolved = request_from_args(args)
+    except BaseException:
+        if drawer is not None:
+            drawer.close()
+        raise
     if resolved.note:
         print(resolved.note)
     if args.seeds > 1:
         from usvplan.cli.plan_seeds import run_seeds
 
         return run_seeds(args, request, resolved)
+    return _run_one(args, request, drawer)
+
+
+def _run_one(args: argparse.Namespace, request: RunRequest, drawer: FigureDrawer | None) -> int:
+    """One run of ``request``, its table and (with ``-v``) its stages."""
     from usvplan.cli.progress import IterationProgress
     from usvplan.export.run import execute_run
     from usvplan.stages import StageClock
@@ -175,11 +191,16 @@ def run(args: argparse.Namespace) -> int:
     verbose = bool(getattr(args, "verbose", 0) or args.plan_verbose)
     try:
         with IterationProgress(request.aco.iterations, enabled=not args.quiet) as progress:
-            outcome = execute_run(request, on_iteration=progress.update, clock=clock)
+            outcome = execute_run(
+                request, on_iteration=progress.update, clock=clock, drawer=drawer
+            )
     except BaseException:
         if verbose and clock.times_s:  # where a failed run spent its time, before the error
             print(f"stages (until it stopped):\n{clock.table()}", file=sys.stderr)
         raise
+    finally:
+        if drawer is not None:
+            drawer.close()  # the run closes it; this covers a failure before the run began
     from usvplan.cli.tables import plan_table
 
     print(plan_table(outcome))

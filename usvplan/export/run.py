@@ -10,6 +10,12 @@ Every stage runs on a :class:`~usvplan.stages.StageClock` (``plan`` or the
 planner's own stages from ``FleetPlan.stage_times_s``, ``simulate``, ``mcap``,
 ``grid copy``, ``preview``, ``summary``, ``fence``, ``missions``, ``figures``,
 ``check``, ``publish``); the outcome carries it for ``usvplan -v plan``.
+
+The figures are drawn by a second process (:mod:`usvplan.export.figure_process`)
+started with the run: it imports matplotlib while the colony runs, draws the
+convergence figure once the colony is done and the route and formation figures
+once the simulation is, while this process writes the log, summary and
+missions. ``figures`` is the time spent handing it the data and waiting for it.
 """
 
 from __future__ import annotations
@@ -32,7 +38,7 @@ from usvplan.errors import OutputError, SafetyError, UsvplanError
 from usvplan.export.check import check_run
 from usvplan.export.fence import MAX_FENCE_ITEMS
 from usvplan.export.fence_build import fit_fence
-from usvplan.export.figures import convergence_figure, formation_figure, route_figure
+from usvplan.export.figure_process import FigureDrawer, figure_drawer
 from usvplan.export.mcap_log import RunLog
 from usvplan.export.missions import write_missions
 from usvplan.export.summary import write_summary
@@ -221,12 +227,16 @@ def execute_run(
     *,
     on_iteration: Callable[[IterationRecord], None] | None = None,
     clock: StageClock | None = None,
+    drawer: FigureDrawer | None = None,
 ) -> RunOutcome:
     """Plan, simulate, check and export one run into ``req.out_dir``.
 
     ``clock`` (default a new one) receives the wall time of every stage; the
     outcome carries it. A caller that passes its own sees the stages of a run
-    that failed, too.
+    that failed, too. ``drawer`` draws the figures (default: a new
+    :func:`~usvplan.export.figure_process.figure_drawer`); one started before
+    the run (the CLI starts it as it parses, so matplotlib loads sooner) is
+    closed by the run, whatever happens.
 
     Raises
     ------
@@ -234,59 +244,101 @@ def execute_run(
         Bad input (start on land, unreachable goal, unwritable folder): exit 2.
     SafetyError
         The plan or its simulation breaks a safety rule: nothing is exported.
+    FigureError
+        A figure could not be drawn: the run folder is not published.
     """
-    validate_endpoints(req.grid, req.start, req.goal)  # bad input fails before any file
-    new_parents = [p for p in req.out_dir.parents if not p.exists()]
-    staging = _claim_run_dir(req.out_dir, req.force)
-    clock = StageClock() if clock is None else clock
-    started = time.perf_counter()
     try:
-        with _optional_log(req, staging, clock) as log:
-
-            def _iteration(record: IterationRecord) -> None:
-                if log is not None:
-                    log.iteration(record)
-                if on_iteration is not None:
-                    on_iteration(record)
-
-            plan = _timed_plan(req, clock, _iteration)
-            if log is not None:
-                with clock.stage("mcap"):
-                    log.fleet_plan(plan)
-                    if plan.interrupted:
-                        log.log(3, "colony interrupted: exporting the best path found so far")
-            simulation = None
-            if req.simulate:
-                with clock.stage("simulate"):
-                    simulation = simulate_fleet(req.grid, plan)
-            if log is not None and simulation is not None:
-                with clock.stage("mcap"):
-                    log.simulation(simulation)
-            if simulation is not None and not simulation.ok:
-                if log is not None:
-                    for line in simulation.violations:
-                        log.log(4, line)
-                raise SafetyError(simulation.violations[0])
-            files = _write_outputs(req, staging, plan, simulation, clock)
-            with clock.stage("check"):
-                check_run(staging, req.grid)
-            if log is not None:
-                log.log(2, f"run finished in {time.perf_counter() - started:.2f} s")
+        validate_endpoints(req.grid, req.start, req.goal)  # bad input fails before any file
+        new_parents = [p for p in req.out_dir.parents if not p.exists()]
+        staging = _claim_run_dir(req.out_dir, req.force)
+    except BaseException:
+        if drawer is not None:
+            drawer.close()
+        raise
+    clock = StageClock() if clock is None else clock
+    if not req.figures and drawer is not None:
+        drawer.close()
+        drawer = None
+    elif req.figures and drawer is None:
+        drawer = figure_drawer()
+    try:
+        plan, simulation, files = _run_in(req, staging, clock, drawer, on_iteration)
         with clock.stage("publish"):
             _publish(staging, req.out_dir)
     except UsvplanError:
+        if drawer is not None:
+            drawer.close()  # before the folder goes: the child writes into it
         shutil.rmtree(staging, ignore_errors=True)  # bad input: leave nothing behind
         for folder in new_parents:  # innermost first; only folders this run created
             with contextlib.suppress(OSError):
                 folder.rmdir()
         raise
     except BaseException:
+        if drawer is not None:
+            drawer.close()
         _keep_only_log(staging, req.out_dir)
         raise
+    finally:
+        if drawer is not None:
+            drawer.close()
     files = tuple(req.out_dir / p.name for p in files)
     if req.write_log:
         files = (*files, req.out_dir / LOG_FILE)
     return RunOutcome(plan, simulation, req.out_dir, files, clock)
+
+
+def _run_in(
+    req: RunRequest,
+    staging: Path,
+    clock: StageClock,
+    drawer: FigureDrawer | None,
+    on_iteration: Callable[[IterationRecord], None] | None,
+) -> tuple[FleetPlan, SimulationResult | None, tuple[Path, ...]]:
+    """Every stage but publishing, into ``staging``; the plan, simulation and files written."""
+    started = time.perf_counter()
+    with _optional_log(req, staging, clock) as log:
+
+        def _iteration(record: IterationRecord) -> None:
+            if log is not None:
+                log.iteration(record)
+            if on_iteration is not None:
+                on_iteration(record)
+
+        plan = _timed_plan(req, clock, _iteration)
+        if drawer is not None:
+            with clock.stage("figures"):
+                drawer.convergence(staging / "convergence.png", plan.convergence,
+                                   f"{req.formation.name} fleet")  # fmt: skip
+        if log is not None:
+            with clock.stage("mcap"):
+                log.fleet_plan(plan)
+                if plan.interrupted:
+                    log.log(3, "colony interrupted: exporting the best path found so far")
+        simulation = None
+        if req.simulate:
+            with clock.stage("simulate"):
+                simulation = simulate_fleet(req.grid, plan)
+        if simulation is not None and not simulation.ok:
+            if log is not None:
+                with clock.stage("mcap"):
+                    log.simulation(simulation)
+                for line in simulation.violations:
+                    log.log(4, line)
+            raise SafetyError(simulation.violations[0])
+        if drawer is not None:
+            with clock.stage("figures"):
+                drawer.route(staging / "route.png", req.grid, plan, simulation)
+                if simulation is not None and len(plan.tracks) > 1:
+                    drawer.formation(staging / "formation.png", simulation)
+        if log is not None and simulation is not None:
+            with clock.stage("mcap"):
+                log.simulation(simulation)
+        files = _write_outputs(req, staging, plan, simulation, clock, drawer)
+        with clock.stage("check"):
+            check_run(staging, req.grid)
+        if log is not None:
+            log.log(2, f"run finished in {time.perf_counter() - started:.2f} s")
+    return plan, simulation, files
 
 
 def _write_outputs(
@@ -295,8 +347,9 @@ def _write_outputs(
     plan: FleetPlan,
     simulation: SimulationResult | None,
     clock: StageClock,
+    drawer: FigureDrawer | None,
 ) -> tuple[Path, ...]:
-    """Write grid copy, summary, missions and figures into ``staging``."""
+    """Write grid copy, summary and missions into ``staging``; wait for the figures."""
     written: list[Path] = []
     with clock.stage("grid copy"):
         save_grid(req.grid, staging / GRID_COPY)
@@ -314,14 +367,10 @@ def _write_outputs(
         with clock.stage("summary"):
             written.append(write_summary(staging, req.grid, plan))
         LOG.info("text grid without geo-reference: no mission files written")
-    if req.figures:
+    if drawer is not None:
         with clock.stage("figures"):
-            route_figure(staging / "route.png", req.grid, plan, sim=simulation)
-            convergence_figure(
-                staging / "convergence.png", plan.convergence, title=f"{req.formation.name} fleet"
-            )
-            written += [staging / "route.png", staging / "convergence.png"]
-            if simulation is not None and len(plan.tracks) > 1:
-                formation_figure(staging / "formation.png", simulation)
-                written.append(staging / "formation.png")
+            drawer.finish()
+        written += [staging / "route.png", staging / "convergence.png"]
+        if simulation is not None and len(plan.tracks) > 1:
+            written.append(staging / "formation.png")
     return tuple(written)
