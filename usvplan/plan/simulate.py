@@ -112,15 +112,20 @@ def _clock_s(
 
 
 @numba.njit(cache=True, nogil=True)
-def _square_dist(x: float, y: float, r: int, c: int, rows: int, cell: float) -> float:
-    """Distance (m) from plane point (x, y) to the square of cell (r, c)."""
+def _square_dist2(x: float, y: float, r: int, c: int, rows: int, cell: float) -> float:
+    """Squared distance (m²) from plane point (x, y) to the square of cell (r, c).
+
+    The loop keeps squared minima and takes one square root at the end: the
+    square root is monotone and correctly rounded, so ``sqrt(min(a, b))`` is
+    ``min(sqrt(a), sqrt(b))`` to the bit.
+    """
     x0 = c * cell
     x1 = x0 + cell
     y1 = (rows - r) * cell
     y0 = y1 - cell
     dx = max(x0 - x, 0.0, x - x1)
     dy = max(y0 - y, 0.0, y - y1)
-    return math.sqrt(dx * dx + dy * dy)
+    return dx * dx + dy * dy
 
 
 @numba.njit(cache=True, nogil=True)
@@ -198,9 +203,10 @@ def _simulate(
     rec_t = np.zeros(n_rec)
     rec_sep = np.full(n_rec, np.inf)
     ground = np.full((nv, 3), np.nan)
-    clear = np.full(nv, np.inf)
+    clear2 = np.full(nv, np.inf)  # squared least clearance per vessel
     breach = np.full(8, np.nan)
     best = np.array([np.inf, np.nan, -1.0, -1.0])
+    best2 = np.inf  # the squared distance of best[0]
     legs = _leg_table(wxy, wn, vmax, rmax)
     lands, n_lands = _land_candidates(near)
     x = wxy[:, 0, 0].copy()
@@ -218,7 +224,7 @@ def _simulate(
     for step in range(steps + 1):
         t = step * dt
         # --- checks at this instant: grounding, clearance to land, separation
-        min_here = np.inf
+        min_here2 = np.inf
         for a in range(nv):
             col = int(math.floor(x[a] / cell))
             row = int(math.floor(rows - y[a] / cell))
@@ -228,22 +234,27 @@ def _simulate(
             if has_land and not off:
                 for k in range(n_lands[row, col]):
                     lr, lc = lands[row, col, k, 0], lands[row, col, k, 1]
-                    d = _square_dist(x[a], y[a], lr, lc, rows, cell)
-                    clear[a] = min(clear[a], d)
+                    d2 = _square_dist2(x[a], y[a], lr, lc, rows, cell)
+                    clear2[a] = min(clear2[a], d2)
             for b in range(a + 1, nv):
-                d = math.sqrt((x[a] - x[b]) ** 2 + (y[a] - y[b]) ** 2)
-                min_here = min(min_here, d)
-                if d < best[0]:
-                    best[0], best[1], best[2], best[3] = d, t, a, b
-                if d < sep - 1e-9 and np.isnan(breach[0]):
-                    breach[0], breach[1], breach[2], breach[3] = t, a, b, d
-                    breach[4], breach[5], breach[6], breach[7] = x[a], y[a], x[b], y[b]
+                d2 = (x[a] - x[b]) ** 2 + (y[a] - y[b]) ** 2
+                min_here2 = min(min_here2, d2)
+                # d < best[0] needs d2 <= best2 (sqrt is monotone); so does a first breach,
+                # since every distance before it was >= sep - 1e-9 > d: the root only then
+                if d2 <= best2:
+                    d = math.sqrt(d2)
+                    if d < best[0]:
+                        best[0], best[1], best[2], best[3] = d, t, a, b
+                        best2 = d2
+                    if d < sep - 1e-9 and np.isnan(breach[0]):
+                        breach[0], breach[1], breach[2], breach[3] = t, a, b, d
+                        breach[4], breach[5], breach[6], breach[7] = x[a], y[a], x[b], y[b]
         if step % every == 0 or step == steps:
             for v in range(nv):
                 rec[k_rec, v, 0], rec[k_rec, v, 1] = x[v], y[v]
                 rec[k_rec, v, 2], rec[k_rec, v, 3] = psi[v], u[v]
             rec_t[k_rec] = t
-            rec_sep[k_rec] = min_here
+            rec_sep[k_rec] = math.sqrt(min_here2)
             k_rec += 1
         if step == steps:
             break
@@ -286,7 +297,7 @@ def _simulate(
             x[v] += cmd * math.cos(psi[v]) * dt
             y[v] += cmd * math.sin(psi[v]) * dt
     info = np.concatenate((breach, best))
-    return rec[:k_rec], rec_t[:k_rec], rec_sep[:k_rec], ground, clear, info
+    return rec[:k_rec], rec_t[:k_rec], rec_sep[:k_rec], ground, np.sqrt(clear2), info
 
 
 def _heading_at(plan: FleetPlan, t: NDArray[np.float64]) -> NDArray[np.float64]:
