@@ -7,8 +7,11 @@ Exit codes: 0 success; 2 bad input (one line on stderr, nothing half-written);
 from __future__ import annotations
 
 import argparse
+import atexit
+import contextlib
 import importlib
 import logging
+import os
 import re
 import sys
 from collections.abc import Sequence
@@ -77,7 +80,13 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run ``usvplan`` with ``argv`` (default ``sys.argv[1:]``) and return the exit code."""
+    """Run ``usvplan`` with ``argv`` (default ``sys.argv[1:]``) and return the exit code.
+
+    Called without ``argv`` (as the ``usvplan`` command is), a ``plan`` ends the
+    process as soon as it is done: exit handlers run, output is flushed, then
+    ``os._exit`` skips the interpreter's teardown of numba, scipy and the plan's
+    objects (about 0.2 s a run; every file is already written, synced and closed).
+    """
     parser = build_parser()
     args = parser.parse_args(argv)
     handler = logging.StreamHandler(sys.stderr)
@@ -86,9 +95,21 @@ def main(argv: Sequence[str] | None = None) -> int:
     package_log.addHandler(handler)
     package_log.setLevel(logging.WARNING - 10 * min(args.verbose, 2))
     try:
-        return _dispatch(args)
+        code = _dispatch(args)
     finally:
         package_log.removeHandler(handler)
+    if argv is None and args.command == "plan" and getattr(args, "seeds", 1) <= 1:
+        _exit_now(code)
+    return code
+
+
+def _exit_now(code: int) -> NoReturn:
+    """Run the exit handlers, flush stdout and stderr, and end the process with ``code``."""
+    atexit._run_exitfuncs()  # what sys.exit would run (logging, weakref finalizers, ...)
+    for stream in (sys.stdout, sys.stderr):
+        with contextlib.suppress(OSError, ValueError):
+            stream.flush()
+    os._exit(code)
 
 
 def _dispatch(args: argparse.Namespace) -> int:
