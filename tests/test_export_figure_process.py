@@ -15,7 +15,13 @@ import pytest
 from log_fakes import make_grid, make_history, make_plan, make_simulation
 
 from usvplan.export import figure_process
-from usvplan.export.figure_process import FigureError, FigureProcess, InlineFigures, serve
+from usvplan.export.figure_process import (
+    FigureError,
+    FigurePool,
+    FigureProcess,
+    InlineFigures,
+    serve,
+)
 
 FAST = ("--fleet", "triangle", "--ants", "8", "--iterations", "4", "--quiet", "--no-simulate")
 
@@ -43,10 +49,14 @@ def _draw_all(drawer: figure_process.FigureDrawer, out: Path) -> None:
     drawer.close()
 
 
-def test_the_child_draws_the_same_files_as_this_process(tmp_path: Path) -> None:
+@pytest.mark.parametrize("processes", [1, 2])
+def test_the_children_draw_the_same_files_as_this_process(tmp_path: Path, processes: int) -> None:
     (tmp_path / "child").mkdir()
     (tmp_path / "inline").mkdir()
-    _draw_all(FigureProcess.start(), tmp_path / "child")
+    pool = FigurePool.start()
+    if processes == 2:
+        pool.grow()
+    _draw_all(pool, tmp_path / "child")
     _draw_all(InlineFigures(), tmp_path / "inline")
     names = sorted(p.name for p in (tmp_path / "inline").iterdir())
     assert names == ["convergence.png", "formation.png", "route.png"]
@@ -106,7 +116,7 @@ def test_ctrl_c_while_the_figures_draw_leaves_the_log_and_no_child(
     assert result.code == 130, result.err
     assert sorted(p.name for p in (tmp_path / "run").iterdir()) == ["run.mcap"]
     assert not _leftovers(tmp_path)
-    assert len(started) == 1 and _gone(started[0]._process.pid)
+    assert started and all(_gone(p._process.pid) for p in started)
 
 
 def test_a_failing_figure_fails_the_run_without_a_folder(tmp_path, run_cli, monkeypatch) -> None:
@@ -122,7 +132,7 @@ def test_a_failing_figure_fails_the_run_without_a_folder(tmp_path, run_cli, monk
     assert "route.png" in result.err and "Traceback" not in result.err
     assert sorted(p.name for p in (tmp_path / "run").iterdir()) == ["run.mcap"]
     assert not _leftovers(tmp_path)
-    assert len(started) == 1 and _gone(started[0]._process.pid)
+    assert started and all(_gone(p._process.pid) for p in started)
 
 
 def test_bad_input_ends_the_child_started_for_it(tmp_path, run_cli, monkeypatch) -> None:
@@ -130,4 +140,4 @@ def test_bad_input_ends_the_child_started_for_it(tmp_path, run_cli, monkeypatch)
     started = _spy_on_children(monkeypatch)
     result = run_cli("plan", str(tmp_path / "nofile.png"), "--fleet", "triangle")
     assert result.code == 2
-    assert len(started) == 1 and _gone(started[0]._process.pid)
+    assert started and all(_gone(p._process.pid) for p in started)

@@ -66,6 +66,9 @@ class FigureDrawer(Protocol):
     def close(self) -> None:
         """Stop drawing (at once, on an error or Ctrl-C); safe to call twice."""
 
+    def grow(self) -> None:
+        """Draw the route figure apart from the others from now on (where that can run)."""
+
 
 def draw(job: tuple[Any, ...]) -> Path:
     """Draw one figure job ``(kind, path, *data)`` with :mod:`usvplan.export.figures`."""
@@ -116,6 +119,9 @@ class InlineFigures(_Jobs):
 
     def close(self) -> None:
         """Nothing to stop."""
+
+    def grow(self) -> None:
+        """Nothing to grow: this process draws every figure."""
 
 
 def _send(stream: IO[bytes], obj: object) -> None:
@@ -263,12 +269,67 @@ class FigureProcess(_Jobs):
     def __exit__(self, *exc: object) -> None:
         self.close()
 
+    def grow(self) -> None:
+        """One process draws every figure: see :class:`FigurePool`."""
+
+
+class FigurePool:
+    """One :class:`FigureProcess`, or two after :meth:`grow`: the route on one, the rest apart.
+
+    The route figure is the slowest (about 0.55 s on the bundled chart) and, with
+    the formation figure, can only start once the simulation is done: on two
+    processes the two are drawn side by side. A fleet run grows the pool as soon
+    as it knows it has several vessels; the second process imports matplotlib
+    while the colony runs, as the first does.
+    """
+
+    def __init__(self, first: FigureProcess) -> None:
+        self._processes = [first]
+
+    @classmethod
+    def start(cls) -> FigurePool:
+        """A pool of one process, started now."""
+        return cls(FigureProcess.start())
+
+    def grow(self) -> None:
+        """Start the second process (once)."""
+        if len(self._processes) == 1:
+            self._processes.append(FigureProcess.start())
+
+    def convergence(
+        self, path: Path, history: tuple[IterationRecord, ...] | list[IterationRecord], title: str
+    ) -> None:
+        """Draw the convergence history on the last process."""
+        self._processes[-1].convergence(path, history, title)
+
+    def route(self, path: Path, grid: Grid, plan: FleetPlan, sim: SimulationResult | None) -> None:
+        """Draw the routes on the first process."""
+        self._processes[0].route(path, grid, plan, sim)
+
+    def formation(self, path: Path, sim: SimulationResult) -> None:
+        """Draw the formation keeping on the last process."""
+        self._processes[-1].formation(path, sim)
+
+    def finish(self) -> None:
+        """Wait for both; on a failure the other is ended too, then the error is raised."""
+        try:
+            for process in self._processes:
+                process.finish()
+        except BaseException:
+            self.close()
+            raise
+
+    def close(self) -> None:
+        """End every process (see :meth:`FigureProcess.close`)."""
+        for process in self._processes:
+            process.close()
+
 
 def figure_drawer(*, in_process: bool = False) -> FigureDrawer:
-    """A :class:`FigureProcess`, or :class:`InlineFigures` when asked or when children are out.
+    """A :class:`FigurePool`, or :class:`InlineFigures` when asked or when children are out.
 
     A daemonic process (a Dask worker, say) may not start children: it draws inline.
     """
     if in_process or multiprocessing.current_process().daemon:
         return InlineFigures()
-    return FigureProcess.start()
+    return FigurePool.start()
