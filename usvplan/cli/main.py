@@ -80,13 +80,27 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run ``usvplan`` with ``argv`` (default ``sys.argv[1:]``) and return the exit code.
+    """Run ``usvplan`` with ``argv`` (default ``sys.argv[1:]``) and return the exit code."""
+    return _main(argv)[0]
 
-    Called without ``argv`` (as the ``usvplan`` command is), a ``plan`` ends the
-    process as soon as it is done: exit handlers run, output is flushed, then
-    ``os._exit`` skips the interpreter's teardown of numba, scipy and the plan's
-    objects (about 0.2 s a run; every file is already written, synced and closed).
+
+def console() -> NoReturn:
+    """The ``usvplan`` command: :func:`main` on ``sys.argv``, then exit.
+
+    After a ``plan`` the process ends at once: exit handlers run, output is
+    flushed, then ``os._exit`` skips the interpreter's teardown of numba, scipy
+    and the plan's objects (about 0.2 s a run; every file is already written,
+    synced and closed). ``python -m usvplan.cli.main`` (and so a profiler) exits
+    the ordinary way.
     """
+    code, command = _main(None)
+    if command == "plan":
+        _exit_now(code)
+    sys.exit(code)
+
+
+def _main(argv: Sequence[str] | None) -> tuple[int, str]:
+    """The exit code, and the command that ran (``plan`` only when no Dask cluster was used)."""
     parser = build_parser()
     args = parser.parse_args(argv)
     handler = logging.StreamHandler(sys.stderr)
@@ -98,9 +112,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         code = _dispatch(args)
     finally:
         package_log.removeHandler(handler)
-    if argv is None and args.command == "plan" and getattr(args, "seeds", 1) <= 1:
-        _exit_now(code)
-    return code
+    quick = args.command == "plan" and getattr(args, "seeds", 1) <= 1
+    return code, ("plan" if quick else str(args.command))
 
 
 def _exit_now(code: int) -> NoReturn:

@@ -29,9 +29,11 @@ import contextlib
 import multiprocessing
 import os
 import pickle
+import queue
 import struct
 import subprocess
 import sys
+import threading
 import traceback
 from pathlib import Path
 from typing import IO, Any, Protocol
@@ -124,10 +126,15 @@ class InlineFigures(_Jobs):
         """Nothing to grow: this process draws every figure."""
 
 
-def _send(stream: IO[bytes], obj: object) -> None:
-    """Write one framed message: an 8-byte length, then the pickle."""
+def _frame(obj: object) -> bytes:
+    """One framed message: an 8-byte length, then the pickle."""
     data = pickle.dumps(obj, protocol=pickle.HIGHEST_PROTOCOL)
-    stream.write(struct.pack("<Q", len(data)) + data)
+    return struct.pack("<Q", len(data)) + data
+
+
+def _send(stream: IO[bytes], obj: object) -> None:
+    """Write one framed message."""
+    stream.write(_frame(obj))
     stream.flush()
 
 
@@ -170,7 +177,9 @@ class FigureProcess(_Jobs):
 
     The child is ``python -m usvplan.export.figure_worker`` with pickled jobs on
     its stdin and replies on its stdout (a fresh interpreter, as multiprocessing's
-    ``spawn``, without re-importing the caller's main module).
+    ``spawn``, without re-importing the caller's main module). A thread writes the
+    jobs: a job of a few megabytes does not fit the pipe while the child is still
+    drawing the one before, and the run must not wait for that.
 
     Examples
     --------
@@ -187,6 +196,23 @@ class FigureProcess(_Jobs):
         self._pending = 0
         self._finished = False  # finish() returned: every figure written, the child idle
         self._closed = False
+        self._outbox: queue.SimpleQueue[bytes | None] = queue.SimpleQueue()
+        self._writer = threading.Thread(target=self._write_jobs, name="usvplan-figure-jobs",
+                                        daemon=True)  # fmt: skip
+        self._writer.start()
+
+    def _write_jobs(self) -> None:
+        """The writer thread: framed jobs to the child's stdin; at ``None``, end-of-file."""
+        stdin = self._process.stdin
+        assert stdin is not None
+        while (data := self._outbox.get()) is not None:
+            try:
+                stdin.write(data)
+                stdin.flush()
+            except OSError:  # the child is gone: finish() says so
+                break
+        with contextlib.suppress(OSError):
+            stdin.close()
 
     @classmethod
     def start(cls) -> FigureProcess:
@@ -206,11 +232,9 @@ class FigureProcess(_Jobs):
     def _submit(self, job: tuple[Any, ...]) -> None:
         if self._closed:
             raise FigureError("the figure process is closed")
-        assert self._process.stdin is not None
-        try:
-            _send(self._process.stdin, job)
-        except OSError as exc:
-            raise FigureError(f"the figure process is gone ({self._exit_text()})") from exc
+        if not self._writer.is_alive():
+            raise FigureError(f"the figure process is gone ({self._exit_text()})")
+        self._outbox.put(_frame(job))
         self._pending += 1
 
     def finish(self) -> None:
@@ -245,11 +269,11 @@ class FigureProcess(_Jobs):
             return
         self._closed = True
         process = self._process
-        assert process.stdin is not None and process.stdout is not None
+        assert process.stdout is not None
         if not self._finished:  # an error, Ctrl-C or bad input: stop it drawing now
             process.terminate()
-        with contextlib.suppress(OSError):
-            process.stdin.close()  # end-of-file: an idle child returns
+        self._outbox.put(None)  # then end-of-file: an idle child returns
+        self._writer.join(_JOIN_S)
         try:
             process.wait(_JOIN_S)
         except subprocess.TimeoutExpired:

@@ -16,8 +16,6 @@ import os
 from collections.abc import Sequence
 from pathlib import Path
 
-from pymavlink import mavwp
-
 from usvplan.errors import InputFileError, OutputError
 from usvplan.export.mission import MissionItem, mission_items
 from usvplan.fileio import write_text_atomic
@@ -127,6 +125,8 @@ def read_waypoints(path: str | os.PathLike[str]) -> list[MissionItem]:
     InputFileError
         When the file is missing or pymavlink cannot load it.
     """
+    from pymavlink import mavwp  # 0.07 s to import: only where a mission is read back
+
     loader = mavwp.MAVWPLoader()
     try:
         loader.load(os.fspath(path))
