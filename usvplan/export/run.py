@@ -11,11 +11,14 @@ planner's own stages from ``FleetPlan.stage_times_s``, ``simulate``, ``mcap``,
 ``grid copy``, ``preview``, ``summary``, ``fence``, ``missions``, ``figures``,
 ``check``, ``publish``); the outcome carries it for ``usvplan -v plan``.
 
-The figures are drawn by a second process (:mod:`usvplan.export.figure_process`)
-started with the run: it imports matplotlib while the colony runs, draws the
-convergence figure once the colony is done and the route and formation figures
-once the simulation is, while this process writes the log, summary and
-missions. ``figures`` is the time spent handing it the data and waiting for it.
+The simulation runs in a thread (its kernel releases the GIL) while the log's
+plan, the grid copy, summary and missions are written; ``simulate`` is the time
+the run then still waits for it. The figures are drawn by a second process
+(:mod:`usvplan.export.figure_process`) started with the run: it imports
+matplotlib while the colony runs, draws the convergence figure once the colony
+is done and the route and formation figures once the simulation is (asked for
+from its thread), while this process writes the log, summary and missions.
+``figures`` is the time spent handing it the data and waiting for it.
 """
 
 from __future__ import annotations
@@ -24,6 +27,7 @@ import contextlib
 import logging
 import os
 import shutil
+import threading
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import asdict, dataclass, field
@@ -309,31 +313,26 @@ def _run_in(
             with clock.stage("figures"):
                 drawer.convergence(staging / "convergence.png", plan.convergence,
                                    f"{req.formation.name} fleet")  # fmt: skip
-        if log is not None:
-            with clock.stage("mcap"):
-                log.fleet_plan(plan)
-                if plan.interrupted:
-                    log.log(3, "colony interrupted: exporting the best path found so far")
-        simulation = None
-        if req.simulate:
-            with clock.stage("simulate"):
-                simulation = simulate_fleet(req.grid, plan)
-        if simulation is not None and not simulation.ok:
+        sim = _Simulation(req.grid, plan, _figures_after(req, staging, plan, drawer),
+                          enabled=req.simulate)  # fmt: skip
+        try:
             if log is not None:
                 with clock.stage("mcap"):
-                    log.simulation(simulation)
-                for line in simulation.violations:
-                    log.log(4, line)
-            raise SafetyError(simulation.violations[0])
+                    log.fleet_plan(plan)
+                    if plan.interrupted:
+                        log.log(3, "colony interrupted: exporting the best path found so far")
+            files = _write_outputs(req, staging, plan, clock)
+        except Exception:
+            sim.settle(log)  # a failed simulation outranks what failed meanwhile
+            raise
+        with clock.stage("simulate"):  # the time the run waited for it
+            simulation = sim.result()
+        with clock.stage("mcap"):
+            sim.settle(log)
         if drawer is not None:
             with clock.stage("figures"):
-                drawer.route(staging / "route.png", req.grid, plan, simulation)
-                if simulation is not None and len(plan.tracks) > 1:
-                    drawer.formation(staging / "formation.png", simulation)
-        if log is not None and simulation is not None:
-            with clock.stage("mcap"):
-                log.simulation(simulation)
-        files = _write_outputs(req, staging, plan, simulation, clock, drawer)
+                drawer.finish()
+            files += _figure_files(staging, plan, simulation)
         with clock.stage("check"):
             check_run(staging, req.grid)
         if log is not None:
@@ -341,15 +340,92 @@ def _run_in(
     return plan, simulation, files
 
 
+class _Simulation:
+    """The kinematic check (``req.simulate``) in a thread, or nothing to wait for.
+
+    Its kernel releases the GIL, so the run writes its log, summary and missions
+    meanwhile; ``then`` runs in the thread once a simulation without violations
+    is done (it hands the figures their data at the earliest).
+    """
+
+    def __init__(self, grid: Grid, plan: FleetPlan,
+                 then: Callable[[SimulationResult | None], None], *,
+                 enabled: bool = True) -> None:  # fmt: skip
+        self._result: SimulationResult | None = None
+        self._error: BaseException | None = None
+        self._logged = False
+        self._thread = threading.Thread(target=self._run, args=(grid, plan, then, enabled),
+                                        name="usvplan-simulate", daemon=True)  # fmt: skip
+        self._thread.start()
+
+    def _run(self, grid: Grid, plan: FleetPlan,
+             then: Callable[[SimulationResult | None], None], enabled: bool) -> None:  # fmt: skip
+        try:
+            self._result = simulate_fleet(grid, plan) if enabled else None
+            if self._result is None or self._result.ok:
+                then(self._result)
+        except BaseException as exc:  # raised where the run waits for it
+            self._error = exc
+
+    def result(self) -> SimulationResult | None:
+        """Wait for the simulation; its result, or what it raised."""
+        self._thread.join()
+        if self._error is not None:
+            raise self._error
+        return self._result
+
+    def settle(self, log: RunLog | None) -> None:
+        """Wait, log the simulation once; raise :class:`SafetyError` on its first violation."""
+        result = self.result()
+        if result is None or self._logged:
+            return
+        self._logged = True
+        _log_simulation(result, log)
+
+
+def _log_simulation(result: SimulationResult, log: RunLog | None) -> None:
+    """The simulation into the log; :class:`SafetyError` on its first violation."""
+    if log is not None:
+        log.simulation(result)
+    if not result.ok:
+        if log is not None:
+            for line in result.violations:
+                log.log(4, line)
+        raise SafetyError(result.violations[0])
+
+
+def _figures_after(
+    req: RunRequest, staging: Path, plan: FleetPlan, drawer: FigureDrawer | None
+) -> Callable[[SimulationResult | None], None]:
+    """What to do once the simulation is done: ask for the route and formation figures."""
+
+    def then(simulation: SimulationResult | None) -> None:
+        if drawer is None:
+            return
+        drawer.route(staging / "route.png", req.grid, plan, simulation)
+        if simulation is not None and len(plan.tracks) > 1:
+            drawer.formation(staging / "formation.png", simulation)
+
+    return then
+
+
+def _figure_files(
+    staging: Path, plan: FleetPlan, simulation: SimulationResult | None
+) -> tuple[Path, ...]:
+    """The figures a run writes, in the order the run lists them."""
+    files: tuple[Path, ...] = (staging / "route.png", staging / "convergence.png")
+    if simulation is not None and len(plan.tracks) > 1:
+        files += (staging / "formation.png",)
+    return files
+
+
 def _write_outputs(
     req: RunRequest,
     staging: Path,
     plan: FleetPlan,
-    simulation: SimulationResult | None,
     clock: StageClock,
-    drawer: FigureDrawer | None,
 ) -> tuple[Path, ...]:
-    """Write grid copy, summary and missions into ``staging``; wait for the figures."""
+    """Write grid copy, preview, summary and missions into ``staging``."""
     written: list[Path] = []
     with clock.stage("grid copy"):
         save_grid(req.grid, staging / GRID_COPY)
@@ -367,10 +443,4 @@ def _write_outputs(
         with clock.stage("summary"):
             written.append(write_summary(staging, req.grid, plan))
         LOG.info("text grid without geo-reference: no mission files written")
-    if drawer is not None:
-        with clock.stage("figures"):
-            drawer.finish()
-        written += [staging / "route.png", staging / "convergence.png"]
-        if simulation is not None and len(plan.tracks) > 1:
-            written.append(staging / "formation.png")
     return tuple(written)
