@@ -16,6 +16,12 @@ integrated with explicit Euler steps of ``dt_s`` (paper 6.5: 1.2 m/s, 1.5 rad/s,
   large (``cos`` of it) and before sharp turns (so a unicycle can make them), and
   clipped to the speed limits.
 
+The steps run in blocks of :data:`BLOCK_STEPS`: each vessel's motion depends on
+its own state only, so the vessels move through a block side by side in
+threads (the kernels release the GIL) while the block before is checked, the
+same operations in the same order as one loop (bit-identical traces and
+verdicts: ``tests/test_plan_simulate_equivalence.py``).
+
 Checked at every step, in the compiled loop: position inside an obstacle cell
 or off the grid (a grounding), distance between every two vessels against the
 plan's minimum separation, and clearance to land (to the nearest raw land cell,
@@ -27,6 +33,9 @@ the *simulated* leader, with the plan's heading at that time.
 from __future__ import annotations
 
 import math
+import os
+from collections.abc import Callable
+from concurrent.futures import Future, ThreadPoolExecutor
 
 import numba
 import numpy as np
@@ -175,7 +184,151 @@ def _speed_command(
     return 0.0 if stopped else cmd
 
 
+# per-vessel state: x, y, heading, speed (floats); leg, clock cursor (ints)
+_X, _Y, _PSI, _U = 0, 1, 2, 3
+_LEG, _CURSOR = 0, 1
+#: Steps simulated per block: the vessels' blocks are stepped in parallel threads,
+#: then checked together (about 2 MB of positions per vessel and block).
+BLOCK_STEPS = 1 << 16
+
+
 @numba.njit(cache=True, nogil=True)
+def _start_state(
+    wxy: NDArray[np.float64], wn: NDArray[np.int64], legs: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
+    """Every vessel at its first waypoint, heading along its first leg of non-zero length."""
+    nv = wxy.shape[0]
+    fstate = np.zeros((nv, 4))
+    istate = np.zeros((nv, 2), dtype=np.int64)
+    for v in range(nv):
+        fstate[v, _X], fstate[v, _Y] = wxy[v, 0, 0], wxy[v, 0, 1]
+        for k in range(wn[v] - 1):
+            if legs[v, k, _LX] * legs[v, k, _LX] + legs[v, k, _LY] * legs[v, k, _LY] > 1e-18:
+                fstate[v, _PSI] = legs[v, k, _ALPHA]
+                break
+    return fstate, istate
+
+
+@numba.njit(cache=True, nogil=True)
+def _move_block(
+    v: int, wxy: NDArray[np.float64], wt: NDArray[np.float64], ws: NDArray[np.float64],
+    wn: NDArray[np.int64], legs: NDArray[np.float64], vmax: float, rmax: float, dt: float,
+    look: float, fstate: NDArray[np.float64], istate: NDArray[np.int64], first: int, last: int,
+    out: NDArray[np.float64],
+) -> None:  # fmt: skip
+    """Step vessel ``v`` from step ``first`` up to ``last``, its states into ``out``.
+
+    ``out[k]`` is the state at step ``first + k`` (before that step's move). A
+    vessel's motion depends on its own state and the clock only, so the vessels'
+    blocks can run side by side. One loop body, as it was in a single kernel (the
+    same operations in the same order: the same bits).
+    """
+    n = wn[v]
+    x, y, psi, u = fstate[v, _X], fstate[v, _Y], fstate[v, _PSI], fstate[v, _U]
+    leg, cursor = istate[v, _LEG], istate[v, _CURSOR]
+    for step in range(first, last):
+        k = step - first
+        out[k, 0], out[k, 1], out[k, 2], out[k, 3] = x, y, psi, u
+        t = step * dt  # (after the final step a move is made that nothing records)
+        while leg < n - 1:  # advance past finished legs (zero-length ones at once)
+            i = leg
+            ll = legs[v, i, _LL]
+            if ll < 1e-9 or ((x - wxy[v, i, 0]) * legs[v, i, _LX]
+                             + (y - wxy[v, i, 1]) * legs[v, i, _LY]) / ll >= ll:
+                leg += 1
+                continue
+            break
+        i = leg
+        v_turn = -1.0
+        if i >= n - 1:  # past the last leg: head for the final point and stop there
+            gx = wxy[v, n - 1, 0] - x
+            gy = wxy[v, n - 1, 1] - y
+            dist_end = math.sqrt(gx * gx + gy * gy)
+            s_act = ws[v, n - 1] - dist_end
+            psi_d = math.atan2(gy, gx) if dist_end > 1e-6 else psi
+        else:  # line of sight on leg i
+            lx, ly, ll = legs[v, i, _LX], legs[v, i, _LY], legs[v, i, _LL]
+            ex = x - wxy[v, i, 0]
+            ey = y - wxy[v, i, 1]
+            along = (ex * lx + ey * ly) / ll
+            psi_d = legs[v, i, _ALPHA] - math.atan2((-ex * ly + ey * lx) / ll, look)
+            s_act = ws[v, i] + max(min(along, ll), 0.0)
+            dist_end = max(ll - along, 0.0)
+            v_turn = legs[v, i, _VTURN]
+        s_plan, cursor = _clock_s(t, wt[v], ws[v], n, cursor)
+        s_ahead, cursor = _clock_s(t + dt, wt[v], ws[v], n, cursor)
+        err = _wrap(psi_d - psi)
+        cmd = _speed_command((s_ahead - s_plan) / dt, s_plan, s_act, err, v_turn, dist_end,
+                             vmax, i >= n - 1 and dist_end < 1e-3)  # fmt: skip
+        r = min(max(_K_HEADING * err, -rmax), rmax)
+        u = cmd
+        psi = _wrap(psi + r * dt)
+        x += cmd * math.cos(psi) * dt
+        y += cmd * math.sin(psi) * dt
+    fstate[v, _X], fstate[v, _Y], fstate[v, _PSI], fstate[v, _U] = x, y, psi, u
+    istate[v, _LEG], istate[v, _CURSOR] = leg, cursor
+
+
+@numba.njit(cache=True, nogil=True)
+def _check_block(
+    pos: NDArray[np.float64], first: int, count: int, steps: int, dt: float,
+    occ: NDArray[np.bool_], cell: float, lands: NDArray[np.int32], n_lands: NDArray[np.int32],
+    has_land: bool, sep: float, every: int, rec: NDArray[np.float64],
+    rec_t: NDArray[np.float64], rec_sep: NDArray[np.float64], ground: NDArray[np.float64],
+    clear2: NDArray[np.float64], breach: NDArray[np.float64], best: NDArray[np.float64],
+    scalars: NDArray[np.float64],
+) -> None:  # fmt: skip
+    """Check steps ``first .. first + count - 1`` of every vessel (``pos[v, k]``), record samples.
+
+    Grounding, clearance to land, separation at every instant, as the single
+    loop did; squared minima, one root where a minimum can change (sqrt is
+    monotone and correctly rounded: ``sqrt(min(a, b)) == min(sqrt(a), sqrt(b))``).
+    ``scalars`` carries ``[k_rec, best2]`` (samples recorded, squared ``best[0]``).
+    """
+    nv = pos.shape[0]
+    rows, cols = occ.shape
+    k_rec = int(scalars[0])
+    best2 = scalars[1]
+    for k in range(count):
+        step = first + k
+        t = step * dt
+        min_here2 = np.inf
+        for a in range(nv):
+            xa, ya = pos[a, k, 0], pos[a, k, 1]
+            col = int(math.floor(xa / cell))
+            row = int(math.floor(rows - ya / cell))
+            off = row < 0 or col < 0 or row >= rows or col >= cols
+            if (off or occ[row, col]) and np.isnan(ground[a, 0]):
+                ground[a, 0], ground[a, 1], ground[a, 2] = t, xa, ya
+            if has_land and not off:
+                for j in range(n_lands[row, col]):
+                    lr, lc = lands[row, col, j, 0], lands[row, col, j, 1]
+                    clear2[a] = min(clear2[a], _square_dist2(xa, ya, lr, lc, rows, cell))
+            for b in range(a + 1, nv):
+                d2 = (xa - pos[b, k, 0]) ** 2 + (ya - pos[b, k, 1]) ** 2
+                min_here2 = min(min_here2, d2)
+                # d < best[0] needs d2 <= best2; so does a first breach, since every
+                # distance before it was >= sep - 1e-9 > d: the root only then
+                if d2 <= best2:
+                    d = math.sqrt(d2)
+                    if d < best[0]:
+                        best[0], best[1], best[2], best[3] = d, t, a, b
+                        best2 = d2
+                    if d < sep - 1e-9 and np.isnan(breach[0]):
+                        breach[0], breach[1], breach[2], breach[3] = t, a, b, d
+                        breach[4], breach[5], breach[6], breach[7] = xa, ya, pos[b, k, 0], pos[
+                            b, k, 1]  # fmt: skip
+        if step % every == 0 or step == steps:
+            for v in range(nv):
+                for c in range(4):
+                    rec[k_rec, v, c] = pos[v, k, c]
+            rec_t[k_rec] = t
+            rec_sep[k_rec] = math.sqrt(min_here2)
+            k_rec += 1
+    scalars[0] = k_rec
+    scalars[1] = best2
+
+
 def _simulate(
     wxy: NDArray[np.float64], wt: NDArray[np.float64], ws: NDArray[np.float64],
     wn: NDArray[np.int64], vmax: NDArray[np.float64], rmax: float, dt: float, look: float,
@@ -187,16 +340,15 @@ def _simulate(
 ]:  # fmt: skip
     """Step every vessel ``dt`` at a time to ``t_end``, checking at every step.
 
-    One loop body (no per-step calls with array arguments: their reference
-    counting would cost more than the step). Returns the recorded samples
-    (every ``every``-th step and the last) as ``(x, y, heading, speed)`` per
-    vessel, their times and least separation; per vessel the first grounding
-    ``(t, x, y)`` (nan if none) and the least clearance; and ``info``: the first
-    separation breach ``(t, a, b, d, ax, ay, bx, by)`` then the least
-    separation ``(d, t, a, b)``.
+    Blocks of :data:`BLOCK_STEPS` steps: the vessels' moves through a block run
+    in parallel threads (the kernels release the GIL), and the block before is
+    checked meanwhile. Returns the recorded samples (every ``every``-th step and
+    the last) as ``(x, y, heading, speed)`` per vessel, their times and least
+    separation; per vessel the first grounding ``(t, x, y)`` (nan if none) and
+    the least clearance; and ``info``: the first separation breach
+    ``(t, a, b, d, ax, ay, bx, by)`` then the least separation ``(d, t, a, b)``.
     """
     nv = wxy.shape[0]
-    rows, cols = occ.shape
     steps = int(math.ceil(t_end / dt))
     n_rec = steps // every + 2
     rec = np.zeros((n_rec, nv, 4))
@@ -206,98 +358,53 @@ def _simulate(
     clear2 = np.full(nv, np.inf)  # squared least clearance per vessel
     breach = np.full(8, np.nan)
     best = np.array([np.inf, np.nan, -1.0, -1.0])
-    best2 = np.inf  # the squared distance of best[0]
+    scalars = np.array([0.0, np.inf])  # samples recorded, squared best[0]
     legs = _leg_table(wxy, wn, vmax, rmax)
     lands, n_lands = _land_candidates(near)
-    x = wxy[:, 0, 0].copy()
-    y = wxy[:, 0, 1].copy()
-    psi = np.zeros(nv)
-    u = np.zeros(nv)
-    leg = np.zeros(nv, dtype=np.int64)
-    cursor = np.zeros(nv, dtype=np.int64)
-    for v in range(nv):  # the first heading: along the first leg of non-zero length
-        for k in range(wn[v] - 1):
-            if legs[v, k, _LX] * legs[v, k, _LX] + legs[v, k, _LY] * legs[v, k, _LY] > 1e-18:
-                psi[v] = legs[v, k, _ALPHA]
-                break
-    k_rec = 0
-    for step in range(steps + 1):
-        t = step * dt
-        # --- checks at this instant: grounding, clearance to land, separation
-        min_here2 = np.inf
-        for a in range(nv):
-            col = int(math.floor(x[a] / cell))
-            row = int(math.floor(rows - y[a] / cell))
-            off = row < 0 or col < 0 or row >= rows or col >= cols
-            if (off or occ[row, col]) and np.isnan(ground[a, 0]):
-                ground[a, 0], ground[a, 1], ground[a, 2] = t, x[a], y[a]
-            if has_land and not off:
-                for k in range(n_lands[row, col]):
-                    lr, lc = lands[row, col, k, 0], lands[row, col, k, 1]
-                    d2 = _square_dist2(x[a], y[a], lr, lc, rows, cell)
-                    clear2[a] = min(clear2[a], d2)
-            for b in range(a + 1, nv):
-                d2 = (x[a] - x[b]) ** 2 + (y[a] - y[b]) ** 2
-                min_here2 = min(min_here2, d2)
-                # d < best[0] needs d2 <= best2 (sqrt is monotone); so does a first breach,
-                # since every distance before it was >= sep - 1e-9 > d: the root only then
-                if d2 <= best2:
-                    d = math.sqrt(d2)
-                    if d < best[0]:
-                        best[0], best[1], best[2], best[3] = d, t, a, b
-                        best2 = d2
-                    if d < sep - 1e-9 and np.isnan(breach[0]):
-                        breach[0], breach[1], breach[2], breach[3] = t, a, b, d
-                        breach[4], breach[5], breach[6], breach[7] = x[a], y[a], x[b], y[b]
-        if step % every == 0 or step == steps:
-            for v in range(nv):
-                rec[k_rec, v, 0], rec[k_rec, v, 1] = x[v], y[v]
-                rec[k_rec, v, 2], rec[k_rec, v, 3] = psi[v], u[v]
-            rec_t[k_rec] = t
-            rec_sep[k_rec] = math.sqrt(min_here2)
-            k_rec += 1
-        if step == steps:
-            break
-        # --- guidance and motion
-        for v in range(nv):
-            n = wn[v]
-            while leg[v] < n - 1:  # advance past finished legs (zero-length ones at once)
-                i = leg[v]
-                ll = legs[v, i, _LL]
-                if ll < 1e-9 or ((x[v] - wxy[v, i, 0]) * legs[v, i, _LX]
-                                 + (y[v] - wxy[v, i, 1]) * legs[v, i, _LY]) / ll >= ll:
-                    leg[v] += 1
-                    continue
-                break
-            i = leg[v]
-            v_turn = -1.0
-            if i >= n - 1:  # past the last leg: head for the final point and stop there
-                gx = wxy[v, n - 1, 0] - x[v]
-                gy = wxy[v, n - 1, 1] - y[v]
-                dist_end = math.sqrt(gx * gx + gy * gy)
-                s_act = ws[v, n - 1] - dist_end
-                psi_d = math.atan2(gy, gx) if dist_end > 1e-6 else psi[v]
-            else:  # line of sight on leg i
-                lx, ly, ll = legs[v, i, _LX], legs[v, i, _LY], legs[v, i, _LL]
-                ex = x[v] - wxy[v, i, 0]
-                ey = y[v] - wxy[v, i, 1]
-                along = (ex * lx + ey * ly) / ll
-                psi_d = legs[v, i, _ALPHA] - math.atan2((-ex * ly + ey * lx) / ll, look)
-                s_act = ws[v, i] + max(min(along, ll), 0.0)
-                dist_end = max(ll - along, 0.0)
-                v_turn = legs[v, i, _VTURN]
-            s_plan, cursor[v] = _clock_s(t, wt[v], ws[v], n, cursor[v])
-            s_ahead, cursor[v] = _clock_s(t + dt, wt[v], ws[v], n, cursor[v])
-            err = _wrap(psi_d - psi[v])
-            cmd = _speed_command((s_ahead - s_plan) / dt, s_plan, s_act, err, v_turn, dist_end,
-                                 vmax[v], i >= n - 1 and dist_end < 1e-3)  # fmt: skip
-            r = min(max(_K_HEADING * err, -rmax), rmax)
-            u[v] = cmd
-            psi[v] = _wrap(psi[v] + r * dt)
-            x[v] += cmd * math.cos(psi[v]) * dt
-            y[v] += cmd * math.sin(psi[v]) * dt
+    fstate, istate = _start_state(wxy, wn, legs)
+    buffers = [np.empty((nv, min(BLOCK_STEPS, steps + 1), 4)) for _ in range(2)]
+
+    def move(v: int, first: int, count: int, out: NDArray[np.float64]) -> None:
+        _move_block(v, wxy, wt, ws, wn, legs, float(vmax[v]), rmax, dt, look, fstate, istate,
+                    first, first + count, out[v])  # fmt: skip
+
+    def check(first: int, count: int, pos: NDArray[np.float64]) -> None:
+        _check_block(pos, first, count, steps, dt, occ, cell, lands, n_lands, has_land, sep,
+                     every, rec, rec_t, rec_sep, ground, clear2, breach, best, scalars)  # fmt: skip
+
+    _pipeline(steps + 1, buffers, move, check)
+    k_rec = int(scalars[0])
     info = np.concatenate((breach, best))
     return rec[:k_rec], rec_t[:k_rec], rec_sep[:k_rec], ground, np.sqrt(clear2), info
+
+
+def _pipeline(
+    total: int,
+    buffers: list[NDArray[np.float64]],
+    move: Callable[[int, int, int, NDArray[np.float64]], None],
+    check: Callable[[int, int, NDArray[np.float64]], None],
+) -> None:
+    """Move every vessel through block ``b + 1`` while block ``b`` is checked here.
+
+    A task a vessel, on as many threads as cores (at most one a vessel); each
+    vessel's blocks run in order, so its state carries over from one to the next.
+    """
+    nv, size = buffers[0].shape[0], buffers[0].shape[1]
+    blocks = [(first, min(size, total - first)) for first in range(0, total, size)]
+    workers = max(1, min(nv, (os.cpu_count() or 1)))
+    with ThreadPoolExecutor(max_workers=workers, thread_name_prefix="usvplan-sim") as pool:
+
+        def submit(b: int) -> list[Future[None]]:
+            first, count = blocks[b]
+            return [pool.submit(move, v, first, count, buffers[b % 2]) for v in range(nv)]
+
+        pending = submit(0)
+        for b, (first, count) in enumerate(blocks):
+            for task in pending:
+                task.result()
+            if b + 1 < len(blocks):
+                pending = submit(b + 1)
+            check(first, count, buffers[b % 2])
 
 
 def _heading_at(plan: FleetPlan, t: NDArray[np.float64]) -> NDArray[np.float64]:
