@@ -7,13 +7,14 @@ the fastest and slowest; plan commands run with ``-v`` and their stage breakdown
 (median seconds per stage) comes from its table. ``python -c pass`` is measured
 as the baseline in the same run; ``--baseline-src DIR`` also runs every command
 against another source tree (``PYTHONPATH=DIR``, e.g. an export of the main
-branch) for before/after ratios. ``--first-run`` builds a fresh virtual
-environment, installs the repository into it and times its first
+branch; run as ``python -m usvplan.cli.main``) for before/after ratios.
+``--first-run`` builds a fresh virtual environment, installs the repository
+into it and times its first
 ``usvplan plan --fleet triangle`` (numba compiling).
 
 Rows:
 
-- ``usvplan --help``;
+- ``usvplan --help`` and ``usvplan ingest nofile.png`` (a bad-input path, exit 2);
 - ``usvplan plan charts/paper_20x20.txt --fleet single``, with all outputs and with
   ``--no-simulate --no-figures --no-log``;
 - ``usvplan plan --fleet triangle`` on the bundled chart;
@@ -34,6 +35,7 @@ import argparse
 import os
 import platform
 import re
+import resource
 import shutil
 import statistics
 import subprocess
@@ -54,12 +56,19 @@ _ROW = re.compile(r"^  (.+?)\s+(\d+\.\d{3}) s\s+\d+\.\d %$")
 
 @dataclass(frozen=True, slots=True)
 class Command:
-    """One row: a label, the ``usvplan`` arguments, and the post-colony target (s) if any."""
+    """One row: a label, the ``usvplan`` arguments, and its target if any.
+
+    ``limit_s`` is the target in seconds: of the wall time, or (``after_colony``)
+    of the wall time minus the colony's.
+    """
 
     label: str
     args: tuple[str, ...]
     target: str = ""
     plan: bool = True
+    limit_s: float | None = None
+    after_colony: bool = False
+    exit_code: int = 0
 
 
 @dataclass(slots=True)
@@ -67,6 +76,7 @@ class Result:
     """The runs of one command: wall seconds, exit codes, stage seconds per run."""
 
     walls_s: list[float] = field(default_factory=list)
+    cpus_s: list[float] = field(default_factory=list)
     codes: list[int] = field(default_factory=list)
     stages: list[dict[str, float]] = field(default_factory=list)
     failure: str = ""
@@ -107,32 +117,43 @@ def commands(real_grid: Path) -> list[Command]:
     """The benchmark's rows."""
     paper = str(REPO / "charts" / "paper_20x20.txt")
     return [
-        Command("usvplan --help", ("--help",), "<= 0.5 s", plan=False),
+        Command("usvplan --help", ("--help",), "<= 0.5 s", plan=False, limit_s=0.5),
+        Command("usvplan ingest nofile.png", ("ingest", "nofile.png"), "<= 0.5 s", plan=False,
+                limit_s=0.5, exit_code=2),  # fmt: skip
         Command("plan paper_20x20 --fleet single (all outputs)",
-                ("plan", paper, "--fleet", "single"), "<= 2 s"),  # fmt: skip
+                ("plan", paper, "--fleet", "single"), "<= 2 s", limit_s=2.0),  # fmt: skip
         Command("plan paper_20x20 --fleet single --no-simulate --no-figures --no-log",
                 ("plan", paper, "--fleet", "single", "--no-simulate", "--no-figures",
                  "--no-log")),  # fmt: skip
         Command("plan --fleet triangle (bundled chart)", ("plan", "--fleet", "triangle"),
-                "<= colony + 2 s"),  # fmt: skip
+                "<= colony + 2 s", limit_s=2.0, after_colony=True),  # fmt: skip
         Command("plan --fleet triangle, real chart 1800x1460 px at 10 px (146x180)",
-                ("plan", str(real_grid), "--fleet", "triangle"), "<= colony + 5 s"),  # fmt: skip
+                ("plan", str(real_grid), "--fleet", "triangle"), "<= colony + 5 s",
+                limit_s=5.0, after_colony=True),  # fmt: skip
     ]
 
 
 def run_once(usvplan: list[str], cmd: Command, work: Path, env: dict[str, str]) -> tuple[
-        float, int, dict[str, float], str]:  # fmt: skip
-    """Run ``cmd`` once; wall seconds, exit code, stages, last stderr line."""
+        float, float, int, dict[str, float], str]:  # fmt: skip
+    """Run ``cmd`` once; wall and CPU seconds, exit code, stages, last stderr line.
+
+    CPU is user + system of the command and the processes it waited for (its
+    figure processes): on a shared machine it says what the run cost, whatever
+    else ran.
+    """
     args = list(cmd.args)
     if cmd.plan:
         args = ["-v", *args, "-q", "--force", "--out", str(work / "run")]
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     proc = subprocess.run([*usvplan, *args], cwd=work, env=env, capture_output=True,
                           text=True, check=False)  # fmt: skip
     wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     stages = stage_table(proc.stdout) or stage_table(proc.stderr)
     last = proc.stderr.strip().splitlines()[-1] if proc.stderr.strip() else ""
-    return wall, proc.returncode, stages, last
+    return wall, cpu, proc.returncode, stages, last
 
 
 def measure(usvplan: list[str], cmds: list[Command], runs: int, work: Path,
@@ -143,11 +164,12 @@ def measure(usvplan: list[str], cmds: list[Command], runs: int, work: Path,
         res = Result()
         run_once(usvplan, cmd, work, env)  # warm-up: numba cache, file cache
         for _ in range(runs):
-            wall, code, stages, last = run_once(usvplan, cmd, work, env)
+            wall, cpu, code, stages, last = run_once(usvplan, cmd, work, env)
             res.walls_s.append(wall)
+            res.cpus_s.append(cpu)
             res.codes.append(code)
             res.stages.append(stages)
-            if code != 0:
+            if code != cmd.exit_code:
                 res.failure = last
         results[cmd.label] = res
         print(f"  {cmd.label}: median {res.median():.2f} s (exit {res.codes})", file=sys.stderr)
@@ -179,13 +201,31 @@ def first_run_s(work: Path) -> tuple[float, float, int]:
     return install, time.perf_counter() - t0, proc.returncode
 
 
+def _load_text(load: tuple[float, ...]) -> str:
+    return ", ".join(f"{x:.2f}" for x in load)
+
+
 def _stage_text(res: Result) -> str:
     med = res.stage_medians()
     return ", ".join(f"{n} {s:.2f}" for n, s in med.items()) if med else "-"
 
 
+def met(cmd: Command, res: Result) -> str:
+    """``yes``/``no`` against the command's target (median wall, or wall minus colony)."""
+    if cmd.limit_s is None:
+        return "-"
+    value = res.median()
+    if cmd.after_colony:
+        col = colony_s(res.stage_medians())
+        if col is None:
+            return "-"
+        value -= col
+    return "yes" if value <= cmd.limit_s else "no"
+
+
 def report(cmds: list[Command], now: dict[str, Result], base: dict[str, Result] | None,
-           python_s: float, runs: int, first: tuple[float, float, int] | None) -> str:
+           python_s: float, runs: int, first: tuple[float, float, int] | None,
+           load: tuple[tuple[float, ...], tuple[float, ...]]) -> str:  # fmt: skip
     """The Markdown report."""
     lines = [
         "# `usvplan` command benchmark",
@@ -197,16 +237,21 @@ def report(cmds: list[Command], now: dict[str, Result], base: dict[str, Result] 
         f"{runs} run(s) (min-max). Post-colony = wall minus the colony (the planner's "
         "`colony` stage from `-v`, or its whole `plan` stage while the planner does not time "
         "its own stages); outside stages = wall minus every `-v` stage (interpreter start-up, "
-        "imports, loading cached kernels, argument parsing, reading the grid).",
+        "imports, loading cached kernels, argument parsing, reading the grid); cpu = user + "
+        "system seconds of the command and its figure processes (median). Stages overlap "
+        "(the simulation runs in a thread beside the log and missions, the figures in other "
+        "processes): a stage's time is what the run waited for it.",
         "",
         f"Machine: {platform.machine()}, {os.cpu_count()} cores, Python "
         f"{platform.python_version()}, {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}. "
-        f"Baseline `python -c pass`: {python_s:.3f} s.",
+        f"Baseline `python -c pass`: {python_s:.3f} s. Load average (1, 5, 15 min) at the "
+        f"start {_load_text(load[0])}, at the end {_load_text(load[1])}: on 2 cores, a load "
+        "above 1 from other work slows what runs beside the colony.",
         "",
-        "| command | wall s | min-max | × python | colony s | post-colony s | outside stages s "
-        "| target | exit |"
+        "| command | wall s | min-max | cpu s | × python | colony s | post-colony s "
+        "| outside stages s | target | met | exit |"
         + (" before s | after/before |" if base else ""),
-        "|---|---|---|---|---|---|---|---|---|" + ("---|---|" if base else ""),
+        "|---|---|---|---|---|---|---|---|---|---|---|" + ("---|---|" if base else ""),
     ]
     for cmd in cmds:
         res = now[cmd.label]
@@ -215,9 +260,10 @@ def report(cmds: list[Command], now: dict[str, Result], base: dict[str, Result] 
         post = "-" if col is None else f"{res.median() - col:.2f}"
         outside = f"{res.median() - sum(med.values()):.2f}" if med else "-"  # start-up, imports
         row = (f"| `{cmd.label}` | {res.median():.2f} | {min(res.walls_s):.2f}-"
-               f"{max(res.walls_s):.2f} | {res.median() / python_s:.1f} | "
+               f"{max(res.walls_s):.2f} | {statistics.median(res.cpus_s):.2f} | "
+               f"{res.median() / python_s:.1f} | "
                f"{'-' if col is None else f'{col:.2f}'} | {post} | {outside} | "
-               f"{cmd.target or '-'} | "
+               f"{cmd.target or '-'} | {met(cmd, res)} | "
                f"{','.join(str(c) for c in sorted(set(res.codes)))} |")  # fmt: skip
         if base:
             old = base[cmd.label]
@@ -265,16 +311,20 @@ def main() -> None:
                        capture_output=True)  # fmt: skip
         shutil.rmtree(work / "charts")  # keep plan's "newest charts/*.grid.npz" out of it
         cmds = commands(real_grid)
+        load_start = os.getloadavg()
         python_s = baseline_s(runs, env)
         base = None
         if args.baseline_src is not None:
             print(f"before ({args.baseline_src}):", file=sys.stderr)
             base_env = env | {"PYTHONPATH": str(args.baseline_src.resolve())}
-            base = measure([args.usvplan], cmds, runs, work, base_env)
+            # python -m: the other tree's entry point may not be the installed script's
+            base = measure([sys.executable, "-m", "usvplan.cli.main"], cmds, runs, work,
+                           base_env)  # fmt: skip
         print("now:", file=sys.stderr)
         now = measure([args.usvplan], cmds, runs, work, env)
         first = first_run_s(work) if args.first_run else None
-    text = report(cmds, now, base, python_s, runs, first)
+        load_end = os.getloadavg()
+    text = report(cmds, now, base, python_s, runs, first, (load_start, load_end))
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(text, encoding="utf-8")
     print(text)
