@@ -141,3 +141,16 @@ def test_bad_input_ends_the_child_started_for_it(tmp_path, run_cli, monkeypatch)
     result = run_cli("plan", str(tmp_path / "nofile.png"), "--fleet", "triangle")
     assert result.code == 2
     assert started and all(_gone(p._process.pid) for p in started)
+
+
+def test_the_preview_from_the_child_is_in_the_folder_and_the_log(tmp_path, run_cli, monkeypatch):
+    from mcap.reader import make_reader
+
+    monkeypatch.chdir(tmp_path)
+    assert run_cli("plan", *FAST, "--out", "a").code == 0
+    assert run_cli("plan", *FAST, "--out", "b", "--no-figures").code == 0  # drawn here
+    preview = (tmp_path / "a" / "grid.png").read_bytes()
+    assert preview == (tmp_path / "b" / "grid.png").read_bytes()
+    with (tmp_path / "a" / "run.mcap").open("rb") as handle:
+        attached = {a.name: a.data for a in make_reader(handle).iter_attachments()}
+    assert attached["grid.png"] == preview

@@ -1,22 +1,25 @@
-"""The run's figures, drawn by a second process while the run goes on.
+"""The run's figures (and grid preview), drawn by other processes while the run goes on.
 
 matplotlib takes about 0.6 s to import and its figures about as long again to
 draw; in a single process both sit on the run's critical path. A
-:class:`FigureProcess` is started (``spawn``: a fresh interpreter, safe with
-threads and portable) when a run begins. It imports matplotlib on the other
-core while the colony runs, then draws each figure as soon as its data is
-known: the convergence history right after the colony, the route and the
-formation keeping after the simulation. The run goes on with its log, summary
-and missions meanwhile, and waits for the drawings (:meth:`FigureProcess.finish`)
-before it checks and publishes the folder.
+:class:`FigureProcess` (a fresh interpreter, as multiprocessing's ``spawn``:
+safe with threads and portable) is started as the command parses. It imports
+matplotlib on the other core while the colony runs, renders the grid preview
+(OpenCV), then draws each figure as soon as its data is known: the convergence
+history right after the colony, the route and the formation keeping after the
+simulation. A fleet run uses two (:class:`FigurePool`): the route on one, the
+rest on the other. The run goes on with its log, summary and missions
+meanwhile, and waits for the drawings (``finish``) before it checks and
+publishes the folder.
 
-Each figure is written by the child into the run's hidden staging folder, through
+Each file is written by a child into the run's hidden staging folder, through
 :func:`usvplan.fileio.write_bytes_atomic` (a temporary file renamed into place),
-so a figure appears whole or not at all. A figure that fails to draw fails the
-run with :class:`FigureError` naming it (the run folder is then not published);
-Ctrl-C reaches the parent only (the child ignores SIGINT), which then ends the
-child (:meth:`FigureProcess.close`) before the run folder is cleaned up; a
-child whose parent dies reads end-of-file on its stdin and exits.
+so it appears whole or not at all. A figure that fails to draw fails the run
+with :class:`FigureError` naming it (the run folder is then not published);
+Ctrl-C reaches the parent only (the child runs in its own session and ignores
+SIGINT), which then ends the child (:meth:`FigureProcess.close`) before the run
+folder is cleaned up; a child whose parent dies reads end-of-file on its stdin
+and exits.
 
 :class:`InlineFigures` draws in the calling process, for where a child cannot be
 started (a daemonic process such as a Dask worker) or is not wanted. Both make
@@ -38,6 +41,7 @@ import traceback
 from pathlib import Path
 from typing import IO, Any, Protocol
 
+from usvplan.fileio import write_bytes_atomic
 from usvplan.types import FleetPlan, Grid, IterationRecord, SimulationResult
 
 #: Seconds :meth:`FigureProcess.close` waits for the child to end before it kills it.
@@ -61,6 +65,9 @@ class FigureDrawer(Protocol):
 
     def formation(self, path: Path, sim: SimulationResult) -> None:
         """Draw the formation keeping of ``sim`` to ``path``."""
+
+    def preview(self, path: Path, grid: Grid) -> None:
+        """Render the grid preview (``grid.png``, :mod:`usvplan.chart.preview`) to ``path``."""
 
     def finish(self) -> None:
         """Return once every figure asked for is written; raise :class:`FigureError` if not."""
@@ -86,6 +93,12 @@ def draw(job: tuple[Any, ...]) -> Path:
     if kind == "formation":
         (sim,) = data
         return figures.formation_figure(path, sim)
+    if kind == "preview":
+        from usvplan.chart.preview import preview_png, render_preview
+
+        (grid,) = data
+        write_bytes_atomic(path, preview_png(render_preview(grid, None)))
+        return Path(path)
     raise ValueError(f"unknown figure kind {kind!r}")
 
 
@@ -108,6 +121,10 @@ class _Jobs:
     def formation(self, path: Path, sim: SimulationResult) -> None:
         """Draw the formation keeping of ``sim`` to ``path``."""
         self._submit(("formation", Path(path), sim))
+
+    def preview(self, path: Path, grid: Grid) -> None:
+        """Render the grid preview to ``path``."""
+        self._submit(("preview", Path(path), grid))
 
 
 class InlineFigures(_Jobs):
@@ -333,6 +350,10 @@ class FigurePool:
     def formation(self, path: Path, sim: SimulationResult) -> None:
         """Draw the formation keeping on the last process."""
         self._processes[-1].formation(path, sim)
+
+    def preview(self, path: Path, grid: Grid) -> None:
+        """Render the grid preview on the last process."""
+        self._processes[-1].preview(path, grid)
 
     def finish(self) -> None:
         """Wait for both; on a failure the other is ended too, then the error is raised."""

@@ -575,6 +575,14 @@ class RunLog:
             rate = min(rate, max(self._max_fixes - 1, 1) / longest)
         return 0.0 if math.isinf(rate) else rate
 
+    def attach(self, file: Path) -> None:
+        """Attach ``file`` (at the log's start time), e.g. a preview rendered meanwhile.
+
+        A file that cannot be read is reported on ``/log`` and skipped.
+        """
+        self._check_open()
+        self._attach(Path(file))
+
     def log(self, level: int | str, message: str) -> None:
         """Log a message on ``/log`` at the current point of the clock.
 

@@ -173,13 +173,24 @@ def _keep_only_log(staging: Path, out_dir: Path) -> None:
 
 
 @contextlib.contextmanager
-def _optional_log(req: RunRequest, staging: Path, clock: StageClock) -> Iterator[RunLog | None]:
-    """The run's MCAP log (or None with ``--no-log``); opening and closing it count as ``mcap``."""
+def _optional_log(
+    req: RunRequest, staging: Path, clock: StageClock, drawer: FigureDrawer | None
+) -> Iterator[RunLog | None]:
+    """The run's MCAP log (or None with ``--no-log``); opening and closing it count as ``mcap``.
+
+    With a ``drawer`` the grid preview is rendered there (asked for here) and
+    attached once the figures are done; else it is rendered now and attached first.
+    """
+    if drawer is not None:
+        with clock.stage("preview"):
+            drawer.preview(staging / GRID_PREVIEW, req.grid)
     if not req.write_log:
         yield None
         return
-    with clock.stage("preview"):
-        preview = _write_preview(req.grid, staging)
+    preview = None
+    if drawer is None:
+        with clock.stage("preview"):
+            preview = _write_preview(req.grid, staging)
     with clock.stage("mcap"):
         log = RunLog.create(
             staging / LOG_FILE,
@@ -300,7 +311,7 @@ def _run_in(
 ) -> tuple[FleetPlan, SimulationResult | None, tuple[Path, ...]]:
     """Every stage but publishing, into ``staging``; the plan, simulation and files written."""
     started = time.perf_counter()
-    with _optional_log(req, staging, clock) as log:
+    with _optional_log(req, staging, clock, drawer) as log:
 
         def _iteration(record: IterationRecord) -> None:
             if log is not None:
@@ -321,18 +332,21 @@ def _run_in(
                     log.fleet_plan(plan)
                     if plan.interrupted:
                         log.log(3, "colony interrupted: exporting the best path found so far")
-            files = _write_outputs(req, staging, plan, clock)
+            files = _write_outputs(req, staging, plan, clock, preview=drawer is None)
         except Exception:
             sim.settle(log)  # a failed simulation outranks what failed meanwhile
             raise
         with clock.stage("simulate"):  # the time the run waited for it
             simulation = sim.result()
-        with clock.stage("mcap"):
+        with clock.stage("mcap") if log is not None else contextlib.nullcontext():
             sim.settle(log)
         if drawer is not None:
             with clock.stage("figures"):
                 drawer.finish()
             files += _figure_files(staging, plan, simulation)
+            if log is not None:
+                with clock.stage("mcap"):
+                    log.attach(staging / GRID_PREVIEW)
         with clock.stage("check"):
             check_run(staging, req.grid)
         if log is not None:
@@ -424,14 +438,21 @@ def _write_outputs(
     staging: Path,
     plan: FleetPlan,
     clock: StageClock,
+    *,
+    preview: bool,
 ) -> tuple[Path, ...]:
-    """Write grid copy, preview, summary and missions into ``staging``."""
+    """Write grid copy, summary, missions and (with ``preview``) the preview into ``staging``.
+
+    The preview is listed either way (a figure process renders it otherwise).
+    """
     written: list[Path] = []
     with clock.stage("grid copy"):
         save_grid(req.grid, staging / GRID_COPY)
     written.append(staging / GRID_COPY)
-    with clock.stage("preview"):
-        written.append(_write_preview(req.grid, staging))
+    if preview:
+        with clock.stage("preview"):
+            _write_preview(req.grid, staging)
+    written.append(staging / GRID_PREVIEW)
     if req.grid.georef is not None:
         with clock.stage("fence"):
             fence = fit_fence(req.grid, plan.tracks, max_items=req.fence_max_items)
