@@ -336,8 +336,8 @@ def _run_in(
         except Exception:
             sim.settle(log)  # a failed simulation outranks what failed meanwhile
             raise
-        with clock.stage("simulate"):  # the time the run waited for it
-            simulation = sim.result()
+        with clock.stage("simulate") if req.simulate else contextlib.nullcontext():
+            simulation = sim.result()  # the time the run waited for it
         with clock.stage("mcap") if log is not None else contextlib.nullcontext():
             sim.settle(log)
         if drawer is not None:
