@@ -357,3 +357,67 @@ def geojson_message(features: Sequence[Json]) -> Json:
     """A ``foxglove.GeoJSON``: the FeatureCollection serialised to a string."""
     collection = {"type": "FeatureCollection", "features": list(features)}
     return {"geojson": dumps(collection).decode("utf-8")}
+
+
+#: The encoder of :func:`dumps`, built once (``json.dumps`` with options builds one a call).
+_TEXT = json.JSONEncoder(allow_nan=False, separators=(",", ":"))
+
+
+class PoseText:
+    """The JSON text of one vessel's LocationFix and FrameTransform messages, fast.
+
+    A simulation logs tens of thousands of them; building each as a dict and
+    encoding it took most of the log's time. These write the very bytes that
+    ``dumps(location_fix(...))`` and ``dumps(frame_transform(...))`` give (same
+    keys in the same order, numbers as ``repr``, as :mod:`json` writes finite
+    floats and ints); ``tests/test_export_mcap_text.py`` holds them equal.
+    """
+
+    __slots__ = ("_fix_head", "_fix_color", "_tf_head")
+
+    def __init__(self, fix_head: str, fix_color: str, tf_head: str) -> None:
+        self._fix_head = fix_head
+        self._fix_color = fix_color
+        self._tf_head = tf_head
+
+    @classmethod
+    def of(cls, name: str, rgb: tuple[float, float, float]) -> PoseText:
+        """The fixed parts for vessel ``name`` drawn in ``rgb``."""
+        frame = _TEXT.encode(name)
+        return cls(
+            f',"frame_id":{frame},"latitude":',
+            ',"altitude":0.0,"position_covariance":[' + ",".join(["0.0"] * 9)
+            + '],"position_covariance_type":0,"color":' + _TEXT.encode(color(rgb)),
+            f',"parent_frame_id":{_TEXT.encode(CHART_FRAME)},"child_frame_id":{frame},'
+            '"translation":{"x":',
+        )  # fmt: skip
+
+    def fix(self, t_ns: int, lat: float, lon: float, heading: float | None,
+            speed: float | None) -> bytes:  # fmt: skip
+        """The text of ``location_fix(t_ns, name, lat, lon, ...)`` for this vessel."""
+        sec, nsec = divmod(t_ns, 1_000_000_000)
+        text = (f'{{"timestamp":{{"sec":{sec},"nsec":{nsec}}}{self._fix_head}{_num(lat)},'
+                f'"longitude":{_num(lon)}{self._fix_color}')  # fmt: skip
+        if heading is not None and math.isfinite(heading):
+            text += f',"heading":{_num((0.5 * math.pi - heading) % (2.0 * math.pi))}'
+            if speed is not None and math.isfinite(speed):
+                vx, vy = speed * math.cos(heading), speed * math.sin(heading)
+                text += f',"velocity":{{"x":{_num(vx)},"y":{_num(vy)},"z":0.0}}'
+        return (text + "}").encode("ascii")
+
+    def transform(self, t_ns: int, x_m: float, y_m: float, yaw_rad: float) -> bytes:
+        """``dumps(frame_transform(t_ns, name, x_m, y_m, yaw_rad))``."""
+        sec, nsec = divmod(t_ns, 1_000_000_000)
+        half = 0.5 * (yaw_rad if math.isfinite(yaw_rad) else 0.0)
+        text = (f'{{"timestamp":{{"sec":{sec},"nsec":{nsec}}}{self._tf_head}{_num(x_m)},'
+                f'"y":{_num(y_m)},"z":0.0}},"rotation":{{"x":0.0,"y":0.0,'
+                f'"z":{_num(math.sin(half))},"w":{_num(math.cos(half))}}}}}')  # fmt: skip
+        return text.encode("ascii")
+
+
+def _num(value: float) -> str:
+    """A finite float as :mod:`json` writes it (``repr``); ValueError if not finite."""
+    value = float(value)
+    if not math.isfinite(value):
+        raise ValueError(f"Out of range float values are not JSON compliant: {value!r}")
+    return repr(value)

@@ -697,7 +697,7 @@ class _TraceRows:
     lat: list[float]
     lon: list[float]
     fix_ok: list[bool]
-    text: _PoseText
+    text: fm.PoseText
 
     @classmethod
     def of(cls, trace: VesselTrace, latlon: NDArray[np.float64] | None, index: int) -> _TraceRows:
@@ -714,67 +714,7 @@ class _TraceRows:
         return cls(trace.name, fix_topic(trace.name), vessel_rgb(index),
                    [(a, b) for a, b in xy.tolist()], _samples(trace.heading_rad, n),
                    _samples(trace.speed_mps, n), lat, lon, fix_ok,
-                   _PoseText.of(trace.name, vessel_rgb(index)))  # fmt: skip
-
-
-class _PoseText:
-    """The JSON text of one vessel's LocationFix and FrameTransform messages, fast.
-
-    A simulation logs tens of thousands of them; building each as a dict and
-    encoding it took most of the log's time. These write the very bytes that
-    ``fm.dumps(fm.location_fix(...))`` and ``fm.dumps(fm.frame_transform(...))``
-    give (same keys in the same order, numbers as ``repr``, as :mod:`json` writes
-    finite floats and ints); ``tests/test_export_mcap_text.py`` holds them equal.
-    """
-
-    __slots__ = ("_fix_head", "_fix_color", "_tf_head")
-
-    def __init__(self, fix_head: str, fix_color: str, tf_head: str) -> None:
-        self._fix_head = fix_head
-        self._fix_color = fix_color
-        self._tf_head = tf_head
-
-    @classmethod
-    def of(cls, name: str, rgb: tuple[float, float, float]) -> _PoseText:
-        """The fixed parts for vessel ``name`` drawn in ``rgb``."""
-        frame = _ENCODER.encode(name)
-        return cls(
-            f',"frame_id":{frame},"latitude":',
-            ',"altitude":0.0,"position_covariance":[' + ",".join(["0.0"] * 9)
-            + '],"position_covariance_type":0,"color":' + _ENCODER.encode(fm.color(rgb)),
-            f',"parent_frame_id":{_ENCODER.encode(fm.CHART_FRAME)},"child_frame_id":{frame},'
-            '"translation":{"x":',
-        )  # fmt: skip
-
-    def fix(self, t_ns: int, lat: float, lon: float, heading: float | None,
-            speed: float | None) -> bytes:  # fmt: skip
-        """The text of ``fm.location_fix(t_ns, name, lat, lon, ...)`` for this vessel."""
-        sec, nsec = divmod(t_ns, _NS)
-        text = (f'{{"timestamp":{{"sec":{sec},"nsec":{nsec}}}{self._fix_head}{_num(lat)},'
-                f'"longitude":{_num(lon)}{self._fix_color}')  # fmt: skip
-        if heading is not None and math.isfinite(heading):
-            text += f',"heading":{_num((0.5 * math.pi - heading) % (2.0 * math.pi))}'
-            if speed is not None and math.isfinite(speed):
-                vx, vy = speed * math.cos(heading), speed * math.sin(heading)
-                text += f',"velocity":{{"x":{_num(vx)},"y":{_num(vy)},"z":0.0}}'
-        return (text + "}").encode("ascii")
-
-    def transform(self, t_ns: int, x_m: float, y_m: float, yaw_rad: float) -> bytes:
-        """``fm.dumps(fm.frame_transform(t_ns, name, x_m, y_m, yaw_rad))``."""
-        sec, nsec = divmod(t_ns, _NS)
-        half = 0.5 * (yaw_rad if math.isfinite(yaw_rad) else 0.0)
-        text = (f'{{"timestamp":{{"sec":{sec},"nsec":{nsec}}}{self._tf_head}{_num(x_m)},'
-                f'"y":{_num(y_m)},"z":0.0}},"rotation":{{"x":0.0,"y":0.0,'
-                f'"z":{_num(math.sin(half))},"w":{_num(math.cos(half))}}}}}')  # fmt: skip
-        return text.encode("ascii")
-
-
-def _num(value: float) -> str:
-    """A finite float as :mod:`json` writes it (``repr``); ValueError if not finite."""
-    value = float(value)
-    if not math.isfinite(value):
-        raise ValueError(f"Out of range float values are not JSON compliant: {value!r}")
-    return repr(value)
+                   fm.PoseText.of(trace.name, vessel_rgb(index)))  # fmt: skip
 
 
 def _samples(values: NDArray[np.float64], n: int) -> list[float | None]:
