@@ -7,8 +7,11 @@ Exit codes: 0 success; 2 bad input (one line on stderr, nothing half-written);
 from __future__ import annotations
 
 import argparse
+import atexit
+import contextlib
 import importlib
 import logging
+import os
 import re
 import sys
 from collections.abc import Sequence
@@ -78,6 +81,26 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``usvplan`` with ``argv`` (default ``sys.argv[1:]``) and return the exit code."""
+    return _main(argv)[0]
+
+
+def console() -> NoReturn:
+    """The ``usvplan`` command: :func:`main` on ``sys.argv``, then exit.
+
+    After a ``plan`` the process ends at once: exit handlers run, output is
+    flushed, then ``os._exit`` skips the interpreter's teardown of numba, scipy
+    and the plan's objects (about 0.2 s a run; every file is already written,
+    synced and closed). ``python -m usvplan.cli.main`` (and so a profiler) exits
+    the ordinary way.
+    """
+    code, command = _main(None)
+    if command == "plan":
+        _exit_now(code)
+    sys.exit(code)
+
+
+def _main(argv: Sequence[str] | None) -> tuple[int, str]:
+    """The exit code, and the command that ran (``plan`` only when no Dask cluster was used)."""
     parser = build_parser()
     args = parser.parse_args(argv)
     handler = logging.StreamHandler(sys.stderr)
@@ -86,9 +109,20 @@ def main(argv: Sequence[str] | None = None) -> int:
     package_log.addHandler(handler)
     package_log.setLevel(logging.WARNING - 10 * min(args.verbose, 2))
     try:
-        return _dispatch(args)
+        code = _dispatch(args)
     finally:
         package_log.removeHandler(handler)
+    quick = args.command == "plan" and getattr(args, "seeds", 1) <= 1
+    return code, ("plan" if quick else str(args.command))
+
+
+def _exit_now(code: int) -> NoReturn:
+    """Run the exit handlers, flush stdout and stderr, and end the process with ``code``."""
+    atexit._run_exitfuncs()  # what sys.exit would run (logging, weakref finalizers, ...)
+    for stream in (sys.stdout, sys.stderr):
+        with contextlib.suppress(OSError, ValueError):
+            stream.flush()
+    os._exit(code)
 
 
 def _dispatch(args: argparse.Namespace) -> int:

@@ -559,19 +559,11 @@ class RunLog:
             row = rows[k]
             heading = row.headings[idx]
             if row.fix_ok[idx]:
-                fix = fm.location_fix(
-                    t,
-                    row.name,
-                    row.lat[idx],
-                    row.lon[idx],
-                    heading_rad=heading,
-                    speed_mps=row.speeds[idx],
-                    rgb=row.rgb,
-                )
-                self._write(row.topic, "foxglove.LocationFix", t, fix)
+                fix = row.text.fix(t, row.lat[idx], row.lon[idx], heading, row.speeds[idx])
+                self._write_bytes(row.topic, "foxglove.LocationFix", t, fix)
             x, y = row.xy[idx]
-            tf = fm.frame_transform(t, row.name, x, y, heading if heading is not None else 0.0)
-            self._write(TOPIC_TF, "foxglove.FrameTransform", t, tf)
+            tf = row.text.transform(t, x, y, heading if heading is not None else 0.0)
+            self._write_bytes(TOPIC_TF, "foxglove.FrameTransform", t, tf)
         if events:
             self._cursor_ns = max(self._cursor_ns, events[-1][0])
 
@@ -582,6 +574,14 @@ class RunLog:
         if self._max_fixes > 0 and longest > 0:
             rate = min(rate, max(self._max_fixes - 1, 1) / longest)
         return 0.0 if math.isinf(rate) else rate
+
+    def attach(self, file: Path) -> None:
+        """Attach ``file`` (at the log's start time), e.g. a preview rendered meanwhile.
+
+        A file that cannot be read is reported on ``/log`` and skipped.
+        """
+        self._check_open()
+        self._attach(Path(file))
 
     def log(self, level: int | str, message: str) -> None:
         """Log a message on ``/log`` at the current point of the clock.
@@ -661,6 +661,10 @@ class RunLog:
 
     def _write(self, topic: str, schema: str, t_ns: int, payload: fm.Json) -> None:
         """Add one JSON message with log and publish time ``t_ns``."""
+        self._write_bytes(topic, schema, t_ns, _ENCODER.encode(payload).encode("utf-8"))
+
+    def _write_bytes(self, topic: str, schema: str, t_ns: int, data: bytes) -> None:
+        """Add one message of JSON text ``data`` (as :func:`fm.dumps` writes it) at ``t_ns``."""
         if t_ns < self._last_ns.get(topic, 0):
             raise RuntimeError(f"{topic}: log time {t_ns} ns goes backwards")  # a bug here
         if topic not in self._channels:
@@ -673,7 +677,7 @@ class RunLog:
             channel_id=self._channels[topic],
             log_time=t_ns,
             publish_time=t_ns,
-            data=_ENCODER.encode(payload).encode("utf-8"),  # = fm.dumps, one encoder
+            data=data,
             sequence=self._messages,
         )
         self._last_ns[topic] = t_ns
@@ -693,6 +697,7 @@ class _TraceRows:
     lat: list[float]
     lon: list[float]
     fix_ok: list[bool]
+    text: fm.PoseText
 
     @classmethod
     def of(cls, trace: VesselTrace, latlon: NDArray[np.float64] | None, index: int) -> _TraceRows:
@@ -708,7 +713,8 @@ class _TraceRows:
             fix_ok = [bool(v) for v in finite.tolist()]
         return cls(trace.name, fix_topic(trace.name), vessel_rgb(index),
                    [(a, b) for a, b in xy.tolist()], _samples(trace.heading_rad, n),
-                   _samples(trace.speed_mps, n), lat, lon, fix_ok)  # fmt: skip
+                   _samples(trace.speed_mps, n), lat, lon, fix_ok,
+                   fm.PoseText.of(trace.name, vessel_rgb(index)))  # fmt: skip
 
 
 def _samples(values: NDArray[np.float64], n: int) -> list[float | None]:

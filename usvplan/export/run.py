@@ -10,6 +10,15 @@ Every stage runs on a :class:`~usvplan.stages.StageClock` (``plan`` or the
 planner's own stages from ``FleetPlan.stage_times_s``, ``simulate``, ``mcap``,
 ``grid copy``, ``preview``, ``summary``, ``fence``, ``missions``, ``figures``,
 ``check``, ``publish``); the outcome carries it for ``usvplan -v plan``.
+
+The simulation runs in a thread (its kernel releases the GIL) while the log's
+plan, the grid copy, summary and missions are written; ``simulate`` is the time
+the run then still waits for it. The figures are drawn by a second process
+(:mod:`usvplan.export.figure_process`) started with the run: it imports
+matplotlib while the colony runs, draws the convergence figure once the colony
+is done and the route and formation figures once the simulation is (asked for
+from its thread), while this process writes the log, summary and missions.
+``figures`` is the time spent handing it the data and waiting for it.
 """
 
 from __future__ import annotations
@@ -18,6 +27,7 @@ import contextlib
 import logging
 import os
 import shutil
+import threading
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import asdict, dataclass, field
@@ -32,7 +42,7 @@ from usvplan.errors import OutputError, SafetyError, UsvplanError
 from usvplan.export.check import check_run
 from usvplan.export.fence import MAX_FENCE_ITEMS
 from usvplan.export.fence_build import fit_fence
-from usvplan.export.figures import convergence_figure, formation_figure, route_figure
+from usvplan.export.figure_process import FigureDrawer, figure_drawer
 from usvplan.export.mcap_log import RunLog
 from usvplan.export.missions import write_missions
 from usvplan.export.summary import write_summary
@@ -163,13 +173,24 @@ def _keep_only_log(staging: Path, out_dir: Path) -> None:
 
 
 @contextlib.contextmanager
-def _optional_log(req: RunRequest, staging: Path, clock: StageClock) -> Iterator[RunLog | None]:
-    """The run's MCAP log (or None with ``--no-log``); opening and closing it count as ``mcap``."""
+def _optional_log(
+    req: RunRequest, staging: Path, clock: StageClock, drawer: FigureDrawer | None
+) -> Iterator[RunLog | None]:
+    """The run's MCAP log (or None with ``--no-log``); opening and closing it count as ``mcap``.
+
+    With a ``drawer`` the grid preview is rendered there (asked for here) and
+    attached once the figures are done; else it is rendered now and attached first.
+    """
+    if drawer is not None:
+        with clock.stage("preview"):
+            drawer.preview(staging / GRID_PREVIEW, req.grid)
     if not req.write_log:
         yield None
         return
-    with clock.stage("preview"):
-        preview = _write_preview(req.grid, staging)
+    preview = None
+    if drawer is None:
+        with clock.stage("preview"):
+            preview = _write_preview(req.grid, staging)
     with clock.stage("mcap"):
         log = RunLog.create(
             staging / LOG_FILE,
@@ -221,12 +242,16 @@ def execute_run(
     *,
     on_iteration: Callable[[IterationRecord], None] | None = None,
     clock: StageClock | None = None,
+    drawer: FigureDrawer | None = None,
 ) -> RunOutcome:
     """Plan, simulate, check and export one run into ``req.out_dir``.
 
     ``clock`` (default a new one) receives the wall time of every stage; the
     outcome carries it. A caller that passes its own sees the stages of a run
-    that failed, too.
+    that failed, too. ``drawer`` draws the figures (default: a new
+    :func:`~usvplan.export.figure_process.figure_drawer`); one started before
+    the run (the CLI starts it as it parses, so matplotlib loads sooner) is
+    closed by the run, whatever happens.
 
     Raises
     ------
@@ -234,75 +259,200 @@ def execute_run(
         Bad input (start on land, unreachable goal, unwritable folder): exit 2.
     SafetyError
         The plan or its simulation breaks a safety rule: nothing is exported.
+    FigureError
+        A figure could not be drawn: the run folder is not published.
     """
-    validate_endpoints(req.grid, req.start, req.goal)  # bad input fails before any file
-    new_parents = [p for p in req.out_dir.parents if not p.exists()]
-    staging = _claim_run_dir(req.out_dir, req.force)
-    clock = StageClock() if clock is None else clock
-    started = time.perf_counter()
     try:
-        with _optional_log(req, staging, clock) as log:
-
-            def _iteration(record: IterationRecord) -> None:
-                if log is not None:
-                    log.iteration(record)
-                if on_iteration is not None:
-                    on_iteration(record)
-
-            plan = _timed_plan(req, clock, _iteration)
-            if log is not None:
-                with clock.stage("mcap"):
-                    log.fleet_plan(plan)
-                    if plan.interrupted:
-                        log.log(3, "colony interrupted: exporting the best path found so far")
-            simulation = None
-            if req.simulate:
-                with clock.stage("simulate"):
-                    simulation = simulate_fleet(req.grid, plan)
-            if log is not None and simulation is not None:
-                with clock.stage("mcap"):
-                    log.simulation(simulation)
-            if simulation is not None and not simulation.ok:
-                if log is not None:
-                    for line in simulation.violations:
-                        log.log(4, line)
-                raise SafetyError(simulation.violations[0])
-            files = _write_outputs(req, staging, plan, simulation, clock)
-            with clock.stage("check"):
-                check_run(staging, req.grid)
-            if log is not None:
-                log.log(2, f"run finished in {time.perf_counter() - started:.2f} s")
+        validate_endpoints(req.grid, req.start, req.goal)  # bad input fails before any file
+        new_parents = [p for p in req.out_dir.parents if not p.exists()]
+        staging = _claim_run_dir(req.out_dir, req.force)
+    except BaseException:
+        if drawer is not None:
+            drawer.close()
+        raise
+    clock = StageClock() if clock is None else clock
+    if not req.figures and drawer is not None:
+        drawer.close()
+        drawer = None
+    elif req.figures and drawer is None:
+        drawer = figure_drawer()
+    try:
+        plan, simulation, files = _run_in(req, staging, clock, drawer, on_iteration)
         with clock.stage("publish"):
             _publish(staging, req.out_dir)
     except UsvplanError:
+        if drawer is not None:
+            drawer.close()  # before the folder goes: the child writes into it
         shutil.rmtree(staging, ignore_errors=True)  # bad input: leave nothing behind
         for folder in new_parents:  # innermost first; only folders this run created
             with contextlib.suppress(OSError):
                 folder.rmdir()
         raise
     except BaseException:
+        if drawer is not None:
+            drawer.close()
         _keep_only_log(staging, req.out_dir)
         raise
+    finally:
+        if drawer is not None:
+            drawer.close()
     files = tuple(req.out_dir / p.name for p in files)
     if req.write_log:
         files = (*files, req.out_dir / LOG_FILE)
     return RunOutcome(plan, simulation, req.out_dir, files, clock)
 
 
+def _run_in(
+    req: RunRequest,
+    staging: Path,
+    clock: StageClock,
+    drawer: FigureDrawer | None,
+    on_iteration: Callable[[IterationRecord], None] | None,
+) -> tuple[FleetPlan, SimulationResult | None, tuple[Path, ...]]:
+    """Every stage but publishing, into ``staging``; the plan, simulation and files written."""
+    started = time.perf_counter()
+    with _optional_log(req, staging, clock, drawer) as log:
+
+        def _iteration(record: IterationRecord) -> None:
+            if log is not None:
+                log.iteration(record)
+            if on_iteration is not None:
+                on_iteration(record)
+
+        plan = _timed_plan(req, clock, _iteration)
+        if drawer is not None:
+            with clock.stage("figures"):
+                drawer.convergence(staging / "convergence.png", plan.convergence,
+                                   f"{req.formation.name} fleet")  # fmt: skip
+        sim = _Simulation(req.grid, plan, _figures_after(req, staging, plan, drawer),
+                          enabled=req.simulate)  # fmt: skip
+        try:
+            if log is not None:
+                with clock.stage("mcap"):
+                    log.fleet_plan(plan)
+                    if plan.interrupted:
+                        log.log(3, "colony interrupted: exporting the best path found so far")
+            files = _write_outputs(req, staging, plan, clock, preview=drawer is None)
+        except Exception:
+            sim.settle(log)  # a failed simulation outranks what failed meanwhile
+            raise
+        with clock.stage("simulate") if req.simulate else contextlib.nullcontext():
+            simulation = sim.result()  # the time the run waited for it
+        with clock.stage("mcap") if log is not None else contextlib.nullcontext():
+            sim.settle(log)
+        if drawer is not None:
+            with clock.stage("figures"):
+                drawer.finish()
+            files += _figure_files(staging, plan, simulation)
+            if log is not None:
+                with clock.stage("mcap"):
+                    log.attach(staging / GRID_PREVIEW)
+        with clock.stage("check"):
+            check_run(staging, req.grid)
+        if log is not None:
+            log.log(2, f"run finished in {time.perf_counter() - started:.2f} s")
+    return plan, simulation, files
+
+
+class _Simulation:
+    """The kinematic check (``req.simulate``) in a thread, or nothing to wait for.
+
+    Its kernel releases the GIL, so the run writes its log, summary and missions
+    meanwhile; ``then`` runs in the thread once a simulation without violations
+    is done (it hands the figures their data at the earliest).
+    """
+
+    def __init__(self, grid: Grid, plan: FleetPlan,
+                 then: Callable[[SimulationResult | None], None], *,
+                 enabled: bool = True) -> None:  # fmt: skip
+        self._result: SimulationResult | None = None
+        self._error: BaseException | None = None
+        self._logged = False
+        self._thread = threading.Thread(target=self._run, args=(grid, plan, then, enabled),
+                                        name="usvplan-simulate", daemon=True)  # fmt: skip
+        self._thread.start()
+
+    def _run(self, grid: Grid, plan: FleetPlan,
+             then: Callable[[SimulationResult | None], None], enabled: bool) -> None:  # fmt: skip
+        try:
+            self._result = simulate_fleet(grid, plan) if enabled else None
+            if self._result is None or self._result.ok:
+                then(self._result)
+        except BaseException as exc:  # raised where the run waits for it
+            self._error = exc
+
+    def result(self) -> SimulationResult | None:
+        """Wait for the simulation; its result, or what it raised."""
+        self._thread.join()
+        if self._error is not None:
+            raise self._error
+        return self._result
+
+    def settle(self, log: RunLog | None) -> None:
+        """Wait, log the simulation once; raise :class:`SafetyError` on its first violation."""
+        result = self.result()
+        if result is None or self._logged:
+            return
+        self._logged = True
+        _log_simulation(result, log)
+
+
+def _log_simulation(result: SimulationResult, log: RunLog | None) -> None:
+    """The simulation into the log; :class:`SafetyError` on its first violation."""
+    if log is not None:
+        log.simulation(result)
+    if not result.ok:
+        if log is not None:
+            for line in result.violations:
+                log.log(4, line)
+        raise SafetyError(result.violations[0])
+
+
+def _figures_after(
+    req: RunRequest, staging: Path, plan: FleetPlan, drawer: FigureDrawer | None
+) -> Callable[[SimulationResult | None], None]:
+    """What to do once the simulation is done: ask for the route and formation figures."""
+
+    def then(simulation: SimulationResult | None) -> None:
+        if drawer is None:
+            return
+        drawer.route(staging / "route.png", req.grid, plan, simulation)
+        if simulation is not None and len(plan.tracks) > 1:
+            drawer.formation(staging / "formation.png", simulation)
+
+    return then
+
+
+def _figure_files(
+    staging: Path, plan: FleetPlan, simulation: SimulationResult | None
+) -> tuple[Path, ...]:
+    """The figures a run writes, in the order the run lists them."""
+    files: tuple[Path, ...] = (staging / "route.png", staging / "convergence.png")
+    if simulation is not None and len(plan.tracks) > 1:
+        files += (staging / "formation.png",)
+    return files
+
+
 def _write_outputs(
     req: RunRequest,
     staging: Path,
     plan: FleetPlan,
-    simulation: SimulationResult | None,
     clock: StageClock,
+    *,
+    preview: bool,
 ) -> tuple[Path, ...]:
-    """Write grid copy, summary, missions and figures into ``staging``."""
+    """Write grid copy, summary, missions and (with ``preview``) the preview into ``staging``.
+
+    The preview is listed either way (a figure process renders it otherwise).
+    """
     written: list[Path] = []
     with clock.stage("grid copy"):
         save_grid(req.grid, staging / GRID_COPY)
     written.append(staging / GRID_COPY)
-    with clock.stage("preview"):
-        written.append(_write_preview(req.grid, staging))
+    if preview:
+        with clock.stage("preview"):
+            _write_preview(req.grid, staging)
+    written.append(staging / GRID_PREVIEW)
     if req.grid.georef is not None:
         with clock.stage("fence"):
             fence = fit_fence(req.grid, plan.tracks, max_items=req.fence_max_items)
@@ -314,14 +464,4 @@ def _write_outputs(
         with clock.stage("summary"):
             written.append(write_summary(staging, req.grid, plan))
         LOG.info("text grid without geo-reference: no mission files written")
-    if req.figures:
-        with clock.stage("figures"):
-            route_figure(staging / "route.png", req.grid, plan, sim=simulation)
-            convergence_figure(
-                staging / "convergence.png", plan.convergence, title=f"{req.formation.name} fleet"
-            )
-            written += [staging / "route.png", staging / "convergence.png"]
-            if simulation is not None and len(plan.tracks) > 1:
-                formation_figure(staging / "formation.png", simulation)
-                written.append(staging / "formation.png")
     return tuple(written)
