@@ -12,7 +12,9 @@ from numba.core.registry import CPUDispatcher
 from usvplan.plan import jit
 
 # The modules whose kernels are declared with usvplan.plan.jit.kernel.
-KERNEL_MODULES = ["ant", "baselines", "followers", "heuristic", "lfaco", "moves", "prune"]
+KERNEL_MODULES = [
+    "ant", "baselines", "followers", "heuristic", "lfaco", "moves", "prune", "simulate",
+]
 
 # Two small kernels, called in a fresh process; both compile on a cache miss.
 SNIPPET = """

@@ -37,19 +37,19 @@ import os
 from collections.abc import Callable
 from concurrent.futures import Future, ThreadPoolExecutor
 
-import numba
 import numpy as np
 from numpy.typing import NDArray
 from scipy import ndimage
 
 from usvplan.plan.formation import slot_offsets
+from usvplan.plan.jit import kernel
 from usvplan.types import FleetPlan, Grid, SimulationResult, VesselTrace
 
 _K_HEADING = 3.0  # 1/s, heading-error gain
 _K_SCHEDULE = 0.5  # 1/s, arc-length schedule gain
 
 
-@numba.njit(cache=True, nogil=True)
+@kernel
 def _wrap(a: float) -> float:
     """``a`` wrapped to [-π, π), as ``(a + π) % 2π - π`` (the modulo only when needed)."""
     s = a + math.pi
@@ -62,7 +62,7 @@ def _wrap(a: float) -> float:
 _LX, _LY, _LL, _ALPHA, _VTURN = 0, 1, 2, 3, 4
 
 
-@numba.njit(cache=True, nogil=True)
+@kernel
 def _leg_table(
     wxy: NDArray[np.float64], wn: NDArray[np.int64], vmax: NDArray[np.float64], rmax: float
 ) -> NDArray[np.float64]:
@@ -97,7 +97,7 @@ def _leg_table(
     return legs
 
 
-@numba.njit(cache=True, nogil=True)
+@kernel
 def _clock_s(
     t: float, wt: NDArray[np.float64], ws: NDArray[np.float64], n: int, lo: int
 ) -> tuple[float, int]:
@@ -120,7 +120,7 @@ def _clock_s(
     return float(ws[lo] + (t - wt[lo]) / span * (ws[lo + 1] - ws[lo])), lo
 
 
-@numba.njit(cache=True, nogil=True)
+@kernel
 def _square_dist2(x: float, y: float, r: int, c: int, rows: int, cell: float) -> float:
     """Squared distance (m²) from plane point (x, y) to the square of cell (r, c).
 
@@ -137,7 +137,7 @@ def _square_dist2(x: float, y: float, r: int, c: int, rows: int, cell: float) ->
     return dx * dx + dy * dy
 
 
-@numba.njit(cache=True, nogil=True)
+@kernel
 def _land_candidates(
     near: NDArray[np.int64],
 ) -> tuple[NDArray[np.int32], NDArray[np.int32]]:
@@ -170,7 +170,7 @@ def _land_candidates(
     return lands, count
 
 
-@numba.njit(cache=True, nogil=True)
+@kernel
 def _speed_command(
     v_plan: float, s_plan: float, s_act: float, err: float, v_turn: float, dist_end: float,
     vmax: float, stopped: bool,
@@ -192,7 +192,7 @@ _LEG, _CURSOR = 0, 1
 BLOCK_STEPS = 1 << 16
 
 
-@numba.njit(cache=True, nogil=True)
+@kernel
 def _start_state(
     wxy: NDArray[np.float64], wn: NDArray[np.int64], legs: NDArray[np.float64]
 ) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
@@ -209,7 +209,7 @@ def _start_state(
     return fstate, istate
 
 
-@numba.njit(cache=True, nogil=True)
+@kernel
 def _move_block(
     v: int, wxy: NDArray[np.float64], wt: NDArray[np.float64], ws: NDArray[np.float64],
     wn: NDArray[np.int64], legs: NDArray[np.float64], vmax: float, rmax: float, dt: float,
@@ -269,7 +269,7 @@ def _move_block(
     istate[v, _LEG], istate[v, _CURSOR] = leg, cursor
 
 
-@numba.njit(cache=True, nogil=True)
+@kernel
 def _check_block(
     pos: NDArray[np.float64], first: int, count: int, steps: int, dt: float,
     occ: NDArray[np.bool_], cell: float, lands: NDArray[np.int32], n_lands: NDArray[np.int32],
