@@ -365,7 +365,27 @@ def leader_headings(
     return np.arctan2(-d[:, 0], d[:, 1])
 
 
+#: Cells :func:`_assign_cells` gave, by the exact bytes of its input: a colony asks for the
+#: same few headings' slots thousands of times (a triangle on the bundled chart: 2217 calls,
+#: 131 distinct inputs, 0.5 s), and the answer depends on those floats alone.
+_ASSIGNED: dict[bytes, NDArray[np.int64]] = {}
+_ASSIGNED_MAX = 65536
+
+
 def _assign_cells(ideal_rc: NDArray[np.float64]) -> NDArray[np.int64]:
+    """:func:`_nearest_free_cells`, remembered for inputs seen before in this process."""
+    key = np.ascontiguousarray(ideal_rc, dtype=np.float64).tobytes()
+    cells = _ASSIGNED.get(key)
+    if cells is None:
+        if len(_ASSIGNED) >= _ASSIGNED_MAX:
+            _ASSIGNED.clear()
+        cells = _nearest_free_cells(ideal_rc)
+        cells.setflags(write=False)
+        _ASSIGNED[key] = cells
+    return cells
+
+
+def _nearest_free_cells(ideal_rc: NDArray[np.float64]) -> NDArray[np.int64]:
     """Distinct whole-cell offsets nearest to the ideal fractional ones, in follower order.
 
     The leader's own cell (0, 0) is never given out; a follower whose nearest cell
