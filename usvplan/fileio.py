@@ -13,7 +13,7 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import BinaryIO
 
-from usvplan.errors import OutputError
+from usvplan.errors import InputFileError, OutputError
 
 
 @contextlib.contextmanager
@@ -68,3 +68,24 @@ def write_with_atomic(path: str | os.PathLike[str], writer: Callable[[BinaryIO],
     """Call ``writer(handle)`` on a temporary file that then replaces ``path``."""
     with atomic_output(path) as handle:
         writer(handle)
+
+
+def existing_input(path: str | os.PathLike[str]) -> Path:
+    """``path`` as a Path, or :class:`InputFileError` when nothing is there.
+
+    Cheap on purpose: a command checks its input with it before importing its
+    heavy modules, so a mistyped path is answered at once.
+    """
+    p = Path(path)
+    if not p.exists():
+        raise InputFileError(p, "no such file (check the path)")
+    return p
+
+
+def existing_run_folder(path: str | os.PathLike[str]) -> Path:
+    """``path`` as a Path, or :class:`InputFileError` when it is not a folder (a run's)."""
+    p = Path(path)
+    if not p.is_dir():
+        raise InputFileError(p, "run folder not found (give a missions/RUN folder written by "
+                                "usvplan plan)")  # fmt: skip
+    return p

@@ -33,6 +33,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from usvplan.errors import InputFileError, ParameterError
+from usvplan.fileio import existing_input
 from usvplan.frames import world_file_to_affine
 from usvplan.types import Affine6
 
@@ -89,9 +90,7 @@ def read_chart_file(path: str | Path) -> ChartFile:
     InputFileError
         When the file is missing, a folder, unreadable or empty.
     """
-    p = Path(path)
-    if not p.exists():
-        raise InputFileError(p, "no such file (check the path)")
+    p = existing_input(path)
     if p.is_dir():
         raise InputFileError(p, "is a folder, not a chart file (give an image or text grid)")
     try:

@@ -10,6 +10,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from usvplan.fileio import existing_run_folder
+
 
 def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     """Register ``usvplan check``."""
@@ -33,6 +35,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
 
 def run(args: argparse.Namespace) -> int:
     """Check the run and print what was verified."""
+    existing_run_folder(args.run_dir)  # a mistyped folder is answered before numba loads
     from usvplan.chart.store import load_grid
     from usvplan.export.check import check_run
 

@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING
 
 from usvplan.cli.options import bounds_arg, finite_float, non_negative_float, positive_float
 from usvplan.errors import OutputError
-from usvplan.fileio import write_bytes_atomic
+from usvplan.fileio import existing_input, write_bytes_atomic
 
 if TYPE_CHECKING:  # the chart stage (cv2, pyproj, GIS libraries) loads only when ingest runs
     from usvplan.chart.ingest import IngestResult
@@ -197,6 +197,7 @@ def _depth_lines(grid: Grid) -> list[str]:
 
 def run(args: argparse.Namespace) -> int:
     """Ingest the chart, print the summary, write the grid and preview."""
+    existing_input(args.chart)  # a mistyped path is answered before OpenCV and pyproj load
     from usvplan.chart.binarise import parse_colour
     from usvplan.chart.ingest import ingest_chart
     from usvplan.chart.preview import preview_png, render_preview

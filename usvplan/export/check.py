@@ -43,6 +43,7 @@ from usvplan.export.missions import PLAN_SUFFIX, WAYPOINTS_SUFFIX, vessel_stems
 from usvplan.export.qgc_plan import fence_from_document, items_from_document, read_plan
 from usvplan.export.summary import SUMMARY_FILE, read_summary
 from usvplan.export.waypoints import item_mismatch, read_waypoints
+from usvplan.fileio import existing_run_folder
 from usvplan.frames import GeoFrame, xy_m_to_grid_f
 from usvplan.plan.moves import segment_clear_f
 from usvplan.plan.safety import separation_along
@@ -376,10 +377,7 @@ def check_run(run_dir: str | os.PathLike[str], grid: Grid | None = None) -> Chec
         is off the common clock, or two vessels come closer than the run's
         minimum separation; the message names the vessel and leg (exit 1).
     """
-    folder = Path(run_dir)
-    if not folder.is_dir():
-        raise InputFileError(folder, "run folder not found (give a missions/RUN folder "
-                                     "written by usvplan plan)")
+    folder = existing_run_folder(run_dir)
     summary = read_summary(folder / SUMMARY_FILE)
     grid = _load_grid(folder, grid, summary)
     vessels = summary["vessels"]

@@ -50,6 +50,7 @@ from usvplan.export.missions import PLAN_SUFFIX, WAYPOINTS_SUFFIX, vessel_stems
 from usvplan.export.qgc_plan import read_plan
 from usvplan.export.summary import read_summary
 from usvplan.export.waypoints import read_waypoints
+from usvplan.fileio import existing_run_folder
 
 LOG = logging.getLogger(__name__)
 
@@ -544,9 +545,7 @@ def upload_missions(
         raise ParameterError(f"retries must be >= 0, got {retries}")
     if not connections:
         raise ParameterError("no vessel to upload to: give --connect VESSEL=CONNECTION")
-    folder = Path(run_dir)
-    if not folder.is_dir():
-        raise InputFileError(folder, "run folder not found")
+    folder = existing_run_folder(run_dir)
     for text in connections.values():
         validate_connection(text)
     files = _vessel_files(folder, list(connections))
