@@ -75,14 +75,16 @@ _F = NDArray[np.float64]
 
 STATION_CELLS = 0.5
 """Largest gap between stations along the leader's track, cells (and a quarter spacing)."""
-HEADING_SPACINGS = 2.0
+HEADING_SPACINGS = 4.0
 """Length of the chord the formation heading is taken over, in spacings (>= 2 cells)."""
 BLEND_SPACINGS = 2.0
 """Leader travel over which a follower moves between its slot and the wake, spacings."""
 WAKE_GAP = 1.05
 """Single-file gap between consecutive vessels, in planned separations."""
-HOLD_BLENDS = 0.15
-"""A follower holds the least room within this many blends either side (no swinging in and out)."""
+SMOOTH_BLENDS = 0.25
+"""Half-window of each of the two averages that smooth a follower's share, in blends."""
+ROOM_STEPS = 40
+"""The room a follower has beside the bank is found to ``1 / ROOM_STEPS`` of its slot."""
 CLEARANCE_MARGIN_CELLS = 0.05
 """Slot points keep this much more than the track clearance (the legs between them vary)."""
 LEG_CLEARANCE_SHARE = 0.5
@@ -95,6 +97,11 @@ SINGLE_FILE_SHARE = 0.25
 SINGLE_FILE_LIMIT = math.sqrt(SINGLE_FILE_SHARE)
 """The share of the slot at or below which a follower is single file (on a straight,
 :func:`blend_points` leaves it ``a²`` of its sideways offset)."""
+SINGLE_FILE_SNAP = 0.62
+"""A follower with less room than this share goes single file: half-way in (the
+triangle's slot a² = 0.38 of its sideways offset out) it is already near half a
+spacing from its slot, so it is either within about that of it or on the wake."""
+_SNAP_TOL = 1e-4
 _MAX_ROUNDS = 80
 _SHARE_STEP = 0.1  # a conflict lowers a follower's share of its slot by this much a round
 _WAKE_STEPS = 40
@@ -189,6 +196,15 @@ def _wake_distances(ctx: FleetContext) -> NDArray[np.float64]:
     return out
 
 
+def _fall_in_m(ctx: FleetContext, s_m: _F) -> float:
+    """Leader travel over which a follower's share rises from its least to its slot, metres.
+
+    :func:`_envelope` holds the least room over two half-windows and ramps over two more.
+    """
+    gap = float(np.diff(s_m).max()) if s_m.shape[0] > 1 else 0.0
+    return max(_blend_m(ctx), 4.0 * SMOOTH_BLENDS * _blend_m(ctx) + gap)
+
+
 def _blend_m(ctx: FleetContext) -> float:
     """Leader travel over which a follower blends between its slot and the wake, metres."""
     return max(BLEND_SPACINGS * ctx.setup.spacing_m, 2.0 * ctx.setup.cell_m)
@@ -220,20 +236,50 @@ def window_min(s_m: _F, values: _F, half_m: float) -> _F:
     return out
 
 
-def _envelope(s_m: _F, room: _F, blend_m: float) -> _F:
-    """The largest share at most ``room`` everywhere that changes by at most 1 per ``blend_m``.
+def window_mean(s_m: _F, values: _F, half_m: float) -> _F:
+    """The mean over arclength of ``values`` (piecewise linear) within ``half_m`` of each station.
 
-    The room is first taken as its least within :data:`HOLD_BLENDS` blends either side, so a
-    follower holds one squeeze through a stretch of dips rather than swinging
-    in and out between neighbouring stations (each swing a turn of its track).
-    Then two passes of a distance transform with slope ``1 / blend_m``: a
-    follower moves between its slot and the wake over ``blend_m`` of leader travel.
+    Beyond the ends the values are held; the mean of a function at most ``c``
+    over the window is at most ``c``, and its slope is at most the values'
+    range over ``2 half_m``.
+
+    Examples
+    --------
+    >>> window_mean(np.arange(5.0), np.array([0.0, 0.0, 1.0, 0.0, 0.0]), 1.0).tolist()
+    [0.0, 0.25, 0.5, 0.25, 0.0]
     """
-    r = window_min(s_m, np.minimum(np.asarray(room, dtype=np.float64), 1.0), HOLD_BLENDS * blend_m)
-    u = s_m / blend_m
-    ahead = u + np.minimum.accumulate(r - u)
-    behind = -u + np.minimum.accumulate((r + u)[::-1])[::-1]
-    return np.asarray(np.minimum(ahead, behind), dtype=np.float64)
+    v = np.asarray(values, dtype=np.float64)
+    ext_s = np.concatenate([[s_m[0] - half_m], s_m, [s_m[-1] + half_m]])
+    ext_v = np.concatenate([v[:1], v, v[-1:]])
+    area = np.concatenate([[0.0], np.cumsum(0.5 * (ext_v[1:] + ext_v[:-1]) * np.diff(ext_s))])
+    hi = np.interp(s_m + half_m, ext_s, area)
+    lo = np.interp(s_m - half_m, ext_s, area)
+    return np.asarray((hi - lo) / (2.0 * half_m), dtype=np.float64)
+
+
+def _envelope(s_m: _F, room: _F, blend_m: float) -> _F:
+    """A share of the slot at most ``room`` everywhere, smooth in the leader's travel.
+
+    The room is taken as its least within two half-windows (``SMOOTH_BLENDS``
+    blends each, and one station gap) either side (below
+    :data:`SINGLE_FILE_SNAP` the follower goes single file), then averaged twice over a
+    half-window either side: the share changes with a bounded slope and a
+    bounded rate of that slope (a piecewise quadratic ramp), so a follower's
+    sideways offset turns only gently as it closes up before a narrows and
+    moves back out past it, and it holds one squeeze through a stretch of dips
+    rather than swinging in and out (each swing a turn of its track). An
+    average of values at most the room over its window is at most the room at
+    its centre.
+    """
+    half = SMOOTH_BLENDS * blend_m
+    gap = float(np.diff(s_m).max()) if s_m.shape[0] > 1 else 0.0
+    r = np.minimum(np.asarray(room, dtype=np.float64), 1.0)
+    r = np.where(r < SINGLE_FILE_SNAP, np.minimum(r, SINGLE_FILE_LIMIT), r)
+    r = window_min(s_m, r, 2.0 * half + gap)
+    out = np.minimum(window_mean(s_m, window_mean(s_m, r, half), half), 1.0)
+    # the sums leave a single-file bottom a hair above the limit: put it on it (< 1 mm)
+    out = np.where(out <= SINGLE_FILE_LIMIT + _SNAP_TOL, np.minimum(out, SINGLE_FILE_LIMIT), out)
+    return np.asarray(out, dtype=np.float64)
 
 
 def _close_pairs(a: _F, b: _F, sep_m: float) -> NDArray[np.bool_]:
@@ -309,7 +355,7 @@ def _room(ctx: FleetContext, slots: _F, beside: _F, wakes: _F) -> _F:
     leader's track as it must (the wake itself, on that track, always keeps off).
     """
     need = ctx.fleet.track_clearance_cells + CLEARANCE_MARGIN_CELLS
-    shares = np.linspace(0.0, 1.0, 11)
+    shares = np.linspace(0.0, 1.0, ROOM_STEPS + 1)
     q = slots.transpose(1, 0, 2)  # (F, n, 2)
     grid_a = np.broadcast_to(shares[:, None, None], (shares.size, *q.shape[:2]))
     pts = blend_points(grid_a, q, beside, wakes)
@@ -564,7 +610,7 @@ def plan_track_followers(ctx: FleetContext) -> FleetMotion:
             for f in range(nv - 1)
         },
         "formation_error_max_off_single_file_m": _error_off_single_file_m(
-            st, share, err, _blend_m(ctx), forming),
+            st, share, err, _fall_in_m(ctx, st.s_m), forming),
     }
     return FleetMotion(
         timed=timed,
