@@ -26,12 +26,15 @@ each follower's wake distance:
   ``B_f`` the leader's track at the slot's depth: leaving its slot a follower
   first closes sideways towards the leader's track, then drops back along it
   into the file, on a curve without corners. The room ``a`` allows is the
-  largest tenth whose point keeps the track clearance (plus a margin) from the
-  obstacles; ``a`` is the largest share within the room everywhere that changes
-  by at most 1 per :data:`BLEND_SPACINGS` spacings of leader travel, so a
-  follower closes up before a narrows, as far as it must, and back out past it
-  over a distance, not in a jump. At ``a`` <= :data:`SINGLE_FILE_LIMIT` (a
-  quarter of its sideways offset or less) it is reported single file.
+  largest 1/:data:`ROOM_STEPS` whose point keeps the track clearance (plus a
+  margin) from the obstacles; ``a`` is a smooth function of the leader's
+  travel under it (:func:`share_profile`: held over a stretch of dips, ramped
+  at most 1 per :data:`RAMP_BLENDS` blends, the ramp's ends rounded), so a
+  follower closes up before a narrows, as far as it must, and back out past
+  it over a distance, its sideways offset changing gradually: it turns as the
+  leader's track does, not at every step of the room. At ``a`` <=
+  :data:`SINGLE_FILE_LIMIT` (a quarter of its sideways offset or less) it is
+  reported single file.
 
 Where a follower's leg then comes too near an obstacle, backs up, or two
 vessels would come within the planned separation at any time between two
@@ -43,7 +46,7 @@ and :mod:`usvplan.plan.fleet` falls back to the paper's grid followers.
 
 The plan's resolved figures add ``formation_error_max_off_single_file_m``: the
 largest distance of a follower from its slot outside its single-file
-stretches, their blends (:data:`BLEND_SPACINGS` spacings of leader travel on
+stretches, their fall-in and fall-out (:func:`_fall_in_m` of leader travel on
 either side) and its forming up at the start when the slot there is over the
 bank (:func:`off_single_file`).
 
@@ -75,14 +78,16 @@ _F = NDArray[np.float64]
 
 STATION_CELLS = 0.5
 """Largest gap between stations along the leader's track, cells (and a quarter spacing)."""
-HEADING_SPACINGS = 4.0
+HEADING_SPACINGS = 3.0
 """Length of the chord the formation heading is taken over, in spacings (>= 2 cells)."""
 BLEND_SPACINGS = 2.0
 """Leader travel over which a follower moves between its slot and the wake, spacings."""
 WAKE_GAP = 1.05
 """Single-file gap between consecutive vessels, in planned separations."""
-SMOOTH_BLENDS = 0.25
+SMOOTH_BLENDS = 0.2
 """Half-window of each of the two averages that smooth a follower's share, in blends."""
+RAMP_BLENDS = 3.0
+"""A follower's share of its slot changes by at most 1 per this many blends of leader travel."""
 ROOM_STEPS = 40
 """The room a follower has beside the bank is found to ``1 / ROOM_STEPS`` of its slot."""
 CLEARANCE_MARGIN_CELLS = 0.05
@@ -199,10 +204,12 @@ def _wake_distances(ctx: FleetContext) -> NDArray[np.float64]:
 def _fall_in_m(ctx: FleetContext, s_m: _F) -> float:
     """Leader travel over which a follower's share rises from its least to its slot, metres.
 
-    :func:`_envelope` holds the least room over two half-windows and ramps over two more.
+    :func:`share_profile` ramps at most 1 per :data:`RAMP_BLENDS` blends from single
+    file up and rounds the ramp's ends over two more half-windows.
     """
     gap = float(np.diff(s_m).max()) if s_m.shape[0] > 1 else 0.0
-    return max(_blend_m(ctx), 4.0 * SMOOTH_BLENDS * _blend_m(ctx) + gap)
+    ramp = (1.0 - SINGLE_FILE_LIMIT) * RAMP_BLENDS + 4.0 * SMOOTH_BLENDS
+    return max(1.0, ramp) * _blend_m(ctx) + gap
 
 
 def _blend_m(ctx: FleetContext) -> float:
@@ -257,25 +264,36 @@ def window_mean(s_m: _F, values: _F, half_m: float) -> _F:
     return np.asarray((hi - lo) / (2.0 * half_m), dtype=np.float64)
 
 
-def _envelope(s_m: _F, room: _F, blend_m: float) -> _F:
+def share_profile(s_m: _F, room: _F, blend_m: float) -> _F:
     """A share of the slot at most ``room`` everywhere, smooth in the leader's travel.
 
-    The room is taken as its least within two half-windows (``SMOOTH_BLENDS``
-    blends each, and one station gap) either side (below
-    :data:`SINGLE_FILE_SNAP` the follower goes single file), then averaged twice over a
-    half-window either side: the share changes with a bounded slope and a
-    bounded rate of that slope (a piecewise quadratic ramp), so a follower's
-    sideways offset turns only gently as it closes up before a narrows and
-    moves back out past it, and it holds one squeeze through a stretch of dips
-    rather than swinging in and out (each swing a turn of its track). An
-    average of values at most the room over its window is at most the room at
-    its centre.
+    Below :data:`SINGLE_FILE_SNAP` the room is single file. It is taken as its
+    least within two half-windows (:data:`SMOOTH_BLENDS` blends each, and one
+    station gap) either side, so a follower holds one squeeze through a stretch
+    of dips rather than swinging in and out; then the largest share under it
+    that changes by at most 1 per :data:`RAMP_BLENDS` blends (two passes of a
+    distance transform: a deep fall-in is long, a shallow squeeze short); then
+    averaged twice over a half-window either side, so the slope changes
+    gradually (a piecewise quadratic ramp, no corner). A follower's sideways
+    offset is then a smooth function of the leader's travel and turns the
+    follower only gently. An average of values at most the room over its
+    window is at most the room at its centre.
+
+    Examples
+    --------
+    >>> s = np.arange(0.0, 200.0, 5.0)
+    >>> share = share_profile(s, np.where(np.abs(s - 100.0) < 5.0, 0.8, 1.0), 20.0)
+    >>> bool(np.all(share <= 1.0)), round(float(share.min()), 3), float(share[0])
+    (True, 0.8, 1.0)
     """
     half = SMOOTH_BLENDS * blend_m
     gap = float(np.diff(s_m).max()) if s_m.shape[0] > 1 else 0.0
     r = np.minimum(np.asarray(room, dtype=np.float64), 1.0)
     r = np.where(r < SINGLE_FILE_SNAP, np.minimum(r, SINGLE_FILE_LIMIT), r)
     r = window_min(s_m, r, 2.0 * half + gap)
+    u = s_m / (RAMP_BLENDS * blend_m)
+    ahead = u + np.minimum.accumulate(r - u)
+    r = np.minimum(ahead, -u + np.minimum.accumulate((r + u)[::-1])[::-1])
     out = np.minimum(window_mean(s_m, window_mean(s_m, r, half), half), 1.0)
     # the sums leave a single-file bottom a hair above the limit: put it on it (< 1 mm)
     out = np.where(out <= SINGLE_FILE_LIMIT + _SNAP_TOL, np.minimum(out, SINGLE_FILE_LIMIT), out)
@@ -509,7 +527,7 @@ def follower_stations(
     room = _room(ctx, slots, beside, wakes)
     blend_m = _blend_m(ctx)
     for _ in range(_MAX_ROUNDS):
-        share = np.stack([_envelope(st.s_m, r, blend_m) for r in room])
+        share = np.stack([share_profile(st.s_m, r, blend_m) for r in room])
         pos = np.concatenate([st.leader_xy_m[None], blend_points(share, q, beside, wakes)])
         conflicts, lowered = _mark_conflicts(ctx, pos, share, room)
         if conflicts == 0:
@@ -533,7 +551,7 @@ def off_single_file(s_m: _F, single: NDArray[np.bool_], reach_m: float) -> NDArr
         Where the follower sails single file.
     reach_m : float
         How far a single-file stretch reaches on either side: the fall-in and
-        fall-out of the blend (:data:`BLEND_SPACINGS` spacings).
+        fall-out (:func:`_fall_in_m`).
 
     Returns
     -------
