@@ -26,12 +26,15 @@ each follower's wake distance:
   ``B_f`` the leader's track at the slot's depth: leaving its slot a follower
   first closes sideways towards the leader's track, then drops back along it
   into the file, on a curve without corners. The room ``a`` allows is the
-  largest tenth whose point keeps the track clearance (plus a margin) from the
-  obstacles; ``a`` is the largest share within the room everywhere that changes
-  by at most 1 per :data:`BLEND_SPACINGS` spacings of leader travel, so a
-  follower closes up before a narrows, as far as it must, and back out past it
-  over a distance, not in a jump. At ``a`` <= :data:`SINGLE_FILE_LIMIT` (a
-  quarter of its sideways offset or less) it is reported single file.
+  largest 1/:data:`ROOM_STEPS` whose point keeps the track clearance (plus a
+  margin) from the obstacles; ``a`` is a smooth function of the leader's
+  travel under it (:func:`share_profile`: held over a stretch of dips, ramped
+  at most 1 per :data:`RAMP_BLENDS` blends, the ramp's ends rounded), so a
+  follower closes up before a narrows, as far as it must, and back out past
+  it over a distance, its sideways offset changing gradually: it turns as the
+  leader's track does, not at every step of the room. At ``a`` <=
+  :data:`SINGLE_FILE_LIMIT` (a quarter of its sideways offset or less) it is
+  reported single file.
 
 Where a follower's leg then comes too near an obstacle, backs up, or two
 vessels would come within the planned separation at any time between two
@@ -43,7 +46,7 @@ and :mod:`usvplan.plan.fleet` falls back to the paper's grid followers.
 
 The plan's resolved figures add ``formation_error_max_off_single_file_m``: the
 largest distance of a follower from its slot outside its single-file
-stretches, their blends (:data:`BLEND_SPACINGS` spacings of leader travel on
+stretches, their fall-in and fall-out (:func:`_fall_in_m` of leader travel on
 either side) and its forming up at the start when the slot there is over the
 bank (:func:`off_single_file`).
 
@@ -75,14 +78,18 @@ _F = NDArray[np.float64]
 
 STATION_CELLS = 0.5
 """Largest gap between stations along the leader's track, cells (and a quarter spacing)."""
-HEADING_SPACINGS = 2.0
+HEADING_SPACINGS = 3.0
 """Length of the chord the formation heading is taken over, in spacings (>= 2 cells)."""
 BLEND_SPACINGS = 2.0
 """Leader travel over which a follower moves between its slot and the wake, spacings."""
 WAKE_GAP = 1.05
 """Single-file gap between consecutive vessels, in planned separations."""
-HOLD_BLENDS = 0.15
-"""A follower holds the least room within this many blends either side (no swinging in and out)."""
+SMOOTH_BLENDS = 0.2
+"""Half-window of each of the two averages that smooth a follower's share, in blends."""
+RAMP_BLENDS = 3.0
+"""A follower's share of its slot changes by at most 1 per this many blends of leader travel."""
+ROOM_STEPS = 40
+"""The room a follower has beside the bank is found to ``1 / ROOM_STEPS`` of its slot."""
 CLEARANCE_MARGIN_CELLS = 0.05
 """Slot points keep this much more than the track clearance (the legs between them vary)."""
 LEG_CLEARANCE_SHARE = 0.5
@@ -95,6 +102,11 @@ SINGLE_FILE_SHARE = 0.25
 SINGLE_FILE_LIMIT = math.sqrt(SINGLE_FILE_SHARE)
 """The share of the slot at or below which a follower is single file (on a straight,
 :func:`blend_points` leaves it ``a²`` of its sideways offset)."""
+SINGLE_FILE_SNAP = 0.62
+"""A follower with less room than this share goes single file: half-way in (the
+triangle's slot a² = 0.38 of its sideways offset out) it is already near half a
+spacing from its slot, so it is either within about that of it or on the wake."""
+_SNAP_TOL = 1e-4
 _MAX_ROUNDS = 80
 _SHARE_STEP = 0.1  # a conflict lowers a follower's share of its slot by this much a round
 _WAKE_STEPS = 40
@@ -189,6 +201,17 @@ def _wake_distances(ctx: FleetContext) -> NDArray[np.float64]:
     return out
 
 
+def _fall_in_m(ctx: FleetContext, s_m: _F) -> float:
+    """Leader travel over which a follower's share rises from its least to its slot, metres.
+
+    :func:`share_profile` ramps at most 1 per :data:`RAMP_BLENDS` blends from single
+    file up and rounds the ramp's ends over two more half-windows.
+    """
+    gap = float(np.diff(s_m).max()) if s_m.shape[0] > 1 else 0.0
+    ramp = (1.0 - SINGLE_FILE_LIMIT) * RAMP_BLENDS + 4.0 * SMOOTH_BLENDS
+    return max(1.0, ramp) * _blend_m(ctx) + gap
+
+
 def _blend_m(ctx: FleetContext) -> float:
     """Leader travel over which a follower blends between its slot and the wake, metres."""
     return max(BLEND_SPACINGS * ctx.setup.spacing_m, 2.0 * ctx.setup.cell_m)
@@ -220,20 +243,61 @@ def window_min(s_m: _F, values: _F, half_m: float) -> _F:
     return out
 
 
-def _envelope(s_m: _F, room: _F, blend_m: float) -> _F:
-    """The largest share at most ``room`` everywhere that changes by at most 1 per ``blend_m``.
+def window_mean(s_m: _F, values: _F, half_m: float) -> _F:
+    """The mean over arclength of ``values`` (piecewise linear) within ``half_m`` of each station.
 
-    The room is first taken as its least within :data:`HOLD_BLENDS` blends either side, so a
-    follower holds one squeeze through a stretch of dips rather than swinging
-    in and out between neighbouring stations (each swing a turn of its track).
-    Then two passes of a distance transform with slope ``1 / blend_m``: a
-    follower moves between its slot and the wake over ``blend_m`` of leader travel.
+    Beyond the ends the values are held; the mean of a function at most ``c``
+    over the window is at most ``c``, and its slope is at most the values'
+    range over ``2 half_m``.
+
+    Examples
+    --------
+    >>> window_mean(np.arange(5.0), np.array([0.0, 0.0, 1.0, 0.0, 0.0]), 1.0).tolist()
+    [0.0, 0.25, 0.5, 0.25, 0.0]
     """
-    r = window_min(s_m, np.minimum(np.asarray(room, dtype=np.float64), 1.0), HOLD_BLENDS * blend_m)
-    u = s_m / blend_m
+    v = np.asarray(values, dtype=np.float64)
+    ext_s = np.concatenate([[s_m[0] - half_m], s_m, [s_m[-1] + half_m]])
+    ext_v = np.concatenate([v[:1], v, v[-1:]])
+    area = np.concatenate([[0.0], np.cumsum(0.5 * (ext_v[1:] + ext_v[:-1]) * np.diff(ext_s))])
+    hi = np.interp(s_m + half_m, ext_s, area)
+    lo = np.interp(s_m - half_m, ext_s, area)
+    return np.asarray((hi - lo) / (2.0 * half_m), dtype=np.float64)
+
+
+def share_profile(s_m: _F, room: _F, blend_m: float) -> _F:
+    """A share of the slot at most ``room`` everywhere, smooth in the leader's travel.
+
+    Below :data:`SINGLE_FILE_SNAP` the room is single file. It is taken as its
+    least within two half-windows (:data:`SMOOTH_BLENDS` blends each, and one
+    station gap) either side, so a follower holds one squeeze through a stretch
+    of dips rather than swinging in and out; then the largest share under it
+    that changes by at most 1 per :data:`RAMP_BLENDS` blends (two passes of a
+    distance transform: a deep fall-in is long, a shallow squeeze short); then
+    averaged twice over a half-window either side, so the slope changes
+    gradually (a piecewise quadratic ramp, no corner). A follower's sideways
+    offset is then a smooth function of the leader's travel and turns the
+    follower only gently. An average of values at most the room over its
+    window is at most the room at its centre.
+
+    Examples
+    --------
+    >>> s = np.arange(0.0, 200.0, 5.0)
+    >>> share = share_profile(s, np.where(np.abs(s - 100.0) < 5.0, 0.8, 1.0), 20.0)
+    >>> bool(np.all(share <= 1.0)), round(float(share.min()), 3), float(share[0])
+    (True, 0.8, 1.0)
+    """
+    half = SMOOTH_BLENDS * blend_m
+    gap = float(np.diff(s_m).max()) if s_m.shape[0] > 1 else 0.0
+    r = np.minimum(np.asarray(room, dtype=np.float64), 1.0)
+    r = np.where(r < SINGLE_FILE_SNAP, np.minimum(r, SINGLE_FILE_LIMIT), r)
+    r = window_min(s_m, r, 2.0 * half + gap)
+    u = s_m / (RAMP_BLENDS * blend_m)
     ahead = u + np.minimum.accumulate(r - u)
-    behind = -u + np.minimum.accumulate((r + u)[::-1])[::-1]
-    return np.asarray(np.minimum(ahead, behind), dtype=np.float64)
+    r = np.minimum(ahead, -u + np.minimum.accumulate((r + u)[::-1])[::-1])
+    out = np.minimum(window_mean(s_m, window_mean(s_m, r, half), half), 1.0)
+    # the sums leave a single-file bottom a hair above the limit: put it on it (< 1 mm)
+    out = np.where(out <= SINGLE_FILE_LIMIT + _SNAP_TOL, np.minimum(out, SINGLE_FILE_LIMIT), out)
+    return np.asarray(out, dtype=np.float64)
 
 
 def _close_pairs(a: _F, b: _F, sep_m: float) -> NDArray[np.bool_]:
@@ -309,7 +373,7 @@ def _room(ctx: FleetContext, slots: _F, beside: _F, wakes: _F) -> _F:
     leader's track as it must (the wake itself, on that track, always keeps off).
     """
     need = ctx.fleet.track_clearance_cells + CLEARANCE_MARGIN_CELLS
-    shares = np.linspace(0.0, 1.0, 11)
+    shares = np.linspace(0.0, 1.0, ROOM_STEPS + 1)
     q = slots.transpose(1, 0, 2)  # (F, n, 2)
     grid_a = np.broadcast_to(shares[:, None, None], (shares.size, *q.shape[:2]))
     pts = blend_points(grid_a, q, beside, wakes)
@@ -463,7 +527,7 @@ def follower_stations(
     room = _room(ctx, slots, beside, wakes)
     blend_m = _blend_m(ctx)
     for _ in range(_MAX_ROUNDS):
-        share = np.stack([_envelope(st.s_m, r, blend_m) for r in room])
+        share = np.stack([share_profile(st.s_m, r, blend_m) for r in room])
         pos = np.concatenate([st.leader_xy_m[None], blend_points(share, q, beside, wakes)])
         conflicts, lowered = _mark_conflicts(ctx, pos, share, room)
         if conflicts == 0:
@@ -487,7 +551,7 @@ def off_single_file(s_m: _F, single: NDArray[np.bool_], reach_m: float) -> NDArr
         Where the follower sails single file.
     reach_m : float
         How far a single-file stretch reaches on either side: the fall-in and
-        fall-out of the blend (:data:`BLEND_SPACINGS` spacings).
+        fall-out (:func:`_fall_in_m`).
 
     Returns
     -------
@@ -564,7 +628,7 @@ def plan_track_followers(ctx: FleetContext) -> FleetMotion:
             for f in range(nv - 1)
         },
         "formation_error_max_off_single_file_m": _error_off_single_file_m(
-            st, share, err, _blend_m(ctx), forming),
+            st, share, err, _fall_in_m(ctx, st.s_m), forming),
     }
     return FleetMotion(
         timed=timed,
