@@ -2,7 +2,7 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from usvplan.errors import SafetyError
@@ -154,6 +154,7 @@ def test_separation_crossing_and_waiting():
 
 @settings(max_examples=100, deadline=None)
 @given(st.integers(0, 2**32 - 1))
+@example(745)
 def test_separation_matches_dense_sampling(seed):
     rng = np.random.default_rng(seed)
 
@@ -176,8 +177,10 @@ def test_separation_matches_dense_sampling(seed):
         return np.stack([np.interp(tt, p.t_s, p.xy_m[:, k]) for k in range(2)], 1)
 
     d = np.hypot(*(pos(a, ts) - pos(b, ts)).T)
-    assert dist <= d.min() + 1e-9
-    assert d.min() <= dist + 1e-2
+    assert dist <= d.min() + 1e-9  # never above what dense sampling finds
+    # and attained: the vessels are that close at the reported time (so not too low). Dense
+    # sampling alone can miss the closest point of a leg shorter than its step (seed 745: a
+    # vessel crosses 1.5 m in 50 us, and the exact minimum is 0.08 m below the sampled one).
     assert np.hypot(*(pos(a, np.array([t])) - pos(b, np.array([t])))[0]) == pytest.approx(dist)
 
 
