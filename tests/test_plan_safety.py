@@ -198,3 +198,16 @@ def test_check_fleet_names_both_vessels_time_and_place():
     assert "'leader'" in msg and "'starboard'" in msg and "t = 5.00 s" in msg
     assert "(6.00, 1.00) m" in msg and "0.50 m apart" in msg
     assert check_fleet(g, [a], 1.5).min_separation_m is None
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.sampled_from([0.5, 1.3, 2.7]))
+def test_point_clearances_are_the_zero_length_segments_clearances(seed, reach):
+    from usvplan.plan.safety import point_clearances_cells, segment_clearances_cells
+
+    rng = np.random.default_rng(seed)
+    occ = rng.random((12, 15)) < rng.uniform(0.05, 0.5)
+    p = np.column_stack([rng.uniform(-2, 17, 200), rng.uniform(-2, 14, 200)])
+    p[:60] = np.round(p[:60] * 2) / 2  # on cell edges and corners too
+    assert np.array_equal(point_clearances_cells(occ, p, reach_cells=reach),
+                          segment_clearances_cells(occ, p, p, reach_cells=reach))  # fmt: skip

@@ -18,7 +18,7 @@ grid's bottom-left corner); cell ``(r, c)`` is the square
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -126,6 +126,26 @@ def _segment_square_distance(
     return np.asarray(np.where(overlap, 0.0, best), dtype=np.float64)
 
 
+def _point_square_distance(
+    p: NDArray[np.float64], _same: NDArray[np.float64], corners: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """:func:`_segment_square_distance` for segments of zero length, with less work.
+
+    The same number: a point's distance to a square is its gap to the square,
+    never more than its distance to a corner (the gap is the corner offset
+    with an axis clipped to 0, and hypot is monotone), and zero inside it.
+    """
+    gap = np.maximum(np.maximum(corners - p, p - (corners + 1.0)), 0.0)
+    return np.asarray(np.hypot(gap[..., 0], gap[..., 1]), dtype=np.float64)
+
+
+def point_clearances_cells(
+    occupancy: NDArray[np.bool_], points: NDArray[np.float64], *, reach_cells: float = 1.0
+) -> NDArray[np.float64]:
+    """:func:`segment_clearances_cells` of points (``p0 = p1``), the same numbers, faster."""
+    return _clearances(occupancy, points, points, reach_cells, _point_square_distance)
+
+
 def segment_clearances_cells(
     occupancy: NDArray[np.bool_], p0: NDArray[np.float64], p1: NDArray[np.float64],
     *, reach_cells: float = 1.0,
@@ -148,6 +168,16 @@ def segment_clearances_cells(
         ``min(distance to the nearest obstacle square, reach_cells)``; 0 where
         a segment touches one.
     """
+    return _clearances(occupancy, p0, p1, reach_cells, _segment_square_distance)
+
+
+def _clearances(
+    occupancy: NDArray[np.bool_], p0: NDArray[np.float64], p1: NDArray[np.float64],
+    reach_cells: float,
+    distance: Callable[[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]],
+                       NDArray[np.float64]],
+) -> NDArray[np.float64]:  # fmt: skip
+    """The obstacle squares within reach of each segment, and the least ``distance`` to them."""
     occ = np.asarray(occupancy, dtype=bool)
     a = np.asarray(p0, dtype=np.float64).reshape(-1, 2)
     b = np.asarray(p1, dtype=np.float64).reshape(-1, 2)
@@ -171,7 +201,7 @@ def segment_clearances_cells(
                 continue
             j = idx[hit]
             corners = np.stack([c[hit], r[hit]], axis=1).astype(np.float64)
-            out[j] = np.minimum(out[j], _segment_square_distance(a[j], b[j], corners))
+            out[j] = np.minimum(out[j], distance(a[j], b[j], corners))
     return out
 
 

@@ -70,7 +70,7 @@ from usvplan.plan.formation import slot_offsets, slot_offsets_rc
 from usvplan.plan.grid_fleet import end_cells
 from usvplan.plan.leader_route import LeaderRoute, leader_route
 from usvplan.plan.moves import count_turns, path_length_cells
-from usvplan.plan.safety import segment_clearances_cells
+from usvplan.plan.safety import point_clearances_cells, segment_clearances_cells
 from usvplan.plan.schedule import schedule_stations, stretches_over, timed_tracks
 
 LOG = logging.getLogger(__name__)
@@ -316,7 +316,7 @@ def _clear_points(ctx: FleetContext, xy_m: _F, need_cells: float) -> NDArray[np.
     flat = xy_m.reshape(-1, 2)
     g = xy_m_to_grid_f(flat, ctx.grid.rows, ctx.setup.cell_m)
     occ = np.asarray(ctx.grid.occupancy, dtype=bool)
-    dist = segment_clearances_cells(occ, g, g, reach_cells=need_cells + 0.5)
+    dist = point_clearances_cells(occ, g, reach_cells=need_cells + 0.5)
     return np.asarray(dist >= need_cells, dtype=bool).reshape(xy_m.shape[:-1])
 
 
