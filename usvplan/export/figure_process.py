@@ -7,8 +7,8 @@ safe with threads and portable) is started as the command parses. It imports
 matplotlib on the other core while the colony runs, renders the grid preview
 (OpenCV), then draws each figure as soon as its data is known: the convergence
 history right after the colony, the route and the formation keeping after the
-simulation. A fleet run uses two (:class:`FigurePool`): the route on one, the
-rest on the other. The run goes on with its log, summary and missions
+simulation. A run that simulates uses two (:class:`FigurePool`): the route on
+one, the rest on the other. The run goes on with its log, summary and missions
 meanwhile, and waits for the drawings (``finish``) before it checks and
 publishes the folder.
 
@@ -319,8 +319,8 @@ class FigurePool:
 
     The route figure is the slowest (about 0.55 s on the bundled chart) and, with
     the formation figure, can only start once the simulation is done: on two
-    processes the two are drawn side by side. A fleet run grows the pool as soon
-    as it knows it has several vessels; the second process imports matplotlib
+    processes it is drawn beside the others. A run that simulates grows the pool
+    as soon as its request is parsed; the second process imports matplotlib
     while the colony runs, as the first does.
     """
 

@@ -688,9 +688,7 @@ class RunLog:
 class _TraceRows:
     """One simulated trace's samples as Python values, for its messages."""
 
-    name: str
     topic: str
-    rgb: tuple[float, float, float]
     xy: list[tuple[float, float]]
     headings: list[float | None]
     speeds: list[float | None]
@@ -711,8 +709,8 @@ class _TraceRows:
             lat, lon = latlon[:, 0].tolist(), latlon[:, 1].tolist()
             finite = np.asarray(np.isfinite(latlon).all(axis=1), dtype=bool)
             fix_ok = [bool(v) for v in finite.tolist()]
-        return cls(trace.name, fix_topic(trace.name), vessel_rgb(index),
-                   [(a, b) for a, b in xy.tolist()], _samples(trace.heading_rad, n),
+        return cls(fix_topic(trace.name), [(a, b) for a, b in xy.tolist()],
+                   _samples(trace.heading_rad, n),
                    _samples(trace.speed_mps, n), lat, lon, fix_ok,
                    fm.PoseText.of(trace.name, vessel_rgb(index)))  # fmt: skip
 

@@ -277,25 +277,22 @@ def execute_run(
     elif req.figures and drawer is None:
         drawer = figure_drawer()
     try:
-        plan, simulation, files = _run_in(req, staging, clock, drawer, on_iteration)
+        try:
+            plan, simulation, files = _run_in(req, staging, clock, drawer, on_iteration)
+        finally:
+            if drawer is not None:
+                drawer.close()  # before the folder is published or cleaned: children write in it
         with clock.stage("publish"):
             _publish(staging, req.out_dir)
     except UsvplanError:
-        if drawer is not None:
-            drawer.close()  # before the folder goes: the child writes into it
         shutil.rmtree(staging, ignore_errors=True)  # bad input: leave nothing behind
         for folder in new_parents:  # innermost first; only folders this run created
             with contextlib.suppress(OSError):
                 folder.rmdir()
         raise
     except BaseException:
-        if drawer is not None:
-            drawer.close()
         _keep_only_log(staging, req.out_dir)
         raise
-    finally:
-        if drawer is not None:
-            drawer.close()
     files = tuple(req.out_dir / p.name for p in files)
     if req.write_log:
         files = (*files, req.out_dir / LOG_FILE)
