@@ -26,6 +26,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from usvplan.frames import xy_m_to_grid_f
+from usvplan.plan.jit import kernel
 from usvplan.plan.moves import band_clear, first_blocked_segment
 
 _SLIDE_MARGIN = 0.25
@@ -55,26 +56,48 @@ class _Sight:
         return bool(band_clear(self.occ, a[0] / s, r - a[1] / s, b[0] / s, r - b[1] / s,
                                self.clearance_cells))  # fmt: skip
 
-    def legs(self, a: NDArray[np.float64], v: NDArray[np.float64],
-             b: NDArray[np.float64]) -> bool:
-        return self.seg(a, v) and self.seg(v, b)
+
+@kernel
+def _legs_clear(occ: NDArray[np.bool_], rows: int, s: float, half: float, ax: float, ay: float,
+                vx: float, vy: float, bx: float, by: float) -> bool:  # fmt: skip
+    """Whether legs ``a-v`` and ``v-b`` (plane metres) are clear, as :class:`_Sight` checks."""
+    return band_clear(occ, ax / s, rows - ay / s, vx / s, rows - vy / s, half) and band_clear(
+        occ, vx / s, rows - vy / s, bx / s, rows - by / s, half
+    )
 
 
-def _slide(sight: _Sight, a: NDArray[np.float64], v: NDArray[np.float64],
-           b: NDArray[np.float64], target: NDArray[np.float64], steps: int) -> NDArray[np.float64]:
-    """``v`` moved toward ``target`` as far as bisection finds the legs clear."""
-    if sight.legs(a, target, b):
-        return target
-    lo, hi = 0.0, 1.0
-    best = v
-    for _ in range(steps):
-        mid = 0.5 * (lo + hi)
-        trial = v + mid * (target - v)
-        if sight.legs(a, trial, b):
-            lo, best = mid, trial
-        else:
-            hi = mid
-    return best
+@kernel
+def _slide_all(
+    occ: NDArray[np.bool_], rows: int, s: float, half: float, a: NDArray[np.float64],
+    v: NDArray[np.float64], b: NDArray[np.float64], targets: NDArray[np.float64], steps: int,
+) -> NDArray[np.float64]:  # fmt: skip
+    """``v`` slid toward each row of ``targets`` in turn, as far as bisection finds the legs clear.
+
+    Each slide: straight to the target when the legs through it are clear, else
+    ``steps`` bisection steps on ``v + mid (target - v)``. The operations of the
+    array version, element by element (bit-identical; ``tests/test_plan_taut_slide.py``).
+    """
+    x, y = v[0], v[1]
+    for k in range(targets.shape[0]):
+        tx, ty = targets[k, 0], targets[k, 1]
+        if _legs_clear(occ, rows, s, half, a[0], a[1], tx, ty, b[0], b[1]):
+            x, y = tx, ty
+            continue
+        lo, hi = 0.0, 1.0
+        best_x, best_y = x, y
+        for _ in range(steps):
+            mid = 0.5 * (lo + hi)
+            trial_x = x + mid * (tx - x)
+            trial_y = y + mid * (ty - y)
+            if _legs_clear(occ, rows, s, half, a[0], a[1], trial_x, trial_y, b[0], b[1]):
+                lo, best_x, best_y = mid, trial_x, trial_y
+            else:
+                hi = mid
+        x, y = best_x, best_y
+    out = np.empty(2)
+    out[0] = x
+    out[1] = y
+    return out
 
 
 def tighten_polyline(
@@ -191,9 +214,9 @@ def tighten_polyline(
             a, v, b = pts[i - 1], pts[i], pts[i + 1]
             ab = b - a
             t = float(np.clip((v - a) @ ab / (ab @ ab), 0.0, 1.0)) if ab @ ab > 0 else 0.0
-            for target in (a + t * ab, a, b):
-                v = _slide(sight, a, v, b, target, bisection_steps)
-            pts[i] = v
+            targets = np.array([a + t * ab, a, b])
+            pts[i] = _slide_all(occ, rows, cell_size_m, sight.clearance_cells, a, v, b, targets,
+                                bisection_steps)  # fmt: skip
             i += 1
         after = length()
         if before - after < tol:
