@@ -8,12 +8,13 @@ from hypothesis import strategies as st
 from usvplan.errors import SafetyError
 from usvplan.frames import xy_m_to_grid_f
 from usvplan.plan.safety import (
-    _segment_square_distance,
     check_fleet,
     check_track_clear,
     min_clearance_m,
     separation_along,
 )
+from usvplan.plan.square_distance import pieces_bound
+from usvplan.plan.square_distance import segment_square_distances as _segment_square_distance
 from usvplan.types import Grid
 
 
@@ -62,10 +63,13 @@ def test_clearance_equals_brute_force_and_sampling(seed, n_pts):
         return
     corners = np.stack([cc, rr], 1).astype(float)
     grid_pts = np.stack([pts[:, 0] / 1.5, 15 - pts[:, 1] / 1.5], 1)
-    brute = min(
-        _segment_square_distance(grid_pts[i], grid_pts[i + 1], corners).min()
-        for i in range(n_pts - 1)
-    ) * 1.5
+    brute = (
+        min(
+            _segment_square_distance(grid_pts[i], grid_pts[i + 1], corners).min()
+            for i in range(n_pts - 1)
+        )
+        * 1.5
+    )
     assert got == pytest.approx(brute, abs=1e-9)
     # dense sampling of the polyline against the squares: exact <= sampled <= exact + step
     t = np.linspace(0, 1, 400)[:, None]
@@ -93,11 +97,12 @@ def _squares_examined(monkeypatch, grid, track):
 
     examined = []
 
-    def counting(p0, p1, corners):
-        examined.append(len(corners))
-        return _segment_square_distance(p0, p1, corners)
+    def counting(land, p0, p1, bound):
+        got, count = pieces_bound(land, p0, p1, bound)
+        examined.append(count)
+        return got, count
 
-    monkeypatch.setattr(safety, "_segment_square_distance", counting)
+    monkeypatch.setattr(safety, "pieces_bound", counting)
     return min_clearance_m(grid, track), sum(examined)
 
 

@@ -18,7 +18,7 @@ grid's bottom-left corner); cell ``(r, c)`` is the square
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -29,6 +29,7 @@ from scipy import ndimage
 from usvplan.errors import SafetyError
 from usvplan.frames import grid_f_to_xy_m, xy_m_to_grid_f
 from usvplan.plan.moves import first_blocked_segment
+from usvplan.plan.square_distance import clearances_near, pieces_bound, segment_square_distances
 from usvplan.types import Grid
 
 _TOUCH = 1e-9  # cell units: a distance at most this counts as touching
@@ -79,71 +80,11 @@ class FleetSafety:
     min_clearance_m: float
 
 
-# --- geometry in grid units -------------------------------------------------------------------
-
-
-def _segment_square_distance(
-    p0: NDArray[np.float64], p1: NDArray[np.float64], corners: NDArray[np.float64]
-) -> NDArray[np.float64]:
-    """Distances (grid units) from segments ``p0 p1`` to unit squares with top-left ``corners``.
-
-    Points are ``(col, row)``; square j is ``[c, c + 1] x [r, r + 1]``. The
-    arrays broadcast against each other (one segment against ``(k, 2)``
-    squares, or ``(k, 2)`` segments against their ``(k, 2)`` squares). Zero
-    when the segment touches the square. Two disjoint convex polygons are
-    closest between a vertex of one and the other, so the distance is the
-    least of the segment's ends to the square and the square's corners to the
-    segment; contact is found by separating axes.
-    """
-    lo = corners
-    hi = corners + 1.0
-    # segment ends to squares
-    dists = []
-    for p in (p0, p1):
-        gap = np.maximum(np.maximum(lo - p, p - hi), 0.0)
-        dists.append(np.hypot(gap[..., 0], gap[..., 1]))
-    # square corners to the segment
-    d = p1 - p0
-    dd = np.sum(d * d, axis=-1)
-    for ox, oy in ((0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (1.0, 1.0)):
-        q = corners + np.array([ox, oy])
-        with np.errstate(divide="ignore", invalid="ignore"):
-            t = np.where(dd > 0.0, np.sum((q - p0) * d, axis=-1) / dd, 0.0)
-        t = np.clip(t, 0.0, 1.0)
-        foot = p0 + t[..., None] * d
-        gap = q - foot
-        dists.append(np.hypot(gap[..., 0], gap[..., 1]))
-    best = np.minimum.reduce(dists)
-    # contact (separating axis theorem on x, y and the segment's normal)
-    seg_lo = np.minimum(p0, p1)
-    seg_hi = np.maximum(p0, p1)
-    overlap = (seg_lo[..., 0] <= hi[..., 0]) & (seg_hi[..., 0] >= lo[..., 0])
-    overlap &= (seg_lo[..., 1] <= hi[..., 1]) & (seg_hi[..., 1] >= lo[..., 1])
-    normal = np.stack([-d[..., 1], d[..., 0]], axis=-1)
-    centre = corners + 0.5
-    reach = 0.5 * (np.abs(normal[..., 0]) + np.abs(normal[..., 1]))
-    overlap &= np.abs(np.sum((centre - p0) * normal, axis=-1)) <= reach
-    return np.asarray(np.where(overlap, 0.0, best), dtype=np.float64)
-
-
-def _point_square_distance(
-    p: NDArray[np.float64], _same: NDArray[np.float64], corners: NDArray[np.float64]
-) -> NDArray[np.float64]:
-    """:func:`_segment_square_distance` for segments of zero length, with less work.
-
-    The same number: a point's distance to a square is its gap to the square,
-    never more than its distance to a corner (the gap is the corner offset
-    with an axis clipped to 0, and hypot is monotone), and zero inside it.
-    """
-    gap = np.maximum(np.maximum(corners - p, p - (corners + 1.0)), 0.0)
-    return np.asarray(np.hypot(gap[..., 0], gap[..., 1]), dtype=np.float64)
-
-
 def point_clearances_cells(
     occupancy: NDArray[np.bool_], points: NDArray[np.float64], *, reach_cells: float = 1.0
 ) -> NDArray[np.float64]:
     """:func:`segment_clearances_cells` of points (``p0 = p1``), the same numbers, faster."""
-    return _clearances(occupancy, points, points, reach_cells, _point_square_distance)
+    return _clearances(occupancy, points, points, reach_cells, points=True)
 
 
 def segment_clearances_cells(
@@ -168,16 +109,13 @@ def segment_clearances_cells(
         ``min(distance to the nearest obstacle square, reach_cells)``; 0 where
         a segment touches one.
     """
-    return _clearances(occupancy, p0, p1, reach_cells, _segment_square_distance)
+    return _clearances(occupancy, p0, p1, reach_cells, points=False)
 
 
-def _clearances(
-    occupancy: NDArray[np.bool_], p0: NDArray[np.float64], p1: NDArray[np.float64],
-    reach_cells: float,
-    distance: Callable[[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]],
-                       NDArray[np.float64]],
-) -> NDArray[np.float64]:  # fmt: skip
-    """The obstacle squares within reach of each segment, and the least ``distance`` to them."""
+def _clearances(occupancy: NDArray[np.bool_], p0: NDArray[np.float64],
+                p1: NDArray[np.float64], reach_cells: float, *,
+                points: bool) -> NDArray[np.float64]:  # fmt: skip
+    """The obstacle squares within reach of each segment, and the least distance to them."""
     occ = np.asarray(occupancy, dtype=bool)
     a = np.asarray(p0, dtype=np.float64).reshape(-1, 2)
     b = np.asarray(p1, dtype=np.float64).reshape(-1, 2)
@@ -193,15 +131,9 @@ def _clearances(
     inside = (col >= 0) & (col < occ.shape[1]) & (row >= 0) & (row < occ.shape[0])
     out[~inside] = 0.0  # a midpoint off the grid is on the grid's edge or beyond it
     idx = np.flatnonzero(inside)
-    for dr in range(-k, k + 1):
-        for dc in range(-k, k + 1):
-            r, c = row[idx] + dr, col[idx] + dc
-            hit = pad[r + k, c + k]
-            if not hit.any():
-                continue
-            j = idx[hit]
-            corners = np.stack([c[hit], r[hit]], axis=1).astype(np.float64)
-            out[j] = np.minimum(out[j], distance(a[j], b[j], corners))
+    near = out[idx]
+    clearances_near(pad, k, a[idx], b[idx], row[idx], col[idx], near, points)
+    out[idx] = near
     return out
 
 
@@ -289,42 +221,32 @@ class _LandIndex:
         near = np.stack([self.near_c[vr, vc], self.near_r[vr, vc]], axis=1).astype(np.float64)
         gap = np.maximum(np.maximum(near - pts, pts - (near + 1.0)), 0.0)
         bound = float(np.hypot(gap[:, 0], gap[:, 1]).min())
-        for p0, p1 in _pieces(pts, _PIECE_CELLS):
-            if bound <= 0.0:
-                break
-            c_lo = max(int(math.floor(min(p0[0], p1[0]) - bound)) - 1, 0)
-            c_hi = min(int(math.ceil(max(p0[0], p1[0]) + bound)) + 1, cols)
-            r_lo = max(int(math.floor(min(p0[1], p1[1]) - bound)) - 1, 0)
-            r_hi = min(int(math.ceil(max(p0[1], p1[1]) + bound)) + 1, rows)
-            if c_lo >= c_hi or r_lo >= r_hi:
-                continue
-            rr, cc = np.nonzero(land[r_lo:r_hi, c_lo:c_hi])
-            if rr.size == 0:
-                continue
-            corners = np.stack([cc + c_lo, rr + r_lo], axis=1).astype(np.float64)
-            bound = min(bound, float(_segment_square_distance(p0, p1, corners).min()))
+        p0, p1 = _pieces(pts, _PIECE_CELLS)
+        bound, _ = pieces_bound(land, p0, p1, bound)
         return max(bound, 0.0) * grid.cell_size_m
 
 
 _PIECE_CELLS = 8.0  # long legs are searched in pieces this long (grid units)
 
 
-def _pieces(
-    pts: NDArray[np.float64], longest: float
-) -> list[tuple[NDArray[np.float64], NDArray[np.float64]]]:
-    """The polyline's segments, each cut into pieces no longer than ``longest``."""
+def _pieces(pts: NDArray[np.float64],
+            longest: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:  # fmt: skip
+    """The polyline's segments, each cut into pieces no longer than ``longest``: starts, ends."""
     if pts.shape[0] == 1:
-        return [(pts[0], pts[0])]
-    out: list[tuple[NDArray[np.float64], NDArray[np.float64]]] = []
+        return pts[:1].copy(), pts[:1].copy()
+    starts: list[NDArray[np.float64]] = []
+    stops: list[NDArray[np.float64]] = []
     for a, b in zip(pts[:-1], pts[1:], strict=True):
         k = max(1, math.ceil(float(np.hypot(*(b - a))) / longest))
         ends = a + np.linspace(0.0, 1.0, k + 1)[:, None] * (b - a)
-        out.extend(zip(ends[:-1], ends[1:], strict=True))
-    return out
+        starts.append(ends[:-1])
+        stops.append(ends[1:])
+    return np.concatenate(starts), np.concatenate(stops)
 
 
-def _blocking_cell(occupancy: NDArray[np.bool_], p0: NDArray[np.float64],
-                   p1: NDArray[np.float64]) -> tuple[int, int] | None:
+def _blocking_cell(
+    occupancy: NDArray[np.bool_], p0: NDArray[np.float64], p1: NDArray[np.float64]
+) -> tuple[int, int] | None:
     """An obstacle cell (row, col) that segment ``p0 p1`` (grid units) touches, if any."""
     rows, cols = occupancy.shape
     c_lo = max(int(math.floor(min(p0[0], p1[0]))) - 1, 0)
@@ -337,7 +259,7 @@ def _blocking_cell(occupancy: NDArray[np.bool_], p0: NDArray[np.float64],
     if rr.size == 0:
         return None
     corners = np.stack([cc + c_lo, rr + r_lo], axis=1).astype(np.float64)
-    dist = _segment_square_distance(p0, p1, corners)
+    dist = segment_square_distances(p0, p1, corners)
     j = int(np.argmin(dist))
     if dist[j] > _TOUCH:
         return None
@@ -378,9 +300,7 @@ def check_track_clear(grid: Grid, track_xy_m: ArrayLike, vessel: str) -> None:
     else:
         a, b = xy[leg], xy[leg + 1]
         p0, p1 = pts[leg], pts[leg + 1]
-    where = (
-        f"leg {leg} from ({a[0]:.2f}, {a[1]:.2f}) m to ({b[0]:.2f}, {b[1]:.2f}) m"
-    )
+    where = f"leg {leg} from ({a[0]:.2f}, {a[1]:.2f}) m to ({b[0]:.2f}, {b[1]:.2f}) m"
     cell = _blocking_cell(np.asarray(grid.occupancy, dtype=bool), p0, p1)
     if cell is None:
         raise SafetyError(f"vessel {vessel!r}: {where} leaves the {grid.rows}x{grid.cols} grid")
@@ -514,9 +434,7 @@ def _left_limit(path: TimedPath, t: NDArray[np.float64]) -> NDArray[np.float64]:
     return out
 
 
-def check_fleet(
-    grid: Grid, tracks: Sequence[TimedPath], min_separation_m: float
-) -> FleetSafety:
+def check_fleet(grid: Grid, tracks: Sequence[TimedPath], min_separation_m: float) -> FleetSafety:
     """Check every track against obstacles and every pair against the separation rule.
 
     Parameters
