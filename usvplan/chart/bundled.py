@@ -9,15 +9,19 @@
 - text grids after the paper's experiments: ``paper_20x20``, ``paper_40x40``
   (Table 3), ``formation_1_open`` ... ``formation_4_narrow`` (Table 4),
   ``paper_10x10`` (Table 5), each with a start/goal sidecar;
-- three Moving AI benchmark maps under ``movingai/`` (with their ``.scen`` files).
+- three Moving AI benchmark maps under ``movingai/`` (with their ``.scen`` files);
+- ``ingested/yangtze_fig15.grid.npz``: the default chart's grid at its defaults,
+  so a run on it need not load OpenCV and re-ingest it each time (used only while
+  its recorded SHA-256 is the chart's; ``tests/test_chart_bundled_grid.py`` holds
+  it equal to a fresh ingest).
 """
 
 from __future__ import annotations
 
+import hashlib
 from importlib.resources import as_file, files
 from pathlib import Path
 
-from usvplan.chart.ingest import ingest_chart
 from usvplan.errors import ParameterError
 from usvplan.types import Grid
 
@@ -31,6 +35,8 @@ DEFAULT_CELL_PX = 3
 DEFAULT_EXPANSION_RATE = 0.05
 
 _MAP_SUFFIXES = (".txt", ".map")
+#: Folder (beside the charts) of bundled charts' grids ingested at the defaults.
+INGESTED_DIR = "ingested"
 
 
 def bundled_dir() -> Path:
@@ -67,10 +73,34 @@ def bundled_chart_path(name: str) -> Path:
 
 
 def bundled_chart_grid(name: str) -> Grid:
-    """A bundled chart ingested at 3 px a cell and R = 0.05 (its sidecar's start and goal)."""
+    """A bundled chart ingested at 3 px a cell and R = 0.05 (its sidecar's start and goal).
+
+    The grid shipped in :data:`INGESTED_DIR` when there is one for this very
+    chart image (same SHA-256), else a fresh ingest.
+    """
+    path = bundled_chart_path(name)
+    shipped = shipped_grid_path(name)
+    if shipped.is_file():
+        from usvplan.chart.store import load_grid
+
+        grid = load_grid(shipped)
+        if grid.source_sha256 == hashlib.sha256(path.read_bytes()).hexdigest():
+            return grid
+    return ingest_bundled_chart(name)
+
+
+def ingest_bundled_chart(name: str) -> Grid:
+    """A bundled chart ingested afresh at its defaults (what :data:`INGESTED_DIR` ships)."""
+    from usvplan.chart.ingest import ingest_chart  # loads OpenCV and scikit-image
+
     return ingest_chart(
         bundled_chart_path(name), cell_px=DEFAULT_CELL_PX, expansion_rate=DEFAULT_EXPANSION_RATE
     ).grid
+
+
+def shipped_grid_path(name: str) -> Path:
+    """Where the ingested grid of bundled chart ``name`` ships (it may be absent)."""
+    return bundled_dir() / INGESTED_DIR / f"{Path(name).stem}.grid.npz"
 
 
 def bundled_map_names() -> list[str]:
@@ -97,6 +127,4 @@ def bundled_map_path(name: str) -> Path:
         candidate = root / f"{stem}{suffix}"
         if candidate.is_file():
             return candidate
-    raise ParameterError(
-        f"no bundled map {name!r}; bundled maps: {', '.join(bundled_map_names())}"
-    )
+    raise ParameterError(f"no bundled map {name!r}; bundled maps: {', '.join(bundled_map_names())}")

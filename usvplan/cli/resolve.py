@@ -122,11 +122,12 @@ def resolve_endpoints(
         When the grid's depth rule leaves either in shallow water (the message
         names the nearest deep-enough cell).
     """
-    from usvplan.chart.depth import check_not_shallow
-
     cells = _cell_of(grid, "start", start, start_cell), _cell_of(grid, "goal", goal, goal_cell)
-    for which, cell in zip(("start", "goal"), cells, strict=True):
-        check_not_shallow(grid, cell, which)
+    if any(grid.is_shallow(cell) for cell in cells):  # only a depth survey makes shallow cells
+        from usvplan.chart.depth import check_not_shallow  # loads OpenCV and pyproj
+
+        for which, cell in zip(("start", "goal"), cells, strict=True):
+            check_not_shallow(grid, cell, which)
     return cells
 
 

@@ -36,7 +36,6 @@ from pathlib import Path
 import numpy as np
 
 from usvplan import __version__
-from usvplan.chart.preview import preview_png, render_preview
 from usvplan.chart.store import save_grid
 from usvplan.errors import OutputError, SafetyError, UsvplanError
 from usvplan.export.check import check_run
@@ -115,6 +114,8 @@ def _parameters(req: RunRequest) -> dict[str, object]:
 
 def _write_preview(grid: Grid, staging: Path) -> Path:
     """The run's grid preview (once: the log attaches it, the run folder keeps it)."""
+    from usvplan.chart.preview import preview_png, render_preview  # OpenCV: only drawn here
+
     preview = staging / GRID_PREVIEW
     if not preview.exists():
         write_bytes_atomic(preview, preview_png(render_preview(grid, None)))
