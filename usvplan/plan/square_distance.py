@@ -72,7 +72,7 @@ def segment_square_distances(p0: NDArray[np.float64], p1: NDArray[np.float64],
     """
     a, b, c = np.broadcast_arrays(*(np.asarray(x, dtype=np.float64) for x in (p0, p1, corners)))
     shape = a.shape[:-1]
-    flat = [np.ascontiguousarray(x.reshape(-1, 2)) for x in (a, b, c)]
+    flat = [np.array(x.reshape(-1, 2)) for x in (a, b, c)]  # copies: broadcast views are read-only
     return np.asarray(_distances(*flat).reshape(shape), dtype=np.float64)
 
 
