@@ -35,3 +35,18 @@ def test_bad_input_and_help_load_no_heavy_library(argv, tmp_path):
     code, *loaded = probe.split()[1:]
     assert code in {"0", "2"}, done.stderr
     assert loaded == [], f"{argv}: {loaded}"
+
+
+def test_a_plan_loads_only_the_libraries_its_stages_use(tmp_path):
+    # a text grid has no CRS (no pyproj); figures are drawn by another process (no matplotlib),
+    # and a grid without geo-reference writes no missions (no pymavlink)
+    from usvplan.chart.bundled import bundled_map_path
+
+    argv = ["plan", str(bundled_map_path("paper_20x20")), "--fleet", "single", "-q",
+            "--out", str(tmp_path / "run")]  # fmt: skip
+    done = subprocess.run([sys.executable, "-c", PROBE, *argv], cwd=tmp_path,
+                          capture_output=True, text=True, timeout=300)  # fmt: skip
+    (probe,) = [line for line in done.stdout.splitlines() if line.startswith("probe:")]
+    code, *loaded = probe.split()[1:]
+    assert code == "0", done.stderr
+    assert loaded == ["cv2", "mcap", "numba", "scipy"]

@@ -19,17 +19,17 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from pyproj import CRS, Geod, Transformer
-from pyproj.exceptions import CRSError
 
 from usvplan.types import Affine6, Cell, GeoRef, Grid, LatLon, PlaneXY
 
+if TYPE_CHECKING:  # pyproj loads where a CRS is used (0.05 s): a text grid needs none
+    from pyproj import CRS, Transformer
+
 WGS84 = "EPSG:4326"
-_GEOD = Geod(ellps="WGS84")
 
 
 # --- grid <-> plane ---------------------------------------------------------------------------
@@ -144,6 +144,9 @@ def parse_crs(crs: str) -> CRS:
     ValueError
         When pyproj does not know the CRS.
     """
+    from pyproj import CRS
+    from pyproj.exceptions import CRSError
+
     try:
         return CRS.from_user_input(crs)
     except CRSError as exc:
@@ -181,6 +184,8 @@ class GeoFrame:
     def from_georef(cls, georef: GeoRef, rows: int, cell_size_m: float) -> GeoFrame:
         """The frame of a grid of ``rows`` rows of ``cell_size_m`` cells under ``georef``."""
         crs = parse_crs(georef.crs)
+        from pyproj import Transformer
+
         to_wgs = Transformer.from_crs(crs, WGS84, always_xy=True)
         from_wgs = Transformer.from_crs(WGS84, crs, always_xy=True)
         return cls(georef, rows, cell_size_m, to_wgs, from_wgs)
@@ -237,6 +242,8 @@ def pixel_size_m(crs: str, transform: Affine6, col_f: float, row_f: float) -> tu
     (width_m, height_m) : tuple of float
         Metres per pixel step along x (columns) and along y (rows).
     """
+    from pyproj import Geod, Transformer
+
     to_wgs = Transformer.from_crs(parse_crs(crs), WGS84, always_xy=True)
     cols = np.array([col_f, col_f + 1.0, col_f])
     rows = np.array([row_f, row_f, row_f + 1.0])
@@ -244,6 +251,7 @@ def pixel_size_m(crs: str, transform: Affine6, col_f: float, row_f: float) -> tu
     lon, lat = to_wgs.transform(x, y)
     if not (np.isfinite(lon).all() and np.isfinite(lat).all()):
         raise ValueError("the chart's corners do not map to valid WGS84 positions")
-    _, _, width_m = _GEOD.inv(lon[0], lat[0], lon[1], lat[1])
-    _, _, height_m = _GEOD.inv(lon[0], lat[0], lon[2], lat[2])
+    geod = Geod(ellps="WGS84")
+    _, _, width_m = geod.inv(lon[0], lat[0], lon[1], lat[1])
+    _, _, height_m = geod.inv(lon[0], lat[0], lon[2], lat[2])
     return float(width_m), float(height_m)

@@ -20,12 +20,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-
-from pyproj import CRS, Transformer
+from typing import TYPE_CHECKING
 
 from usvplan.errors import ParameterError
 from usvplan.frames import WGS84, parse_crs, pixel_size_m
 from usvplan.types import Affine6
+
+if TYPE_CHECKING:  # pyproj loads where a CRS is used
+    from pyproj import CRS
 
 Bounds = tuple[float, float, float, float]  # (west, south, east, north) in some CRS
 
@@ -123,6 +125,8 @@ def transform_bounds(bounds: Bounds, src: str | CRS, dst: str | CRS) -> Bounds:
     ParameterError
         When the box does not map to finite coordinates (off the projection's range).
     """
+    from pyproj import Transformer
+
     transformer = Transformer.from_crs(src, dst, always_xy=True)
     out = transformer.transform_bounds(*bounds, densify_pts=21)
     if not all(math.isfinite(v) for v in out) or out[0] >= out[2] or out[1] >= out[3]:
@@ -165,9 +169,7 @@ def cell_frame(
     centre = (0.5 * (west + east), 0.5 * (south + north))
     unit_w_m, unit_h_m = pixel_size_m(crs, (centre[0], 1.0, 0.0, centre[1], 0.0, -1.0), 0.0, 0.0)
     ground_per_unit = math.sqrt(unit_w_m * unit_h_m)
-    metre_units = all(
-        axis.unit_name in ("metre", "meter") for axis in parse_crs(crs).axis_info
-    )
+    metre_units = all(axis.unit_name in ("metre", "meter") for axis in parse_crs(crs).axis_info)
     if metre_units and abs(ground_per_unit - 1.0) < 0.01:
         ground_per_unit = 1.0
     cell_units = cell_m / ground_per_unit

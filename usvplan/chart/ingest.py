@@ -19,7 +19,6 @@ from typing import Any
 import cv2
 import numpy as np
 from numpy.typing import NDArray
-from pyproj import Transformer
 
 from usvplan.chart import read
 from usvplan.chart.binarise import RGB, binarise
@@ -189,8 +188,9 @@ def ingest_chart(
     else:
         if world_file is not None:
             raise ParameterError(f"{chart_path}: a GIS source has its own CRS; drop --world-file")
-        cells = CellOptions(cell_px, cell_m, expansion_rate, clearance_m, bounds, crs,
-                            max_megapixels)
+        cells = CellOptions(
+            cell_px, cell_m, expansion_rate, clearance_m, bounds, crs, max_megapixels
+        )
         result = _ingest_gis(chart_path, kind, gis, cells)
     if gis.depth is not None:
         from usvplan.chart.gis import add_depth
@@ -292,8 +292,15 @@ def _ingest_image(
         georef=georef,
         source_name=chart.path.name,
         source_sha256=chart.sha256,
-        sources=(ChartSource("chart", "image", chart.path.name, chart.sha256,
-                             parse if transform is not None else None),),
+        sources=(
+            ChartSource(
+                "chart",
+                "image",
+                chart.path.name,
+                chart.sha256,
+                parse if transform is not None else None,
+            ),
+        ),
     )
     grid = with_defaults(grid, chart.path, layout)
     regions = water_regions(grid.occupancy)
@@ -381,6 +388,8 @@ def check_corners(
     cols = np.array([0.0, width, 0.0, width, width / 2.0])
     rows = np.array([0.0, 0.0, height, height, height / 2.0])
     x, y = affine_apply(transform, cols, rows)
+    from pyproj import Transformer
+
     lon, lat = Transformer.from_crs(crs, WGS84, always_xy=True).transform(x, y)
     lat, lon = np.asarray(lat), np.asarray(lon)
     ok = bool(np.isfinite(lat).all() and np.isfinite(lon).all())
@@ -544,4 +553,3 @@ def _thumbnail(image: NDArray[np.uint8] | NDArray[np.uint16]) -> NDArray[np.uint
         size = (max(1, round(width * scale)), max(1, round(height * scale)))
         img = cv2.resize(img, size, interpolation=cv2.INTER_AREA)
     return np.ascontiguousarray(img, dtype=np.uint8)
-
