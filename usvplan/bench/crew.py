@@ -113,16 +113,19 @@ def _resolved(plan: FleetPlan) -> dict[str, Any]:
 
 
 def _stretches(plan: FleetPlan) -> str:
-    """Single-file stretches, as the leader's x range (metres) at their times."""
+    """Single-file stretches, as the leader's x range (metres) at their times.
+
+    A stretch of one station (the room dipped there only) is a place: ``at x N m``.
+    """
     got = _resolved(plan).get("single_file_s", {})
     lead = plan.tracks[0]
     t = np.array([w.t_s for w in lead.waypoints])
     x = np.array([w.xy.x_m for w in lead.waypoints])
     parts = []
-    for name, spans in (got.items() if isinstance(got, dict) else ()):
+    for name, spans in got.items() if isinstance(got, dict) else ():
         for t0, t1 in spans:
-            x0, x1 = np.interp([t0, t1], t, x)
-            parts.append(f"{name} x {x0:.0f}-{x1:.0f} m")
+            x0, x1 = (f"{v:.0f}" for v in np.interp([t0, t1], t, x))
+            parts.append(f"{name} at x {x0} m" if x0 == x1 else f"{name} x {x0}-{x1} m")
     return "; ".join(parts)
 
 
@@ -158,8 +161,11 @@ def crew_task(case: CrewCase) -> CrewFigures:
         leader_ratio=plan.tracks[0].length_m / lone.tracks[0].length_m,
         turning_ratio=lead_turn / lone_turn if lone_turn > 1e-6 else None,
         leader_turn_deg=math.degrees(lead_turn),
-        follower_turning=(max(heading_change_rad(t.track_xy_m) for t in plan.tracks[1:]) / lead_turn
-                          if lead_turn > 1e-6 and len(plan.tracks) > 1 else None),  # fmt: skip
+        follower_turning=(
+            max(heading_change_rad(t.track_xy_m) for t in plan.tracks[1:]) / lead_turn
+            if lead_turn > 1e-6 and len(plan.tracks) > 1
+            else None
+        ),  # fmt: skip
         lone_turn_deg=math.degrees(lone_turn),
         error_mean=m.formation_error_mean_m / spacing,
         error_max=m.formation_error_max_m / spacing,
