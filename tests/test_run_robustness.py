@@ -7,6 +7,7 @@ byte-identical mission files.
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import pytest
@@ -50,8 +51,9 @@ def test_ctrl_c_at_each_export_stage(stage, tmp_path, run_cli, monkeypatch):
 
 def test_ctrl_c_with_no_log_leaves_nothing(tmp_path, run_cli, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    monkeypatch.setattr(run_module, "write_missions", lambda *a, **k: (_ for _ in ()).throw(
-        KeyboardInterrupt))
+    monkeypatch.setattr(
+        run_module, "write_missions", lambda *a, **k: (_ for _ in ()).throw(KeyboardInterrupt)
+    )
     result = run_cli("plan", *FAST, "--out", "run", "--no-log")
     assert result.code == 130
     assert not (tmp_path / "run").exists()
@@ -63,8 +65,9 @@ def test_interrupted_rerun_with_force_keeps_the_old_run(tmp_path, run_cli, monke
     monkeypatch.chdir(tmp_path)
     assert run_cli("plan", *FAST, "--out", "run").code == 0
     before = {p.name: p.read_bytes() for p in (tmp_path / "run").iterdir()}
-    monkeypatch.setattr(run_module, "check_run", lambda *a, **k: (_ for _ in ()).throw(
-        KeyboardInterrupt))
+    monkeypatch.setattr(
+        run_module, "check_run", lambda *a, **k: (_ for _ in ()).throw(KeyboardInterrupt)
+    )
     assert run_cli("plan", *FAST, "--out", "run", "--force", "--seed", "3").code == 130
     after = {p.name: p.read_bytes() for p in (tmp_path / "run").iterdir()}
     assert after == before, "a failed --force run must not mix into the old run"
@@ -75,8 +78,9 @@ def test_same_seed_gives_byte_identical_missions(tmp_path, run_cli, monkeypatch)
     monkeypatch.chdir(tmp_path)
     for out in ("a", "b"):
         assert run_cli("plan", *FAST, "--seed", "7", "--out", out, "--no-figures").code == 0
-    names = sorted(p.name for p in (tmp_path / "a").iterdir()
-                   if p.suffix in (".waypoints", ".plan"))
+    names = sorted(
+        p.name for p in (tmp_path / "a").iterdir() if p.suffix in (".waypoints", ".plan")
+    )
     assert len(names) == 6
     for name in names:
         assert (tmp_path / "a" / name).read_bytes() == (tmp_path / "b" / name).read_bytes(), name
@@ -111,3 +115,22 @@ def test_full_disk_during_export_is_one_line_and_leaves_nothing(tmp_path, run_cl
     assert_one_line_error(result, "No space left on device")
     assert not (tmp_path / "run").exists()
     assert not _leftovers(tmp_path)
+
+
+def test_a_killed_runs_staging_folder_is_cleaned_up_by_the_next_run(tmp_path, run_cli,
+                                                                     monkeypatch):  # fmt: skip
+    # SIGKILL (or a power cut) leaves the hidden staging folder: the next run on the same
+    # folder removes it, but never one of a live process or of another host
+    monkeypatch.chdir(tmp_path)
+    owner = run_module._OWNER
+    dead = tmp_path / f".run.partial-{owner}-{2**22 + 7}"  # above Linux's pid_max: no process
+    stale_old = tmp_path / f".run.old-{owner}-{2**22 + 9}"
+    live = tmp_path / f".run.partial-{owner}-{os.getppid()}"
+    other_host = tmp_path / f".run.partial-{owner}x-{2**22 + 7}"
+    for folder in (dead, stale_old, live, other_host):
+        folder.mkdir()
+        (folder / "summary.json.tmp").write_text("{")
+    assert run_cli("plan", *FAST, "--out", "run").code == 0
+    assert not dead.exists() and not stale_old.exists()
+    assert live.exists() and other_host.exists()
+    assert (tmp_path / "run" / "summary.json").is_file()

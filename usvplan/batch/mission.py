@@ -166,7 +166,7 @@ def settle_interrupted(out_dir: Path, *, existed_before: bool) -> MissionResult:
 def discard_unfinished(out_dir: Path, *, existed_before: bool) -> None:
     """Remove what an interrupted mission left of ``out_dir``: no half-written run stays.
 
-    A worker killed mid-run leaves its hidden ``.NAME.partial-PID`` staging
+    A worker killed mid-run leaves its hidden ``.NAME.partial-HOST-PID`` staging
     folder; one interrupted during export leaves ``out_dir`` holding just the
     log (:func:`usvplan.export.run.execute_run`). A finished run (its
     ``summary.json`` present) and a folder that was there before are kept.

@@ -27,6 +27,7 @@ import contextlib
 import logging
 import os
 import shutil
+import socket
 import threading
 import time
 from collections.abc import Callable, Iterator
@@ -131,7 +132,8 @@ def _claim_run_dir(out_dir: Path, force: bool) -> Path:
         )
     try:
         out_dir.parent.mkdir(parents=True, exist_ok=True)
-        staging = out_dir.parent / f".{out_dir.name}.partial-{os.getpid()}"
+        _reap_stale(out_dir)
+        staging = out_dir.parent / f".{out_dir.name}.partial-{_OWNER}-{os.getpid()}"
         shutil.rmtree(staging, ignore_errors=True)
         staging.mkdir()
     except OSError as exc:
@@ -141,11 +143,41 @@ def _claim_run_dir(out_dir: Path, force: bool) -> Path:
     return staging
 
 
+#: The host in a staging folder's name: only this machine's dead runs are cleaned up
+#: (a folder on a shared disk may belong to a live run elsewhere).
+_OWNER = "".join(ch if ch.isalnum() or ch == "-" else "_" for ch in socket.gethostname()) or "host"
+
+
+def _reap_stale(out_dir: Path) -> None:
+    """Remove ``out_dir``'s staging folders left by runs of this host that were killed.
+
+    A run killed outright (SIGKILL, power loss) cannot clean up after itself;
+    its ``.NAME.partial-HOST-PID`` (or ``.old-``) folder is removed once no
+    process ``PID`` runs here. Folders of live runs and of other hosts stay.
+    """
+    for kind in ("partial", "old"):
+        for folder in out_dir.parent.glob(f".{out_dir.name}.{kind}-{_OWNER}-*"):
+            pid_text = folder.name.rsplit("-", 1)[-1]
+            if pid_text.isdigit() and not _alive(int(pid_text)):
+                shutil.rmtree(folder, ignore_errors=True)
+
+
+def _alive(pid: int) -> bool:
+    """Whether process ``pid`` exists on this machine."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except (PermissionError, OverflowError):
+        return pid > 0  # exists, another user's (or not a valid pid at all: keep it)
+    return True
+
+
 def _publish(staging: Path, out_dir: Path) -> None:
     """Move the finished staging folder to ``out_dir`` (replacing an old run)."""
     try:
         if out_dir.exists():
-            old = out_dir.parent / f".{out_dir.name}.old-{os.getpid()}"
+            old = out_dir.parent / f".{out_dir.name}.old-{_OWNER}-{os.getpid()}"
             out_dir.rename(old)
             staging.rename(out_dir)
             shutil.rmtree(old, ignore_errors=True)
@@ -211,8 +243,9 @@ def _optional_log(
         log.__exit__(None, None, None)
 
 
-def _timed_plan(req: RunRequest, clock: StageClock,
-                on_iteration: Callable[[IterationRecord], None]) -> FleetPlan:
+def _timed_plan(
+    req: RunRequest, clock: StageClock, on_iteration: Callable[[IterationRecord], None]
+) -> FleetPlan:
     """Run the planner; its own stages (``FleetPlan.stage_times_s``) replace ``plan``.
 
     What the planner does not time itself is kept as ``plan (other)``.
