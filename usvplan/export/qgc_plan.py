@@ -22,6 +22,7 @@ from usvplan.errors import InputFileError, OutputError
 from usvplan.export.fence import Fence, FencePolygon
 from usvplan.export.mission import MissionItem, mission_items, mission_legs
 from usvplan.fileio import write_text_atomic
+from usvplan.json_text import dumps_indented
 from usvplan.types import LatLon, Track
 
 __all__ = [
@@ -127,8 +128,9 @@ def fence_from_document(doc: Mapping[str, Any], *, margin_m: float = 0.0) -> Fen
     """The geofence polygons of a validated ``.plan`` document (margin as given)."""
     return Fence(
         tuple(
-            FencePolygon(tuple(LatLon(float(a), float(b)) for a, b in p["polygon"]),
-                         bool(p["inclusion"]))
+            FencePolygon(
+                tuple(LatLon(float(a), float(b)) for a, b in p["polygon"]), bool(p["inclusion"])
+            )
             for p in doc["geoFence"]["polygons"]
         ),
         margin_m,
@@ -141,9 +143,19 @@ def items_from_document(doc: Mapping[str, Any]) -> list[MissionItem]:
     items = [MissionItem(0, 1, 0, 16, (0.0, 0.0, 0.0, 0.0), float(lat), float(lon), 0.0)]
     for item in doc["mission"]["items"]:
         p = [float(v) for v in item["params"]]
-        items.append(MissionItem(len(items), 0, int(item["frame"]), int(item["command"]),
-                                 (p[0], p[1], p[2], p[3]), p[4], p[5], p[6],
-                                 1 if item["autoContinue"] else 0))
+        items.append(
+            MissionItem(
+                len(items),
+                0,
+                int(item["frame"]),
+                int(item["command"]),
+                (p[0], p[1], p[2], p[3]),
+                p[4],
+                p[5],
+                p[6],
+                1 if item["autoContinue"] else 0,
+            )
+        )
     return items
 
 
@@ -296,7 +308,7 @@ def write_plan(
     doc = plan_document(track, fence, rally_points, acceptance_radius_m=acceptance_radius_m)
     validate_plan_document(doc)
     target = Path(path)
-    write_text_atomic(target, json.dumps(doc, allow_nan=False, indent=2) + "\n")
+    write_text_atomic(target, dumps_indented(doc, indent=2) + "\n")
     try:
         back = read_plan(target)
     except InputFileError as exc:
