@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from log_fakes import make_grid, make_history, make_plan, make_simulation
-from matplotlib.figure import Figure
+from matplotlib.backends.backend_agg import FigureCanvasAgg
 
 from usvplan.errors import OutputError
 from usvplan.export import figures
@@ -101,7 +101,7 @@ def test_failed_render_leaves_nothing_and_keeps_the_old_file(tmp_path: Path, mon
     def broken(*_args, **_kwargs):
         raise RuntimeError("renderer failed")
 
-    monkeypatch.setattr(Figure, "savefig", broken)
+    monkeypatch.setattr(FigureCanvasAgg, "draw", broken)
     grid = make_grid()
     with pytest.raises(RuntimeError, match="renderer failed"):
         figures.route_figure(target, grid, make_plan(grid))

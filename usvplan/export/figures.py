@@ -15,8 +15,8 @@ from pathlib import Path
 
 import numpy as np
 from matplotlib.axes import Axes
-from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from matplotlib.image import imsave
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch, Rectangle
 from mpl_toolkits.axes_grid1.anchored_artists import (  # type: ignore[import-untyped]
@@ -24,12 +24,15 @@ from mpl_toolkits.axes_grid1.anchored_artists import (  # type: ignore[import-un
 )
 from numpy.typing import NDArray
 
+from usvplan.export import figure_layout
 from usvplan.export.palette import COORDINATION_RGB, LAND_RGB, WATER_RGB, vessel_rgb
 from usvplan.fileio import write_bytes_atomic
 from usvplan.frames import cells_to_xy_m
 from usvplan.types import FleetPlan, Grid, IterationRecord, SimulationResult
 
 DPI = 150
+#: zlib level of the PNGs: 1 encodes several times faster than Pillow's default 6.
+PNG_LEVEL = 1
 SNAPSHOTS = 10  # formation snapshots drawn along the route (paper Figs. 10-13)
 #: Water too shallow for the fleet's draft (cells a depth survey blocks): a grey-blue.
 SHALLOW_RGB = (0.62, 0.74, 0.80)
@@ -62,22 +65,27 @@ def route_figure(
     Path
         ``path``.
     """
-    # An equal-aspect axes defeats constrained layout's margins: crop to the drawn artists.
-    return _save(route_canvas(grid, plan, sim=sim), path, tight=True)
+    return _save(route_canvas(grid, plan, sim=sim), path)
 
 
 def route_canvas(grid: Grid, plan: FleetPlan, *, sim: SimulationResult | None = None) -> Figure:
-    """The figure :func:`route_figure` writes; its first axes is the chart in plane metres."""
+    """The figure :func:`route_figure` writes; its first axes is the chart in plane metres.
+
+    Laid out once (:func:`usvplan.export.figure_layout.route_boxes`): the chart at
+    true scale, 6.65 in wide (a tall chart up to 10.5 in high with its labels),
+    the legend beside it and the close-up below the legend.
+    """
     width_m = grid.cols * grid.cell_size_m
     height_m = grid.rows * grid.cell_size_m
     aspect = height_m / width_m
-    axes_w = 7.0 if aspect <= 1.2 else max(3.0, 8.5 / aspect)
-    # Height such that the equal-aspect chart fills its column (y label ~0.7 in, titles ~1 in).
-    fig_h = max(5.6, min(10.5, (axes_w - 0.7) * aspect + 1.0))
-    fig = Figure(figsize=(axes_w + 3.0, fig_h), layout="constrained")
-    FigureCanvasAgg(fig)
-    layout = fig.add_gridspec(2, 2, width_ratios=(axes_w, 2.7), height_ratios=(1.2, 1.0))
-    ax = fig.add_subplot(layout[:, 0])
+    cell_w = 7.0 if aspect <= 1.2 else max(3.0, 8.5 / aspect)  # the chart's column, labels in
+    fig_h = max(5.6, min(10.5, (cell_w - 0.7) * aspect + 1.0))
+    chart_w = cell_w - 0.35
+    chart_h = min(chart_w * aspect, fig_h - 0.7)
+    chart_w = chart_h / aspect
+    fig, renderer = figure_layout.agg_figure((chart_w + 3.5, fig_h), DPI)
+    ax = fig.add_axes((0.0, 0.0, 1.0, 1.0))
+    figure_layout.Box(0.0, 0.0, chart_w, chart_h).place(ax, chart_w + 3.5, fig_h)  # for the ticks
     chart = _chart_rgb(grid)
     snapshots = _snapshots(grid, plan, sim)
     _draw_fleet(ax, grid, chart, plan, [p for _, p in snapshots], marker_size=3.5)
@@ -86,24 +94,34 @@ def route_canvas(grid: Grid, plan: FleetPlan, *, sim: SimulationResult | None = 
     ax.set_aspect("equal")
     ax.set_xlabel("x east (m)")
     ax.set_ylabel("y north (m)")
-    ax.set_title(
-        f"{grid.source_name}: {plan.formation.name} formation, {len(plan.tracks)} vessel(s)"
-        + _depth_note(grid),
-        fontsize=10,
-    )
+    title = f"{grid.source_name}: {plan.formation.name} formation, {len(plan.tracks)} vessel(s)"
+    ax.set_title(title + _depth_note(grid), fontsize=10)
     ax.tick_params(labelsize=8)
     _scale_bar(ax, width_m, height_m)
-    legend_ax = fig.add_subplot(layout[0, 1])
+    legend_ax = fig.add_axes((0.0, 0.0, 1.0, 1.0))
     legend_ax.axis("off")
-    legend_ax.legend(
+    legend = legend_ax.legend(
         handles=_legend_handles(grid, plan, snapshots, sim),
         loc="upper left",
         fontsize=8,
         frameon=False,
         borderaxespad=0.0,
     )
+    boxes = figure_layout.route_boxes(
+        chart_w,
+        chart_h,
+        ytick_w_in=figure_layout.tick_label_width_in(ax.yaxis, renderer, 8.0),
+        title_lines=1 + _depth_note(grid).count("\n"),
+        legend_h_in=figure_layout.legend_height_in(legend, renderer),
+        min_h_in=fig_h,
+    )
+    fig.set_size_inches(boxes.fig_w_in, boxes.fig_h_in)
+    boxes.chart.place(ax, boxes.fig_w_in, boxes.fig_h_in)
+    boxes.legend.place(legend_ax, boxes.fig_w_in, boxes.fig_h_in)
     if snapshots:
-        _zoom(fig.add_subplot(layout[1, 1]), ax, grid, chart, plan, snapshots)
+        zoom = fig.add_axes((0.0, 0.0, 1.0, 1.0))
+        boxes.zoom.place(zoom, boxes.fig_w_in, boxes.fig_h_in)
+        _zoom(zoom, ax, grid, chart, plan, snapshots)
     return fig
 
 
@@ -130,11 +148,14 @@ def _draw_fleet(
         ax.plot(raw[:, 0], raw[:, 1], color=rgb, lw=0.8, ls=":", alpha=0.9, zorder=2)
         xy = track.track_xy_m
         ax.plot(xy[:, 0], xy[:, 1], color=rgb, lw=1.8, zorder=3)
-    for points in snapshots:
-        closed = np.vstack([points, points[:1]])
-        ax.plot(closed[:, 0], closed[:, 1], color="0.25", lw=0.6, zorder=4)
-        for i, (x, y) in enumerate(points):
-            ax.plot(x, y, "o", ms=marker_size, color=vessel_rgb(i), mec="0.1", mew=0.4, zorder=5)
+    if snapshots:  # one line of NaN-separated polygons, one marker line a vessel
+        gap = np.full((1, 2), np.nan)
+        rings = np.vstack([np.vstack([p, p[:1], gap]) for p in snapshots])
+        ax.plot(rings[:, 0], rings[:, 1], color="0.25", lw=0.6, zorder=4)
+        at = np.stack(snapshots)  # (snapshots, vessels, 2)
+        for i in range(at.shape[1]):
+            ax.plot(at[:, i, 0], at[:, i, 1], "o", ms=marker_size, color=vessel_rgb(i),
+                    mec="0.1", mew=0.4, ls="none", zorder=5)  # fmt: skip
     leader = plan.tracks[0].track_xy_m
     ax.plot(*leader[0], marker="^", ms=10, color="#2ca02c", mec="k", zorder=6, ls="none")
     ax.plot(*leader[-1], marker="*", ms=14, color="#d62728", mec="k", zorder=6, ls="none")
@@ -247,8 +268,7 @@ def convergence_figure(path: str | Path, history: Sequence[IterationRecord], *, 
     best = _values([r.best_index for r in history])
     mean = _values([r.mean_index for r in history])
     arrival = np.array([r.arrival_rate for r in history], dtype=float)
-    fig = Figure(figsize=(7.0, 4.6), layout="constrained")
-    FigureCanvasAgg(fig)
+    fig, renderer = figure_layout.agg_figure((7.0, 4.6), DPI)
     ax, ax_rate = fig.subplots(2, 1, sharex=True, height_ratios=(3, 1))
     marker = "o" if len(history) <= 60 else None
     ax.plot(it, mean, color="#0072B2", lw=1.4, marker=marker, ms=3, label="mean index")
@@ -270,6 +290,7 @@ def convergence_figure(path: str | Path, history: Sequence[IterationRecord], *, 
     ax_rate.grid(alpha=0.3, axis="y")
     for a in (ax, ax_rate):
         a.tick_params(labelsize=8)
+    figure_layout.stack(fig, (ax, ax_rate), (3, 1), renderer)
     return _save(fig, path)
 
 
@@ -286,8 +307,7 @@ def formation_figure(path: str | Path, sim: SimulationResult) -> Path:
     t = np.asarray(sim.t_s, dtype=float)
     err = np.asarray(sim.formation_error_m, dtype=float)
     sep = np.asarray(sim.separation_m, dtype=float)
-    fig = Figure(figsize=(7.0, 4.6), layout="constrained")
-    FigureCanvasAgg(fig)
+    fig, renderer = figure_layout.agg_figure((7.0, 4.6), DPI)
     ax_err, ax_sep = fig.subplots(2, 1, sharex=True)
     n = min(len(t), len(err))
     err_ok = np.isfinite(err[:n])
@@ -333,26 +353,37 @@ def formation_figure(path: str | Path, sim: SimulationResult) -> Path:
         ok = values[np.isfinite(values)]
         top = float(ok.max()) if ok.size else 0.0
         a.set_ylim(0.0, max(top * 1.15, 1e-3) if top > 0 else 1.0)  # room above a flat line
+    figure_layout.stack(fig, (ax_err, ax_sep), (1, 1), renderer)
     return _save(fig, path)
 
 
 # --- helpers ------------------------------------------------------------------------------
 
 
-def _save(fig: Figure, path: str | Path, *, tight: bool = False) -> Path:
-    """Render ``fig`` to PNG bytes, then write them atomically."""
-    buffer = io.BytesIO()
-    fig.savefig(
-        buffer,
-        format="png",
-        dpi=DPI,
-        metadata={"Software": "usvplan"},
-        bbox_inches="tight" if tight else None,
-        pad_inches=0.08,
-    )
+def _save(fig: Figure, path: str | Path) -> Path:
+    """Render ``fig`` to PNG bytes (:func:`png_bytes`), then write them atomically."""
     target = Path(path)
-    write_bytes_atomic(target, buffer.getvalue())
+    write_bytes_atomic(target, png_bytes(fig))
     return target
+
+
+def png_bytes(fig: Figure) -> bytes:
+    """``fig`` as PNG at its own dpi (:data:`DPI`), drawn once, zlib level :data:`PNG_LEVEL`.
+
+    ``savefig`` draws a figure with a layout engine or a tight crop twice (once to
+    place, once for the pixels); these figures are laid out by hand
+    (:mod:`usvplan.export.figure_layout`) and drawn once.
+    """
+    buffer = io.BytesIO()
+    imsave(
+        buffer,
+        figure_layout.render_rgba(fig),
+        format="png",
+        dpi=fig.dpi,
+        metadata={"Software": "usvplan"},
+        pil_kwargs={"compress_level": PNG_LEVEL},
+    )
+    return buffer.getvalue()
 
 
 def _depth_note(grid: Grid) -> str:
