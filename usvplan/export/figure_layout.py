@@ -62,11 +62,14 @@ class Box:
     w_in: float
     h_in: float
 
+    def rect(self, fig_w_in: float, fig_h_in: float) -> tuple[float, float, float, float]:
+        """``(left, bottom, width, height)``: fractions of a ``fig_w_in`` × ``fig_h_in`` figure."""
+        return (self.x_in / fig_w_in, self.y_in / fig_h_in, self.w_in / fig_w_in,
+                self.h_in / fig_h_in)  # fmt: skip
+
     def place(self, ax: Axes, fig_w_in: float, fig_h_in: float) -> None:
         """Set ``ax`` to this rectangle of a ``fig_w_in`` × ``fig_h_in`` figure."""
-        ax.set_position(
-            (self.x_in / fig_w_in, self.y_in / fig_h_in, self.w_in / fig_w_in, self.h_in / fig_h_in)
-        )
+        ax.set_position(self.rect(fig_w_in, fig_h_in))
 
 
 def tick_label_width_in(axis: Axis, renderer: RendererAgg, size_pt: float) -> float:
@@ -127,22 +130,25 @@ class RouteBoxes:
 #: The route figure's legend column and the gap before it (inches).
 LEGEND_COL_IN = 2.56
 LEGEND_GAP_IN = 0.12
+#: A legend row at 8 pt (inches), to size the figure before the legend is measured.
+LEGEND_ROW_IN = 0.19
 #: Between the legend and the close-up's title, and that title (8 pt) (inches).
 ZOOM_TITLE_IN = 0.38
 #: The smallest close-up drawn (inches); the figure grows to fit it under a long legend.
 ZOOM_MIN_IN = 1.5
 
 
-def route_boxes(chart_w_in: float, chart_h_in: float, *, ytick_w_in: float, title_lines: int,
-                legend_h_in: float, min_h_in: float) -> RouteBoxes:  # fmt: skip
+def route_boxes(chart_w_in: float, chart_h_in: float, *, ytick_w_in: float, xtick_w_in: float,
+                title_lines: int, legend_h_in: float, min_h_in: float) -> RouteBoxes:  # fmt: skip
     """Place the route figure: the chart at true scale on the left, legend and close-up right.
 
     Parameters
     ----------
     chart_w_in, chart_h_in : float
         The chart axes' size (inches), in the chart's proportions.
-    ytick_w_in : float
-        The widest y tick label (inches).
+    ytick_w_in, xtick_w_in : float
+        The widest y and x tick labels (inches); half the last x label juts out
+        to the right of the chart.
     title_lines : int
         Lines of the chart's title.
     legend_h_in : float
@@ -155,10 +161,11 @@ def route_boxes(chart_w_in: float, chart_h_in: float, *, ytick_w_in: float, titl
     left_in = EDGE_IN + YLABEL_IN + ytick_w_in
     need_zoom = EDGE_IN + legend_h_in + ZOOM_TITLE_IN + ZOOM_MIN_IN + bottom_in
     fig_h = max(min_h_in, chart_h_in + top_in + bottom_in, need_zoom)
-    fig_w = left_in + chart_w_in + LEGEND_GAP_IN + LEGEND_COL_IN + EDGE_IN
+    gap_in = max(LEGEND_GAP_IN, xtick_w_in / 2.0 + EDGE_IN)
+    fig_w = left_in + chart_w_in + gap_in + LEGEND_COL_IN + EDGE_IN
     spare = fig_h - top_in - bottom_in - chart_h_in
     chart = Box(left_in, bottom_in + spare / 2.0, chart_w_in, chart_h_in)
-    col_x = chart.x_in + chart_w_in + LEGEND_GAP_IN
+    col_x = chart.x_in + chart_w_in + gap_in
     legend = Box(col_x, bottom_in, LEGEND_COL_IN, fig_h - EDGE_IN - bottom_in)
     room = fig_h - EDGE_IN - legend_h_in - ZOOM_TITLE_IN - bottom_in
     side = min(LEGEND_COL_IN, room)
@@ -166,6 +173,13 @@ def route_boxes(chart_w_in: float, chart_h_in: float, *, ytick_w_in: float, titl
     return RouteBoxes(fig_w, fig_h, chart, legend, zoom)
 
 
-def legend_height_in(legend: Legend, renderer: RendererAgg) -> float:
-    """The drawn height (inches) of ``legend``; its text metrics are cached for the draw."""
+def legend_height_in(legend: Legend, fig: Figure) -> float:
+    """The drawn height (inches) of ``legend``, measured by the renderer ``fig`` draws with.
+
+    That renderer (of the figure's current size) keeps the text metrics and the
+    parsed mathtext for the draw: set the figure's size first.
+    """
+    canvas = fig.canvas
+    assert isinstance(canvas, FigureCanvasAgg), "a run figure is drawn on the Agg canvas"
+    renderer = canvas.get_renderer()  # type: ignore[no-untyped-call]
     return float(legend.get_window_extent(renderer).height) / float(renderer.dpi)

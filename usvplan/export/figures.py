@@ -11,10 +11,12 @@ from __future__ import annotations
 import io
 import math
 from collections.abc import Sequence
+from functools import partial
 from pathlib import Path
 
 import numpy as np
 from matplotlib.axes import Axes
+from matplotlib.collections import PolyCollection
 from matplotlib.figure import Figure
 from matplotlib.image import imsave
 from matplotlib.lines import Line2D
@@ -25,6 +27,7 @@ from mpl_toolkits.axes_grid1.anchored_artists import (  # type: ignore[import-un
 from numpy.typing import NDArray
 
 from usvplan.export import figure_layout
+from usvplan.export.figure_layout import RouteBoxes
 from usvplan.export.palette import COORDINATION_RGB, LAND_RGB, WATER_RGB, vessel_rgb
 from usvplan.fileio import write_bytes_atomic
 from usvplan.frames import cells_to_xy_m
@@ -69,11 +72,32 @@ def route_figure(
 
 
 def route_canvas(grid: Grid, plan: FleetPlan, *, sim: SimulationResult | None = None) -> Figure:
-    """The figure :func:`route_figure` writes; its first axes is the chart in plane metres.
+    """The figure :func:`route_figure` writes; its first axes is the chart in plane metres."""
+    snapshots = _snapshots(grid, plan, sim)
+    fig, ax, boxes = _route_frame(grid, _legend_handles(grid, plan, snapshots, sim))
+    chart = _chart_rgb(grid)
+    _draw_fleet(ax, grid, chart, plan, [p for _, p in snapshots], marker_size=3.5)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x east (m)")
+    ax.set_ylabel("y north (m)")
+    title = f"{grid.source_name}: {plan.formation.name} formation, {len(plan.tracks)} vessel(s)"
+    ax.set_title(title + _depth_note(grid), fontsize=10, y=1.0)
+    _scale_bar(ax, grid.cols * grid.cell_size_m, grid.rows * grid.cell_size_m)
+    if snapshots:
+        zoom = fig.add_axes(boxes.zoom.rect(boxes.fig_w_in, boxes.fig_h_in))
+        _zoom(zoom, ax, grid, chart, plan, snapshots)
+    return fig
+
+
+def _route_frame(grid: Grid, handles: list[Line2D | Patch]) -> tuple[Figure, Axes, RouteBoxes]:
+    """The route figure at its final size, its chart axes and legend placed, nothing drawn yet.
 
     Laid out once (:func:`usvplan.export.figure_layout.route_boxes`): the chart at
     true scale, 6.65 in wide (a tall chart up to 10.5 in high with its labels),
-    the legend beside it and the close-up below the legend.
+    the legend beside it and the close-up below the legend. The figure is sized
+    before the artists are added (resizing invalidates every artist's transform)
+    and from an estimated legend first: the renderer of that size then measures
+    the legend (mathtext included) once for the draw too.
     """
     width_m = grid.cols * grid.cell_size_m
     height_m = grid.rows * grid.cell_size_m
@@ -84,45 +108,33 @@ def route_canvas(grid: Grid, plan: FleetPlan, *, sim: SimulationResult | None = 
     chart_h = min(chart_w * aspect, fig_h - 0.7)
     chart_w = chart_h / aspect
     fig, renderer = figure_layout.agg_figure((chart_w + 3.5, fig_h), DPI)
-    ax = fig.add_axes((0.0, 0.0, 1.0, 1.0))
-    figure_layout.Box(0.0, 0.0, chart_w, chart_h).place(ax, chart_w + 3.5, fig_h)  # for the ticks
-    chart = _chart_rgb(grid)
-    snapshots = _snapshots(grid, plan, sim)
-    _draw_fleet(ax, grid, chart, plan, [p for _, p in snapshots], marker_size=3.5)
+    ax = fig.add_axes(figure_layout.Box(0.0, 0.0, chart_w, chart_h).rect(chart_w + 3.5, fig_h))
     ax.set_xlim(0.0, width_m)
     ax.set_ylim(0.0, height_m)
-    ax.set_aspect("equal")
-    ax.set_xlabel("x east (m)")
-    ax.set_ylabel("y north (m)")
-    title = f"{grid.source_name}: {plan.formation.name} formation, {len(plan.tracks)} vessel(s)"
-    ax.set_title(title + _depth_note(grid), fontsize=10)
     ax.tick_params(labelsize=8)
-    _scale_bar(ax, width_m, height_m)
-    legend_ax = fig.add_axes((0.0, 0.0, 1.0, 1.0))
-    legend_ax.axis("off")
-    legend = legend_ax.legend(
-        handles=_legend_handles(grid, plan, snapshots, sim),
-        loc="upper left",
-        fontsize=8,
-        frameon=False,
-        borderaxespad=0.0,
-    )
-    boxes = figure_layout.route_boxes(
+    place = partial(
+        figure_layout.route_boxes,
         chart_w,
         chart_h,
         ytick_w_in=figure_layout.tick_label_width_in(ax.yaxis, renderer, 8.0),
+        xtick_w_in=figure_layout.tick_label_width_in(ax.xaxis, renderer, 8.0),
         title_lines=1 + _depth_note(grid).count("\n"),
-        legend_h_in=figure_layout.legend_height_in(legend, renderer),
         min_h_in=fig_h,
     )
+    boxes = place(legend_h_in=figure_layout.LEGEND_ROW_IN * len(handles))
     fig.set_size_inches(boxes.fig_w_in, boxes.fig_h_in)
+    legend_ax = fig.add_axes(boxes.legend.rect(boxes.fig_w_in, boxes.fig_h_in))
+    legend_ax.axis("off")
+    legend = legend_ax.legend(
+        handles=handles, loc="upper left", fontsize=8, frameon=False, borderaxespad=0.0
+    )
+    measured = place(legend_h_in=figure_layout.legend_height_in(legend, fig))
+    if measured.fig_h_in != boxes.fig_h_in:  # a long legend: a taller figure
+        fig.set_size_inches(measured.fig_w_in, measured.fig_h_in)
+    boxes = measured
     boxes.chart.place(ax, boxes.fig_w_in, boxes.fig_h_in)
     boxes.legend.place(legend_ax, boxes.fig_w_in, boxes.fig_h_in)
-    if snapshots:
-        zoom = fig.add_axes((0.0, 0.0, 1.0, 1.0))
-        boxes.zoom.place(zoom, boxes.fig_w_in, boxes.fig_h_in)
-        _zoom(zoom, ax, grid, chart, plan, snapshots)
-    return fig
+    return fig, ax, boxes
 
 
 def _draw_fleet(
@@ -233,7 +245,7 @@ def _zoom(
     zoom.set_aspect("equal")
     zoom.set_xticks([])
     zoom.set_yticks([])
-    zoom.set_title(f"close-up: formation at {label}", fontsize=8)
+    zoom.set_title(f"close-up: formation at {label}", fontsize=8, y=1.0)
     _scale_bar(zoom, 2 * half, 2 * half)
     main.add_patch(Rectangle((x0, y0), 2 * half, 2 * half, fill=False, ec="k", lw=0.9, zorder=7))
 
@@ -264,6 +276,11 @@ def convergence_figure(path: str | Path, history: Sequence[IterationRecord], *, 
     leave gaps; the share of arrived ants is shown below. An empty history (a
     run stopped before its first iteration) gives empty axes saying so.
     """
+    return _save(convergence_canvas(history, title=title), path)
+
+
+def convergence_canvas(history: Sequence[IterationRecord], *, title: str) -> Figure:
+    """The figure :func:`convergence_figure` writes: the index above, the arrival rate below."""
     it = np.array([r.iteration for r in history], dtype=float)
     best = _values([r.best_index for r in history])
     mean = _values([r.mean_index for r in history])
@@ -277,13 +294,13 @@ def convergence_figure(path: str | Path, history: Sequence[IterationRecord], *, 
     so_far[~np.isfinite(so_far)] = np.nan
     ax.plot(it, so_far, color="0.2", lw=1.0, ls="--", label="best so far")
     ax.set_ylabel("comprehensive index S")
-    ax.set_title(title, fontsize=10)
+    ax.set_title(title, fontsize=10, y=1.0)  # y given: not placed above an offset text
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, loc="best")
     if not np.isfinite(best).any():
         note = "no iterations" if not history else "no ant reached the goal"
         ax.text(0.5, 0.5, note, transform=ax.transAxes, ha="center", va="center", color="0.4")
-    ax_rate.bar(it, arrival, width=0.8, color="0.55")
+    _bars(ax_rate, it, arrival, width=0.8, color="0.55")
     ax_rate.set_ylim(0.0, 1.0)
     ax_rate.set_ylabel("arrival rate", fontsize=9)
     ax_rate.set_xlabel("iteration")
@@ -291,7 +308,7 @@ def convergence_figure(path: str | Path, history: Sequence[IterationRecord], *, 
     for a in (ax, ax_rate):
         a.tick_params(labelsize=8)
     figure_layout.stack(fig, (ax, ax_rate), (3, 1), renderer)
-    return _save(fig, path)
+    return fig
 
 
 def formation_figure(path: str | Path, sim: SimulationResult) -> Path:
@@ -304,6 +321,11 @@ def formation_figure(path: str | Path, sim: SimulationResult) -> Path:
     sim : SimulationResult
         ``formation_error_m`` and ``separation_m`` sampled at ``t_s`` (seconds).
     """
+    return _save(formation_canvas(sim), path)
+
+
+def formation_canvas(sim: SimulationResult) -> Figure:
+    """The figure :func:`formation_figure` writes: formation error above, separation below."""
     t = np.asarray(sim.t_s, dtype=float)
     err = np.asarray(sim.formation_error_m, dtype=float)
     sep = np.asarray(sim.separation_m, dtype=float)
@@ -318,7 +340,7 @@ def formation_figure(path: str | Path, sim: SimulationResult) -> Path:
     if label:
         ax_err.legend(fontsize=8, loc="best")
     ax_err.set_ylabel("formation error (m)")
-    ax_err.set_title("formation keeping (simulated)", fontsize=10)
+    ax_err.set_title("formation keeping (simulated)", fontsize=10, y=1.0)
     m = min(len(t), len(sep))
     finite = np.isfinite(sep[:m])
     if finite.any():
@@ -354,7 +376,7 @@ def formation_figure(path: str | Path, sim: SimulationResult) -> Path:
         top = float(ok.max()) if ok.size else 0.0
         a.set_ylim(0.0, max(top * 1.15, 1e-3) if top > 0 else 1.0)  # room above a flat line
     figure_layout.stack(fig, (ax_err, ax_sep), (1, 1), renderer)
-    return _save(fig, path)
+    return fig
 
 
 # --- helpers ------------------------------------------------------------------------------
@@ -384,6 +406,17 @@ def png_bytes(fig: Figure) -> bytes:
         pil_kwargs={"compress_level": PNG_LEVEL},
     )
     return buffer.getvalue()
+
+
+def _bars(ax: Axes, x: NDArray[np.float64], heights: NDArray[np.float64], *, width: float,
+          color: str) -> None:  # fmt: skip
+    """Bars from 0 to ``heights`` centred on ``x``, one collection (``Axes.bar``: a patch each)."""
+    left, right, base = x - width / 2.0, x + width / 2.0, np.zeros_like(x)
+    corners = [(left, base), (left, heights), (right, heights), (right, base)]
+    verts = np.stack([np.stack(c, axis=-1) for c in corners], axis=1)  # (bars, 4, 2)
+    bars = PolyCollection(list(verts), facecolors=color, edgecolors="none", linewidths=0.0)
+    ax.add_collection(bars)
+    ax.autoscale_view()
 
 
 def _depth_note(grid: Grid) -> str:
