@@ -140,7 +140,7 @@ def _route_frame(grid: Grid, handles: list[Line2D | Patch]) -> tuple[Figure, Axe
 def _draw_fleet(
     ax: Axes,
     grid: Grid,
-    chart: NDArray[np.float64],
+    chart: NDArray[np.uint8],
     plan: FleetPlan,
     snapshots: list[NDArray[np.float64]],
     *,
@@ -223,7 +223,7 @@ def _zoom(
     zoom: Axes,
     main: Axes,
     grid: Grid,
-    chart: NDArray[np.float64],
+    chart: NDArray[np.uint8],
     plan: FleetPlan,
     snapshots: list[tuple[str, NDArray[np.float64]]],
 ) -> None:
@@ -430,15 +430,21 @@ def _depth_note(grid: Grid) -> str:
     )
 
 
-def _chart_rgb(grid: Grid) -> NDArray[np.float64]:
-    """``(rows, cols, 3)`` image of the chart: water, T^h cells, obstacles."""
+def _chart_rgb(grid: Grid) -> NDArray[np.uint8]:
+    """``(rows, cols, 4)`` RGBA bytes of the chart: water, T^h cells, obstacles.
+
+    Bytes, as matplotlib turns float colours into (``int(255 * c)``), so the
+    image resamples in bytes, without a float copy at the output's size.
+    """
     image = np.empty((grid.rows, grid.cols, 3), dtype=float)
     image[:] = WATER_RGB
     image[grid.coordination & ~grid.occupancy] = COORDINATION_RGB
     image[grid.occupancy] = LAND_RGB
     if grid.shallow is not None:
         image[grid.shallow] = SHALLOW_RGB  # water, but too shallow for the fleet's draft
-    return image
+    rgba = np.full((grid.rows, grid.cols, 4), 255, dtype=np.uint8)
+    rgba[:, :, :3] = (image * 255).astype(np.uint8)
+    return rgba
 
 
 def _snapshots(
