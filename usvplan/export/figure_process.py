@@ -1,7 +1,8 @@
 """The run's figures (and grid preview), drawn by other processes while the run goes on.
 
-matplotlib takes about 0.6 s to import and its figures about as long again to
-draw; in a single process both sit on the run's critical path. A
+matplotlib takes about 0.6 s to import and the figures 0.15-0.3 s each to draw
+(once each: :mod:`usvplan.export.figure_layout`); in a single process both sit
+on the run's critical path. A
 :class:`FigureProcess` (a fresh interpreter, as multiprocessing's ``spawn``:
 safe with threads and portable) is started as the command parses. It imports
 matplotlib on the other core while the colony runs, renders the grid preview
@@ -317,7 +318,7 @@ class FigureProcess(_Jobs):
 class FigurePool:
     """One :class:`FigureProcess`, or two after :meth:`grow`: the route on one, the rest apart.
 
-    The route figure is the slowest (about 0.55 s on the bundled chart) and, with
+    The route figure is the slowest (about 0.3 s CPU on the bundled chart) and, with
     the formation figure, can only start once the simulation is done: on two
     processes it is drawn beside the others. A run that simulates grows the pool
     as soon as its request is parsed; the second process imports matplotlib
