@@ -1,10 +1,11 @@
 """Run figures as PNG: the route on the chart, the convergence history, the formation keeping.
 
-The sole matplotlib user. Figures are built on :class:`matplotlib.figure.Figure`
-with the Agg canvas (no pyplot, so no global figure state), laid out by hand
-(:mod:`usvplan.export.figure_layout`: no layout engine, so one draw), rendered
-to PNG bytes and written atomically. Geometry is in the chart's plane frame: metres, x east,
-y north, origin the grid's bottom-left corner (:mod:`usvplan.frames`).
+The run's matplotlib code, with :mod:`usvplan.export.figure_layout`, which
+places the axes by hand (no layout engine, so each figure is drawn once).
+Figures are built on :class:`matplotlib.figure.Figure` with the Agg canvas (no
+pyplot, so no global figure state), rendered to PNG bytes and written
+atomically. Geometry is in the chart's plane frame: metres, x east, y north,
+origin the grid's bottom-left corner (:mod:`usvplan.frames`).
 """
 
 from __future__ import annotations
