@@ -1,9 +1,11 @@
 """Run figures as PNG: the route on the chart, the convergence history, the formation keeping.
 
-The sole matplotlib user. Figures are built on :class:`matplotlib.figure.Figure`
-with the Agg canvas (no pyplot, so no global figure state), rendered to bytes
-and written atomically. Geometry is in the chart's plane frame: metres, x east,
-y north, origin the grid's bottom-left corner (:mod:`usvplan.frames`).
+The run's matplotlib code, with :mod:`usvplan.export.figure_layout`, which
+places the axes by hand (no layout engine, so each figure is drawn once).
+Figures are built on :class:`matplotlib.figure.Figure` with the Agg canvas (no
+pyplot, so no global figure state), rendered to PNG bytes and written
+atomically. Geometry is in the chart's plane frame: metres, x east, y north,
+origin the grid's bottom-left corner (:mod:`usvplan.frames`).
 """
 
 from __future__ import annotations
@@ -11,12 +13,14 @@ from __future__ import annotations
 import io
 import math
 from collections.abc import Sequence
+from functools import partial
 from pathlib import Path
 
 import numpy as np
 from matplotlib.axes import Axes
-from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.collections import PolyCollection
 from matplotlib.figure import Figure
+from matplotlib.image import imsave
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch, Rectangle
 from mpl_toolkits.axes_grid1.anchored_artists import (  # type: ignore[import-untyped]
@@ -24,12 +28,16 @@ from mpl_toolkits.axes_grid1.anchored_artists import (  # type: ignore[import-un
 )
 from numpy.typing import NDArray
 
+from usvplan.export import figure_layout
+from usvplan.export.figure_layout import RouteBoxes
 from usvplan.export.palette import COORDINATION_RGB, LAND_RGB, WATER_RGB, vessel_rgb
 from usvplan.fileio import write_bytes_atomic
 from usvplan.frames import cells_to_xy_m
 from usvplan.types import FleetPlan, Grid, IterationRecord, SimulationResult
 
 DPI = 150
+#: zlib level of the PNGs: 1 encodes several times faster than Pillow's default 6.
+PNG_LEVEL = 1
 SNAPSHOTS = 10  # formation snapshots drawn along the route (paper Figs. 10-13)
 #: Water too shallow for the fleet's draft (cells a depth survey blocks): a grey-blue.
 SHALLOW_RGB = (0.62, 0.74, 0.80)
@@ -62,55 +70,79 @@ def route_figure(
     Path
         ``path``.
     """
-    # An equal-aspect axes defeats constrained layout's margins: crop to the drawn artists.
-    return _save(route_canvas(grid, plan, sim=sim), path, tight=True)
+    return _save(route_canvas(grid, plan, sim=sim), path)
 
 
 def route_canvas(grid: Grid, plan: FleetPlan, *, sim: SimulationResult | None = None) -> Figure:
     """The figure :func:`route_figure` writes; its first axes is the chart in plane metres."""
-    width_m = grid.cols * grid.cell_size_m
-    height_m = grid.rows * grid.cell_size_m
-    aspect = height_m / width_m
-    axes_w = 7.0 if aspect <= 1.2 else max(3.0, 8.5 / aspect)
-    # Height such that the equal-aspect chart fills its column (y label ~0.7 in, titles ~1 in).
-    fig_h = max(5.6, min(10.5, (axes_w - 0.7) * aspect + 1.0))
-    fig = Figure(figsize=(axes_w + 3.0, fig_h), layout="constrained")
-    FigureCanvasAgg(fig)
-    layout = fig.add_gridspec(2, 2, width_ratios=(axes_w, 2.7), height_ratios=(1.2, 1.0))
-    ax = fig.add_subplot(layout[:, 0])
-    chart = _chart_rgb(grid)
     snapshots = _snapshots(grid, plan, sim)
+    fig, ax, boxes = _route_frame(grid, _legend_handles(grid, plan, snapshots, sim))
+    chart = _chart_rgb(grid)
     _draw_fleet(ax, grid, chart, plan, [p for _, p in snapshots], marker_size=3.5)
-    ax.set_xlim(0.0, width_m)
-    ax.set_ylim(0.0, height_m)
     ax.set_aspect("equal")
     ax.set_xlabel("x east (m)")
     ax.set_ylabel("y north (m)")
-    ax.set_title(
-        f"{grid.source_name}: {plan.formation.name} formation, {len(plan.tracks)} vessel(s)"
-        + _depth_note(grid),
-        fontsize=10,
-    )
-    ax.tick_params(labelsize=8)
-    _scale_bar(ax, width_m, height_m)
-    legend_ax = fig.add_subplot(layout[0, 1])
-    legend_ax.axis("off")
-    legend_ax.legend(
-        handles=_legend_handles(grid, plan, snapshots, sim),
-        loc="upper left",
-        fontsize=8,
-        frameon=False,
-        borderaxespad=0.0,
-    )
+    title = f"{grid.source_name}: {plan.formation.name} formation, {len(plan.tracks)} vessel(s)"
+    ax.set_title(title + _depth_note(grid), fontsize=10, y=1.0)
+    _scale_bar(ax, grid.cols * grid.cell_size_m, grid.rows * grid.cell_size_m)
     if snapshots:
-        _zoom(fig.add_subplot(layout[1, 1]), ax, grid, chart, plan, snapshots)
+        zoom = fig.add_axes(boxes.zoom.rect(boxes.fig_w_in, boxes.fig_h_in))
+        _zoom(zoom, ax, grid, chart, plan, snapshots)
     return fig
+
+
+def _route_frame(grid: Grid, handles: list[Line2D | Patch]) -> tuple[Figure, Axes, RouteBoxes]:
+    """The route figure at its final size, its chart axes and legend placed, nothing drawn yet.
+
+    Laid out once (:func:`usvplan.export.figure_layout.route_boxes`): the chart at
+    true scale, 6.65 in wide (a tall chart up to 10.5 in high with its labels),
+    the legend beside it and the close-up below the legend. The figure is sized
+    before the artists are added (resizing invalidates every artist's transform)
+    and from an estimated legend first: the renderer of that size then measures
+    the legend (mathtext included) once for the draw too.
+    """
+    width_m = grid.cols * grid.cell_size_m
+    height_m = grid.rows * grid.cell_size_m
+    aspect = height_m / width_m
+    cell_w = 7.0 if aspect <= 1.2 else max(3.0, 8.5 / aspect)  # the chart's column, labels in
+    fig_h = max(5.6, min(10.5, (cell_w - 0.7) * aspect + 1.0))
+    chart_w = cell_w - 0.35
+    chart_h = min(chart_w * aspect, fig_h - 0.7)
+    chart_w = chart_h / aspect
+    fig, renderer = figure_layout.agg_figure((chart_w + 3.5, fig_h), DPI)
+    ax = fig.add_axes(figure_layout.Box(0.0, 0.0, chart_w, chart_h).rect(chart_w + 3.5, fig_h))
+    ax.set_xlim(0.0, width_m)
+    ax.set_ylim(0.0, height_m)
+    ax.tick_params(labelsize=8)
+    place = partial(
+        figure_layout.route_boxes,
+        chart_w,
+        chart_h,
+        ytick_w_in=figure_layout.tick_label_width_in(ax.yaxis, renderer, 8.0),
+        xtick_w_in=figure_layout.tick_label_width_in(ax.xaxis, renderer, 8.0),
+        title_lines=1 + _depth_note(grid).count("\n"),
+        min_h_in=fig_h,
+    )
+    boxes = place(legend_h_in=figure_layout.LEGEND_ROW_IN * len(handles))
+    fig.set_size_inches(boxes.fig_w_in, boxes.fig_h_in)
+    legend_ax = fig.add_axes(boxes.legend.rect(boxes.fig_w_in, boxes.fig_h_in))
+    legend_ax.axis("off")
+    legend = legend_ax.legend(
+        handles=handles, loc="upper left", fontsize=8, frameon=False, borderaxespad=0.0
+    )
+    measured = place(legend_h_in=figure_layout.legend_height_in(legend, fig))
+    if measured.fig_h_in != boxes.fig_h_in:  # a long legend: a taller figure
+        fig.set_size_inches(measured.fig_w_in, measured.fig_h_in)
+    boxes = measured
+    boxes.chart.place(ax, boxes.fig_w_in, boxes.fig_h_in)
+    boxes.legend.place(legend_ax, boxes.fig_w_in, boxes.fig_h_in)
+    return fig, ax, boxes
 
 
 def _draw_fleet(
     ax: Axes,
     grid: Grid,
-    chart: NDArray[np.float64],
+    chart: NDArray[np.uint8],
     plan: FleetPlan,
     snapshots: list[NDArray[np.float64]],
     *,
@@ -130,11 +162,14 @@ def _draw_fleet(
         ax.plot(raw[:, 0], raw[:, 1], color=rgb, lw=0.8, ls=":", alpha=0.9, zorder=2)
         xy = track.track_xy_m
         ax.plot(xy[:, 0], xy[:, 1], color=rgb, lw=1.8, zorder=3)
-    for points in snapshots:
-        closed = np.vstack([points, points[:1]])
-        ax.plot(closed[:, 0], closed[:, 1], color="0.25", lw=0.6, zorder=4)
-        for i, (x, y) in enumerate(points):
-            ax.plot(x, y, "o", ms=marker_size, color=vessel_rgb(i), mec="0.1", mew=0.4, zorder=5)
+    if snapshots:  # one line of NaN-separated polygons, one marker line a vessel
+        gap = np.full((1, 2), np.nan)
+        rings = np.vstack([np.vstack([p, p[:1], gap]) for p in snapshots])
+        ax.plot(rings[:, 0], rings[:, 1], color="0.25", lw=0.6, zorder=4)
+        at = np.stack(snapshots)  # (snapshots, vessels, 2)
+        for i in range(at.shape[1]):
+            ax.plot(at[:, i, 0], at[:, i, 1], "o", ms=marker_size, color=vessel_rgb(i),
+                    mec="0.1", mew=0.4, ls="none", zorder=5)  # fmt: skip
     leader = plan.tracks[0].track_xy_m
     ax.plot(*leader[0], marker="^", ms=10, color="#2ca02c", mec="k", zorder=6, ls="none")
     ax.plot(*leader[-1], marker="*", ms=14, color="#d62728", mec="k", zorder=6, ls="none")
@@ -190,7 +225,7 @@ def _zoom(
     zoom: Axes,
     main: Axes,
     grid: Grid,
-    chart: NDArray[np.float64],
+    chart: NDArray[np.uint8],
     plan: FleetPlan,
     snapshots: list[tuple[str, NDArray[np.float64]]],
 ) -> None:
@@ -212,7 +247,7 @@ def _zoom(
     zoom.set_aspect("equal")
     zoom.set_xticks([])
     zoom.set_yticks([])
-    zoom.set_title(f"close-up: formation at {label}", fontsize=8)
+    zoom.set_title(f"close-up: formation at {label}", fontsize=8, y=1.0)
     _scale_bar(zoom, 2 * half, 2 * half)
     main.add_patch(Rectangle((x0, y0), 2 * half, 2 * half, fill=False, ec="k", lw=0.9, zorder=7))
 
@@ -243,12 +278,16 @@ def convergence_figure(path: str | Path, history: Sequence[IterationRecord], *, 
     leave gaps; the share of arrived ants is shown below. An empty history (a
     run stopped before its first iteration) gives empty axes saying so.
     """
+    return _save(convergence_canvas(history, title=title), path)
+
+
+def convergence_canvas(history: Sequence[IterationRecord], *, title: str) -> Figure:
+    """The figure :func:`convergence_figure` writes: the index above, the arrival rate below."""
     it = np.array([r.iteration for r in history], dtype=float)
     best = _values([r.best_index for r in history])
     mean = _values([r.mean_index for r in history])
     arrival = np.array([r.arrival_rate for r in history], dtype=float)
-    fig = Figure(figsize=(7.0, 4.6), layout="constrained")
-    FigureCanvasAgg(fig)
+    fig, renderer = figure_layout.agg_figure((7.0, 4.6), DPI)
     ax, ax_rate = fig.subplots(2, 1, sharex=True, height_ratios=(3, 1))
     marker = "o" if len(history) <= 60 else None
     ax.plot(it, mean, color="#0072B2", lw=1.4, marker=marker, ms=3, label="mean index")
@@ -257,20 +296,21 @@ def convergence_figure(path: str | Path, history: Sequence[IterationRecord], *, 
     so_far[~np.isfinite(so_far)] = np.nan
     ax.plot(it, so_far, color="0.2", lw=1.0, ls="--", label="best so far")
     ax.set_ylabel("comprehensive index S")
-    ax.set_title(title, fontsize=10)
+    ax.set_title(title, fontsize=10, y=1.0)  # y given: not placed above an offset text
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, loc="best")
     if not np.isfinite(best).any():
         note = "no iterations" if not history else "no ant reached the goal"
         ax.text(0.5, 0.5, note, transform=ax.transAxes, ha="center", va="center", color="0.4")
-    ax_rate.bar(it, arrival, width=0.8, color="0.55")
+    _bars(ax_rate, it, arrival, width=0.8, color="0.55")
     ax_rate.set_ylim(0.0, 1.0)
     ax_rate.set_ylabel("arrival rate", fontsize=9)
     ax_rate.set_xlabel("iteration")
     ax_rate.grid(alpha=0.3, axis="y")
     for a in (ax, ax_rate):
         a.tick_params(labelsize=8)
-    return _save(fig, path)
+    figure_layout.stack(fig, (ax, ax_rate), (3, 1), renderer)
+    return fig
 
 
 def formation_figure(path: str | Path, sim: SimulationResult) -> Path:
@@ -283,11 +323,15 @@ def formation_figure(path: str | Path, sim: SimulationResult) -> Path:
     sim : SimulationResult
         ``formation_error_m`` and ``separation_m`` sampled at ``t_s`` (seconds).
     """
+    return _save(formation_canvas(sim), path)
+
+
+def formation_canvas(sim: SimulationResult) -> Figure:
+    """The figure :func:`formation_figure` writes: formation error above, separation below."""
     t = np.asarray(sim.t_s, dtype=float)
     err = np.asarray(sim.formation_error_m, dtype=float)
     sep = np.asarray(sim.separation_m, dtype=float)
-    fig = Figure(figsize=(7.0, 4.6), layout="constrained")
-    FigureCanvasAgg(fig)
+    fig, renderer = figure_layout.agg_figure((7.0, 4.6), DPI)
     ax_err, ax_sep = fig.subplots(2, 1, sharex=True)
     n = min(len(t), len(err))
     err_ok = np.isfinite(err[:n])
@@ -298,7 +342,7 @@ def formation_figure(path: str | Path, sim: SimulationResult) -> Path:
     if label:
         ax_err.legend(fontsize=8, loc="best")
     ax_err.set_ylabel("formation error (m)")
-    ax_err.set_title("formation keeping (simulated)", fontsize=10)
+    ax_err.set_title("formation keeping (simulated)", fontsize=10, y=1.0)
     m = min(len(t), len(sep))
     finite = np.isfinite(sep[:m])
     if finite.any():
@@ -333,26 +377,48 @@ def formation_figure(path: str | Path, sim: SimulationResult) -> Path:
         ok = values[np.isfinite(values)]
         top = float(ok.max()) if ok.size else 0.0
         a.set_ylim(0.0, max(top * 1.15, 1e-3) if top > 0 else 1.0)  # room above a flat line
-    return _save(fig, path)
+    figure_layout.stack(fig, (ax_err, ax_sep), (1, 1), renderer)
+    return fig
 
 
 # --- helpers ------------------------------------------------------------------------------
 
 
-def _save(fig: Figure, path: str | Path, *, tight: bool = False) -> Path:
-    """Render ``fig`` to PNG bytes, then write them atomically."""
-    buffer = io.BytesIO()
-    fig.savefig(
-        buffer,
-        format="png",
-        dpi=DPI,
-        metadata={"Software": "usvplan"},
-        bbox_inches="tight" if tight else None,
-        pad_inches=0.08,
-    )
+def _save(fig: Figure, path: str | Path) -> Path:
+    """Render ``fig`` to PNG bytes (:func:`png_bytes`), then write them atomically."""
     target = Path(path)
-    write_bytes_atomic(target, buffer.getvalue())
+    write_bytes_atomic(target, png_bytes(fig))
     return target
+
+
+def png_bytes(fig: Figure) -> bytes:
+    """``fig`` as PNG at its own dpi (:data:`DPI`), drawn once, zlib level :data:`PNG_LEVEL`.
+
+    ``savefig`` draws a figure with a layout engine or a tight crop twice (once to
+    place, once for the pixels); these figures are laid out by hand
+    (:mod:`usvplan.export.figure_layout`) and drawn once.
+    """
+    buffer = io.BytesIO()
+    imsave(
+        buffer,
+        figure_layout.render_rgba(fig),
+        format="png",
+        dpi=fig.dpi,
+        metadata={"Software": "usvplan"},
+        pil_kwargs={"compress_level": PNG_LEVEL},
+    )
+    return buffer.getvalue()
+
+
+def _bars(ax: Axes, x: NDArray[np.float64], heights: NDArray[np.float64], *, width: float,
+          color: str) -> None:  # fmt: skip
+    """Bars from 0 to ``heights`` centred on ``x``, one collection (``Axes.bar``: a patch each)."""
+    left, right, base = x - width / 2.0, x + width / 2.0, np.zeros_like(x)
+    corners = [(left, base), (left, heights), (right, heights), (right, base)]
+    verts = np.stack([np.stack(c, axis=-1) for c in corners], axis=1)  # (bars, 4, 2)
+    bars = PolyCollection(list(verts), facecolors=color, edgecolors="none", linewidths=0.0)
+    ax.add_collection(bars)
+    ax.autoscale_view()
 
 
 def _depth_note(grid: Grid) -> str:
@@ -366,15 +432,21 @@ def _depth_note(grid: Grid) -> str:
     )
 
 
-def _chart_rgb(grid: Grid) -> NDArray[np.float64]:
-    """``(rows, cols, 3)`` image of the chart: water, T^h cells, obstacles."""
+def _chart_rgb(grid: Grid) -> NDArray[np.uint8]:
+    """``(rows, cols, 4)`` RGBA bytes of the chart: water, T^h cells, obstacles.
+
+    Bytes, as matplotlib turns float colours into (``int(255 * c)``), so the
+    image resamples in bytes, without a float copy at the output's size.
+    """
     image = np.empty((grid.rows, grid.cols, 3), dtype=float)
     image[:] = WATER_RGB
     image[grid.coordination & ~grid.occupancy] = COORDINATION_RGB
     image[grid.occupancy] = LAND_RGB
     if grid.shallow is not None:
         image[grid.shallow] = SHALLOW_RGB  # water, but too shallow for the fleet's draft
-    return image
+    rgba = np.full((grid.rows, grid.cols, 4), 255, dtype=np.uint8)
+    rgba[:, :, :3] = (image * 255).astype(np.uint8)
+    return rgba
 
 
 def _snapshots(
