@@ -370,7 +370,10 @@ class PoseText:
     encoding it took most of the log's time. These write the very bytes that
     ``dumps(location_fix(...))`` and ``dumps(frame_transform(...))`` give (same
     keys in the same order, numbers as ``repr``, as :mod:`json` writes finite
-    floats and ints); ``tests/test_export_mcap_text.py`` holds them equal.
+    floats and ints), a whole trace's columns at once: :meth:`fixes` and
+    :meth:`transforms` format each column with one call, then join each message
+    with one format; :meth:`fix` and :meth:`transform` are their one-message
+    forms. ``tests/test_export_mcap_text.py`` holds them equal to the dict path.
     """
 
     __slots__ = ("_fix_head", "_fix_color", "_tf_head")
@@ -395,29 +398,96 @@ class PoseText:
     def fix(self, t_ns: int, lat: float, lon: float, heading: float | None,
             speed: float | None) -> bytes:  # fmt: skip
         """The text of ``location_fix(t_ns, name, lat, lon, ...)`` for this vessel."""
-        sec, nsec = divmod(t_ns, 1_000_000_000)
-        text = (f'{{"timestamp":{{"sec":{sec},"nsec":{nsec}}}{self._fix_head}{_num(lat)},'
-                f'"longitude":{_num(lon)}{self._fix_color}')  # fmt: skip
-        if heading is not None and math.isfinite(heading):
-            text += f',"heading":{_num((0.5 * math.pi - heading) % (2.0 * math.pi))}'
-            if speed is not None and math.isfinite(speed):
-                vx, vy = speed * math.cos(heading), speed * math.sin(heading)
-                text += f',"velocity":{{"x":{_num(vx)},"y":{_num(vy)},"z":0.0}}'
-        return (text + "}").encode("ascii")
+        missing = math.nan
+        return self.fixes([t_ns], [lat], [lon], [missing if heading is None else heading],
+                          [missing if speed is None else speed])[0]  # fmt: skip
+
+    def fixes(self, t_ns: ArrayLike, lat: ArrayLike, lon: ArrayLike, heading: ArrayLike,
+              speed: ArrayLike) -> list[bytes]:  # fmt: skip
+        """The texts of :meth:`fix` for columns of samples (non-finite heading/speed: none).
+
+        Raises
+        ------
+        ValueError
+            When a time is negative or a latitude/longitude is not finite.
+        """
+        h = np.asarray(heading, dtype=np.float64)
+        v = np.asarray(speed, dtype=np.float64)
+        tails = [""] * h.size
+        has_heading = np.flatnonzero(np.isfinite(h))
+        for i, text in zip(
+            has_heading.tolist(),
+            _reprs(np.remainder(0.5 * math.pi - h[has_heading], 2.0 * math.pi)),
+            strict=True,
+        ):
+            tails[i] = f',"heading":{text}'
+        moving = np.flatnonzero(np.isfinite(h) & np.isfinite(v))
+        course = h[moving].tolist()
+        vx = _reprs(v[moving] * np.array(list(map(math.cos, course)), dtype=np.float64))
+        vy = _reprs(v[moving] * np.array(list(map(math.sin, course)), dtype=np.float64))
+        for i, x, y in zip(moving.tolist(), vx, vy, strict=True):
+            tails[i] += f',"velocity":{{"x":{x},"y":{y},"z":0.0}}'
+        head, tail = self._fix_head, self._fix_color
+        return [f'{stamp}{head}{a},"longitude":{b}{tail}{extra}}}'.encode("ascii")
+                for stamp, a, b, extra in zip(_stamp_texts(t_ns), _reprs(lat), _reprs(lon),
+                                              tails, strict=True)]  # fmt: skip
 
     def transform(self, t_ns: int, x_m: float, y_m: float, yaw_rad: float) -> bytes:
         """``dumps(frame_transform(t_ns, name, x_m, y_m, yaw_rad))``."""
-        sec, nsec = divmod(t_ns, 1_000_000_000)
-        half = 0.5 * (yaw_rad if math.isfinite(yaw_rad) else 0.0)
-        text = (f'{{"timestamp":{{"sec":{sec},"nsec":{nsec}}}{self._tf_head}{_num(x_m)},'
-                f'"y":{_num(y_m)},"z":0.0}},"rotation":{{"x":0.0,"y":0.0,'
-                f'"z":{_num(math.sin(half))},"w":{_num(math.cos(half))}}}}}')  # fmt: skip
-        return text.encode("ascii")
+        return self.transforms([t_ns], [x_m], [y_m], [yaw_rad])[0]
+
+    def transforms(self, t_ns: ArrayLike, x_m: ArrayLike, y_m: ArrayLike,
+                   yaw_rad: ArrayLike) -> list[bytes]:  # fmt: skip
+        """The texts of :meth:`transform` for columns of poses (a non-finite yaw is 0).
+
+        Raises
+        ------
+        ValueError
+            When a time is negative or a position is not finite.
+        """
+        yaw = np.asarray(yaw_rad, dtype=np.float64)
+        half = (0.5 * np.where(np.isfinite(yaw), yaw, 0.0)).tolist()
+        qz = _reprs(np.array(list(map(math.sin, half)), dtype=np.float64))
+        qw = _reprs(np.array(list(map(math.cos, half)), dtype=np.float64))
+        head = self._tf_head
+        return [(f'{stamp}{head}{x},"y":{y},"z":0.0}},"rotation":{{"x":0.0,"y":0.0,'
+                 f'"z":{z},"w":{w}}}}}').encode("ascii")
+                for stamp, x, y, z, w in zip(_stamp_texts(t_ns), _reprs(x_m), _reprs(y_m),
+                                             qz, qw, strict=True)]  # fmt: skip
 
 
-def _num(value: float) -> str:
-    """A finite float as :mod:`json` writes it (``repr``); ValueError if not finite."""
-    value = float(value)
-    if not math.isfinite(value):
-        raise ValueError(f"Out of range float values are not JSON compliant: {value!r}")
-    return repr(value)
+_INT64_MAX = 2**63 - 1
+
+
+def _stamp_texts(t_ns: ArrayLike) -> list[str]:
+    """``{"timestamp":{"sec":S,"nsec":N}`` of each time (integer ns), as :func:`stamp` gives.
+
+    Raises
+    ------
+    ValueError
+        When a time is negative (or not an integer below 2**63).
+    """
+    t = np.asarray(t_ns)
+    if t.size and (t.dtype.kind not in "iu" or int(t.max()) > _INT64_MAX):
+        raise ValueError(f"times must be integer nanoseconds below 2**63, got {t.max()!r}")
+    t = t.astype(np.int64, copy=False)
+    if t.size and int(t.min()) < 0:
+        raise ValueError(f"time {int(t.min())} ns is before the epoch")
+    sec, nsec = np.divmod(t, 1_000_000_000)
+    return [f'{{"timestamp":{{"sec":{s},"nsec":{n}}}'
+            for s, n in zip(sec.tolist(), nsec.tolist(), strict=True)]  # fmt: skip
+
+
+def _reprs(values: ArrayLike) -> list[str]:
+    """Finite floats as :mod:`json` writes them (``repr``); ValueError if one is not finite.
+
+    Examples
+    --------
+    >>> _reprs([-0.0, 1e-300, 0.1])
+    ['-0.0', '1e-300', '0.1']
+    """
+    column = np.asarray(values, dtype=np.float64).ravel()
+    if not np.isfinite(column).all():
+        bad = column[~np.isfinite(column)][0]
+        raise ValueError(f"Out of range float values are not JSON compliant: {float(bad)!r}")
+    return list(map(float.__repr__, column.tolist()))

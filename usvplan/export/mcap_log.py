@@ -521,11 +521,17 @@ class RunLog:
         ``foxglove.LocationFix`` (when the chart is geo-referenced) and a
         ``chart -> VESSEL`` ``foxglove.FrameTransform``.
         Headings are the plane-frame course, counter-clockwise from east.
+        Messages go out in the order of (log time, vessel, sample), a sample's
+        fix before its transform; each trace's texts are formatted column-wise
+        (:meth:`fm.PoseText.fixes`).
+
+        Raises
+        ------
+        ValueError
+            When a simulated time would put the log clock past 2**63 ns.
         """
         self._check_open()
         base = self._cursor_ns
-        events: list[tuple[int, int, int]] = []  # (t_ns, trace, sample)
-        latlon: list[NDArray[np.float64] | None] = []
         valid_samples = []
         for trace in sim.traces:
             t_s = np.asarray(trace.t_s, dtype=np.float64)
@@ -540,32 +546,68 @@ class RunLog:
                 for tr, v in zip(sim.traces, valid_samples, strict=True)
             ]
         )
+        streams: list[_Stream] = []
         for k, (trace, valid) in enumerate(zip(sim.traces, valid_samples, strict=True)):
             t_s = np.asarray(trace.t_s, dtype=np.float64)
-            xy = np.asarray(trace.xy_m, dtype=np.float64).reshape(-1, 2)
             keep = valid[_decimate(t_s[valid], rate)]
-            ll = None
-            if self._geo is not None and len(keep):
-                ll = np.full((len(xy), 2), np.nan)
-                ll[keep] = self._geo.xy_m_to_latlon(xy[keep])
-            latlon.append(ll)
-            for idx in keep.tolist():
-                events.append((base + round(max(0.0, float(t_s[idx])) * _NS), k, idx))
-        events.sort()
-        # per trace once, as Python values: what every one of its messages reads
-        rows = [_TraceRows.of(trace, ll, k) for k, (trace, ll) in
-                enumerate(zip(sim.traces, latlon, strict=True))]  # fmt: skip
-        for t, k, idx in events:
-            row = rows[k]
-            heading = row.headings[idx]
-            if row.fix_ok[idx]:
-                fix = row.text.fix(t, row.lat[idx], row.lon[idx], heading, row.speeds[idx])
-                self._write_bytes(row.topic, "foxglove.LocationFix", t, fix)
-            x, y = row.xy[idx]
-            tf = row.text.transform(t, x, y, heading if heading is not None else 0.0)
-            self._write_bytes(TOPIC_TF, "foxglove.FrameTransform", t, tf)
-        if events:
-            self._cursor_ns = max(self._cursor_ns, events[-1][0])
+            streams += self._trace_streams(trace, k, keep, _log_times(t_s[keep], base))
+        self._write_merged(streams)
+
+    def _trace_streams(self, trace: VesselTrace, vessel: int, keep: NDArray[np.int64],
+                       t_ns: NDArray[np.int64]) -> list[_Stream]:  # fmt: skip
+        """The fixes (geo charts) and transforms of ``trace``'s samples ``keep`` at ``t_ns``."""
+        every_xy = np.asarray(trace.xy_m, dtype=np.float64).reshape(-1, 2)
+        xy = every_xy[keep]
+        heading = _column(trace.heading_rad, len(every_xy))[keep]
+        text = fm.PoseText.of(trace.name, vessel_rgb(vessel))
+        streams = []
+        if self._geo is not None and len(keep):
+            latlon = self._geo.xy_m_to_latlon(xy)
+            ok = np.isfinite(latlon).all(axis=1)
+            speed = _column(trace.speed_mps, len(every_xy))[keep]
+            fixes = text.fixes(t_ns[ok], latlon[ok, 0], latlon[ok, 1], heading[ok], speed[ok])
+            streams.append(_Stream(fix_topic(trace.name), "foxglove.LocationFix", vessel,
+                                   0, keep[ok], t_ns[ok], fixes))  # fmt: skip
+        tfs = text.transforms(t_ns, xy[:, 0], xy[:, 1], heading)
+        streams.append(_Stream(TOPIC_TF, "foxglove.FrameTransform", vessel, 1, keep, t_ns, tfs))
+        return streams
+
+    def _write_merged(self, streams: list[_Stream]) -> None:
+        """Write the messages of ``streams`` merged in (log time, vessel, sample, kind) order.
+
+        Channels are registered in the order their first message goes out, as
+        :meth:`_write_bytes` would; a stream starting before its topic's last log
+        time is refused before anything is written.
+        """
+        streams = [s for s in streams if s.datas]
+        if not streams:
+            return
+        which = np.concatenate([np.full(len(s.datas), i) for i, s in enumerate(streams)])
+        t_ns = np.concatenate([s.t_ns for s in streams])
+        sample = np.concatenate([s.sample for s in streams])
+        vessel, kind = (np.array([getattr(s, f) for s in streams])[which]
+                        for f in ("vessel", "kind"))  # fmt: skip
+        order = np.lexsort((kind, sample, vessel, t_ns))
+        for s in streams:
+            if int(s.t_ns[0]) < self._last_ns.get(s.topic, 0):
+                raise RuntimeError(f"{s.topic}: log time {int(s.t_ns[0])} ns goes backwards")
+        merged = which[order]
+        firsts = np.sort(np.unique(merged, return_index=True)[1]).tolist()
+        channel = np.zeros(len(streams), dtype=np.int64)
+        datas = [d for s in streams for d in s.datas]
+        add, seq = self._writer.add_message, self._messages
+        for start, end in zip(firsts, firsts[1:] + [len(order)], strict=True):
+            stream = streams[int(merged[start])]  # its first message: register it here
+            channel[merged[start]] = self._channel_id(stream.topic, stream.schema)
+            part = order[start:end]
+            for i, ch, t in zip(part.tolist(), channel[merged[start:end]].tolist(),
+                                t_ns[part].tolist(), strict=True):  # fmt: skip
+                add(ch, t, datas[i], t, seq)
+                seq += 1
+        self._messages = seq
+        for s in streams:
+            self._last_ns[s.topic] = max(self._last_ns.get(s.topic, 0), int(s.t_ns[-1]))
+        self._cursor_ns = max(self._cursor_ns, int(t_ns[order[-1]]))
 
     def _fix_rate(self, times: list[NDArray[np.float64]]) -> float:
         """Sampling rate (Hz, 0 = every sample) for traces sampled at sorted ``times``."""
@@ -659,6 +701,16 @@ class RunLog:
             )
         return self._schemas[name]
 
+    def _channel_id(self, topic: str, schema: str) -> int:
+        """The channel of ``topic``, registered (with its schema) on first use."""
+        if topic not in self._channels:
+            self._channels[topic] = self._writer.register_channel(
+                topic=topic,
+                message_encoding=MessageEncoding.JSON,
+                schema_id=self._schema_id(schema),
+            )
+        return self._channels[topic]
+
     def _write(self, topic: str, schema: str, t_ns: int, payload: fm.Json) -> None:
         """Add one JSON message with log and publish time ``t_ns``."""
         self._write_bytes(topic, schema, t_ns, _ENCODER.encode(payload).encode("utf-8"))
@@ -667,14 +719,8 @@ class RunLog:
         """Add one message of JSON text ``data`` (as :func:`fm.dumps` writes it) at ``t_ns``."""
         if t_ns < self._last_ns.get(topic, 0):
             raise RuntimeError(f"{topic}: log time {t_ns} ns goes backwards")  # a bug here
-        if topic not in self._channels:
-            self._channels[topic] = self._writer.register_channel(
-                topic=topic,
-                message_encoding=MessageEncoding.JSON,
-                schema_id=self._schema_id(schema),
-            )
         self._writer.add_message(
-            channel_id=self._channels[topic],
+            channel_id=self._channel_id(topic, schema),
             log_time=t_ns,
             publish_time=t_ns,
             data=data,
@@ -685,42 +731,40 @@ class RunLog:
 
 
 @dataclass(frozen=True, slots=True)
-class _TraceRows:
-    """One simulated trace's samples as Python values, for its messages."""
+class _Stream:
+    """One topic's messages of one trace, in time order, before merging with the others."""
 
     topic: str
-    xy: list[tuple[float, float]]
-    headings: list[float | None]
-    speeds: list[float | None]
-    lat: list[float]
-    lon: list[float]
-    fix_ok: list[bool]
-    text: fm.PoseText
-
-    @classmethod
-    def of(cls, trace: VesselTrace, latlon: NDArray[np.float64] | None, index: int) -> _TraceRows:
-        """The rows of ``trace`` (vessel ``index``), with its lat/lon (nan where not computed)."""
-        xy = np.asarray(trace.xy_m, dtype=np.float64).reshape(-1, 2)
-        n = len(xy)
-        if latlon is None:
-            lat = lon = [math.nan] * n
-            fix_ok = [False] * n
-        else:
-            lat, lon = latlon[:, 0].tolist(), latlon[:, 1].tolist()
-            finite = np.asarray(np.isfinite(latlon).all(axis=1), dtype=bool)
-            fix_ok = [bool(v) for v in finite.tolist()]
-        return cls(fix_topic(trace.name), [(a, b) for a, b in xy.tolist()],
-                   _samples(trace.heading_rad, n),
-                   _samples(trace.speed_mps, n), lat, lon, fix_ok,
-                   fm.PoseText.of(trace.name, vessel_rgb(index)))  # fmt: skip
+    schema: str
+    vessel: int
+    kind: int  # 0 fix, 1 transform: a sample's fix goes out first
+    sample: NDArray[np.int64]
+    t_ns: NDArray[np.int64]
+    datas: list[bytes]
 
 
-def _samples(values: NDArray[np.float64], n: int) -> list[float | None]:
-    """The first ``n`` of ``values`` as floats, None where missing or not finite."""
-    out: list[float | None] = [None] * n
-    finite = np.asarray(values, dtype=np.float64)[:n]
-    for i, value in enumerate(finite.tolist()):
-        out[i] = value if math.isfinite(value) else None
+def _log_times(t_s: NDArray[np.float64], base_ns: int) -> NDArray[np.int64]:
+    """Log times of simulated times ``t_s`` (s, negative as 0) from ``base_ns``, to the ns.
+
+    Rounds half to even, as Python's ``round`` does.
+
+    Examples
+    --------
+    >>> _log_times(np.array([-1.0, 0.5e-9, 1.5e-9, 2.25]), 10).tolist()
+    [10, 10, 12, 2250000010]
+    """
+    offset = np.rint(np.maximum(t_s, 0.0) * _NS)
+    if offset.size and float(offset.max()) > 2**63 - 1 - base_ns:
+        raise ValueError(f"simulated time {float(t_s.max())} s is past the log clock's end")
+    times: NDArray[np.int64] = offset.astype(np.int64) + np.int64(base_ns)
+    return times
+
+
+def _column(values: NDArray[np.float64], n: int) -> NDArray[np.float64]:
+    """The first ``n`` of ``values`` as floats, nan where missing (past its end)."""
+    out = np.full(n, np.nan)
+    head = np.asarray(values, dtype=np.float64).ravel()[:n]
+    out[: len(head)] = head
     return out
 
 
