@@ -20,6 +20,8 @@ from usvplan.export import foxglove_messages as fm
 from usvplan.export import mcap_log
 from usvplan.export.chart_outline import obstacle_outlines
 from usvplan.export.mcap_log import RunLog, fix_topic
+from usvplan.export.palette import vessel_rgb
+from usvplan.frames import GeoFrame
 from usvplan.types import IterationRecord, SimulationResult, VesselTrace
 
 SHARED_SCHEMAS = Path(__file__).resolve().parents[2] / "shared" / "foxglove-jsonschema"
@@ -360,6 +362,70 @@ def test_no_nan_anywhere_even_with_non_finite_inputs(tmp_path: Path) -> None:
     fixes = by_topic(content, "/fleet/leader/fix")
     assert len(fixes) == 3  # NaN time and NaN position dropped
     assert "heading" not in fixes[1][3]
+
+
+def test_simulation_messages_are_the_dict_paths_in_time_vessel_sample_order(tmp_path) -> None:
+    """Column-wise texts, merged streams: the bytes and order of one dict per message."""
+    grid = make_grid()
+    t0 = 1_700_000_000_000_000_000
+    xy = np.column_stack([np.linspace(20.0, 80.0, 6), np.full(6, 60.0)])
+    traces = (
+        VesselTrace(
+            "leader",
+            np.array([0.3, 0.1, -2.0, 0.1 + 1e-10, np.nan, 0.7]),  # unsorted, ties, < 0
+            xy,
+            np.array([0.5, np.nan, -0.0, 1e-300, 0.0]),  # one short: the last has none
+            np.array([1.0, 2.0, np.inf, 0.0, 1.0, 3.0]),
+        ),
+        VesselTrace(
+            "usv 2",
+            np.array([0.1, 0.3, 0.0]),
+            xy[:3] + [0.0, -5.0],
+            np.array([np.pi, 4.0, -1.0]),
+            np.full(3, 1.5),
+        ),
+    )
+    sim = SimulationResult(traces, traces[0].t_s, np.zeros(6), np.zeros(6), None, 1.0, ())
+    out = tmp_path / "run.mcap"
+    with RunLog.create(out, grid=grid, parameters={}, seed=1, versions={}, chart_path=None,
+                       preview_png=None, t0_ns=t0, fix_rate_hz=0,
+                       max_fixes_per_vessel=0) as log:  # fmt: skip
+        log.simulation(sim)
+    geo = GeoFrame.for_grid(grid)
+    events = sorted(
+        (t0 + round(max(0.0, float(t)) * 1e9), k, i)
+        for k, trace in enumerate(traces)
+        for i, t in enumerate(trace.t_s)
+        if math.isfinite(t) and np.isfinite(trace.xy_m[i]).all()
+    )
+    expected = []
+    for t, k, i in events:
+        trace = traces[k]
+        heading = float(trace.heading_rad[i]) if i < len(trace.heading_rad) else math.nan
+        (lat, lon), (x, y) = geo.xy_m_to_latlon(trace.xy_m[i : i + 1])[0], trace.xy_m[i]
+        fix = fm.location_fix(t, trace.name, lat, lon, heading_rad=heading,
+                              speed_mps=float(trace.speed_mps[i]), rgb=vessel_rgb(k))  # fmt: skip
+        expected.append((fix_topic(trace.name), t, fm.dumps(fix)))
+        expected.append(("/tf", t, fm.dumps(fm.frame_transform(t, trace.name, x, y, heading))))
+    content = read_log(out)
+    written = [(c.topic, m.log_time, m.data) for _, c, m, _ in content["messages"]
+               if c.topic == "/tf" or c.topic.startswith("/fleet/")]  # fmt: skip
+    assert written == expected and len(events) == 8
+    sequences = [m.sequence for _, _, m, _ in content["messages"]]
+    assert sequences == list(range(len(sequences)))
+
+
+def test_simulation_refuses_a_log_time_going_backwards(tmp_path) -> None:
+    grid = make_grid()
+    with RunLog.create(tmp_path / "run.mcap", grid=grid, parameters={}, seed=1, versions={},
+                       chart_path=None, preview_png=None, t0_ns=0) as log:  # fmt: skip
+        sim = make_simulation(make_plan(grid))
+        log.simulation(sim)
+        written = log._messages
+        log._cursor_ns = 0  # a clock bug: the next simulation would start in the past
+        with pytest.raises(RuntimeError, match="goes backwards"):
+            log.simulation(sim)
+        assert log._messages == written  # refused before anything was written
 
 
 # --- always finished --------------------------------------------------------------------------
