@@ -21,13 +21,16 @@ Two steps:
 
         python benchmarks/bench_mcap_log.py time /tmp/tri.pkl --baseline /tmp/base
 
-Prints, per recording, the messages written, the median seconds and the ratio.
+Prints, per recording, the messages written, the median wall and CPU (this thread's)
+seconds of each code and the ratio of their CPU medians, and, as the floor, the CPU of
+mcap's ``Writer.add_message`` alone over the same messages.
 """
 
 from __future__ import annotations
 
 import argparse
 import hashlib
+import io
 import json
 import os
 import pickle
@@ -38,6 +41,9 @@ import tempfile
 import time
 from pathlib import Path
 from typing import Any
+
+from mcap.reader import make_reader
+from mcap.writer import CompressionType, Writer
 
 from usvplan.export.mcap_log import RunLog
 
@@ -68,7 +74,7 @@ def record(argv: list[str], to: Path) -> None:
 
 
 def time_once(recording: Path) -> dict[str, Any]:
-    """One timed ``RunLog.simulation`` of a recording: seconds, messages, log digest."""
+    """One timed ``RunLog.simulation`` of a recording: wall and CPU seconds, messages, digest."""
     state = pickle.loads(recording.read_bytes())
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "run.mcap"
@@ -76,13 +82,28 @@ def time_once(recording: Path) -> dict[str, Any]:
                             chart_path=None, preview_png=None, t0_ns=T0_NS)  # fmt: skip
         log._cursor_ns = state["cursor_ns"]
         before = log._messages
-        start = time.perf_counter()
+        start, cpu = time.perf_counter(), time.thread_time()
         log.simulation(state["sim"])
-        seconds = time.perf_counter() - start
+        seconds, cpu = time.perf_counter() - start, time.thread_time() - cpu
         messages = log._messages - before
         log.close()
         digest = hashlib.sha256(path.read_bytes()).hexdigest()
-    return {"seconds": seconds, "messages": messages, "sha256": digest}
+        floor = _writer_floor(path, messages)
+    return {"seconds": seconds, "cpu": cpu, "messages": messages, "sha256": digest,
+            "writer_cpu": floor}  # fmt: skip
+
+
+def _writer_floor(path: Path, last: int) -> float:
+    """CPU seconds of mcap's ``Writer.add_message`` alone over the log's ``last`` messages."""
+    with path.open("rb") as f:
+        messages = [m for _, _, m in make_reader(f).iter_messages(log_time_order=False)][-last:]
+    writer = Writer(io.BytesIO(), compression=CompressionType.ZSTD)
+    writer.start()
+    channel = writer.register_channel("/x", "json", 0)
+    cpu = time.thread_time()
+    for m in messages:
+        writer.add_message(channel, m.log_time, m.data, m.publish_time, m.sequence)
+    return time.thread_time() - cpu
 
 
 def _child(recording: Path, baseline: Path | None) -> dict[str, Any]:
@@ -105,15 +126,24 @@ def time_recordings(recordings: list[Path], runs: int, baseline: Path | None) ->
             for code in codes:
                 results[code].append(_child(recording, code))
         after = results[None]
-        median = statistics.median(r["seconds"] for r in after)
-        line = f"{recording.name}: {after[0]['messages']} messages, after {median:.3f} s"
+        line = (f"{recording.name}: {after[0]['messages']} messages (mcap's add_message alone "
+                f"{_median(after, 'writer_cpu'):.3f} s CPU), after {_medians(after)}")  # fmt: skip
         if baseline is not None:
             before = results[baseline]
-            old = statistics.median(r["seconds"] for r in before)
+            ratio = _median(before, "cpu") / _median(after, "cpu")
             same = {r["sha256"] for r in before + after}
-            line += (f", before {old:.3f} s, {old / median:.1f}x; "
+            line += (f", before {_medians(before)}: {ratio:.2f}x less CPU; "
                      f"log {'byte-identical' if len(same) == 1 else 'DIFFERS'}")  # fmt: skip
         print(line, flush=True)
+
+
+def _median(results: list[dict[str, Any]], key: str) -> float:
+    return statistics.median(r[key] for r in results)
+
+
+def _medians(results: list[dict[str, Any]]) -> str:
+    """``W s wall / C s CPU``: the medians of a code's runs."""
+    return f"{_median(results, 'seconds'):.3f} s wall / {_median(results, 'cpu'):.3f} s CPU"
 
 
 def main() -> None:
