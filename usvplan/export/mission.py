@@ -120,13 +120,18 @@ class MissionLeg:
     hold_s: float = 0.0
 
 
+#: A planned sub-leg shorter than this (metres) is a wait, not a move.
+WAIT_LENGTH_M = 1e-6
+
+
 def thin_waypoints(waypoints: Sequence[Waypoint], radius_m: float) -> list[int]:
     """Indices of the waypoints kept when no two consecutive ones may be closer than ``radius_m``.
 
     The first and the last waypoint are always kept. A waypoint is kept when it
     lies at least ``radius_m`` (plane metres) from the last kept one; the last
     waypoint replaces the last kept one when it lies closer than that to it
-    (unless that one is the first).
+    (unless that one is the first). Points within :data:`WAIT_LENGTH_M` of the
+    last kept one are the same place (a wait), whatever the radius.
 
     Parameters
     ----------
@@ -146,6 +151,7 @@ def thin_waypoints(waypoints: Sequence[Waypoint], radius_m: float) -> list[int]:
         raise ValueError("a track needs at least one waypoint")
     if not (math.isfinite(radius_m) and radius_m >= 0):
         raise ValueError(f"acceptance radius must be >= 0 m, got {radius_m}")
+
     def gap(i: int, j: int) -> float:
         a, b = waypoints[i].xy, waypoints[j].xy
         return math.hypot(b.x_m - a.x_m, b.y_m - a.y_m)
@@ -153,10 +159,10 @@ def thin_waypoints(waypoints: Sequence[Waypoint], radius_m: float) -> list[int]:
     kept = [0]
     for i in range(1, len(waypoints)):
         d = gap(kept[-1], i)
-        if d >= radius_m and d > 0:
+        if d >= radius_m and d > WAIT_LENGTH_M:
             kept.append(i)
     final = len(waypoints) - 1
-    if kept[-1] != final and gap(kept[-1], final) > 0:
+    if kept[-1] != final and gap(kept[-1], final) > WAIT_LENGTH_M:
         if len(kept) > 1 and gap(kept[-1], final) < radius_m:
             kept[-1] = final
         else:
@@ -166,12 +172,11 @@ def thin_waypoints(waypoints: Sequence[Waypoint], radius_m: float) -> list[int]:
 
 #: Longest hold (s) of a NAV_WAYPOINT: ArduPilot stores param1 as uint16.
 MAX_HOLD_S = 65535
-#: A planned sub-leg shorter than this (metres) is a wait, not a move.
-WAIT_LENGTH_M = 1e-6
 
 
-def _schedule(waypoints: Sequence[Waypoint], kept: Sequence[int], radius_m: float, name: str
-              ) -> tuple[list[float], list[float]]:
+def _schedule(
+    waypoints: Sequence[Waypoint], kept: Sequence[int], radius_m: float, name: str
+) -> tuple[list[float], list[float]]:
     """Whole-second holds at each kept waypoint and the speed (m/s) of each leg after it.
 
     The planner makes a vessel wait by repeating a position (a zero-length
@@ -192,6 +197,7 @@ def _schedule(waypoints: Sequence[Waypoint], kept: Sequence[int], radius_m: floa
     speeds_mps : list of float
         Per leg between consecutive kept waypoints.
     """
+
     def gap(i: int, j: int) -> float:
         a, b = waypoints[i].xy, waypoints[j].xy
         return math.hypot(b.x_m - a.x_m, b.y_m - a.y_m)
@@ -219,8 +225,10 @@ def _schedule(waypoints: Sequence[Waypoint], kept: Sequence[int], radius_m: floa
         leave_planned = waypoints[kept[g]].t_s - early[g] + wait_after[g]
         hold = float(math.floor(max(0.0, leave_planned - clock) + 1e-9))
         if hold > MAX_HOLD_S:
-            raise ValueError(f"vessel {name!r} waits {hold:.0f} s at waypoint {kept[g]}, longer "
-                             f"than a NAV_WAYPOINT can hold ({MAX_HOLD_S} s)")
+            raise ValueError(
+                f"vessel {name!r} waits {hold:.0f} s at waypoint {kept[g]}, longer "
+                f"than a NAV_WAYPOINT can hold ({MAX_HOLD_S} s)"
+            )
         holds.append(hold)
         if g == count - 1:
             break
@@ -277,25 +285,48 @@ def mission_items(track: Track, *, acceptance_radius_m: float = 2.0) -> tuple[Mi
     home = wps[0].latlon
     assert home is not None
     items = [
-        MissionItem(0, 1, MAV_FRAME_GLOBAL, MAV_CMD_NAV_WAYPOINT, (0.0, 0.0, 0.0, 0.0),
-                    home.lat_deg, home.lon_deg, 0.0)
+        MissionItem(
+            0,
+            1,
+            MAV_FRAME_GLOBAL,
+            MAV_CMD_NAV_WAYPOINT,
+            (0.0, 0.0, 0.0, 0.0),
+            home.lat_deg,
+            home.lon_deg,
+            0.0,
+        )
     ]
 
     def nav(g: int) -> MissionItem:
         pos = wps[kept[g]].latlon
         assert pos is not None
-        return MissionItem(len(items), 0, MAV_FRAME_GLOBAL_RELATIVE_ALT, MAV_CMD_NAV_WAYPOINT,
-                           (holds[g], float(acceptance_radius_m), 0.0, 0.0),
-                           pos.lat_deg, pos.lon_deg, 0.0)
+        return MissionItem(
+            len(items),
+            0,
+            MAV_FRAME_GLOBAL_RELATIVE_ALT,
+            MAV_CMD_NAV_WAYPOINT,
+            (holds[g], float(acceptance_radius_m), 0.0, 0.0),
+            pos.lat_deg,
+            pos.lon_deg,
+            0.0,
+        )
 
     items.append(nav(0))
     previous: float | None = None
     for g, speed in enumerate(speeds, start=1):
         if previous is None or abs(speed - previous) > SPEED_TOLERANCE_MPS:
-            items.append(MissionItem(len(items), 0, MAV_FRAME_GLOBAL_RELATIVE_ALT,
-                                     MAV_CMD_DO_CHANGE_SPEED,
-                                     (SPEED_TYPE_GROUND, float(speed), THROTTLE_NO_CHANGE, 0.0),
-                                     0.0, 0.0, 0.0))
+            items.append(
+                MissionItem(
+                    len(items),
+                    0,
+                    MAV_FRAME_GLOBAL_RELATIVE_ALT,
+                    MAV_CMD_DO_CHANGE_SPEED,
+                    (SPEED_TYPE_GROUND, float(speed), THROTTLE_NO_CHANGE, 0.0),
+                    0.0,
+                    0.0,
+                    0.0,
+                )
+            )
             previous = speed
         items.append(nav(g))
     return tuple(items)
@@ -326,9 +357,17 @@ def mission_legs(items: Sequence[MissionItem]) -> list[MissionLeg]:
             if previous is not None:
                 if speed is None or speed <= 0:
                     raise ValueError(f"mission item {item.seq}: leg has no positive speed set")
-                legs.append(MissionLeg(len(legs) + 1, (previous.lat_deg, previous.lon_deg),
-                                       (item.lat_deg, item.lon_deg), speed, previous.seq,
-                                       item.seq, previous.params[0]))
+                legs.append(
+                    MissionLeg(
+                        len(legs) + 1,
+                        (previous.lat_deg, previous.lon_deg),
+                        (item.lat_deg, item.lon_deg),
+                        speed,
+                        previous.seq,
+                        item.seq,
+                        previous.params[0],
+                    )
+                )
             previous = item
             navs_seen += 1
     if navs_seen == 0:
