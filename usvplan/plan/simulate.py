@@ -137,22 +137,33 @@ def _square_dist2(x: float, y: float, r: int, c: int, rows: int, cell: float) ->
     return dx * dx + dy * dy
 
 
+_FLOOR_CUT_CELLS = 1e-6
+"""Each axis gap of :func:`_land_candidates`'s floor is cut by this much (cells): a
+point's cell comes from a division that may round across an edge by far less."""
+
+
 @kernel
 def _land_candidates(
-    near: NDArray[np.int64],
-) -> tuple[NDArray[np.int32], NDArray[np.int32]]:
-    """Per cell, the distinct nearest land cells of it and its 8 neighbours, and their count.
+    near: NDArray[np.int64], cell: float,
+) -> tuple[NDArray[np.int32], NDArray[np.int32], NDArray[np.float64]]:  # fmt: skip
+    """Per cell, the distinct nearest land cells of it and its 8 neighbours, their count, a floor.
 
     The clearance of a point is measured to these squares (the 3x3 cells around
     it and each one's nearest raw land cell); neighbours mostly share their
-    nearest land, so the list holds two or three cells, not nine.
+    nearest land, so the list holds two or three cells, not nine. The floor
+    (m²) is below the squared distance from any point of the cell to any of
+    them (whole-cell gaps per axis, each cut by :data:`_FLOOR_CUT_CELLS`): a
+    step whose floor is at least the vessel's least clearance so far cannot
+    lower it, so its candidates need not be measured (the same minimum).
     """
     rows, cols = near.shape[0], near.shape[1]
     lands = np.zeros((rows, cols, 9, 2), dtype=np.int32)
     count = np.zeros((rows, cols), dtype=np.int32)
+    floor2 = np.zeros((rows, cols))
     for r in range(rows):
         for c in range(cols):
             m = 0
+            least = np.inf
             for dr in range(-1, 2):
                 for dc in range(-1, 2):
                     rr = min(max(r + dr, 0), rows - 1)
@@ -166,8 +177,12 @@ def _land_candidates(
                         lands[r, c, m, 0] = lr
                         lands[r, c, m, 1] = lc
                         m += 1
+                        gr = max(abs(r - lr) - 1 - _FLOOR_CUT_CELLS, 0.0) * cell
+                        gc = max(abs(c - lc) - 1 - _FLOOR_CUT_CELLS, 0.0) * cell
+                        least = min(least, gr * gr + gc * gc)
             count[r, c] = m
-    return lands, count
+            floor2[r, c] = least
+    return lands, count, floor2
 
 
 @kernel
@@ -233,8 +248,12 @@ def _move_block(
         while leg < n - 1:  # advance past finished legs (zero-length ones at once)
             i = leg
             ll = legs[v, i, _LL]
-            if ll < 1e-9 or ((x - wxy[v, i, 0]) * legs[v, i, _LX]
-                             + (y - wxy[v, i, 1]) * legs[v, i, _LY]) / ll >= ll:
+            if (
+                ll < 1e-9
+                or ((x - wxy[v, i, 0]) * legs[v, i, _LX] + (y - wxy[v, i, 1]) * legs[v, i, _LY])
+                / ll
+                >= ll
+            ):
                 leg += 1
                 continue
             break
@@ -273,6 +292,7 @@ def _move_block(
 def _check_block(
     pos: NDArray[np.float64], first: int, count: int, steps: int, dt: float,
     occ: NDArray[np.bool_], cell: float, lands: NDArray[np.int32], n_lands: NDArray[np.int32],
+    floor2: NDArray[np.float64],
     has_land: bool, sep: float, every: int, rec: NDArray[np.float64],
     rec_t: NDArray[np.float64], rec_sep: NDArray[np.float64], ground: NDArray[np.float64],
     clear2: NDArray[np.float64], breach: NDArray[np.float64], best: NDArray[np.float64],
@@ -300,7 +320,7 @@ def _check_block(
             off = row < 0 or col < 0 or row >= rows or col >= cols
             if (off or occ[row, col]) and np.isnan(ground[a, 0]):
                 ground[a, 0], ground[a, 1], ground[a, 2] = t, xa, ya
-            if has_land and not off:
+            if has_land and not off and floor2[row, col] < clear2[a]:
                 for j in range(n_lands[row, col]):
                     lr, lc = lands[row, col, j, 0], lands[row, col, j, 1]
                     clear2[a] = min(clear2[a], _square_dist2(xa, ya, lr, lc, rows, cell))
@@ -360,7 +380,7 @@ def _simulate(
     best = np.array([np.inf, np.nan, -1.0, -1.0])
     scalars = np.array([0.0, np.inf])  # samples recorded, squared best[0]
     legs = _leg_table(wxy, wn, vmax, rmax)
-    lands, n_lands = _land_candidates(near)
+    lands, n_lands, floor2 = _land_candidates(near, cell)
     fstate, istate = _start_state(wxy, wn, legs)
     buffers = [np.empty((nv, min(BLOCK_STEPS, steps + 1), 4)) for _ in range(2)]
 
@@ -369,7 +389,7 @@ def _simulate(
                     first, first + count, out[v])  # fmt: skip
 
     def check(first: int, count: int, pos: NDArray[np.float64]) -> None:
-        _check_block(pos, first, count, steps, dt, occ, cell, lands, n_lands, has_land, sep,
+        _check_block(pos, first, count, steps, dt, occ, cell, lands, n_lands, floor2, has_land, sep,
                      every, rec, rec_t, rec_sep, ground, clear2, breach, best, scalars)  # fmt: skip
 
     _pipeline(steps + 1, buffers, move, check)
@@ -522,8 +542,9 @@ def simulate_fleet(
     )  # fmt: skip
     names = [tr.name for tr in tracks]
     traces = tuple(
-        VesselTrace(names[v], rec_t.copy(), rec[:, v, :2].copy(), rec[:, v, 2].copy(),
-                    rec[:, v, 3].copy())  # fmt: skip
+        VesselTrace(
+            names[v], rec_t.copy(), rec[:, v, :2].copy(), rec[:, v, 2].copy(), rec[:, v, 3].copy()
+        )  # fmt: skip
         for v in range(nv)
     )
     violations: list[str] = []
