@@ -5,7 +5,8 @@ this Python, or ``--usvplan``), in a scratch folder, with the numba cache warm
 (one untimed warm-up run first). Each row is the median of ``--runs`` runs, with
 the fastest and slowest; plan commands run with ``-v`` and their stage breakdown
 (median seconds per stage) comes from its table. ``python -c pass`` is measured
-as the baseline in the same run; ``--baseline-src DIR`` also runs every command
+as the baseline in the same run; ``--baseline-src DIR`` also runs every command,
+run by run in turn with the installed one,
 against another source tree (``PYTHONPATH=DIR``, e.g. an export of the main
 branch; run as ``python -m usvplan.cli.main``) for before/after ratios.
 ``--first-run`` builds a fresh virtual environment, installs the repository
@@ -176,23 +177,39 @@ def run_once(usvplan: list[str], cmd: Command, work: Path, env: dict[str, str]) 
     return wall, cpu, proc.returncode, stages, last
 
 
-def measure(usvplan: list[str], cmds: list[Command], runs: int, work: Path,
-            env: dict[str, str]) -> dict[str, Result]:  # fmt: skip
-    """Warm each command up once, then time it ``runs`` times."""
-    results: dict[str, Result] = {}
+@dataclass(frozen=True, slots=True)
+class Side:
+    """One tree to time: how to call its ``usvplan`` and the environment to run it in."""
+
+    usvplan: list[str]
+    env: dict[str, str]
+
+
+def measure(sides: list[Side], cmds: list[Command], runs: int,
+            work: Path) -> list[dict[str, Result]]:  # fmt: skip
+    """Warm each command up once per side, then time it ``runs`` times, the sides in turn.
+
+    With a baseline the two trees alternate run by run, so a burst of load from
+    elsewhere on a shared machine falls on both and their ratio holds.
+    """
+    results: list[dict[str, Result]] = [{} for _ in sides]
     for cmd in cmds:
-        res = Result()
-        run_once(usvplan, cmd, work, env)  # warm-up: numba cache, file cache
+        got = [Result() for _ in sides]
+        for side in sides:
+            run_once(side.usvplan, cmd, work, side.env)  # warm-up: numba cache, file cache
         for _ in range(runs):
-            wall, cpu, code, stages, last = run_once(usvplan, cmd, work, env)
-            res.walls_s.append(wall)
-            res.cpus_s.append(cpu)
-            res.codes.append(code)
-            res.stages.append(stages)
-            if code != cmd.exit_code:
-                res.failure = last
-        results[cmd.label] = res
-        print(f"  {cmd.label}: median {res.median():.2f} s (exit {res.codes})", file=sys.stderr)
+            for side, res in zip(sides, got, strict=True):
+                wall, cpu, code, stages, last = run_once(side.usvplan, cmd, work, side.env)
+                res.walls_s.append(wall)
+                res.cpus_s.append(cpu)
+                res.codes.append(code)
+                res.stages.append(stages)
+                if code != cmd.exit_code:
+                    res.failure = last
+        for out, res in zip(results, got, strict=True):
+            out[cmd.label] = res
+        medians = ", ".join(f"{res.median():.2f} s" for res in got)
+        print(f"  {cmd.label}: median {medians} (exit {got[-1].codes})", file=sys.stderr)
     return results
 
 
@@ -356,15 +373,16 @@ def main() -> None:
         compile_bytecode(args.usvplan, env)
         load_start = os.getloadavg()
         python_s = baseline_s(runs, env)
-        base = None
+        sides = [Side([args.usvplan], env)]
         if args.baseline_src is not None:
-            print(f"before ({args.baseline_src}):", file=sys.stderr)
             base_env = env | {"PYTHONPATH": str(args.baseline_src.resolve())}
+            subprocess.run([sys.executable, "-m", "compileall", "-q",
+                            str(args.baseline_src / "usvplan")], check=True,
+                           capture_output=True)  # fmt: skip
             # python -m: the other tree's entry point may not be the installed script's
-            base = measure([sys.executable, "-m", "usvplan.cli.main"], cmds, runs, work,
-                           base_env)  # fmt: skip
-        print("now:", file=sys.stderr)
-        now = measure([args.usvplan], cmds, runs, work, env)
+            sides.insert(0, Side([sys.executable, "-m", "usvplan.cli.main"], base_env))
+        *before, now = measure(sides, cmds, runs, work)
+        base = before[0] if before else None
         first = first_run_s(work) if args.first_run else None
         load_end = os.getloadavg()
     text = report(cmds, now, base, python_s, runs, first, (load_start, load_end))
