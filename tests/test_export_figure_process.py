@@ -17,7 +17,6 @@ from log_fakes import make_grid, make_history, make_plan, make_simulation
 from usvplan.export import figure_process
 from usvplan.export.figure_process import (
     FigureError,
-    FigurePool,
     FigureProcess,
     InlineFigures,
     serve,
@@ -49,14 +48,10 @@ def _draw_all(drawer: figure_process.FigureDrawer, out: Path) -> None:
     drawer.close()
 
 
-@pytest.mark.parametrize("processes", [1, 2])
-def test_the_children_draw_the_same_files_as_this_process(tmp_path: Path, processes: int) -> None:
+def test_the_child_draws_the_same_files_as_this_process(tmp_path: Path) -> None:
     (tmp_path / "child").mkdir()
     (tmp_path / "inline").mkdir()
-    pool = FigurePool.start()
-    if processes == 2:
-        pool.grow()
-    _draw_all(pool, tmp_path / "child")
+    _draw_all(figure_process.figure_drawer(), tmp_path / "child")
     _draw_all(InlineFigures(), tmp_path / "inline")
     names = sorted(p.name for p in (tmp_path / "inline").iterdir())
     assert names == ["convergence.png", "formation.png", "route.png"]

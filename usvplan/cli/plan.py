@@ -168,8 +168,6 @@ def run(args: argparse.Namespace) -> int:
         drawer = figure_drawer()  # matplotlib loads on the other core from now on
     try:
         request, resolved = request_from_args(args)
-        if drawer is not None and request.simulate:
-            drawer.grow()  # the route figure on a child of its own, beside the others
     except BaseException:
         if drawer is not None:
             drawer.close()

@@ -1,4 +1,4 @@
-"""The run's figures (and grid preview), drawn by other processes while the run goes on.
+"""The run's figures (and grid preview), drawn by another process while the run goes on.
 
 matplotlib takes about 0.6 s to import and the figures 0.15-0.3 s each to draw
 (once each: :mod:`usvplan.export.figure_layout`); in a single process both sit
@@ -8,10 +8,12 @@ safe with threads and portable) is started as the command parses. It imports
 matplotlib on the other core while the colony runs, renders the grid preview
 (OpenCV), then draws each figure as soon as its data is known: the convergence
 history right after the colony, the route and the formation keeping after the
-simulation. A run that simulates uses two (:class:`FigurePool`): the route on
-one, the rest on the other. The run goes on with its log, summary and missions
-meanwhile, and waits for the drawings (``finish``) before it checks and
-publishes the folder.
+simulation. One child draws them all: drawn once each, the route and formation
+figures take about as long as the run's log of the simulation beside them. A
+second child for the route figure (as earlier versions had) cost 0.5-0.8 s more
+CPU for its own matplotlib and shortened no wait (20 interleaved runs each of the
+bundled triangle and paper_20x20 single on 2 cores). The run goes on with its log, summary and missions meanwhile, and waits for the
+drawings (``finish``) before it checks and publishes the folder.
 
 Each file is written by a child into the run's hidden staging folder, through
 :func:`usvplan.fileio.write_bytes_atomic` (a temporary file renamed into place),
@@ -76,9 +78,6 @@ class FigureDrawer(Protocol):
     def close(self) -> None:
         """Stop drawing (at once, on an error or Ctrl-C); safe to call twice."""
 
-    def grow(self) -> None:
-        """Draw the route figure apart from the others from now on (where that can run)."""
-
 
 def draw(job: tuple[Any, ...]) -> Path:
     """Draw one figure job ``(kind, path, *data)`` with :mod:`usvplan.export.figures`."""
@@ -139,9 +138,6 @@ class InlineFigures(_Jobs):
 
     def close(self) -> None:
         """Nothing to stop."""
-
-    def grow(self) -> None:
-        """Nothing to grow: this process draws every figure."""
 
 
 def _frame(obj: object) -> bytes:
@@ -311,71 +307,12 @@ class FigureProcess(_Jobs):
     def __exit__(self, *exc: object) -> None:
         self.close()
 
-    def grow(self) -> None:
-        """One process draws every figure: see :class:`FigurePool`."""
-
-
-class FigurePool:
-    """One :class:`FigureProcess`, or two after :meth:`grow`: the route on one, the rest apart.
-
-    The route figure is the slowest (about 0.3 s CPU on the bundled chart) and, with
-    the formation figure, can only start once the simulation is done: on two
-    processes it is drawn beside the others. A run that simulates grows the pool
-    as soon as its request is parsed; the second process imports matplotlib
-    while the colony runs, as the first does.
-    """
-
-    def __init__(self, first: FigureProcess) -> None:
-        self._processes = [first]
-
-    @classmethod
-    def start(cls) -> FigurePool:
-        """A pool of one process, started now."""
-        return cls(FigureProcess.start())
-
-    def grow(self) -> None:
-        """Start the second process (once)."""
-        if len(self._processes) == 1:
-            self._processes.append(FigureProcess.start())
-
-    def convergence(
-        self, path: Path, history: tuple[IterationRecord, ...] | list[IterationRecord], title: str
-    ) -> None:
-        """Draw the convergence history on the last process."""
-        self._processes[-1].convergence(path, history, title)
-
-    def route(self, path: Path, grid: Grid, plan: FleetPlan, sim: SimulationResult | None) -> None:
-        """Draw the routes on the first process."""
-        self._processes[0].route(path, grid, plan, sim)
-
-    def formation(self, path: Path, sim: SimulationResult) -> None:
-        """Draw the formation keeping on the last process."""
-        self._processes[-1].formation(path, sim)
-
-    def preview(self, path: Path, grid: Grid) -> None:
-        """Render the grid preview on the last process."""
-        self._processes[-1].preview(path, grid)
-
-    def finish(self) -> None:
-        """Wait for both; on a failure the other is ended too, then the error is raised."""
-        try:
-            for process in self._processes:
-                process.finish()
-        except BaseException:
-            self.close()
-            raise
-
-    def close(self) -> None:
-        """End every process (see :meth:`FigureProcess.close`)."""
-        for process in self._processes:
-            process.close()
-
 
 def figure_drawer(*, in_process: bool = False) -> FigureDrawer:
-    """A :class:`FigurePool`, or :class:`InlineFigures` when asked or when children are out.
+    """A :class:`FigureProcess`, or :class:`InlineFigures` when asked or when children are out.
 
     A daemonic process (a Dask worker, say) may not start children: it draws inline.
     """
     if in_process or multiprocessing.current_process().daemon:
         return InlineFigures()
-    return FigurePool.start()
+    return FigureProcess.start()
