@@ -12,8 +12,9 @@ simulation. One child draws them all: drawn once each, the route and formation
 figures take about as long as the run's log of the simulation beside them. A
 second child for the route figure (as earlier versions had) cost 0.5-0.8 s more
 CPU for its own matplotlib and shortened no wait (20 interleaved runs each of the
-bundled triangle and paper_20x20 single on 2 cores). The run goes on with its log, summary and missions meanwhile, and waits for the
-drawings (``finish``) before it checks and publishes the folder.
+bundled triangle and paper_20x20 single on 2 cores). The run goes on with its
+log, summary and missions meanwhile, and waits for the drawings (``finish``)
+before it checks and publishes the folder.
 
 Each file is written by a child into the run's hidden staging folder, through
 :func:`usvplan.fileio.write_bytes_atomic` (a temporary file renamed into place),
