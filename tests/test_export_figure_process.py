@@ -97,6 +97,13 @@ def _spy_on_children(monkeypatch: pytest.MonkeyPatch) -> list[FigureProcess]:
     return started
 
 
+def _assert_only_the_log_and_no_child(tmp_path: Path, started: list[FigureProcess]) -> None:
+    """The run folder holds just its log, nothing half-written is left, every child is gone."""
+    assert sorted(p.name for p in (tmp_path / "run").iterdir()) == ["run.mcap"]
+    assert not _leftovers(tmp_path)
+    assert started and all(_gone(p._process.pid) for p in started)
+
+
 def test_ctrl_c_while_the_figures_draw_leaves_the_log_and_no_child(
     tmp_path, run_cli, monkeypatch
 ) -> None:
@@ -109,9 +116,7 @@ def test_ctrl_c_while_the_figures_draw_leaves_the_log_and_no_child(
     monkeypatch.setattr(FigureProcess, "finish", interrupted)
     result = run_cli("plan", *FAST, "--out", "run")
     assert result.code == 130, result.err
-    assert sorted(p.name for p in (tmp_path / "run").iterdir()) == ["run.mcap"]
-    assert not _leftovers(tmp_path)
-    assert started and all(_gone(p._process.pid) for p in started)
+    _assert_only_the_log_and_no_child(tmp_path, started)
 
 
 def test_a_failing_figure_fails_the_run_without_a_folder(tmp_path, run_cli, monkeypatch) -> None:
@@ -125,9 +130,7 @@ def test_a_failing_figure_fails_the_run_without_a_folder(tmp_path, run_cli, monk
     result = run_cli("plan", *FAST, "--out", "run")
     assert result.code == 1, result.err
     assert "route.png" in result.err and "Traceback" not in result.err
-    assert sorted(p.name for p in (tmp_path / "run").iterdir()) == ["run.mcap"]
-    assert not _leftovers(tmp_path)
-    assert started and all(_gone(p._process.pid) for p in started)
+    _assert_only_the_log_and_no_child(tmp_path, started)
 
 
 def test_bad_input_ends_the_child_started_for_it(tmp_path, run_cli, monkeypatch) -> None:

@@ -59,7 +59,8 @@ def test_layout_follows_the_rules(tracks):
             float(f)
             assert "nan" not in f.lower() and "inf" not in f.lower()
     home = lines[1].split("\t")
-    assert home[:8] == ["0", "1", "0", "16", "0.00000000", "0.00000000", "0.00000000", "0.00000000"]
+    assert home[:8] == ["0", "1", "0", "16", "0.00000000", "0.00000000", "0.00000000",
+                        "0.00000000"]
     assert home[10:] == ["0.00000000", "1"]
     wp0 = tracks[0].waypoints[0].latlon
     assert float(home[8]) == pytest.approx(wp0.lat_deg, abs=1e-8)
@@ -110,8 +111,7 @@ def test_merged_legs_keep_the_clock(grid):
         math.hypot(
             (leg.end_deg[0] - leg.start_deg[0]) / (1 / 110_850.0),
             (leg.end_deg[1] - leg.start_deg[1]) * 111_320.0 * math.cos(math.radians(30.5)),
-        )
-        / leg.speed_mps
+        ) / leg.speed_mps
         for leg in legs
     )
     assert total == pytest.approx(t.waypoints[-1].t_s, rel=1e-3)
@@ -125,12 +125,7 @@ def test_round_trip_through_mavwp(tmp_path, tracks):
         assert len(got) == len(want)
         for a, b in zip(want, got, strict=True):
             assert (a.seq, a.frame, a.command, a.current, a.autocontinue) == (
-                b.seq,
-                b.frame,
-                b.command,
-                b.current,
-                b.autocontinue,
-            )
+                b.seq, b.frame, b.command, b.current, b.autocontinue)
             assert abs(a.lat_deg - b.lat_deg) <= 1e-7 and abs(a.lon_deg - b.lon_deg) <= 1e-7
             assert a.params == pytest.approx(b.params, abs=1e-7)
         nav = [i for i in got if i.command == MAV_CMD_NAV_WAYPOINT]
@@ -142,13 +137,8 @@ def test_verification_catches_a_corrupted_file(tmp_path, tracks):
     path = write_waypoints(tmp_path / "l.waypoints", tracks[0])
     items = mission_items(tracks[0])
     good = path.read_text()
-    for bad in (
-        good.replace("\t", " ", 3),
-        good + "\n",
-        good.replace("\t30.4", "\t30,4", 1),
-        good.replace("QGC WPL 110", "QGC WPL 120"),
-        "\ufeff" + good,
-    ):
+    for bad in (good.replace("\t", " ", 3), good + "\n", good.replace("\t30.4", "\t30,4", 1),
+                good.replace("QGC WPL 110", "QGC WPL 120"), "\ufeff" + good):
         path.write_text(bad, encoding="utf-8")
         with pytest.raises(OutputError):
             verify_waypoints(path, items)
@@ -252,16 +242,8 @@ def _timed_track(grid, pts_t):
 
 def test_waits_become_whole_second_holds_and_keep_the_clock(grid):
     # A -> B in 10 s, wait 20.6 s at B, B -> C in 10 s, wait at C
-    t = _timed_track(
-        grid,
-        [
-            (55.0, 145.0, 0.0),
-            (75.0, 145.0, 10.0),
-            (75.0, 145.0, 30.6),
-            (95.0, 145.0, 40.6),
-            (95.0, 145.0, 70.0),
-        ],
-    )
+    t = _timed_track(grid, [(55.0, 145.0, 0.0), (75.0, 145.0, 10.0), (75.0, 145.0, 30.6),
+                            (95.0, 145.0, 40.6), (95.0, 145.0, 70.0)])
     items = mission_items(t)
     navs = [i for i in items[1:] if i.command == MAV_CMD_NAV_WAYPOINT]
     assert len(navs) == 3  # A, B, C: the repeated points are holds, not waypoints
@@ -295,13 +277,8 @@ def _random_tracks(draw):
     n = draw(st.integers(2, 12))
     lat0 = draw(st.floats(-80, 80))
     lon0 = draw(st.floats(-179, 179))
-    steps = draw(
-        st.lists(
-            st.tuples(st.floats(-50, 50), st.floats(-50, 50), st.floats(0.5, 100)),
-            min_size=n - 1,
-            max_size=n - 1,
-        )
-    )
+    steps = draw(st.lists(st.tuples(st.floats(-50, 50), st.floats(-50, 50), st.floats(0.5, 100)),
+                          min_size=n - 1, max_size=n - 1))
     x, y, t = 0.0, 0.0, 0.0
     wps = [Waypoint(PlaneXY(0.0, 0.0), 0.0, 0.0, LatLon(lat0, lon0))]
     for dx, dy, dt in steps:
@@ -310,18 +287,8 @@ def _random_tracks(draw):
         lon = min(179.9, max(-179.9, lon0 + x * 9e-6))
         wps.append(Waypoint(PlaneXY(x, y), t, math.hypot(dx, dy) / dt, LatLon(lat, lon)))
     xy = np.array([[w.xy.x_m, w.xy.y_m] for w in wps])
-    return Track(
-        "r",
-        "leader",
-        CellPath(np.zeros((1, 2), dtype=int)),
-        np.zeros(1),
-        xy,
-        tuple(wps),
-        1.0,
-        1.0,
-        0,
-        0,
-    )
+    return Track("r", "leader", CellPath(np.zeros((1, 2), dtype=int)), np.zeros(1), xy,
+                 tuple(wps), 1.0, 1.0, 0, 0)
 
 
 @settings(max_examples=60, deadline=None)

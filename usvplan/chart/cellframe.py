@@ -169,7 +169,9 @@ def cell_frame(
     centre = (0.5 * (west + east), 0.5 * (south + north))
     unit_w_m, unit_h_m = pixel_size_m(crs, (centre[0], 1.0, 0.0, centre[1], 0.0, -1.0), 0.0, 0.0)
     ground_per_unit = math.sqrt(unit_w_m * unit_h_m)
-    metre_units = all(axis.unit_name in ("metre", "meter") for axis in parse_crs(crs).axis_info)
+    metre_units = all(
+        axis.unit_name in ("metre", "meter") for axis in parse_crs(crs).axis_info
+    )
     if metre_units and abs(ground_per_unit - 1.0) < 0.01:
         ground_per_unit = 1.0
     cell_units = cell_m / ground_per_unit

@@ -188,9 +188,8 @@ def ingest_chart(
     else:
         if world_file is not None:
             raise ParameterError(f"{chart_path}: a GIS source has its own CRS; drop --world-file")
-        cells = CellOptions(
-            cell_px, cell_m, expansion_rate, clearance_m, bounds, crs, max_megapixels
-        )
+        cells = CellOptions(cell_px, cell_m, expansion_rate, clearance_m, bounds, crs,
+                            max_megapixels)
         result = _ingest_gis(chart_path, kind, gis, cells)
     if gis.depth is not None:
         from usvplan.chart.gis import add_depth
@@ -292,15 +291,8 @@ def _ingest_image(
         georef=georef,
         source_name=chart.path.name,
         source_sha256=chart.sha256,
-        sources=(
-            ChartSource(
-                "chart",
-                "image",
-                chart.path.name,
-                chart.sha256,
-                parse if transform is not None else None,
-            ),
-        ),
+        sources=(ChartSource("chart", "image", chart.path.name, chart.sha256,
+                             parse if transform is not None else None),),
     )
     grid = with_defaults(grid, chart.path, layout)
     regions = water_regions(grid.occupancy)
@@ -553,3 +545,4 @@ def _thumbnail(image: NDArray[np.uint8] | NDArray[np.uint16]) -> NDArray[np.uint
         size = (max(1, round(width * scale)), max(1, round(height * scale)))
         img = cv2.resize(img, size, interpolation=cv2.INTER_AREA)
     return np.ascontiguousarray(img, dtype=np.uint8)
+

@@ -151,7 +151,6 @@ def thin_waypoints(waypoints: Sequence[Waypoint], radius_m: float) -> list[int]:
         raise ValueError("a track needs at least one waypoint")
     if not (math.isfinite(radius_m) and radius_m >= 0):
         raise ValueError(f"acceptance radius must be >= 0 m, got {radius_m}")
-
     def gap(i: int, j: int) -> float:
         a, b = waypoints[i].xy, waypoints[j].xy
         return math.hypot(b.x_m - a.x_m, b.y_m - a.y_m)
@@ -174,9 +173,8 @@ def thin_waypoints(waypoints: Sequence[Waypoint], radius_m: float) -> list[int]:
 MAX_HOLD_S = 65535
 
 
-def _schedule(
-    waypoints: Sequence[Waypoint], kept: Sequence[int], radius_m: float, name: str
-) -> tuple[list[float], list[float]]:
+def _schedule(waypoints: Sequence[Waypoint], kept: Sequence[int], radius_m: float, name: str
+              ) -> tuple[list[float], list[float]]:
     """Whole-second holds at each kept waypoint and the speed (m/s) of each leg after it.
 
     The planner makes a vessel wait by repeating a position (a zero-length
@@ -197,7 +195,6 @@ def _schedule(
     speeds_mps : list of float
         Per leg between consecutive kept waypoints.
     """
-
     def gap(i: int, j: int) -> float:
         a, b = waypoints[i].xy, waypoints[j].xy
         return math.hypot(b.x_m - a.x_m, b.y_m - a.y_m)
@@ -225,10 +222,8 @@ def _schedule(
         leave_planned = waypoints[kept[g]].t_s - early[g] + wait_after[g]
         hold = float(math.floor(max(0.0, leave_planned - clock) + 1e-9))
         if hold > MAX_HOLD_S:
-            raise ValueError(
-                f"vessel {name!r} waits {hold:.0f} s at waypoint {kept[g]}, longer "
-                f"than a NAV_WAYPOINT can hold ({MAX_HOLD_S} s)"
-            )
+            raise ValueError(f"vessel {name!r} waits {hold:.0f} s at waypoint {kept[g]}, longer "
+                             f"than a NAV_WAYPOINT can hold ({MAX_HOLD_S} s)")
         holds.append(hold)
         if g == count - 1:
             break
@@ -285,48 +280,25 @@ def mission_items(track: Track, *, acceptance_radius_m: float = 2.0) -> tuple[Mi
     home = wps[0].latlon
     assert home is not None
     items = [
-        MissionItem(
-            0,
-            1,
-            MAV_FRAME_GLOBAL,
-            MAV_CMD_NAV_WAYPOINT,
-            (0.0, 0.0, 0.0, 0.0),
-            home.lat_deg,
-            home.lon_deg,
-            0.0,
-        )
+        MissionItem(0, 1, MAV_FRAME_GLOBAL, MAV_CMD_NAV_WAYPOINT, (0.0, 0.0, 0.0, 0.0),
+                    home.lat_deg, home.lon_deg, 0.0)
     ]
 
     def nav(g: int) -> MissionItem:
         pos = wps[kept[g]].latlon
         assert pos is not None
-        return MissionItem(
-            len(items),
-            0,
-            MAV_FRAME_GLOBAL_RELATIVE_ALT,
-            MAV_CMD_NAV_WAYPOINT,
-            (holds[g], float(acceptance_radius_m), 0.0, 0.0),
-            pos.lat_deg,
-            pos.lon_deg,
-            0.0,
-        )
+        return MissionItem(len(items), 0, MAV_FRAME_GLOBAL_RELATIVE_ALT, MAV_CMD_NAV_WAYPOINT,
+                           (holds[g], float(acceptance_radius_m), 0.0, 0.0),
+                           pos.lat_deg, pos.lon_deg, 0.0)
 
     items.append(nav(0))
     previous: float | None = None
     for g, speed in enumerate(speeds, start=1):
         if previous is None or abs(speed - previous) > SPEED_TOLERANCE_MPS:
-            items.append(
-                MissionItem(
-                    len(items),
-                    0,
-                    MAV_FRAME_GLOBAL_RELATIVE_ALT,
-                    MAV_CMD_DO_CHANGE_SPEED,
-                    (SPEED_TYPE_GROUND, float(speed), THROTTLE_NO_CHANGE, 0.0),
-                    0.0,
-                    0.0,
-                    0.0,
-                )
-            )
+            items.append(MissionItem(len(items), 0, MAV_FRAME_GLOBAL_RELATIVE_ALT,
+                                     MAV_CMD_DO_CHANGE_SPEED,
+                                     (SPEED_TYPE_GROUND, float(speed), THROTTLE_NO_CHANGE, 0.0),
+                                     0.0, 0.0, 0.0))
             previous = speed
         items.append(nav(g))
     return tuple(items)
@@ -357,17 +329,9 @@ def mission_legs(items: Sequence[MissionItem]) -> list[MissionLeg]:
             if previous is not None:
                 if speed is None or speed <= 0:
                     raise ValueError(f"mission item {item.seq}: leg has no positive speed set")
-                legs.append(
-                    MissionLeg(
-                        len(legs) + 1,
-                        (previous.lat_deg, previous.lon_deg),
-                        (item.lat_deg, item.lon_deg),
-                        speed,
-                        previous.seq,
-                        item.seq,
-                        previous.params[0],
-                    )
-                )
+                legs.append(MissionLeg(len(legs) + 1, (previous.lat_deg, previous.lon_deg),
+                                       (item.lat_deg, item.lon_deg), speed, previous.seq,
+                                       item.seq, previous.params[0]))
             previous = item
             navs_seen += 1
     if navs_seen == 0:

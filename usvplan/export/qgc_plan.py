@@ -128,9 +128,8 @@ def fence_from_document(doc: Mapping[str, Any], *, margin_m: float = 0.0) -> Fen
     """The geofence polygons of a validated ``.plan`` document (margin as given)."""
     return Fence(
         tuple(
-            FencePolygon(
-                tuple(LatLon(float(a), float(b)) for a, b in p["polygon"]), bool(p["inclusion"])
-            )
+            FencePolygon(tuple(LatLon(float(a), float(b)) for a, b in p["polygon"]),
+                         bool(p["inclusion"]))
             for p in doc["geoFence"]["polygons"]
         ),
         margin_m,
@@ -143,19 +142,9 @@ def items_from_document(doc: Mapping[str, Any]) -> list[MissionItem]:
     items = [MissionItem(0, 1, 0, 16, (0.0, 0.0, 0.0, 0.0), float(lat), float(lon), 0.0)]
     for item in doc["mission"]["items"]:
         p = [float(v) for v in item["params"]]
-        items.append(
-            MissionItem(
-                len(items),
-                0,
-                int(item["frame"]),
-                int(item["command"]),
-                (p[0], p[1], p[2], p[3]),
-                p[4],
-                p[5],
-                p[6],
-                1 if item["autoContinue"] else 0,
-            )
-        )
+        items.append(MissionItem(len(items), 0, int(item["frame"]), int(item["command"]),
+                                 (p[0], p[1], p[2], p[3]), p[4], p[5], p[6],
+                                 1 if item["autoContinue"] else 0))
     return items
 
 

@@ -448,7 +448,7 @@ def _figures_after(
         if drawer is None:
             return
         drawer.route(staging / "route.png", req.grid, plan, simulation)
-        if simulation is not None and len(plan.tracks) > 1:
+        if simulation is not None and _has_formation_figure(plan, simulation):
             drawer.formation(staging / "formation.png", simulation)
 
     return then
@@ -459,9 +459,14 @@ def _figure_files(
 ) -> tuple[Path, ...]:
     """The figures a run writes, in the order the run lists them."""
     files: tuple[Path, ...] = (staging / "route.png", staging / "convergence.png")
-    if simulation is not None and len(plan.tracks) > 1:
+    if _has_formation_figure(plan, simulation):
         files += (staging / "formation.png",)
     return files
+
+
+def _has_formation_figure(plan: FleetPlan, simulation: SimulationResult | None) -> bool:
+    """Whether a run draws ``formation.png``: a fleet's simulated formation keeping."""
+    return simulation is not None and len(plan.tracks) > 1
 
 
 def _write_outputs(

@@ -53,59 +53,27 @@ from usvplan.fileio import write_text_atomic
 from usvplan.json_text import dumps_indented
 from usvplan.types import FleetPlan, Grid, IterationRecord, Track, Waypoint
 
-__all__ = [
-    "FORMAT_NAME",
-    "FORMAT_VERSION",
-    "SUMMARY_FILE",
-    "read_summary",
-    "summary_document",
-    "write_summary",
-]
+__all__ = ["FORMAT_NAME", "FORMAT_VERSION", "SUMMARY_FILE", "read_summary", "summary_document",
+           "write_summary"]
 
 FORMAT_NAME = "usvplan.summary"
 FORMAT_VERSION = 1
 SUMMARY_FILE = "summary.json"
 
 _METRIC_KEYS = (
-    "runtime_s",
-    "iterations",
-    "best_iteration",
-    "arrival_rate",
-    "min_separation_m",
-    "min_clearance_m",
-    "formation_error_mean_m",
-    "formation_error_max_m",
+    "runtime_s", "iterations", "best_iteration", "arrival_rate", "min_separation_m",
+    "min_clearance_m", "formation_error_mean_m", "formation_error_max_m",
     "out_of_formation_share",
 )
 _VESSEL_KEYS = (
-    "name",
-    "role",
-    "cells",
-    "times_s",
-    "track_xy_m",
-    "waypoints",
-    "length_raw_m",
-    "length_m",
-    "turns_raw",
-    "turns",
-    "max_speed_mps",
+    "name", "role", "cells", "times_s", "track_xy_m", "waypoints", "length_raw_m", "length_m",
+    "turns_raw", "turns", "max_speed_mps",
 )
 _WAYPOINT_KEYS = ("x_m", "y_m", "lat", "lon", "t_s", "speed_mps")
 _CONVERGENCE_KEYS = ("iteration", "best_index", "mean_index", "arrived", "dead")
 _GRID_KEYS = (
-    "format_version",
-    "source_name",
-    "source_sha256",
-    "rows",
-    "cols",
-    "cell_px",
-    "cell_size_m",
-    "expansion_rate",
-    "clearance_m",
-    "crs",
-    "transform",
-    "default_start",
-    "default_goal",
+    "format_version", "source_name", "source_sha256", "rows", "cols", "cell_px", "cell_size_m",
+    "expansion_rate", "clearance_m", "crs", "transform", "default_start", "default_goal",
 )
 
 
@@ -236,13 +204,8 @@ def _depth_limit_json(grid: Grid) -> dict[str, Any] | None:
     }
 
 
-def write_summary(
-    run_dir: str | os.PathLike[str],
-    grid: Grid,
-    plan: FleetPlan,
-    *,
-    fence: Mapping[str, Any] | None = None,
-) -> Path:
+def write_summary(run_dir: str | os.PathLike[str], grid: Grid, plan: FleetPlan, *,
+                  fence: Mapping[str, Any] | None = None) -> Path:
     """Write ``run_dir/summary.json`` atomically and return its path.
 
     ``fence``, when given, is the run's ``fence`` entry (see the module).
@@ -346,11 +309,8 @@ def _check_vessel(vessel: Any, index: int) -> None:
 def _validate(doc: Any) -> None:
     if not isinstance(doc, dict):
         raise _Invalid("is not a JSON object")
-    _need(
-        doc,
-        ("format_version", "grid", "parameters", "vessels", "metrics", "convergence"),
-        "the summary",
-    )
+    _need(doc, ("format_version", "grid", "parameters", "vessels", "metrics", "convergence"),
+          "the summary")
     if doc.get("format", FORMAT_NAME) != FORMAT_NAME or doc["format_version"] != FORMAT_VERSION:
         raise _Invalid(
             f"summary format {doc.get('format')!r} version {doc['format_version']!r} is not "
@@ -388,9 +348,8 @@ def _validate(doc: Any) -> None:
             raise _Invalid(f"convergence[{k}] is not an object")
         _need(entry, _CONVERGENCE_KEYS, f"convergence[{k}]")
     fence = doc.get("fence")
-    if fence is not None and not (
-        isinstance(fence, dict) and isinstance(fence.get("written"), bool)
-    ):
+    if fence is not None and not (isinstance(fence, dict)
+                                  and isinstance(fence.get("written"), bool)):
         raise _Invalid("fence is not an object with a boolean 'written'")
 
 

@@ -248,12 +248,8 @@ def _move_block(
         while leg < n - 1:  # advance past finished legs (zero-length ones at once)
             i = leg
             ll = legs[v, i, _LL]
-            if (
-                ll < 1e-9
-                or ((x - wxy[v, i, 0]) * legs[v, i, _LX] + (y - wxy[v, i, 1]) * legs[v, i, _LY])
-                / ll
-                >= ll
-            ):
+            if ll < 1e-9 or ((x - wxy[v, i, 0]) * legs[v, i, _LX]
+                             + (y - wxy[v, i, 1]) * legs[v, i, _LY]) / ll >= ll:
                 leg += 1
                 continue
             break

@@ -207,9 +207,14 @@ def _fall_in_m(ctx: FleetContext, s_m: _F) -> float:
     :func:`share_profile` ramps at most 1 per :data:`RAMP_BLENDS` blends from single
     file up and rounds the ramp's ends over two more half-windows.
     """
-    gap = float(np.diff(s_m).max()) if s_m.shape[0] > 1 else 0.0
+    gap = _station_gap_m(s_m)
     ramp = (1.0 - SINGLE_FILE_LIMIT) * RAMP_BLENDS + 4.0 * SMOOTH_BLENDS
     return max(1.0, ramp) * _blend_m(ctx) + gap
+
+
+def _station_gap_m(s_m: _F) -> float:
+    """The longest gap between consecutive stations, metres (0 for one station)."""
+    return float(np.diff(s_m).max()) if s_m.shape[0] > 1 else 0.0
 
 
 def _blend_m(ctx: FleetContext) -> float:
@@ -287,7 +292,7 @@ def share_profile(s_m: _F, room: _F, blend_m: float) -> _F:
     (True, 0.8, 1.0)
     """
     half = SMOOTH_BLENDS * blend_m
-    gap = float(np.diff(s_m).max()) if s_m.shape[0] > 1 else 0.0
+    gap = _station_gap_m(s_m)
     r = np.minimum(np.asarray(room, dtype=np.float64), 1.0)
     r = np.where(r < SINGLE_FILE_SNAP, np.minimum(r, SINGLE_FILE_LIMIT), r)
     r = window_min(s_m, r, 2.0 * half + gap)
