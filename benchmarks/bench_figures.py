@@ -1,6 +1,6 @@
-"""Benchmark the run figures: this tree's ``usvplan/export/figures.py`` against another ref's.
+"""Benchmark the run figures: ``usvplan/export/figures/run_figures.py`` against another ref's.
 
-"Before" is ``git show REF:usvplan/export/figures.py`` (``--before main`` by
+"Before" is ``git show REF:usvplan/export/figures/run_figures.py`` (``--before main`` by
 default), loaded beside this tree's module; every other module is this tree's.
 
 1. **Per figure, in process.** The figure jobs of two runs are captured (the
@@ -14,7 +14,7 @@ default), loaded beside this tree's module; every other module is this tree's.
    --force --out DIR`` (all outputs, figures on their child processes) as a
    subprocess, ``--runs`` times each way, alternating: wall seconds and CPU
    seconds of the command and its children. "Before" runs with a
-   ``sitecustomize`` that loads REF's ``figures.py`` as ``usvplan.export.figures``
+   ``sitecustomize`` that loads REF's ``figures.py`` as ``usvplan.export.figures.run_figures``
    in every process of the command (the figure children too).
 
 ``uptime`` is printed before and after. Run from the repository root::
@@ -43,21 +43,21 @@ from types import ModuleType
 from typing import Any
 
 from usvplan.cli.main import main as usvplan_main
-from usvplan.export import figure_process
-from usvplan.export import figures as after_figures
+from usvplan.export.figures import process as figure_process
+from usvplan.export.figures import run_figures as after_figures
 
 ROOT = Path(__file__).resolve().parents[1]
 CASES = {
     "triangle": ["--fleet", "triangle"],
     "paper_20x20 single": [str(ROOT / "charts" / "paper_20x20.txt"), "--fleet", "single"],
 }
-#: Installs REF's figures.py as ``usvplan.export.figures`` (from $USVPLAN_BENCH_FIGURES).
+#: Installs REF's figures as ``usvplan.export.figures.run_figures`` ($USVPLAN_BENCH_FIGURES).
 SITECUSTOMIZE = '''
 import importlib.abc, importlib.util, os, sys
 
 class _BeforeFigures(importlib.abc.MetaPathFinder):
     def find_spec(self, name, path=None, target=None):
-        if name != "usvplan.export.figures":
+        if name != "usvplan.export.figures.run_figures":
             return None
         return importlib.util.spec_from_file_location(name, os.environ["USVPLAN_BENCH_FIGURES"])
 
@@ -90,7 +90,8 @@ def capture_jobs(args: list[str], out: Path) -> list[tuple[Any, ...]]:
 
 def load_before(ref: str, folder: Path) -> tuple[ModuleType, Path]:
     """REF's figures.py, written to ``folder`` and imported under another name."""
-    source = subprocess.run(["git", "show", f"{ref}:usvplan/export/figures.py"], cwd=ROOT,
+    where = "usvplan/export/figures/run_figures.py"
+    source = subprocess.run(["git", "show", f"{ref}:{where}"], cwd=ROOT,
                             check=True, capture_output=True, text=True).stdout  # fmt: skip
     path = folder / "figures_before.py"
     path.write_text(source)

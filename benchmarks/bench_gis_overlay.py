@@ -18,8 +18,8 @@ import time
 import numpy as np
 import shapely
 
-from usvplan.chart.cellframe import CellFrame
-from usvplan.chart.overlay import area_share
+from usvplan.chart.gis.cellframe import CellFrame
+from usvplan.chart.gis.overlay import area_share
 
 
 def river(length_m: float = 8000.0, width_m: float = 300.0) -> shapely.Geometry:

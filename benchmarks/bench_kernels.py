@@ -29,8 +29,8 @@ import numpy as np
 
 from usvplan.frames import xy_m_to_grid_f
 from usvplan.plan.moves import DIRECTIONS_RC, move_allowed
-from usvplan.plan.prune import shortest_prune, tpoa_prune
-from usvplan.plan.safety import _segment_square_distance, min_clearance_m
+from usvplan.plan.safety.checks import _segment_square_distance, min_clearance_m
+from usvplan.plan.track.prune import shortest_prune, tpoa_prune
 from usvplan.types import Grid
 
 

@@ -45,7 +45,7 @@ from typing import Any
 from mcap.reader import make_reader
 from mcap.writer import CompressionType, Writer
 
-from usvplan.export.mcap_log import RunLog
+from usvplan.export.log.mcap_log import RunLog
 
 #: The fixed start of the log's clock (ns since the epoch) of every log written here.
 T0_NS = 1_700_000_000_000_000_000

@@ -35,8 +35,8 @@ import numpy as np
 from usvplan.sail.control import SpeedLaw
 from usvplan.sail.plan_clock import scheduled_formation_errors_m
 from usvplan.sail.run_folder import VoyagePlan, load_voyage_plan
-from usvplan.sail.simboat import start_fleet_sims
 from usvplan.sail.supervisor import ResumePolicy, RunOptions, VoyageOutcome, run_voyage
+from usvplan.simboat.launch import start_fleet_sims
 
 ROOT = Path(__file__).resolve().parents[1]
 

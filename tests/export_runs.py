@@ -7,9 +7,9 @@ from pathlib import Path
 from export_fixtures import channel_tracks, make_grid, make_plan, make_track
 
 from usvplan.chart.store import save_grid
-from usvplan.export.fence import MAX_FENCE_ITEMS
-from usvplan.export.fence_build import fit_fence
-from usvplan.export.missions import write_missions
+from usvplan.export.missions.fence import MAX_FENCE_ITEMS
+from usvplan.export.missions.fence_build import fit_fence
+from usvplan.export.missions.write import write_missions
 from usvplan.export.summary import write_summary
 from usvplan.types import FleetPlan, Grid
 

@@ -16,7 +16,7 @@ import socket
 import threading
 import time
 
-from usvplan.export.upload import open_link
+from usvplan.export.missions.upload import open_link
 
 
 def free_udp_port() -> int:

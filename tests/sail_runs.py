@@ -17,7 +17,7 @@ import cv2
 import numpy as np
 
 from usvplan.cli.main import main
-from usvplan.sail.simboat import SimBoat, SimBoatConfig
+from usvplan.simboat.launch import SimBoat, SimBoatConfig
 
 ROOT = Path(__file__).resolve().parents[1]
 NAMES = ("leader", "follower1", "follower2")

@@ -167,9 +167,9 @@ def test_bench_seeds_on_the_cluster_give_the_serial_runs(scheduler):
     import numpy as np
 
     from usvplan.batch.executor import ExecutorSpec, task_mapper
+    from usvplan.bench.baselines import AcaParams
     from usvplan.bench.single import Problem, bench_problem
     from usvplan.chart.grid import coordination_cells
-    from usvplan.plan.baselines import AcaParams
     from usvplan.plan.params import AcoParams
     from usvplan.types import Cell
 

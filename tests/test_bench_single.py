@@ -5,17 +5,16 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from usvplan.bench.baselines import AcaParams
 from usvplan.bench.single import (
     Problem,
     bench_problem,
     paper_problems,
-    render_markdown,
     resampled_problem,
     run_benchmark,
-    summarise,
 )
+from usvplan.bench.single_report import render_markdown, summarise
 from usvplan.chart.grid import coordination_cells
-from usvplan.plan.baselines import AcaParams
 from usvplan.plan.params import AcoParams
 from usvplan.types import Cell
 

@@ -21,10 +21,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from pyproj import Transformer
 
-from usvplan.chart.cellframe import CellFrame, utm_crs
+from usvplan.chart.gis.cellframe import CellFrame, utm_crs
+from usvplan.chart.gis.overlay import area_share
+from usvplan.chart.gis.sources import GisOptions
 from usvplan.chart.ingest import ingest_chart
-from usvplan.chart.overlay import area_share
-from usvplan.chart.sources import GisOptions
 from usvplan.chart.store import grid_to_bytes, load_grid
 from usvplan.errors import ParameterError, PlanningError
 from usvplan.types import Cell, DepthRule, Grid

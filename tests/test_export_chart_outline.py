@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from usvplan.export.chart_outline import obstacle_outlines
+from usvplan.export.log.chart_outline import obstacle_outlines
 
 
 def _area(ring: np.ndarray) -> float:

@@ -8,9 +8,9 @@ from export_fixtures import DEG_LAT_PER_M, make_grid, make_plan, make_track
 from export_runs import geo_run, text_run, write_run
 
 from usvplan.errors import InputFileError, SafetyError
-from usvplan.export.check import check_run
-from usvplan.export.mission import MAV_CMD_DO_CHANGE_SPEED, MAV_CMD_NAV_WAYPOINT
-from usvplan.export.waypoints import items_text, read_waypoints
+from usvplan.export.missions.check import check_run
+from usvplan.export.missions.items import MAV_CMD_DO_CHANGE_SPEED, MAV_CMD_NAV_WAYPOINT
+from usvplan.export.missions.waypoints import items_text, read_waypoints
 
 
 def _edit(path, change):

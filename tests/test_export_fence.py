@@ -14,12 +14,12 @@ from export_fixtures import (
 from matplotlib.path import Path as MplPath
 
 from usvplan.errors import ChartError, SafetyError
-from usvplan.export.fence import (
+from usvplan.export.missions.fence import (
     check_fence,
     polygon_self_intersects,
     signed_distance_m,
 )
-from usvplan.export.fence_build import water_fence
+from usvplan.export.missions.fence_build import water_fence
 from usvplan.frames import cells_to_xy_m
 
 

@@ -20,10 +20,10 @@ from matplotlib.path import Path as MplPath
 from mavlink_vehicle import FakeVehicle, free_udp_port
 
 from usvplan.errors import SafetyError
-from usvplan.export.check import check_run
-from usvplan.export.fence import MAX_FENCE_ITEMS, check_fence
-from usvplan.export.fence_build import fit_fence, water_fence
-from usvplan.export.upload import upload_missions
+from usvplan.export.missions.check import check_run
+from usvplan.export.missions.fence import MAX_FENCE_ITEMS, check_fence
+from usvplan.export.missions.fence_build import fit_fence, water_fence
+from usvplan.export.missions.upload import upload_missions
 
 
 def _local_m(latlon: np.ndarray) -> np.ndarray:

@@ -1,6 +1,6 @@
 """The figure process: same figures as drawn in-process; failures and Ctrl-C leave nothing behind.
 
-A run draws its figures in a child interpreter (usvplan.export.figure_process). A
+A run draws its figures in a child interpreter (usvplan.export.figures.process). A
 figure that fails there fails the run (exit 1) with no half-written folder; Ctrl-C
 while it draws exits 130 with only the finished log; either way the child is gone.
 """
@@ -14,8 +14,8 @@ from pathlib import Path
 import pytest
 from log_fakes import make_grid, make_history, make_plan, make_simulation
 
-from usvplan.export import figure_process
-from usvplan.export.figure_process import (
+from usvplan.export.figures import process as figure_process
+from usvplan.export.figures.process import (
     FigureError,
     FigureProcess,
     InlineFigures,

@@ -15,7 +15,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from usvplan.errors import OutputError
-from usvplan.export import figures
+from usvplan.export.figures import run_figures as figures
 from usvplan.types import SimulationResult, VesselTrace
 
 
@@ -120,7 +120,8 @@ def test_unwritable_folder_is_an_output_error(tmp_path: Path) -> None:
 
 def test_no_pyplot_global_state() -> None:
     code = (
-        "import sys; import usvplan.export.figures as f; print('matplotlib.pyplot' in sys.modules)"
+        "import sys; import usvplan.export.figures.run_figures as f; "
+        "print('matplotlib.pyplot' in sys.modules)"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
@@ -196,8 +197,7 @@ def test_the_chart_title_and_labels_fit_a_large_chart() -> None:
 
 
 def test_tick_label_width_is_the_drawn_width() -> None:
-    from usvplan.export import figure_layout
-
+    from usvplan.export.figures import layout as figure_layout
     fig, renderer = figure_layout.agg_figure((4.0, 3.0), 150)
     ax = fig.add_axes((0.3, 0.2, 0.6, 0.7))
     ax.set_ylim(0.0, 12345.0)

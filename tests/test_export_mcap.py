@@ -16,10 +16,11 @@ import pytest
 from log_fakes import LAT0, LON0, make_grid, make_history, make_plan, make_simulation
 from mcap.reader import make_reader
 
-from usvplan.export import foxglove_messages as fm
-from usvplan.export import mcap_log
-from usvplan.export.chart_outline import obstacle_outlines
-from usvplan.export.mcap_log import RunLog, fix_topic
+from usvplan.export.log import foxglove_messages as fm
+from usvplan.export.log import mcap_log, values
+from usvplan.export.log.chart_outline import obstacle_outlines
+from usvplan.export.log.mcap_log import RunLog
+from usvplan.export.log.values import fix_topic
 from usvplan.export.palette import vessel_rgb
 from usvplan.frames import GeoFrame
 from usvplan.types import IterationRecord, SimulationResult, VesselTrace
@@ -163,12 +164,12 @@ def test_validation_catches_a_broken_message() -> None:
 
 
 def test_log_levels_accept_foxglove_python_and_names() -> None:
-    assert [mcap_log.foxglove_level(v) for v in (1, 2, 3, 4, 5)] == [1, 2, 3, 4, 5]
-    assert mcap_log.foxglove_level(logging.INFO) == 2
-    assert mcap_log.foxglove_level(logging.CRITICAL) == 5
-    assert mcap_log.foxglove_level("Warning") == 3
+    assert [values.foxglove_level(v) for v in (1, 2, 3, 4, 5)] == [1, 2, 3, 4, 5]
+    assert values.foxglove_level(logging.INFO) == 2
+    assert values.foxglove_level(logging.CRITICAL) == 5
+    assert values.foxglove_level("Warning") == 3
     with pytest.raises(ValueError, match="unknown log level"):
-        mcap_log.foxglove_level("loud")
+        values.foxglove_level("loud")
 
 
 def test_custom_schema_stays_inside_foxglove_parser_rules() -> None:

@@ -8,8 +8,8 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from usvplan.export import foxglove_messages as fm
-from usvplan.export.foxglove_messages import PoseText
+from usvplan.export.log import foxglove_messages as fm
+from usvplan.export.log.foxglove_messages import PoseText
 
 finite = st.floats(allow_nan=False, allow_infinity=False, width=64)
 maybe = st.one_of(st.none(), finite, st.just(math.nan), st.just(math.inf))

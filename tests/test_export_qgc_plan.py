@@ -6,11 +6,16 @@ import pytest
 from export_fixtures import channel_tracks, make_grid, make_plan, make_track
 
 from usvplan.errors import InputFileError, ParameterError
-from usvplan.export.fence_build import water_fence
-from usvplan.export.mission import mission_items
-from usvplan.export.missions import vessel_stems, write_missions
-from usvplan.export.qgc_plan import plan_document, read_plan, validate_plan_document, write_plan
-from usvplan.export.waypoints import read_waypoints
+from usvplan.export.missions.fence_build import water_fence
+from usvplan.export.missions.items import mission_items
+from usvplan.export.missions.qgc_plan import (
+    plan_document,
+    read_plan,
+    validate_plan_document,
+    write_plan,
+)
+from usvplan.export.missions.waypoints import read_waypoints
+from usvplan.export.missions.write import vessel_stems, write_missions
 
 
 @pytest.fixture

@@ -5,14 +5,14 @@ from export_runs import geo_run, text_run
 from mavlink_vehicle import FakeVehicle, free_udp_port
 
 from usvplan.errors import InputFileError, ParameterError
-from usvplan.export.qgc_plan import read_plan
-from usvplan.export.upload import (
+from usvplan.export.missions.qgc_plan import read_plan
+from usvplan.export.missions.upload import (
     fence_items,
     to_degE7,
     upload_missions,
     validate_connection,
 )
-from usvplan.export.waypoints import read_waypoints
+from usvplan.export.missions.waypoints import read_waypoints
 
 FAST = {"timeout_s": 0.3, "retries": 2, "heartbeat_timeout_s": 2.0}
 

@@ -15,14 +15,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from usvplan.errors import ChartError, InputFileError, OutputError
-from usvplan.export.mission import (
+from usvplan.export.missions.items import (
     MAV_CMD_DO_CHANGE_SPEED,
     MAV_CMD_NAV_WAYPOINT,
     mission_items,
     mission_legs,
     thin_waypoints,
 )
-from usvplan.export.waypoints import (
+from usvplan.export.missions.waypoints import (
     format_decimal,
     read_waypoints,
     verify_waypoints,
@@ -208,7 +208,7 @@ def test_comma_decimal_locale_cannot_leak_into_the_file(tmp_path):
         assert locale.localeconv()["decimal_point"] == ",", locale.localeconv()
         assert locale.format_string("%.2f", 1.5) == "1,50"
         from export_fixtures import channel_tracks, make_grid
-        from usvplan.export.waypoints import write_waypoints
+        from usvplan.export.missions.waypoints import write_waypoints
         grid = make_grid()
         for t in channel_tracks(grid):
             write_waypoints({str(tmp_path)!r} + "/" + t.name + ".waypoints", t)

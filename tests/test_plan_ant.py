@@ -6,16 +6,16 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from reference_ant import walk_ant_reference
 
-from usvplan.plan.ant import (
+from usvplan.plan.colony.ant import (
     MODE_CLASSIC,
     MODE_LFACO,
     WalkSettings,
     ant_walk,
-    walk_ant_reference,
     walk_colony,
 )
-from usvplan.plan.heuristic import euclidean_distance, geodesic_distance
+from usvplan.plan.colony.heuristic import euclidean_distance, geodesic_distance
 from usvplan.plan.moves import DIRECTIONS_RC, move_allowed
 
 
@@ -59,7 +59,7 @@ def test_kernel_matches_reference_step_for_step(mode: int, case: int) -> None:
 
 
 def test_per_heading_field_and_single_ant_wrapper_match_reference() -> None:
-    from usvplan.plan.heuristic import index_to_go
+    from usvplan.plan.colony.heuristic import index_to_go
 
     occ, coord, start, goal, tau, seeds = _random_case(21)
     field = index_to_go(occ, coord, goal, weight_length=1.0, weight_turns=0.7)

@@ -11,9 +11,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from usvplan.bench.baselines import AcaParams, astar, plan_aca, theta_star
 from usvplan.errors import PlanningError
-from usvplan.plan.baselines import AcaParams, astar, plan_aca, theta_star
-from usvplan.plan.heuristic import dead_end_cells
+from usvplan.plan.colony.heuristic import dead_end_cells
 from usvplan.plan.moves import (
     DIRECTIONS_RC,
     STEP_LENGTH,

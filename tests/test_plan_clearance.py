@@ -5,8 +5,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from usvplan.plan.clearance import MAX_CLEARANCE_CELLS, prune_with_clearance
-from usvplan.plan.prune import tpoa_prune
+from usvplan.plan.track.clearance import MAX_CLEARANCE_CELLS, prune_with_clearance
+from usvplan.plan.track.prune import tpoa_prune
 
 
 def seg_square_dist(p0, p1, r, c):

@@ -6,10 +6,10 @@ import pytest
 from usvplan.chart.bundled import bundled_map_path
 from usvplan.chart.ingest import ingest_chart
 from usvplan.errors import ParameterError, PlanningError
-from usvplan.plan.fleet import plan_fleet, validate_endpoints
+from usvplan.plan.fleet.orchestrate import plan_fleet, validate_endpoints
 from usvplan.plan.formation import formation_by_name
 from usvplan.plan.params import AcoParams, FleetParams
-from usvplan.plan.safety import check_fleet
+from usvplan.plan.safety.checks import check_fleet
 from usvplan.types import Cell, Grid
 
 FAST = AcoParams(ants=20, iterations=10)
@@ -66,8 +66,8 @@ def test_single_vessel(narrow):
 
 @pytest.mark.parametrize("seed", [0, 1])
 def test_a_lone_vessels_track_is_taut_yet_keeps_the_clearance(seed):
-    from usvplan.plan.baselines import theta_star
-    from usvplan.plan.safety import min_clearance_m
+    from usvplan.bench.baselines import theta_star
+    from usvplan.plan.safety.checks import min_clearance_m
 
     grid = ingest_chart(bundled_map_path("paper_20x20")).grid
     fleet = FleetParams()
@@ -209,7 +209,7 @@ def random_case(case):
 # 64, 96 and 196 deadlocked before the followers learned to make way and to settle
 @pytest.mark.parametrize("case", [3, 11, 27, 40, 64, 96, 133, 196])
 def test_random_charts_plan_and_fly_safely(case):
-    from usvplan.plan.simulate import simulate_fleet
+    from usvplan.plan.safety.simulate import simulate_fleet
 
     g, form, s, e, fleet = random_case(case)
     try:

@@ -5,11 +5,11 @@ import hashlib
 import numpy as np
 
 from usvplan.chart.grid import coordination_cells
-from usvplan.plan.fleet_route import fine_factor, formation_route, grown_obstacles
-from usvplan.plan.leader_route import leader_route, obstacle_grid
 from usvplan.plan.params import FleetParams
-from usvplan.plan.safety import min_clearance_m
-from usvplan.plan.smooth import heading_change_rad
+from usvplan.plan.safety.checks import min_clearance_m
+from usvplan.plan.track.fleet_route import fine_factor, formation_route, grown_obstacles
+from usvplan.plan.track.leader_route import leader_route, obstacle_grid
+from usvplan.plan.track.smooth import heading_change_rad
 from usvplan.types import Cell, Grid
 
 CELL_M = 10.0

@@ -12,15 +12,15 @@ from functools import partial
 import numpy as np
 import pytest
 
-import usvplan.plan.grid_fleet as fleet_mod
+import usvplan.plan.fleet.grid_fleet as fleet_mod
 from usvplan.chart.bundled import YANGTZE_WUHAN_CHART, bundled_chart_grid, bundled_map_path
 from usvplan.chart.ingest import ingest_chart
 from usvplan.errors import SafetyError
-from usvplan.plan.fleet import plan_fleet
+from usvplan.plan.fleet.orchestrate import plan_fleet
+from usvplan.plan.fleet.timing import TimedTrack, VesselMotion, check_leg_speeds, time_tracks
 from usvplan.plan.formation import formation_by_name
 from usvplan.plan.params import AcoParams, FleetParams
-from usvplan.plan.smooth import smooth_track
-from usvplan.plan.timing import TimedTrack, VesselMotion, check_leg_speeds, time_tracks
+from usvplan.plan.track.smooth import smooth_track
 from usvplan.types import Cell
 
 # these tests hold the paper's grid followers on the tick clock to their rules

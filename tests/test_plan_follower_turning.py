@@ -7,12 +7,12 @@ import pytest
 
 from usvplan.bench.winding import winding_channel_grid
 from usvplan.chart.grid import coordination_cells
-from usvplan.plan.fleet import plan_fleet
+from usvplan.plan.fleet.orchestrate import plan_fleet
+from usvplan.plan.fleet.track_followers import RAMP_BLENDS, SINGLE_FILE_LIMIT, share_profile
 from usvplan.plan.formation import formation_by_name
 from usvplan.plan.params import AcoParams, FleetParams
-from usvplan.plan.simulate import simulate_fleet
-from usvplan.plan.smooth import heading_change_rad
-from usvplan.plan.track_followers import RAMP_BLENDS, SINGLE_FILE_LIMIT, share_profile
+from usvplan.plan.safety.simulate import simulate_fleet
+from usvplan.plan.track.smooth import heading_change_rad
 from usvplan.types import Cell, Grid
 
 FAST = AcoParams(ants=20, iterations=15)

@@ -6,7 +6,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from usvplan.plan.followers import (
+from usvplan.plan.fleet.followers import (
     STATUS_OK,
     follower_index_of,
     min_tick_separation,

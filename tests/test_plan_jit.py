@@ -59,9 +59,10 @@ def test_a_first_run_says_once_that_it_compiles_and_a_second_loads_the_cache(tmp
 # compiled variants of the kernels that other kernels call with a counter starting at 0.
 VARIANTS = """
 import numpy as np
-from usvplan.plan import ant, heuristic
-from usvplan.plan.baselines import astar
-from usvplan.plan.lfaco import plan_leader
+from usvplan.plan.colony import ant
+from usvplan.plan.colony import heuristic
+from usvplan.bench.baselines import astar
+from usvplan.plan.colony.lfaco import plan_leader
 from usvplan.plan.params import AcoParams
 from usvplan.types import Cell
 occ = np.zeros((6, 8), dtype=np.bool_)
@@ -128,6 +129,6 @@ def test_a_first_run_compiles_no_string_formatting_in_kernels(tmp_path):
     )
     assert done.returncode == 0, done.stderr
     compiled = done.stdout.split()
-    assert any(name.startswith("usvplan.plan.followers.") for name in compiled), compiled
+    assert any(name.startswith("usvplan.plan.fleet.followers.") for name in compiled), compiled
     costly = [n for n in compiled if "unicode" in n or "raise_with_shape" in n or "mergesort" in n]
     assert costly == []

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from usvplan.errors import ParameterError, PlanningError
-from usvplan.plan import lfaco
-from usvplan.plan.heuristic import dead_end_cells, geodesic_distance, index_to_go
-from usvplan.plan.lfaco import plan_leader
+from usvplan.plan.colony import lfaco
+from usvplan.plan.colony.heuristic import dead_end_cells, geodesic_distance, index_to_go
+from usvplan.plan.colony.lfaco import plan_leader
 from usvplan.plan.moves import count_turns, path_length_cells
 from usvplan.plan.params import AcoParams
 from usvplan.types import Cell

@@ -6,7 +6,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from usvplan.plan.moves import cells_in_sight, move_allowed, path_length_cells
-from usvplan.plan.prune import shortest_prune, timing_keep_mask, tpoa_prune
+from usvplan.plan.track.prune import shortest_prune, timing_keep_mask, tpoa_prune
 
 
 def _random_walk(occ, rng, steps, wait_p=0.0):

@@ -7,14 +7,14 @@ from hypothesis import strategies as st
 
 from usvplan.errors import SafetyError
 from usvplan.frames import xy_m_to_grid_f
-from usvplan.plan.safety import (
+from usvplan.plan.safety.checks import (
     check_fleet,
     check_track_clear,
     min_clearance_m,
     separation_along,
 )
-from usvplan.plan.square_distance import pieces_bound
-from usvplan.plan.square_distance import segment_square_distances as _segment_square_distance
+from usvplan.plan.safety.square_distance import pieces_bound
+from usvplan.plan.safety.square_distance import segment_square_distances as _segment_square_distance
 from usvplan.types import Grid
 
 
@@ -93,7 +93,7 @@ def test_segment_square_contact_cases():
 
 def _squares_examined(monkeypatch, grid, track):
     """min_clearance_m and the number of land squares whose distance it took."""
-    import usvplan.plan.safety as safety
+    import usvplan.plan.safety.checks as safety
 
     examined = []
 
@@ -208,7 +208,7 @@ def test_check_fleet_names_both_vessels_time_and_place():
 @settings(max_examples=60, deadline=None)
 @given(st.integers(0, 2**32 - 1), st.sampled_from([0.5, 1.3, 2.7]))
 def test_point_clearances_are_the_zero_length_segments_clearances(seed, reach):
-    from usvplan.plan.safety import point_clearances_cells, segment_clearances_cells
+    from usvplan.plan.safety.checks import point_clearances_cells, segment_clearances_cells
 
     rng = np.random.default_rng(seed)
     occ = rng.random((12, 15)) < rng.uniform(0.05, 0.5)

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from usvplan.plan.formation import formation_by_name
-from usvplan.plan.simulate import simulate_fleet
+from usvplan.plan.safety.simulate import simulate_fleet
 from usvplan.types import (
     CellPath,
     FleetMetrics,

@@ -15,10 +15,10 @@ from test_plan_simulate import grid_of, plan_of, track
 
 from usvplan.chart.bundled import bundled_map_path
 from usvplan.chart.ingest import ingest_chart
-from usvplan.plan import simulate
-from usvplan.plan.fleet import plan_fleet
+from usvplan.plan.fleet.orchestrate import plan_fleet
 from usvplan.plan.formation import formation_by_name
 from usvplan.plan.params import AcoParams, FleetParams
+from usvplan.plan.safety import simulate
 from usvplan.types import FollowerSlot, Formation, SimulationResult
 
 

@@ -16,8 +16,8 @@ from usvplan.plan.moves import (
     move_allowed,
     path_length_cells,
 )
-from usvplan.plan.prune import timing_keep_mask, tpoa_prune
-from usvplan.plan.smooth import smooth_cells, smooth_track
+from usvplan.plan.track.prune import timing_keep_mask, tpoa_prune
+from usvplan.plan.track.smooth import smooth_cells, smooth_track
 
 CHARTS = Path(__file__).resolve().parents[1] / "charts"
 
@@ -198,7 +198,7 @@ def test_smoothing_properties(seed, density, cell):
 
 
 def test_tighten_pulls_a_cell_centre_turn_onto_the_obstacle_corner():
-    from usvplan.plan.taut import tighten_polyline
+    from usvplan.plan.track.taut import tighten_polyline
 
     occ = np.zeros((5, 5), bool)
     occ[2, 2] = True
@@ -213,7 +213,7 @@ def test_tighten_pulls_a_cell_centre_turn_onto_the_obstacle_corner():
 
 
 def test_tightened_paper_20x20_beats_its_theta_star_bound():
-    from usvplan.plan.baselines import theta_star
+    from usvplan.bench.baselines import theta_star
     from usvplan.types import Cell
 
     occ = _read_text_grid(CHARTS / "paper_20x20.txt")
@@ -228,8 +228,8 @@ def test_tightened_paper_20x20_beats_its_theta_star_bound():
 
 
 def test_tightening_with_a_clearance_keeps_off_the_corners_it_wraps():
-    from usvplan.plan.baselines import theta_star
-    from usvplan.plan.safety import min_clearance_m
+    from usvplan.bench.baselines import theta_star
+    from usvplan.plan.safety.checks import min_clearance_m
     from usvplan.types import Cell, Grid
 
     occ = _read_text_grid(CHARTS / "paper_20x20.txt")
@@ -270,7 +270,7 @@ def test_smoothing_with_a_clearance_properties(seed, density, steps, clearance, 
 @settings(max_examples=80, deadline=None)
 @given(st.integers(0, 2**32 - 1), st.floats(0.05, 0.35), st.sampled_from([1.0, 9.5]))
 def test_tighten_properties(seed, density, cell):
-    from usvplan.plan.taut import tighten_polyline
+    from usvplan.plan.track.taut import tighten_polyline
 
     rng = np.random.default_rng(seed)
     occ = rng.random((16, 16)) < density

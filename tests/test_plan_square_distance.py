@@ -11,8 +11,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from numpy.typing import NDArray
 
-from usvplan.plan.safety import point_clearances_cells, segment_clearances_cells
-from usvplan.plan.square_distance import segment_square_distances
+from usvplan.plan.safety.checks import point_clearances_cells, segment_clearances_cells
+from usvplan.plan.safety.square_distance import segment_square_distances
 
 
 def _array_distance(p0: NDArray[np.float64], p1: NDArray[np.float64],

@@ -1,4 +1,4 @@
-"""The compiled slide of :mod:`usvplan.plan.taut` against the array version it replaced.
+"""The compiled slide of :mod:`usvplan.plan.track.taut` against the array version it replaced.
 
 The taut leader route is part of every exported mission, so the kernel must move a
 vertex to the very same bits as the NumPy bisection did (same inputs, same
@@ -12,7 +12,7 @@ import pytest
 from numpy.typing import NDArray
 
 from usvplan.plan.moves import band_clear
-from usvplan.plan.taut import _slide_all
+from usvplan.plan.track.taut import _slide_all
 
 
 def _array_slide(occ: NDArray[np.bool_], rows: int, s: float, half: float,

@@ -7,10 +7,10 @@ from hypothesis import strategies as st
 
 from usvplan.errors import ParameterError
 from usvplan.frames import cells_to_xy_m
+from usvplan.plan.fleet.timing import VesselMotion, time_tracks
 from usvplan.plan.moves import move_allowed
-from usvplan.plan.prune import timing_keep_mask
-from usvplan.plan.smooth import smooth_cells, smooth_track
-from usvplan.plan.timing import VesselMotion, time_tracks
+from usvplan.plan.track.prune import timing_keep_mask
+from usvplan.plan.track.smooth import smooth_cells, smooth_track
 from usvplan.types import Waypoint
 
 
@@ -189,7 +189,7 @@ def test_constant_speed_frees_the_kept_waypoints_from_their_ticks():
 @given(st.integers(0, 2**32 - 1), st.sampled_from([3.7, 10.0, 25.3]))
 def test_large_chart_coordinates_do_not_break_the_clock(seed, cell):
     # shared sides split exactly between arcs must not leave a rounding-sized leg with no time
-    from usvplan.plan.smooth import smooth_track
+    from usvplan.plan.track.smooth import smooth_track
 
     rng = np.random.default_rng(seed)
     n, k = 483, 8

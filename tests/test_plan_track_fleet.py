@@ -6,16 +6,16 @@ import json
 import numpy as np
 import pytest
 
+from usvplan.bench.baselines import theta_star
 from usvplan.chart.grid import coordination_cells
 from usvplan.export.summary import summary_document
-from usvplan.plan.baselines import theta_star
-from usvplan.plan.fleet import plan_fleet
+from usvplan.plan.fleet.orchestrate import plan_fleet
+from usvplan.plan.fleet.schedule import schedule_stations
+from usvplan.plan.fleet.timing import check_leg_speeds
 from usvplan.plan.formation import formation_by_name
-from usvplan.plan.leader_route import obstacle_grid
 from usvplan.plan.params import AcoParams, FleetParams
-from usvplan.plan.safety import min_clearance_m, position_at, separation_along
-from usvplan.plan.schedule import schedule_stations
-from usvplan.plan.timing import check_leg_speeds
+from usvplan.plan.safety.checks import min_clearance_m, position_at, separation_along
+from usvplan.plan.track.leader_route import obstacle_grid
 from usvplan.types import Cell, FollowerSlot, Formation, Grid
 
 FAST = AcoParams(ants=20, iterations=15)
@@ -238,7 +238,7 @@ def test_where_even_single_file_breaks_a_rule_the_paper_followers_take_over(hair
     # hairpin, sails west: a follower backing up against the leader's way is a conflict
     # no share of the slot resolves, so the track stage gives up; without the fallback
     # plan_fleet would raise here
-    from usvplan.plan.simulate import simulate_fleet
+    from usvplan.plan.safety.simulate import simulate_fleet
 
     plan = _plan(hairpin, fleet=FleetParams())
     resolved = plan.parameters["resolved"]

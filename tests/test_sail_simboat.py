@@ -18,11 +18,11 @@ from export_fixtures import make_grid, make_plan, make_track
 from export_runs import geo_run, write_run
 from pymavlink.dialects.v20 import ardupilotmega as m2
 
+from usvplan.export.missions.upload import open_link, upload_missions
+from usvplan.export.missions.waypoints import read_waypoints
 from usvplan.export.summary import read_summary
-from usvplan.export.upload import open_link, upload_missions
-from usvplan.export.waypoints import read_waypoints
-from usvplan.sail.boat_model import TangentPlane
-from usvplan.sail.simboat import start_fleet_sims
+from usvplan.simboat.boat_model import TangentPlane
+from usvplan.simboat.launch import start_fleet_sims
 
 MAV_CMD_ARM = m2.MAV_CMD_COMPONENT_ARM_DISARM
 MAV_CMD_DO_SET_MODE = m2.MAV_CMD_DO_SET_MODE

@@ -17,9 +17,9 @@ from typing import Any
 import pytest
 from export_runs import geo_run
 
-from usvplan.export.upload import upload_missions
-from usvplan.export.waypoints import read_waypoints
-from usvplan.sail.simboat import start_fleet_sims
+from usvplan.export.missions.upload import upload_missions
+from usvplan.export.missions.waypoints import read_waypoints
+from usvplan.simboat.launch import start_fleet_sims
 
 mavsdk = pytest.importorskip("mavsdk", minversion="4")
 from mavsdk.plugins.action import Action  # noqa: E402

@@ -15,8 +15,8 @@ from hypothesis import strategies as st
 from usvplan.cli.main import build_parser
 from usvplan.cli.sim_boat import _config
 from usvplan.errors import ParameterError
-from usvplan.export.waypoints import read_waypoints
-from usvplan.sail.boat_model import (
+from usvplan.export.missions.waypoints import read_waypoints
+from usvplan.simboat.boat_model import (
     BoatLimits,
     BoatState,
     Demand,
@@ -26,8 +26,8 @@ from usvplan.sail.boat_model import (
     plane_rad_to_compass_deg,
     step,
 )
-from usvplan.sail.sim_pilot import MODE_AUTO, MODE_HOLD, Autopilot, PilotSettings
-from usvplan.sail.simboat import SimBoatConfig, config_to_args
+from usvplan.simboat.launch import SimBoatConfig, config_to_args
+from usvplan.simboat.pilot import MODE_AUTO, MODE_HOLD, Autopilot, PilotSettings
 
 
 @given(st.floats(-60, 60), st.floats(-179, 179), st.floats(-3000, 3000), st.floats(-3000, 3000))
@@ -144,7 +144,7 @@ def test_config_rejects_bad_values_by_option_name():
 
 
 def test_a_zero_lat_lon_waypoint_is_where_the_boat_is():
-    from usvplan.export.mission import MissionItem
+    from usvplan.export.missions.items import MissionItem
 
     plane = TangentPlane(30.5, 114.3)
     lat, lon = plane.to_latlon_deg(40.0, 0.0)

@@ -4,7 +4,7 @@ Every case plans a triangle and, on the same grid, start, goal and seed, a
 lone vessel (``--fleet single``), then measures
 
 - arrival ÷ route: the fleet's arrival time over the shortest water route
-  (Theta*, :func:`usvplan.plan.baselines.theta_star`) at the slowest top speed;
+  (Theta*, :func:`usvplan.bench.baselines.theta_star`) at the slowest top speed;
 - leader ÷ lone: the leader's track length over the lone vessel's;
 - turning ratio: the leader's total heading change over the lone vessel's
   (``-`` where the lone vessel's route is straight), and both in degrees: on a
@@ -15,7 +15,7 @@ lone vessel (``--fleet single``), then measures
   included, ``formation_error_max_off_single_file_m``; track followers only),
   the share of the voyage out of formation and the single-file stretches
   (where: the leader's x range);
-- the simulated violations (:func:`usvplan.plan.simulate.simulate_fleet`),
+- the simulated violations (:func:`usvplan.plan.safety.simulate.simulate_fleet`),
   which must stay 0, and the planner's post-colony seconds.
 
 The cases: the Wuhan chart of Table 6 at 10, 5 and 3 px a cell and its upper
@@ -34,16 +34,16 @@ from typing import Any
 
 import numpy as np
 
+from usvplan.bench.baselines import theta_star
 from usvplan.bench.winding import winding_channel_grid
 from usvplan.chart.bundled import DEFAULT_CHART, bundled_dir, default_grid
 from usvplan.chart.ingest import ingest_chart
 from usvplan.errors import UsvplanError
-from usvplan.plan.baselines import theta_star
-from usvplan.plan.fleet import plan_fleet
+from usvplan.plan.fleet.orchestrate import plan_fleet
 from usvplan.plan.formation import formation_by_name
 from usvplan.plan.params import AcoParams, FleetParams
-from usvplan.plan.simulate import simulate_fleet
-from usvplan.plan.smooth import heading_change_rad
+from usvplan.plan.safety.simulate import simulate_fleet
+from usvplan.plan.track.smooth import heading_change_rad
 from usvplan.types import Cell, FleetPlan, Grid
 
 BUNDLED_CHART = "yangtze_wuhan.png"

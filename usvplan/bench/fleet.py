@@ -13,7 +13,7 @@ several seeds on
 - F_k on vs off (eq. 12, 14) on the same problems: formation error and the fleet's
   total length;
 
-and simulates every plan (:func:`usvplan.plan.simulate.simulate_fleet`), counting
+and simulates every plan (:func:`usvplan.plan.safety.simulate.simulate_fleet`), counting
 groundings and separation breaches. It returns a Markdown report with the paper's
 figures beside ours. Times are wall-clock seconds of :func:`plan_fleet` after a
 JIT warm-up, on the machine that runs it.
@@ -40,10 +40,10 @@ from usvplan.bench.crew import (
 from usvplan.chart.bundled import DEFAULT_CHART, bundled_dir, bundled_map_path
 from usvplan.chart.ingest import ingest_chart
 from usvplan.errors import PlanningError
-from usvplan.plan.fleet import plan_fleet
+from usvplan.plan.fleet.orchestrate import plan_fleet
 from usvplan.plan.formation import formation_by_name
 from usvplan.plan.params import AcoParams, FleetParams
-from usvplan.plan.simulate import simulate_fleet
+from usvplan.plan.safety.simulate import simulate_fleet
 from usvplan.types import Cell, Formation, Grid
 
 TABLE4_MAPS = (

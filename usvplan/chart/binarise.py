@@ -436,7 +436,8 @@ def _remove_specks(water: NDArray[np.bool_], speck_px: int) -> NDArray[np.bool_]
         candidates = cv2.subtract(part, kept)
         if not candidates.any():
             continue
-        count, labels, stats, _ = cv2.connectedComponentsWithStats(candidates, connectivity=8)
+        count, found, stats, _ = cv2.connectedComponentsWithStats(candidates, connectivity=8)
+        labels: NDArray[np.int32] = np.asarray(found)
         small = stats[:, cv2.CC_STAT_AREA] <= speck_px
         small[0] = False  # background label
         touching = cv2.dilate(kept, np.ones((3, 3), np.uint8)).view(bool) & candidates.view(bool)

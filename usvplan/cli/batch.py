@@ -18,26 +18,13 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, NoReturn
 
-from usvplan.cli.options import non_negative_int
+from usvplan.cli.options import add_executor_options
 
 if TYPE_CHECKING:
     from usvplan.batch.mission import MissionResult
 
 #: Plan options that make no sense inside one row (a row is one run on one worker).
 _NOT_COLUMNS = frozenset({"seeds", "keep", "scheduler", "workers", "quiet"})
-
-
-def add_executor_options(group: argparse._ArgumentGroup | argparse.ArgumentParser) -> None:
-    """``--scheduler ADDRESS`` and ``--workers N``: where the tasks run."""
-    group.add_argument(
-        "--scheduler", metavar="ADDRESS",
-        help="an existing Dask scheduler, e.g. tcp://HOST:8786 (its workers need usvplan and "
-        "the same files); default: a local cluster of worker processes",
-    )  # fmt: skip
-    group.add_argument(
-        "--workers", type=non_negative_int, metavar="N",
-        help="local worker processes (default: one a core; 0 runs in this process)",
-    )  # fmt: skip
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]

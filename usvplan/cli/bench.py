@@ -49,7 +49,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[
         "--suite", choices=("all", "single", "fleet"), default="all",
         help="single: Table 3 and the baselines; fleet: Tables 4-6 and F_k on/off (default: all)",
     )  # fmt: skip
-    from usvplan.cli.batch import add_executor_options
+    from usvplan.cli.options import add_executor_options
 
     add_executor_options(parser.add_argument_group(
         "executor (the single suite's per-seed runs and the fleet suite's crew cases; default "
@@ -64,9 +64,10 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[
 def run(args: argparse.Namespace) -> int:
     """Run the benchmark, print a summary table, write the report."""
     from usvplan.batch.executor import ExecutorSpec, task_mapper
+    from usvplan.bench.baselines import AcaParams
     from usvplan.bench.fleet import run_fleet_bench
-    from usvplan.bench.single import render_markdown, run_benchmark, summarise
-    from usvplan.plan.baselines import AcaParams
+    from usvplan.bench.single import run_benchmark
+    from usvplan.bench.single_report import render_markdown, summarise
 
     params = dataclass_from_args(AcoParams, args, prefix="aco_")
     aca = AcaParams(ants=params.ants, iterations=params.iterations)

@@ -37,7 +37,7 @@ def run(args: argparse.Namespace) -> int:
     """Check the run and print what was verified."""
     existing_run_folder(args.run_dir)  # a mistyped folder is answered before numba loads
     from usvplan.chart.store import load_grid
-    from usvplan.export.check import check_run
+    from usvplan.export.missions.check import check_run
 
     grid = load_grid(args.grid) if args.grid is not None else None
     report = check_run(args.run_dir, grid)

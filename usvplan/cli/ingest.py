@@ -11,7 +11,7 @@ from usvplan.errors import OutputError
 from usvplan.fileio import existing_input, write_bytes_atomic
 
 if TYPE_CHECKING:  # the chart stage (cv2, pyproj, GIS libraries) loads only when ingest runs
-    from usvplan.chart.ingest import IngestResult
+    from usvplan.chart.result import IngestResult
     from usvplan.types import Grid
 
 
@@ -199,9 +199,9 @@ def run(args: argparse.Namespace) -> int:
     """Ingest the chart, print the summary, write the grid and preview."""
     existing_input(args.chart)  # a mistyped path is answered before OpenCV and pyproj load
     from usvplan.chart.binarise import parse_colour
+    from usvplan.chart.gis.sources import GisOptions
     from usvplan.chart.ingest import ingest_chart
     from usvplan.chart.preview import preview_png, render_preview
-    from usvplan.chart.sources import GisOptions
     from usvplan.chart.store import grid_to_bytes
 
     water = [parse_colour(c) for c in args.water_colour] if args.water_colour else None

@@ -122,3 +122,16 @@ def connections_of(pairs: list[tuple[str, str]]) -> dict[str, str]:
             raise ParameterError(f"--connect names vessel {name!r} twice")
         connections[name] = connection
     return connections
+
+
+def add_executor_options(group: argparse._ArgumentGroup | argparse.ArgumentParser) -> None:
+    """``--scheduler ADDRESS`` and ``--workers N``: where the tasks run."""
+    group.add_argument(
+        "--scheduler", metavar="ADDRESS",
+        help="an existing Dask scheduler, e.g. tcp://HOST:8786 (its workers need usvplan and "
+        "the same files); default: a local cluster of worker processes",
+    )  # fmt: skip
+    group.add_argument(
+        "--workers", type=non_negative_int, metavar="N",
+        help="local worker processes (default: one a core; 0 runs in this process)",
+    )  # fmt: skip

@@ -1,7 +1,7 @@
 """Expose a parameter dataclass's fields as ``--options`` and build it back from them.
 
-Every field of :class:`~usvplan.plan.lfaco.AcoParams` and
-:class:`~usvplan.plan.fleet.FleetParams` is settable from the command line
+Every field of :class:`~usvplan.plan.colony.lfaco.AcoParams` and
+:class:`~usvplan.plan.params.FleetParams` is settable from the command line
 without listing it twice: the option name is the field name with dashes, its
 type and default come from the field, and its help (with the unit) from the
 class docstring's numpydoc ``Attributes`` section.

@@ -11,7 +11,7 @@ from usvplan.cli.options import cell_arg, latlon_arg, non_negative_int, positive
 
 if TYPE_CHECKING:
     from usvplan.cli.resolve import ResolvedGrid
-    from usvplan.export.figure_process import FigureDrawer
+    from usvplan.export.figures.process import FigureDrawer
     from usvplan.export.run import RunRequest
 
 
@@ -163,7 +163,7 @@ def run(args: argparse.Namespace) -> int:
     """Run ``usvplan plan``."""
     drawer = None
     if not args.no_figures and args.seeds <= 1:
-        from usvplan.export.figure_process import figure_drawer
+        from usvplan.export.figures.process import figure_drawer
 
         drawer = figure_drawer()  # matplotlib loads on the other core from now on
     try:

@@ -16,7 +16,7 @@ if TYPE_CHECKING:
 
 def add_seeds_options(p: argparse.ArgumentParser) -> None:
     """``--seeds N --keep best|all`` and where those runs go (``--scheduler``, ``--workers``)."""
-    from usvplan.cli.batch import add_executor_options
+    from usvplan.cli.options import add_executor_options
 
     group = p.add_argument_group("best of several seeds (run on Dask distributed)")
     group.add_argument(
@@ -53,7 +53,7 @@ def run_seeds(args: argparse.Namespace, request: RunRequest, resolved: ResolvedG
     from usvplan.batch.executor import ExecutorSpec
     from usvplan.batch.mission import Status
     from usvplan.batch.seeds import best_of_seeds
-    from usvplan.plan.fleet import validate_endpoints
+    from usvplan.plan.fleet.orchestrate import validate_endpoints
 
     validate_endpoints(request.grid, request.start, request.goal)  # as plan: bad input first
     dirs = _seed_dirs(args, request, resolved.stem)

@@ -124,7 +124,7 @@ def resolve_endpoints(
     """
     cells = _cell_of(grid, "start", start, start_cell), _cell_of(grid, "goal", goal, goal_cell)
     if any(grid.is_shallow(cell) for cell in cells):  # only a depth survey makes shallow cells
-        from usvplan.chart.depth import check_not_shallow  # loads OpenCV and pyproj
+        from usvplan.chart.gis.depth import check_not_shallow  # loads OpenCV and pyproj
 
         for which, cell in zip(("start", "goal"), cells, strict=True):
             check_not_shallow(grid, cell, which)

@@ -66,7 +66,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
 
 def run(args: argparse.Namespace) -> int:
     """Validate, sail, print the outcome."""
-    from usvplan.export.upload import validate_connection
+    from usvplan.export.missions.upload import validate_connection
     from usvplan.sail.control import SpeedLaw
     from usvplan.sail.run_folder import load_voyage_plan
     from usvplan.sail.supervisor import ResumePolicy, RunOptions, run_voyage

@@ -24,7 +24,7 @@ from usvplan.cli.options import (
 from usvplan.errors import ParameterError
 
 if TYPE_CHECKING:
-    from usvplan.sail.simboat import SimBoatConfig
+    from usvplan.simboat.launch import SimBoatConfig
 
 
 def _sysid(text: str) -> int:
@@ -93,7 +93,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
 
 
 def _config(args: argparse.Namespace) -> SimBoatConfig:
-    from usvplan.sail.simboat import SimBoatConfig
+    from usvplan.simboat.launch import SimBoatConfig
 
     return SimBoatConfig(
         connect=args.connect, name=args.name, sysid=args.sysid,
@@ -111,7 +111,7 @@ def _config(args: argparse.Namespace) -> SimBoatConfig:
 
 def run(args: argparse.Namespace) -> int:
     """Run the boat until Ctrl-C or SIGTERM."""
-    from usvplan.sail.simboat import SimBoat
+    from usvplan.simboat.launch import SimBoat
 
     config = _config(args)
     boat = SimBoat(config)

@@ -1,7 +1,7 @@
 """``usvplan simulate RUN``: fly a planned run's vessels as unicycles and check them (paper 6.5).
 
 Reads ``RUN/summary.json`` and the run's grid copy ``RUN/grid.npz``, rebuilds the
-timed tracks, simulates them (:func:`usvplan.plan.simulate.simulate_fleet`) and
+timed tracks, simulates them (:func:`usvplan.plan.safety.simulate.simulate_fleet`) and
 prints the simulated minimum separation, clearance to land and formation error.
 Exit 1 naming the vessel, time and place on a grounding or separation breach.
 """
@@ -115,7 +115,7 @@ def run(args: argparse.Namespace) -> int:
     start = plan.tracks[0].cells.start
     if not grid.contains(Cell(start.row, start.col)):
         raise InputFileError(run_dir, "the grid does not match the run (start off the grid)")
-    from usvplan.plan.simulate import simulate_fleet  # numba: once the inputs are good
+    from usvplan.plan.safety.simulate import simulate_fleet  # numba: once the inputs are good
 
     sim = simulate_fleet(
         grid, plan, dt_s=args.dt, max_speed_mps=args.max_speed,

@@ -47,7 +47,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
 
 def run(args: argparse.Namespace) -> int:
     """Upload and print one line per vessel."""
-    from usvplan.export.upload import upload_missions
+    from usvplan.export.missions.upload import upload_missions
 
     reports = upload_missions(
         args.run_dir,

@@ -14,7 +14,7 @@ planner's own stages from ``FleetPlan.stage_times_s``, ``simulate``, ``mcap``,
 The simulation runs in a thread (its kernel releases the GIL) while the log's
 plan, the grid copy, summary and missions are written; ``simulate`` is the time
 the run then still waits for it. The figures are drawn by a second process
-(:mod:`usvplan.export.figure_process`) started with the run: it imports
+(:mod:`usvplan.export.figures.process`) started with the run: it imports
 matplotlib while the colony runs, draws the convergence figure once the colony
 is done and the route and formation figures once the simulation is (asked for
 from its thread), while this process writes the log, summary and missions.
@@ -39,17 +39,17 @@ import numpy as np
 from usvplan import __version__
 from usvplan.chart.store import save_grid
 from usvplan.errors import OutputError, SafetyError, UsvplanError
-from usvplan.export.check import check_run
-from usvplan.export.fence import MAX_FENCE_ITEMS
-from usvplan.export.fence_build import fit_fence
-from usvplan.export.figure_process import FigureDrawer, figure_drawer
-from usvplan.export.mcap_log import RunLog
-from usvplan.export.missions import write_missions
+from usvplan.export.figures.process import FigureDrawer, figure_drawer
+from usvplan.export.log.mcap_log import RunLog
+from usvplan.export.missions.check import check_run
+from usvplan.export.missions.fence import MAX_FENCE_ITEMS
+from usvplan.export.missions.fence_build import fit_fence
+from usvplan.export.missions.write import write_missions
 from usvplan.export.summary import write_summary
 from usvplan.fileio import write_bytes_atomic
-from usvplan.plan.fleet import plan_fleet, validate_endpoints
+from usvplan.plan.fleet.orchestrate import plan_fleet, validate_endpoints
 from usvplan.plan.params import AcoParams, FleetParams
-from usvplan.plan.simulate import simulate_fleet
+from usvplan.plan.safety.simulate import simulate_fleet
 from usvplan.stages import StageClock
 from usvplan.types import Cell, FleetPlan, Formation, Grid, IterationRecord, SimulationResult
 
@@ -283,7 +283,7 @@ def execute_run(
     ``clock`` (default a new one) receives the wall time of every stage; the
     outcome carries it. A caller that passes its own sees the stages of a run
     that failed, too. ``drawer`` draws the figures (default: a new
-    :func:`~usvplan.export.figure_process.figure_drawer`); one started before
+    :func:`~usvplan.export.figures.process.figure_drawer`); one started before
     the run (the CLI starts it as it parses, so matplotlib loads sooner) is
     closed by the run, whatever happens.
 

@@ -25,7 +25,7 @@ Layout (``format_version`` :data:`FORMAT_VERSION`)::
 ``fence`` (geo-referenced runs): ``written`` true with ``inclusion_polygons``,
 ``exclusion_polygons``, ``items``, ``max_items``, ``outline_vertices``,
 ``margin_m``, ``needs_inclusion_union``; or ``written`` false with the
-``reason`` the missions carry no geofence (:class:`usvplan.export.fence.FenceOutcome`).
+``reason`` the missions carry no geofence (:class:`usvplan.export.missions.fence.FenceOutcome`).
 
 Plane coordinates are metres east/north of the grid's bottom-left corner (for
 text grids the paper's cell-unit frame, cell size 1 m); ``lat``/``lon`` are

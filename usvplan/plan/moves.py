@@ -122,7 +122,7 @@ def band_clear(
     """Whether a segment and its two parallel copies ``half`` cells to either side are clear.
 
     ``half = 0`` is the paper's G(Ta, Tb) (eq. 20); between cell centres and below ``sqrt(2)/4``
-    cell this is the same as the whole band being free (:mod:`usvplan.plan.clearance`).
+    cell this is the same as the whole band being free (:mod:`usvplan.plan.track.clearance`).
     """
     if not segment_clear_f(occupancy, c0, r0, c1, r1):
         return False

@@ -53,7 +53,7 @@ class AcoParams:
         d(j, E) of eq. 7: ``"paper"`` the Euclidean distance (for reproduction),
         ``"geodesic"`` the 8-grid distance through water, ``"index"`` the least
         remaining ``a L + b T`` through water per heading
-        (:func:`usvplan.plan.heuristic.index_to_go`). ``"auto"`` (default) is
+        (:func:`usvplan.plan.colony.heuristic.index_to_go`). ``"auto"`` (default) is
         geodesic for one vessel and index for a fleet, the best of each in
         ``docs/benchmarks.md``: geodesic routes take the shortest side of the
         obstacles (smoothed length <= Theta* on every benchmark map), index
@@ -67,7 +67,7 @@ class AcoParams:
     trap_budget : int
         0 (default): off. Otherwise an ant never steps into a region its own tabu
         list has sealed off from the goal, tested by a flood fill of at most this
-        many cells per step (:mod:`usvplan.plan.ant`). Measured with budget 2000
+        many cells per step (:mod:`usvplan.plan.colony.ant`). Measured with budget 2000
         on the Table 3 maps, a Berlin_0_256 problem and the 483 x 483 chart (3
         seeds): every ant arrives from the first iteration (instead of 37-43 of
         50), the final index is the same or 0.2 % better, but plans take 2-10x
@@ -225,9 +225,9 @@ class FleetParams:
         ``track`` (default): followers hold their heading-relative slot along
         the leader's smoothed track, fall in on its wake where the water is too
         narrow, and the fleet sails on a schedule at top speed
-        (:mod:`usvplan.plan.track_followers`, :mod:`usvplan.plan.schedule`).
+        (:mod:`usvplan.plan.fleet.track_followers`, :mod:`usvplan.plan.fleet.schedule`).
         ``paper``: the paper's grid followers, tick by tick, on the tick clock
-        (:mod:`usvplan.plan.grid_fleet`), as Tables 4-6 are reproduced.
+        (:mod:`usvplan.plan.fleet.grid_fleet`), as Tables 4-6 are reproduced.
     """
 
     spacing_m: float | None = None

@@ -6,7 +6,7 @@ station's own heartbeats (a ``udpin`` vehicle cannot answer before it hears
 one). A vessel silent for ``heartbeat_timeout_s`` is *unreachable*: a
 :class:`VesselUnreachable` (bad input, exit 2) before any other packet is sent
 to any vessel. Only then are missions uploaded (``--upload``) and read back
-and compared with the run folder (:func:`usvplan.export.upload.transfer_on_link`);
+and compared with the run folder (:func:`usvplan.export.missions.upload.transfer_on_link`);
 a difference stops the run before anything is armed.
 
 Fleet-wide commands go to every vessel at once (one thread each) and each is
@@ -20,7 +20,7 @@ from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import ThreadPoolExecutor
 
 from usvplan.errors import ParameterError, SafetyError
-from usvplan.export.upload import transfer_on_link
+from usvplan.export.missions.upload import transfer_on_link
 from usvplan.sail.link import (
     MAV_CMD_DO_SET_MODE,
     MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,

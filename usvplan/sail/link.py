@@ -1,7 +1,7 @@
 """One MAVLink link per vessel: heartbeats, telemetry, acknowledged commands, raw bytes.
 
 A :class:`VesselLink` owns one pymavlink connection (MAVLink 2, as
-:func:`usvplan.export.upload.open_link` opens it). Before :meth:`VesselLink.start`
+:func:`usvplan.export.missions.upload.open_link` opens it). Before :meth:`VesselLink.start`
 the connection is used directly (heartbeat wait, mission read-back); after it a
 reader thread owns the receive side:
 
@@ -32,7 +32,7 @@ from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
-from usvplan.export.upload import open_link, wait_vehicle_heartbeat
+from usvplan.export.missions.upload import open_link, wait_vehicle_heartbeat
 
 LOG = logging.getLogger(__name__)
 

@@ -1,7 +1,7 @@
 """The plan's clock at sea: where each vessel should be, how late it is, how far from its slot.
 
 Pure functions over the mission a vessel holds (the straight legs the autopilot
-drives, :func:`usvplan.export.mission.mission_legs`, in the plan's plane frame:
+drives, :func:`usvplan.export.missions.items.mission_legs`, in the plan's plane frame:
 metres, x east, y north):
 
 - a vessel's **planned position** at plan time ``t``: it holds ``hold_s`` at a

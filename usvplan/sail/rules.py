@@ -29,7 +29,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from usvplan.errors import ParameterError
-from usvplan.export.fence import signed_distance_m
+from usvplan.export.missions.fence import signed_distance_m
 
 __all__ = ["FencePolygonXY", "Hold", "RuleLimits", "check_rules", "off_track_limit_m"]
 

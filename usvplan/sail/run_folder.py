@@ -19,11 +19,11 @@ import numpy as np
 
 from usvplan.chart.store import load_grid
 from usvplan.errors import InputFileError, ParameterError
-from usvplan.export.mission import mission_legs
-from usvplan.export.missions import PLAN_SUFFIX, vessel_stems
-from usvplan.export.qgc_plan import fence_from_document, read_plan
+from usvplan.export.missions.items import mission_legs
+from usvplan.export.missions.qgc_plan import fence_from_document, read_plan
+from usvplan.export.missions.upload import VesselFiles, load_vessel_files
+from usvplan.export.missions.write import PLAN_SUFFIX, vessel_stems
 from usvplan.export.summary import read_summary
-from usvplan.export.upload import VesselFiles, load_vessel_files
 from usvplan.frames import GeoFrame
 from usvplan.plan.formation import formation_from_json
 from usvplan.sail.plan_clock import FormationRef, PlannedTrack

@@ -1,7 +1,7 @@
 """The voyage log: ``missions/RUN/voyage-YYYYmmdd-HHMMSS.mcap``, what happened at sea.
 
 Channels (JSON messages; ``foxglove.*`` under Foxglove's official schemas, the
-vendored ones of :mod:`usvplan.export.foxglove_messages`; ours as small JSON
+vendored ones of :mod:`usvplan.export.log.foxglove_messages`; ours as small JSON
 Schemas named ``usvplan.*``):
 
 ========================  =======================  =========================================
@@ -49,8 +49,8 @@ from mcap.well_known import MessageEncoding, SchemaEncoding
 from mcap.writer import CompressionType, Writer
 
 from usvplan import __version__
-from usvplan.export import foxglove_messages as fm
-from usvplan.export.mcap_log import fix_topic
+from usvplan.export.log import foxglove_messages as fm
+from usvplan.export.log.values import fix_topic
 from usvplan.export.palette import RGB
 from usvplan.fileio import atomic_output
 

@@ -17,7 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from usvplan.errors import UsvplanError
-from usvplan.export.voyage_figures import formation_error_figure, lag_figure, tracks_figure
+from usvplan.export.figures.voyage import formation_error_figure, lag_figure, tracks_figure
 from usvplan.sail.plan_clock import scheduled_formation_errors_m
 from usvplan.sail.run_folder import load_voyage_plan
 from usvplan.sail.voyage_read import VoyageRecord, read_voyage

@@ -1,0 +1,223 @@
+"""``plan_fleet``: the LF-ACO fleet pipeline, stage by stage (paper Algorithm 1, sections 3-5).
+
+Each stage is a module with one job; this one runs them in order and times
+them in a :class:`~usvplan.stages.StageClock` (``FleetPlan.stage_times_s``):
+
+1. ``colony``: the endpoints validated and the settings resolved
+   (:mod:`usvplan.plan.fleet.setup`), then LF-ACO
+   (:func:`usvplan.plan.colony.lfaco.plan_leader`) with our ``follower_index`` hook:
+   the paper's grid followers of every iteration's best leader
+   (:func:`usvplan.plan.fleet.grid_fleet.followers_for`) give F_k (eq. 14), which
+   enters the pheromone (eq. 12) when ``follower_feedback`` is on.
+2. ``smoothing``, ``followers``, ``schedule``: the follower strategy named by
+   ``FleetParams.followers`` (one interface, :mod:`usvplan.plan.fleet.stage`):
+   ``track`` (default; :mod:`usvplan.plan.fleet.track_followers`) or ``paper``
+   (:mod:`usvplan.plan.fleet.grid_fleet`).
+3. ``checks``: the exact safety gate and the plan's tracks and metrics
+   (:mod:`usvplan.plan.fleet.checks`).
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Callable
+from dataclasses import asdict, replace
+
+import numpy as np
+from numpy.typing import NDArray
+
+from usvplan.errors import ParameterError, PlanningError
+from usvplan.plan.colony.lfaco import AcoResult, plan_leader
+from usvplan.plan.fleet.checks import clearance_m, formation_figures, gate, plan_tracks
+from usvplan.plan.fleet.followers import follower_index_of
+from usvplan.plan.fleet.grid_fleet import followers_for, plan_grid_followers
+from usvplan.plan.fleet.setup import FleetSetup, resolve_setup, validate_endpoints
+from usvplan.plan.fleet.stage import FleetContext, FleetMotion, FollowerStage
+from usvplan.plan.fleet.track_followers import plan_track_followers
+from usvplan.plan.formation import formation_to_dict
+from usvplan.plan.params import AcoParams, FleetParams
+from usvplan.stages import StageClock
+from usvplan.types import Cell, FleetMetrics, FleetPlan, Formation, Grid, IterationRecord
+
+__all__ = ["FOLLOWER_STAGES", "plan_fleet", "validate_endpoints"]
+
+LOG = logging.getLogger(__name__)
+
+FOLLOWER_STAGES: dict[str, FollowerStage] = {
+    "track": plan_track_followers,
+    "paper": plan_grid_followers,
+}
+"""The follower strategies by ``FleetParams.followers``."""
+
+
+def plan_fleet(
+    grid: Grid,
+    formation: Formation,
+    start: Cell,
+    goal: Cell,
+    *,
+    aco: AcoParams,
+    fleet: FleetParams,
+    rng: np.random.Generator | int | None,
+    on_iteration: Callable[[IterationRecord], None] | None = None,
+) -> FleetPlan:
+    """Plan a fleet in formation from the leader's start to its goal (LF-ACO).
+
+    Parameters
+    ----------
+    grid : Grid
+        The chart grid (occupancy, T^h cells, cell size, geo-reference).
+    formation : Formation
+        The fleet shape (``single`` has no followers).
+    start, goal : Cell
+        The leader's start and goal cells.
+    aco : AcoParams
+        Colony parameters (paper Table 2 by default); ``heuristic="auto"`` becomes
+        geodesic for one vessel, index for a fleet (:meth:`AcoParams.heuristic_for`).
+    fleet : FleetParams
+        Formation, separation, smoothing and speed settings.
+    rng : numpy.random.Generator or int or None
+        Source of all randomness; the same inputs and seed give the same plan.
+    on_iteration : callable, optional
+        Called with every colony iteration's record.
+
+    Returns
+    -------
+    FleetPlan
+        One timed track per vessel (leader first), metrics and convergence;
+        ``interrupted`` when Ctrl-C stopped the colony (the plan then uses the
+        best leader path found so far).
+
+    Raises
+    ------
+    PlanningError
+        Start or goal off the grid, on land, or in different water regions
+        (before the colony runs); no path found; the formation cannot be
+        placed or cannot follow the leader.
+    ParameterError
+        Inconsistent fleet settings.
+    SafetyError
+        The timed tracks break a safety rule: land, separation, or a leg faster
+        than its vessel's top speed (an internal fault: never exported).
+    """
+    t0 = time.perf_counter()
+    if not isinstance(fleet, FleetParams):
+        raise ParameterError(f"fleet must be FleetParams, got {type(fleet).__name__}")
+    clock = StageClock()
+    with clock.stage("colony"):
+        labels = validate_endpoints(grid, start, goal)
+        setup = resolve_setup(grid, formation, start, goal, fleet)
+        rng = np.random.default_rng(rng)
+        aco = aco.for_vessels(formation.size)
+        result = _colony(grid, formation, start, goal, aco, fleet, setup, labels, rng,
+                         on_iteration)  # fmt: skip
+    assert result.cells is not None
+    leader_rc = np.asarray(result.cells.cells_rc, dtype=np.int64)
+    ctx = FleetContext(grid, formation, fleet, setup, labels, leader_rc, clock)
+    motion = _motion(ctx)
+    with clock.stage("checks"):
+        safety = gate(grid, motion, setup)
+        tracks = plan_tracks(grid, motion, ctx.names, ctx.speeds_mps)
+        err_mean, err_max, out_share = formation_figures(motion, setup.tolerance_m)
+        metrics = FleetMetrics(
+            runtime_s=time.perf_counter() - t0,
+            iterations=len(result.history),
+            best_iteration=int(result.best_iteration or 0),
+            arrival_rate=float(result.arrival_rate),
+            min_separation_m=safety.min_separation_m,
+            min_clearance_m=clearance_m(grid, safety.min_clearance_m, motion.timed),
+            formation_error_mean_m=err_mean,
+            formation_error_max_m=err_max,
+            out_of_formation_share=out_share,
+        )
+    parameters: dict[str, object] = {
+        "fleet": formation.name,
+        "vessels": ctx.names,
+        "formation": formation_to_dict(formation),
+        "start_cell": [start.row, start.col],
+        "goal_cell": [goal.row, goal.col],
+        "aco": aco.as_dict(),
+        "fleet_params": asdict(fleet),
+        "resolved": _resolved(setup, motion),
+    }
+    return FleetPlan(
+        formation=formation,
+        tracks=tracks,
+        metrics=metrics,
+        convergence=result.history,
+        parameters=parameters,
+        seed=_seed_of(rng),
+        interrupted=result.interrupted,
+        stage_times_s=dict(clock.times_s),
+    )
+
+
+def _colony(
+    grid: Grid, formation: Formation, start: Cell, goal: Cell, aco: AcoParams,
+    fleet: FleetParams, setup: FleetSetup, labels: NDArray[np.int32], rng: np.random.Generator,
+    on_iteration: Callable[[IterationRecord], None] | None,
+) -> AcoResult:  # fmt: skip
+    """LF-ACO for the leader, with the followers' F_k hook (eq. 12, 14) when asked."""
+    hook = None
+    if formation.followers and fleet.follower_feedback:
+
+        def hook(leader_rc: NDArray[np.int64]) -> float | None:
+            got = followers_for(grid, formation, setup, fleet, labels, leader_rc)
+            if got is None or not got[0].ok:
+                return None
+            return follower_index_of(got[0])
+
+    result = plan_leader(
+        grid.occupancy, grid.coordination, start, goal, aco, rng=rng,
+        follower_index=hook, on_iteration=on_iteration,
+    )  # fmt: skip
+    if result.cells is None:
+        hint = "iterations" + ("" if aco.heuristic == "geodesic" else ", or --heuristic geodesic")
+        raise PlanningError(
+            f"no ant reached goal cell ({goal.row}, {goal.col}) from start cell "
+            f"({start.row}, {start.col}) in {len(result.history)} iterations; try more ants or "
+            f"{hint}"
+        )
+    return result
+
+
+def _motion(ctx: FleetContext) -> FleetMotion:
+    """The follower strategy's motion; where track followers cannot hold, the paper's.
+
+    Track followers fail only where even single file on the leader's track
+    would come too near land or another vessel (a passage narrower than the
+    file); the paper's grid followers may still wait and pass one at a time.
+    """
+    kind = ctx.fleet.followers
+    try:
+        return FOLLOWER_STAGES[kind](ctx)
+    except PlanningError as exc:
+        if kind != "track":
+            raise
+        LOG.info("track followers cannot hold (%s); using the paper's grid followers", exc)
+        motion = plan_grid_followers(ctx)
+        resolved = {**motion.resolved, "followers": "paper", "track_followers_failed": str(exc)}
+        return replace(motion, resolved=resolved)
+
+
+def _resolved(setup: FleetSetup, motion: FleetMotion) -> dict[str, object]:
+    """The resolved settings and the strategy's own figures, for ``parameters["resolved"]``."""
+    return {
+        "spacing_m": setup.spacing_m,
+        "spacing_cells": setup.spacing_cells,
+        "min_separation_m": setup.sep_cells * setup.cell_m,
+        "planned_separation_m": setup.plan_sep_cells * setup.cell_m,
+        "cruise_speed_mps": setup.cruise_mps,
+        "chart_heading_rad": setup.chart_heading_rad,
+        "formation_tolerance_m": setup.tolerance_m,
+        **motion.resolved,
+        "heading_rad": [float(h) for h in motion.headings_rad],
+    }
+
+
+def _seed_of(rng: np.random.Generator) -> int:
+    """The seed recorded in the plan: the generator's initial entropy when it has one."""
+    seq = getattr(rng.bit_generator, "seed_seq", None)
+    entropy = getattr(seq, "entropy", None)
+    return int(entropy) if isinstance(entropy, int) and entropy < 2**63 else 0

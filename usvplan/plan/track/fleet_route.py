@@ -1,0 +1,227 @@
+"""A formation leader's route: taut in a clearance widened to the formation's half-width.
+
+A lone vessel's route (:func:`usvplan.plan.track.leader_route.leader_route`) is pulled
+taut around the obstacles at the track clearance, so it hugs the inside of every
+bend, just where a follower's slot beside it is over the bank. Shifting that
+route off the banks afterwards adds meander (on a 10 px chart a shift is a whole
+80 m cell). Here the route is pulled taut around the obstacles *grown by the
+half-width* instead, so it is as straight as a lone vessel's wherever the water
+is wide enough for the formation and turns only where the grown banks do:
+
+1. the **tight** water, on a grid :func:`fine_factor` times finer than the
+   chart's: cells whose centre is within the half-width (plus one fine cell)
+   of an obstacle cell's (:func:`scipy.ndimage.distance_transform_edt`); the
+   obstacles also grow by one ring of fine cells (a fifth or a third of a chart
+   cell, more than the default track clearance; the exact check follows);
+2. an 8-connected least-cost path (:class:`skimage.graph.MCP_Geometric`) from
+   the colony's start to its goal within a corridor round the colony's cell
+   path (so it passes every island on the colony's side), a tight cell costing
+   :data:`TIGHT_COST` times a wide one: it uses tight water only where the
+   river is narrower than the formation (a narrows, or an end near a bank);
+3. around the tight cells that path must cross, the tight water within the
+   half-width is opened again, so there the route keeps only the plain track
+   clearance (and the followers close up to single file);
+4. that path smoothed as a lone vessel's (shortest pruning, taut string, arcs)
+   on the grown obstacles, which contain the real ones, so every clearance the
+   smoothing keeps holds on the chart too.
+
+Growing by the whole half-width costs length where the route bends (about the
+half-width times the angle turned: 2.5 % on a winding channel at 20 m spacing),
+so the largest share of it in :data:`GROWTH_SHARES` is taken whose route kept
+the taut level, is at most ``max_ratio`` times the plain route's length and
+turns at most :data:`TURN_RATIO` times as much (plus :data:`TURN_ALLOWANCE_RAD`);
+else None, and the caller keeps the plain route (its followers close up where a
+bank is near).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.ndimage import distance_transform_edt
+from skimage.graph import MCP_Geometric
+
+from usvplan.plan.params import FleetParams
+from usvplan.plan.safety.checks import min_clearance_m
+from usvplan.plan.track.leader_route import LeaderRoute, leader_route, obstacle_grid
+from usvplan.plan.track.smooth import heading_change_rad
+from usvplan.types import Grid
+
+TIGHT_COST = 50.0
+"""Cost of a step into tight water, in steps through wide water."""
+CORRIDOR_CELLS = 2.0
+"""The corridor reaches this many chart cells beyond the half-width from the colony's path."""
+REOPEN_CELLS = 1.5
+"""Tight water within the half-width plus this many cells of a crossed tight cell reopens."""
+GROWTH_SHARES = (1.0, 0.75, 0.5, 0.35, 0.25)
+"""Shares of the half-width tried in turn, until the route is short and straight enough."""
+TURN_RATIO = 1.3
+"""The route may turn this many times as much as the plain route (plus the allowance)."""
+TURN_ALLOWANCE_RAD = math.radians(10.0)
+"""Heading change allowed beyond :data:`TURN_RATIO` (a nearly straight plain route may
+pass an island's corner that a formation must step round)."""
+_FINE_CLEARANCE = 0.05  # the taut string's band on the fine grid, fine cells
+
+
+def fine_factor(half_cells: float) -> int:
+    """Fine cells per chart cell (odd, so chart cell centres are fine cell centres): 3 or 5.
+
+    The grown banks are unions of fine cells, so a fine cell of at most a
+    quarter of the half-width lets the growth follow the half-width closely.
+    """
+    return 5 if half_cells < 1.5 else 3
+
+
+def _near(mask: NDArray[np.bool_], radius_cells: float) -> NDArray[np.bool_]:
+    """Cells within ``radius_cells`` (centre to centre) of a True cell of ``mask``."""
+    if not mask.any():
+        return np.zeros_like(mask)
+    return np.asarray(distance_transform_edt(~mask) <= radius_cells, dtype=bool)
+
+
+def _least_cost_path(cost: NDArray[np.float64], start: tuple[int, int],
+                     goal: tuple[int, int]) -> NDArray[np.int64] | None:  # fmt: skip
+    """8-connected least-cost cell path from ``start`` to ``goal`` (None: unreachable)."""
+    mcp = MCP_Geometric(cost, fully_connected=True)
+    costs, _ = mcp.find_costs([start], [goal])
+    if not math.isfinite(float(costs[goal])):
+        return None
+    return np.asarray(mcp.traceback(goal), dtype=np.int64).reshape(-1, 2)
+
+
+def _uncut(path_rc: NDArray[np.int64], grown: NDArray[np.bool_],
+           hard: NDArray[np.bool_]) -> NDArray[np.int64] | None:  # fmt: skip
+    """The path with every diagonal step beside a ``grown`` cell split through a free side cell.
+
+    A side cell blocked only by the growth (not ``hard``) is opened for it;
+    None when both side cells are hard (the step cuts an obstacle corner).
+    """
+    out = [path_rc[0]]
+    for a, b in zip(path_rc[:-1], path_rc[1:], strict=True):
+        sides = ((int(a[0]), int(b[1])), (int(b[0]), int(a[1])))
+        if a[0] != b[0] and a[1] != b[1] and any(grown[c] for c in sides):
+            free = [c for c in sides if not grown[c]] or [c for c in sides if not hard[c]]
+            if not free:
+                return None
+            grown[free[0]] = False
+            out.append(np.array(free[0], dtype=np.int64))
+        out.append(b)
+    return np.array(out, dtype=np.int64)
+
+
+def _corners(path_rc: NDArray[np.int64]) -> NDArray[np.int64]:
+    """The path's ends and the cells where its step changes (straight runs are in sight)."""
+    step = np.diff(path_rc, axis=0)
+    turn = np.any(step[1:] != step[:-1], axis=1)
+    keep = np.concatenate([[True], turn, [True]])
+    return np.asarray(path_rc[keep], dtype=np.int64)
+
+
+def grown_obstacles(occupancy: NDArray[np.bool_], leader_rc: NDArray[np.int64],
+                    half_cells: float, k: int,
+                    ) -> tuple[NDArray[np.bool_], NDArray[np.int64]] | None:  # fmt: skip
+    """The obstacles grown by the half-width on a grid ``k`` times finer, and a path through.
+
+    Parameters
+    ----------
+    occupancy : (rows, cols) bool
+        The chart's obstacle cells.
+    leader_rc : (n, 2) int
+        The colony's cell path (row, col).
+    half_cells : float
+        The formation's half-width, chart cells.
+    k : int
+        Fine cells per chart cell (odd).
+
+    Returns
+    -------
+    occupancy : (k rows, k cols) bool
+        The obstacles grown by one ring of fine cells (at least a third of a
+        chart cell: the track clearance) and by the tight water, except near
+        where the path must cross it.
+    path_rc : (m, 2) int
+        An 8-connected fine-cell path (no corner cut) from the colony's start to its goal, free in
+        ``occupancy``. None when no such path stays in the corridor.
+    """
+    occ = np.kron(np.asarray(occupancy, dtype=np.uint8), np.ones((k, k), np.uint8)) > 0
+    cells = np.asarray(leader_rc, dtype=np.int64) * k + k // 2
+    dist = distance_transform_edt(~occ)
+    ring = ~occ & (dist <= 1.5)
+    tight = ~occ & (dist < k * half_cells + 1.0)  # a free fine cell keeps about the half-width
+    on_path = np.zeros_like(occ)
+    on_path[cells[:, 0], cells[:, 1]] = True
+    corridor = _near(on_path, k * (half_cells + CORRIDOR_CELLS)) & ~occ & ~ring
+    cost = np.where(corridor, np.where(tight, TIGHT_COST, 1.0), np.inf)
+    ends = (int(cells[0, 0]), int(cells[0, 1])), (int(cells[-1, 0]), int(cells[-1, 1]))
+    path = _least_cost_path(cost, *ends)
+    if path is None:
+        return None
+    crossed = np.zeros_like(occ)
+    crossed[path[:, 0], path[:, 1]] = True
+    grown = occ | ring | (tight & ~_near(crossed & tight, k * (half_cells + REOPEN_CELLS)))
+    grown[path[:, 0], path[:, 1]] = False
+    path = _uncut(path, grown, occ | ring)
+    return None if path is None else (grown, path)
+
+
+def _fine_grid(grid: Grid, occupancy: NDArray[np.bool_], k: int) -> Grid:
+    """A grid of the fine obstacle cells in the chart's plane frame (same origin, cells / k)."""
+    return Grid(occupancy, occupancy.astype(np.float32), np.zeros_like(occupancy),
+                grid.cell_size_m / k, None, 1.0, 0.0, None, grid.source_name,
+                grid.source_sha256)  # fmt: skip
+
+
+def formation_route(grid: Grid, leader_rc: NDArray[np.int64], half_width_m: float,
+                    fleet: FleetParams, plain: LeaderRoute, *,
+                    max_ratio: float = 1.015) -> LeaderRoute | None:  # fmt: skip
+    """The leader's route pulled taut around the obstacles grown by (a share of) the half-width.
+
+    Parameters
+    ----------
+    grid : Grid
+        The chart grid.
+    leader_rc : (n, 2) int
+        The colony's cell path.
+    half_width_m : float
+        How far the widest slot sits beside the leader's track, metres.
+    fleet : FleetParams
+        Smoothing settings (as :func:`usvplan.plan.track.leader_route.leader_route`).
+    plain : LeaderRoute
+        The route smoothed at the plain track clearance (the length reference).
+    max_ratio : float
+        The route may be at most this many times longer than ``plain``.
+
+    Returns
+    -------
+    LeaderRoute or None
+        The route for the largest share of :data:`GROWTH_SHARES` that is taut,
+        keeps the track clearance on the chart and is short enough (level
+        ``"taut, formation width"``, or ``"taut, NN % of the formation width"``);
+        None when no share gives one.
+    """
+    need_m = fleet.track_clearance_cells * grid.cell_size_m
+    turn_budget = TURN_RATIO * heading_change_rad(plain.xy_m) + TURN_ALLOWANCE_RAD
+    fine_fleet = replace(fleet, track_clearance_cells=_FINE_CLEARANCE)
+    obstacles = obstacle_grid(grid)
+    for share in GROWTH_SHARES:
+        half_cells = share * half_width_m / grid.cell_size_m
+        if half_cells <= 0:
+            return None
+        k = fine_factor(half_cells)
+        got = grown_obstacles(grid.occupancy, leader_rc, half_cells, k)
+        if got is None:
+            continue
+        grown, path = got
+        path = _corners(path)
+        route = leader_route(_fine_grid(grid, grown, k), path, fine_fleet)
+        if (route.level != "taut" or route.length_m > max_ratio * plain.length_m
+                or heading_change_rad(route.xy_m) > turn_budget
+                or min_clearance_m(obstacles, route.xy_m) < need_m):  # fmt: skip
+            continue
+        level = "taut, formation width" if share == 1.0 else \
+            f"taut, {share:.0%} of the formation width"  # fmt: skip
+        return LeaderRoute(route.xy_m, route.turns, level)
+    return None

@@ -1,0 +1,124 @@
+"""The leader's route smoothed as a lone vessel's: pulled taut, tangent arcs, the track clearance.
+
+The colony's cell path is pruned to its shortest in-sight subsequence, pulled
+taut and its corners rounded by tangent-point arcs (paper section 5: eq. 20-25,
+with our shortest pruning and taut string, :func:`usvplan.plan.track.smooth.smooth_cells`),
+every leg, taut leg and arc chord keeping the band of ``track_clearance_cells``
+(5 % wider, as ``--fleet single`` does). The followers of the ``track``
+strategy are then offsets of this track, so the whole fleet is as short and as
+straight as a lone vessel.
+
+The result is checked exactly (:func:`usvplan.plan.safety.checks.min_clearance_m`
+against the obstacle cells): the band test is exact between cell centres but
+not at a vertex that slid off one, so when the exact clearance falls short the
+route steps back to less smoothing, one level at a time (:data:`LEVELS`).
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, replace
+
+import numpy as np
+from numpy.typing import NDArray
+
+from usvplan.frames import cells_to_xy_m
+from usvplan.plan.moves import count_turns
+from usvplan.plan.params import FleetParams
+from usvplan.plan.safety.checks import min_clearance_m
+from usvplan.plan.track.clearance import MAX_CLEARANCE_CELLS, prune_with_clearance
+from usvplan.plan.track.prune import timing_keep_mask
+from usvplan.plan.track.smooth import smooth_cells, smooth_track
+from usvplan.types import Grid
+
+LOG = logging.getLogger(__name__)
+
+LEVELS = ("taut", "pruned arcs", "pruned", "raw")
+"""Smoothing levels, most first: shortest pruning + taut string + arcs; the
+clearance-keeping pruning + arcs; that pruning without arcs; the cell centres
+(which keep half a cell from every obstacle square)."""
+
+
+@dataclass(frozen=True, slots=True)
+class LeaderRoute:
+    """The leader's smoothed route.
+
+    Attributes
+    ----------
+    xy_m : (m, 2) float
+        The track, plane metres (arcs discretised), start to goal.
+    turns : int
+        Corners of the track before rounding (paper eq. 16 on the pruned path).
+    level : str
+        The smoothing level that held the clearance (one of :data:`LEVELS`).
+    """
+
+    xy_m: NDArray[np.float64]
+    turns: int
+    level: str
+
+    @property
+    def length_m(self) -> float:
+        """Track length, metres."""
+        return float(np.hypot(*np.diff(self.xy_m, axis=0).T).sum())
+
+
+def obstacle_grid(grid: Grid) -> Grid:
+    """``grid`` with its obstacle cells (land grown by the clearance) as the land to keep off."""
+    return replace(
+        grid, land_fraction=np.asarray(grid.occupancy, dtype=np.float32), expansion_rate=1.0
+    )
+
+
+def _candidate(grid: Grid, cells: NDArray[np.int64], level: str,
+               fleet: FleetParams) -> tuple[NDArray[np.float64], int]:  # fmt: skip
+    """The track at one smoothing level and its corner count."""
+    occ = np.asarray(grid.occupancy, dtype=bool)
+    cell_m = float(grid.cell_size_m)
+    band = min(1.05 * fleet.track_clearance_cells, MAX_CLEARANCE_CELLS)
+    if level == "raw":
+        return cells_to_xy_m(cells, grid.rows, cell_m), count_turns(cells)
+    if level == "taut":
+        _, smoothed = smooth_cells(
+            occ, cell_m, cells, must_keep=timing_keep_mask(cells), lam=fleet.lam,
+            arc_spacing_m=fleet.arc_spacing_m, pruning="shortest", tighten=True,
+            clearance_cells=band,
+        )  # fmt: skip
+        return np.asarray(smoothed.track_xy_m, dtype=np.float64), smoothed.turns
+    kept = prune_with_clearance(occ, cells, clearance_cells=band)
+    pts = cells_to_xy_m(cells[kept], grid.rows, cell_m)
+    if level == "pruned":
+        return pts, count_turns(pts)
+    smoothed = smooth_track(occ, grid.rows, cell_m, pts, lam=fleet.lam,
+                            arc_spacing_m=fleet.arc_spacing_m)  # fmt: skip
+    return np.asarray(smoothed.track_xy_m, dtype=np.float64), smoothed.turns
+
+
+def leader_route(grid: Grid, leader_rc: NDArray[np.int64], fleet: FleetParams) -> LeaderRoute:
+    """Smooth the leader's cell path as a lone vessel's, keeping the track clearance.
+
+    Parameters
+    ----------
+    grid : Grid
+        The chart grid.
+    leader_rc : (n, 2) int
+        The leader's cell path (row, col), 8-connected.
+    fleet : FleetParams
+        ``track_clearance_cells``, ``lam``, ``arc_spacing_m`` and ``smooth`` are used.
+
+    Returns
+    -------
+    LeaderRoute
+        The most smoothed track whose exact clearance to the obstacle cells is
+        at least ``track_clearance_cells`` (the raw cell centres always are).
+    """
+    cells = np.asarray(leader_rc, dtype=np.int64)
+    need_m = fleet.track_clearance_cells * grid.cell_size_m
+    obstacles = obstacle_grid(grid)
+    for level in LEVELS[:-1] if fleet.smooth else ():
+        xy, turns = _candidate(grid, cells, level, fleet)
+        if min_clearance_m(obstacles, xy) >= need_m - 1e-9:
+            return LeaderRoute(xy, turns, level)
+        LOG.debug("leader route at level %r grazes an obstacle; stepping back", level)
+    xy, turns = _candidate(grid, cells, "raw", fleet)
+    return LeaderRoute(xy, turns, "raw")
