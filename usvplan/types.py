@@ -192,6 +192,10 @@ class Grid:
         Every input file (chart, depth survey); empty for grids from older files.
     depth_rule : DepthRule or None
         The draft rule applied, None without a depth survey.
+    current_mps : (rows, cols, 2) float32 or None
+        The water's velocity over the ground at each cell centre, ``[..., 0]`` east (u) and
+        ``[..., 1]`` north (v), in m/s, 0 on obstacle cells; None for still water
+        (DESIGN.md, Water).
     """
 
     occupancy: NDArray[np.bool_]
@@ -209,6 +213,7 @@ class Grid:
     shallow: NDArray[np.bool_] | None = None
     sources: tuple[ChartSource, ...] = ()
     depth_rule: DepthRule | None = None
+    current_mps: NDArray[np.float32] | None = None
 
     def __post_init__(self) -> None:
         occ = np.asarray(self.occupancy, dtype=bool)
@@ -235,6 +240,16 @@ class Grid:
             if shallow.shape != occ.shape or bool((shallow & ~occ).any()):
                 raise ValueError("shallow must be a mask of obstacle cells of the grid's shape")
             object.__setattr__(self, "shallow", _readonly(shallow))
+        if self.current_mps is not None:
+            uv = np.asarray(self.current_mps, dtype=np.float32)
+            if uv.shape != (*occ.shape, 2):
+                raise ValueError(
+                    f"current_mps must be (rows, cols, 2) = {(*occ.shape, 2)}, got {uv.shape}"
+                )
+            if not bool(np.isfinite(uv[~occ]).all()):
+                raise ValueError("current_mps must be finite on every free cell")
+            uv = np.where(occ[:, :, None], np.float32(0.0), uv)
+            object.__setattr__(self, "current_mps", _readonly(uv))
         for name in ("default_start", "default_goal"):
             cell = getattr(self, name)
             if cell is not None and not self.contains(cell):

@@ -11,7 +11,9 @@ Optional, added without a version bump (older readers ignore them; grids without
 them still load): an array ``shallow`` (uint8, 1 = obstacle only because the
 water is shallower than the fleet's draft plus under-keel clearance), and in the
 meta ``sources`` (every input file: role, kind, name, sha256, crs, layer) and
-``depth_rule`` (``draft_m``, ``under_keel_m``, ``min_depth_m``, or null).
+``depth_rule`` (``draft_m``, ``under_keel_m``, ``min_depth_m``, or null); and an array
+``current_mps`` (float32, rows x cols x 2: the water's velocity east and north in m/s at each
+cell centre, 0 on obstacles), whose source is a ``sources`` entry of role ``current``.
 """
 
 from __future__ import annotations
@@ -69,6 +71,8 @@ def grid_to_bytes(grid: Grid) -> bytes:
     }
     if grid.shallow is not None:
         arrays["shallow"] = grid.shallow.astype(np.uint8)
+    if grid.current_mps is not None:
+        arrays["current_mps"] = grid.current_mps.astype(np.float32)
     np.savez_compressed(buffer, **arrays)  # type: ignore[arg-type]
     return buffer.getvalue()
 
@@ -110,6 +114,7 @@ def load_grid(path: str | Path) -> Grid:
             land_fraction = npz["land_fraction"]
             coordination = npz["coordination"]
             shallow = npz["shallow"] if "shallow" in npz.files else None
+            current = npz["current_mps"] if "current_mps" in npz.files else None
     except GridFormatError:
         raise
     except Exception as exc:  # noqa: BLE001 - a damaged zip/deflate/npy raises a dozen kinds
@@ -130,7 +135,7 @@ def load_grid(path: str | Path) -> Grid:
             f"usvplan reads {FORMAT_NAME!r} version {FORMAT_VERSION}; re-run `usvplan ingest` "
             "on the chart",
         )
-    return _grid_from(p, meta, occupancy, land_fraction, coordination, shallow)
+    return _grid_from(p, meta, occupancy, land_fraction, coordination, shallow, current)
 
 
 def _grid_from(
@@ -140,6 +145,7 @@ def _grid_from(
     land_fraction: np.ndarray[Any, Any],
     coordination: np.ndarray[Any, Any],
     shallow: np.ndarray[Any, Any] | None,
+    current: np.ndarray[Any, Any] | None = None,
 ) -> Grid:
     """Build the Grid, turning any inconsistency into a GridFormatError naming the file."""
     try:
@@ -170,6 +176,7 @@ def _grid_from(
             shallow=None if shallow is None else shallow.astype(bool),
             sources=tuple(_source_from(s) for s in meta.get("sources") or ()),
             depth_rule=_depth_from(meta.get("depth_rule")),
+            current_mps=None if current is None else current.astype(np.float32),
         )
     except (KeyError, TypeError, ValueError) as exc:
         raise GridFormatError(path, f"grid file is inconsistent ({exc}); re-run ingest") from None
