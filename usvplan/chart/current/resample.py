@@ -1,0 +1,75 @@
+"""Velocity arrays in their own CRS and pixel size onto a grid's cells, averaged by area.
+
+Each component is resampled with GDAL's area average (``rasterio.warp.reproject``,
+``Resampling.average``) onto the grid's own geo-reference (the *cell* transform of
+:class:`~usvplan.types.GeoRef`), so a cell's value is the mean over the source pixels it covers,
+weighted by their overlap; pixels without data (nodata, NaN) do not count, and a cell no data
+pixel reaches stays NaN (refused on water by :mod:`usvplan.chart.current.check`).
+
+The components are taken as given, east and north: no rotation for the source CRS's grid
+convergence (under 2-3 degrees over a river reach in UTM or a national grid).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from usvplan.chart.gis.vector import gis_module
+from usvplan.errors import ParameterError
+from usvplan.types import Affine6, Grid
+
+
+def to_cells(
+    uv: NDArray[np.floating],
+    transform: Affine6,
+    crs: str,
+    grid: Grid,
+    *,
+    what: str,
+) -> NDArray[np.float64]:
+    """``(rows, cols, 2)`` area means of ``uv`` ``(2, height, width)`` on ``grid``'s cells.
+
+    Parameters
+    ----------
+    uv : (2, height, width) float
+        u (east) and v (north) in m/s, NaN where there is no data.
+    transform : Affine6
+        GDAL-order pixel transform of ``uv``.
+    crs : str
+        CRS of ``transform``.
+    grid : Grid
+        The grid (geo-referenced).
+    what : str
+        The source, for messages.
+
+    Raises
+    ------
+    ParameterError
+        When the grid has no geo-reference (a text grid or a chart without a world file).
+    """
+    if grid.georef is None:
+        raise ParameterError(
+            f"{what}: a current file needs a geo-referenced grid; {grid.source_name} has none "
+            "(use --current-mps S --current-toward DEG or --flow-mps V)"
+        )
+    rasterio = gis_module("rasterio")
+    affine = gis_module("rasterio.transform").Affine
+    warp = gis_module("rasterio.warp")
+
+    source = np.ascontiguousarray(uv, dtype=np.float64)
+    source[~np.isfinite(source)] = np.nan
+    out = np.full((2, grid.rows, grid.cols), np.nan, dtype=np.float64)
+    with rasterio.Env(CPL_LOG="/dev/null"):
+        warp.reproject(
+            source=source,
+            destination=out,
+            src_transform=affine.from_gdal(*transform),
+            src_crs=crs,
+            src_nodata=np.nan,
+            dst_transform=affine.from_gdal(*grid.georef.transform),
+            dst_crs=grid.georef.crs,
+            dst_nodata=np.nan,
+            resampling=warp.Resampling.average,
+        )
+    return np.moveaxis(out, 0, 2)
