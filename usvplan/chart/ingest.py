@@ -8,6 +8,7 @@ water regions.
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 from collections.abc import Sequence
@@ -20,6 +21,7 @@ from numpy.typing import NDArray
 
 from usvplan.chart import read
 from usvplan.chart.binarise import RGB, binarise
+from usvplan.chart.current.spec import CurrentSpec
 from usvplan.chart.gis.depth import check_defaults_deep
 from usvplan.chart.gis.sources import (
     CellOptions,
@@ -61,6 +63,7 @@ def ingest_chart(
     land_colours: Sequence[RGB] | None = None,
     max_megapixels: float = 200.0,
     gis: GisOptions | None = None,
+    current: CurrentSpec | None = None,
 ) -> IngestResult:
     """Turn a chart image or text grid into an occupancy grid.
 
@@ -99,6 +102,9 @@ def ingest_chart(
     gis : GisOptions, optional
         Layer, polygon kind, raster water values, and the depth survey with the
         fleet's draft (:mod:`usvplan.chart.gis.depth`).
+    current : CurrentSpec, optional
+        A current to keep in the grid (a file, uniform, or an estimate;
+        :mod:`usvplan.chart.current`), laid on the finished cells.
 
     Returns
     -------
@@ -146,6 +152,10 @@ def ingest_chart(
 
         result = add_depth(result, gis, max_megapixels=max_megapixels)
     check_defaults_deep(result.grid)
+    if current is not None:
+        from usvplan.chart.current.load import grid_with_current
+
+        result = dataclasses.replace(result, grid=grid_with_current(result.grid, current))
     return result
 
 

@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from usvplan.cli.current_options import add_current_options, current_line, current_spec
 from usvplan.cli.options import bounds_arg, finite_float, non_negative_float, positive_float
 from usvplan.errors import OutputError
 from usvplan.fileio import existing_input, write_bytes_atomic
@@ -89,6 +90,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
         "charts of more million cells (default: 200)",
     )
     _add_gis_options(parser)
+    add_current_options(parser, replaces=False)
     parser.set_defaults(run=run)
 
 
@@ -179,6 +181,7 @@ def summary_lines(chart: Path, result: IngestResult) -> list[str]:
         f"  T^h cells       {int(grid.coordination.sum())}",
         f"  default start   {start} (row,col), goal {goal}",
         *_depth_lines(grid),
+        *(f"  {line}" for line in [current_line(grid)] if line is not None),
     ]
 
 
@@ -206,6 +209,7 @@ def run(args: argparse.Namespace) -> int:
 
     water = [parse_colour(c) for c in args.water_colour] if args.water_colour else None
     land = [parse_colour(c) for c in args.land_colour] if args.land_colour else None
+    current = current_spec(args)  # bad combinations are refused before the chart is read
     result = ingest_chart(
         args.chart,
         cell_px=args.cell_px,
@@ -226,6 +230,7 @@ def run(args: argparse.Namespace) -> int:
             draft_m=args.draft_m,
             under_keel_m=args.under_keel_m,
         ),
+        current=current,
     )
     grid_path, preview_path = output_paths(args.chart, args.output)
     grid_bytes = grid_to_bytes(result.grid)

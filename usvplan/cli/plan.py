@@ -3,16 +3,24 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from usvplan.cli.current_options import (
+    add_current_options,
+    apply_current,
+    current_line,
+    current_spec,
+)
 from usvplan.cli.options import cell_arg, latlon_arg, non_negative_int, positive_int
 
 if TYPE_CHECKING:
     from usvplan.cli.resolve import ResolvedGrid
     from usvplan.export.figures.process import FigureDrawer
     from usvplan.export.run import RunRequest
+    from usvplan.types import Cell, Formation, Grid
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -95,6 +103,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
         help="print the time of every stage at the end (as `usvplan -v plan`)",
     )
     add_seeds_options(p)  # usvplan.cli.plan_seeds
+    add_current_options(p, replaces=True)  # usvplan.cli.current_options
     add_dataclass_options(
         p.add_argument_group("colony (LF-ACO) parameters, paper Table 2"),
         AcoParams,
@@ -131,10 +140,15 @@ def request_from_args(args: argparse.Namespace) -> tuple[RunRequest, ResolvedGri
         fleet = dataclass_from_args(FleetParams, args, prefix="fleet_")
     except (TypeError, ValueError) as exc:
         raise ParameterError(str(exc)) from None
+    current_spec(args)  # a bad combination of current options is refused before the grid loads
     resolved = resolve_grid(args.grid)
-    grid = resolved.grid
+    grid = apply_current(resolved.grid, args)
+    if grid is not resolved.grid:
+        resolved = dataclasses.replace(resolved, grid=grid)
     formation = load_formation(args.fleet)
     start, goal = resolve_endpoints(grid, args.start, args.start_cell, args.goal, args.goal_cell)
+    if grid.current_mps is not None:
+        _check_stemmable(grid, formation, start, goal)
     from usvplan.export.run import RunRequest
 
     out_dir = args.out or default_run_dir(
@@ -159,6 +173,18 @@ def request_from_args(args: argparse.Namespace) -> tuple[RunRequest, ResolvedGri
     return request, resolved
 
 
+def _check_stemmable(grid: Grid, formation: Formation, start: Cell, goal: Cell) -> None:
+    """Refuse (exit 2) a current that the fleet's slowest vessel cannot stem on the way."""
+    from usvplan.chart.current.stem import check_stemmable
+    from usvplan.plan.current import ground_speed_mps
+
+    speeds = [(formation.leader_max_speed_mps, formation.leader_name)]
+    speeds += [(f.max_speed_mps, f.name) for f in formation.followers]
+    speed, name = min(speeds)
+    who = f"vessel {name!r}" + (" (the fleet's slowest)" if len(speeds) > 1 else "")
+    check_stemmable(grid, start, goal, speed, ground_speed_mps, who=who)
+
+
 def run(args: argparse.Namespace) -> int:
     """Run ``usvplan plan``."""
     drawer = None
@@ -174,6 +200,8 @@ def run(args: argparse.Namespace) -> int:
         raise
     if resolved.note:
         print(resolved.note)
+    if (line := current_line(request.grid)) is not None:
+        print(line)
     if args.seeds > 1:
         from usvplan.cli.plan_seeds import run_seeds
 

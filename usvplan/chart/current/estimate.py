@@ -1,8 +1,9 @@
 """An ESTIMATED steady river flow when there is no model: ``--flow-mps V --flow-toward``.
 
 Not a hydrodynamic model: a plausible flow from the chart's shape alone, for planning when
-no measured or modelled current exists. Depth is unknown, so the distance to the nearest bank
-stands in for it (deepest mid-channel, shallow at the banks). Then, as a steady
+no measured or modelled current exists. Depth is unknown, so every cross-section is taken as a
+parabola of the same depth across the local width (deepest mid-channel, shallow at the banks;
+:func:`_depth_proxy`). Then, as a steady
 gradually-varied flow under Manning's law, the depth-averaged velocity is
 ``u = h^(2/3) grad(eta)`` and the discharge per unit width ``q = h u = h^(5/3) grad(eta)`` is
 divergence-free (mass is conserved):
@@ -14,8 +15,8 @@ chart's border farthest, along the water, from where the flow goes) and ``eta = 
 outflow edge (the border stretch nearest ``--flow-toward``). Solved with finite volumes on the
 4-connected water cells (harmonic-mean face conductances, ``scipy.sparse``). The field is then
 scaled so the median speed along the channel's centre line (its skeleton) is V: narrow parts run
-faster, wide parts and the water near the banks slower; side arms carry their share of the
-discharge. Water not connected to the outflow stays still.
+faster (at most :data:`MAX_RATIO` V), wide parts and the water near the banks slower; side arms
+carry their share of the discharge. Water not connected to the outflow stays still.
 """
 
 from __future__ import annotations
@@ -27,6 +28,9 @@ from usvplan.chart.grid import water_regions
 from usvplan.errors import ParameterError
 from usvplan.types import Cell, Grid
 
+#: No cell runs faster than this many times V: a chart's narrows (a bridge, a lock, a drawing
+#: artefact) is deeper or wider than the chart shows, and continuity alone would race there.
+MAX_RATIO = 2.5
 #: Manning's law: u = h^(2/3) S^(1/2) / n, so the discharge per width goes as h^(5/3).
 MANNING_EXPONENT = 2.0 / 3.0
 
@@ -54,7 +58,7 @@ def estimate_field(grid: Grid, speed_mps: float, toward: Cell) -> NDArray[np.flo
     uv = np.zeros((grid.rows, grid.cols, 2), dtype=np.float64)
     if speed_mps == 0.0 or region.sum() < 2:
         return uv
-    depth = _depth_proxy(grid)
+    depth = _depth_proxy(grid, region)
     conductance = depth ** (1.0 + MANNING_EXPONENT)
     index = -np.ones(grid.occupancy.shape, dtype=np.int64)
     index[region] = np.arange(int(region.sum()))
@@ -64,8 +68,12 @@ def estimate_field(grid: Grid, speed_mps: float, toward: Cell) -> NDArray[np.flo
     qx, qy = _cell_discharge(region, index, eta, conductance)
     uv[..., 0] = np.where(region, qx / depth, 0.0)
     uv[..., 1] = np.where(region, qy / depth, 0.0)
-    mid = _centre_line_speed(region, np.hypot(uv[..., 0], uv[..., 1]))
-    return uv * (speed_mps / mid) if mid > 0 else uv
+    speed = np.hypot(uv[..., 0], uv[..., 1])
+    mid = _centre_line_speed(region, speed)
+    if mid <= 0:
+        return uv
+    cap = np.minimum(1.0, MAX_RATIO * mid / np.maximum(speed, 1e-300))
+    return uv * (speed_mps / mid) * cap[..., None]
 
 
 def _water_near(grid: Grid, cell: Cell) -> Cell:
@@ -82,17 +90,29 @@ def _water_near(grid: Grid, cell: Cell) -> Cell:
     return Cell(int(nearest[0]), int(nearest[1]))
 
 
-def _depth_proxy(grid: Grid) -> NDArray[np.float64]:
-    """Depth stand-in (m): distance from each cell centre to the nearest obstacle cell's centre.
+def _depth_proxy(grid: Grid, region: NDArray[np.bool_]) -> NDArray[np.float64]:
+    """Relative depth: a parabolic cross-section, deepest on the centre line, as deep everywhere.
 
-    The chart edge is open water; one cell everywhere when the chart has no land.
+    ``s = d / R`` with ``d`` the distance from a cell centre to the nearest obstacle cell's
+    centre (the chart edge is open water) and ``R`` that distance at the nearest centre-line
+    (skeleton) cell, the local half-width; the depth is ``s (2 - s)`` (1 mid-channel, about
+    ``2 / R`` at the bank), so a narrows is as deep as the reach and runs faster by continuity,
+    and a wide part runs slower.
     """
-    if not grid.occupancy.any():
-        return np.full(grid.occupancy.shape, grid.cell_size_m)
     from scipy import ndimage
+    from skimage.morphology import skeletonize
 
-    distance = ndimage.distance_transform_edt(~grid.occupancy)
-    return np.maximum(np.asarray(distance, dtype=np.float64), 1.0) * grid.cell_size_m
+    if not grid.occupancy.any():
+        return np.ones(grid.occupancy.shape)
+    distance = np.asarray(ndimage.distance_transform_edt(~grid.occupancy), dtype=np.float64)
+    line = skeletonize(region) & region  # type: ignore[no-untyped-call]
+    if line.any():
+        _, (rr, cc) = ndimage.distance_transform_edt(~line, return_indices=True)
+        half_width = distance[rr, cc]
+    else:
+        half_width = np.full(distance.shape, float(distance[region].max(initial=1.0)))
+    s = np.clip(distance / np.maximum(half_width, 1.0), 0.0, 1.0)
+    return np.maximum(s * (2.0 - s), 0.02)
 
 
 def _faces(

@@ -86,7 +86,13 @@ def unstemmable_section(
 
 
 def check_stemmable(
-    grid: Grid, start: Cell, goal: Cell, speed_mps: float, ground_speed: GroundSpeed
+    grid: Grid,
+    start: Cell,
+    goal: Cell,
+    speed_mps: float,
+    ground_speed: GroundSpeed,
+    *,
+    who: str = "a vessel",
 ) -> None:
     """Refuse a plan whose route crosses a section the vessels cannot stem.
 
@@ -103,14 +109,11 @@ def check_stemmable(
     raise PlanningError(
         f"the current cannot be stemmed: from start ({start.row}, {start.col}) to goal "
         f"({goal.row}, {goal.col}) every way crosses water running "
-        f"{section.min_speed_mps:.2f}-{section.max_speed_mps:.2f} m/s against a vessel making "
-        f"{speed_mps:.2f} m/s, across the channel at {cell_place(grid, *_rc(section.worst))} "
+        f"{section.min_speed_mps:.2f}-{section.max_speed_mps:.2f} m/s against {who} making "
+        f"{speed_mps:.2f} m/s through the water, across the channel at "
+        f"{cell_place(grid, section.worst.row, section.worst.col)} "
         f"({len(section.cells_rc)} cells); plan downstream, or with faster vessels"
     )
-
-
-def _rc(cell: Cell) -> tuple[int, int]:
-    return cell.row, cell.col
 
 
 def _reach(
