@@ -20,6 +20,8 @@ Layout (``format_version`` :data:`FORMAT_VERSION`)::
      "convergence": [{"iteration", "best_index", "mean_index", "arrived", "dead"}, ...],
      "depth_limit": null or {"min_depth_m", "draft_m", "under_keel_m", "survey",
                              "shallow_cells"},
+     "current": {"source": {"kind", "name", "sha256"} or null, "max_speed_mps",
+                 "mean_speed_mps"}  (only when the grid has a current),
      "fence": {"written": bool, ...}}
 
 ``fence`` (geo-referenced runs): ``written`` true with ``inclusion_polygons``,
@@ -177,7 +179,7 @@ def summary_document(grid: Grid, plan: FleetPlan) -> dict[str, Any]:
     metrics_json["arrival_s"] = _finite(max(_arrival_s(t) for t in plan.tracks), "arrival_s")
     parameters = _plain(plan.parameters)
     parameters["seed"] = int(plan.seed)
-    return {
+    doc = {
         "format": FORMAT_NAME,
         "format_version": FORMAT_VERSION,
         "grid": _plain(grid_meta(grid)),
@@ -186,6 +188,23 @@ def summary_document(grid: Grid, plan: FleetPlan) -> dict[str, Any]:
         "metrics": metrics_json,
         "convergence": [_convergence_json(r) for r in plan.convergence],
         "depth_limit": _depth_limit_json(grid),
+    }
+    if grid.current_mps is not None:  # still-water summaries stay as they were
+        doc["current"] = _current_json(grid)
+    return doc
+
+
+def _current_json(grid: Grid) -> dict[str, Any]:
+    """The grid's current: its source and its speeds over the water (m/s)."""
+    from usvplan.chart.current.field import current_source, current_stats
+
+    source, stats = current_source(grid), current_stats(grid)
+    assert stats is not None
+    return {
+        "source": None if source is None else {"kind": source.kind, "name": source.name,
+                                               "sha256": source.sha256},
+        "max_speed_mps": round(stats.max_mps, 4),
+        "mean_speed_mps": round(stats.mean_mps, 4),
     }
 
 

@@ -41,6 +41,9 @@ PNG_LEVEL = 1
 SNAPSHOTS = 10  # formation snapshots drawn along the route (paper Figs. 10-13)
 #: Water too shallow for the fleet's draft (cells a depth survey blocks): a grey-blue.
 SHALLOW_RGB = (0.62, 0.74, 0.80)
+#: The current's arrows under the tracks: a muted dark teal, and about this many a side.
+CURRENT_RGB = (0.16, 0.36, 0.42)
+CURRENT_ARROWS = 28
 
 
 def route_figure(
@@ -156,6 +159,8 @@ def _draw_fleet(
         interpolation="nearest",
         zorder=0,
     )
+    if grid.current_mps is not None:
+        _draw_current(ax, grid)
     for i, track in enumerate(plan.tracks):
         rgb = vessel_rgb(i)
         raw = cells_to_xy_m(track.cells.cells_rc, grid.rows, grid.cell_size_m)
@@ -173,6 +178,29 @@ def _draw_fleet(
     leader = plan.tracks[0].track_xy_m
     ax.plot(*leader[0], marker="^", ms=10, color="#2ca02c", mec="k", zorder=6, ls="none")
     ax.plot(*leader[-1], marker="*", ms=14, color="#d62728", mec="k", zorder=6, ls="none")
+
+
+def _draw_current(ax: Axes, grid: Grid) -> None:
+    """The grid's current as arrows under the tracks: about :data:`CURRENT_ARROWS` a side.
+
+    Arrows at every k-th water cell's centre, their length in proportion to the speed (the
+    fastest about 1.2 arrow spacings), east and north as the plane frame.
+    """
+    assert grid.current_mps is not None
+    step = max(1, math.ceil(max(grid.rows, grid.cols) / CURRENT_ARROWS))
+    rows = np.arange(step // 2, grid.rows, step)
+    cols = np.arange(step // 2, grid.cols, step)
+    rr, cc = np.meshgrid(rows, cols, indexing="ij")
+    uv = grid.current_mps[rr, cc].astype(np.float64)
+    fastest = float(np.hypot(grid.current_mps[..., 0], grid.current_mps[..., 1]).max())
+    keep = ~grid.occupancy[rr, cc] & (np.hypot(uv[..., 0], uv[..., 1]) > 0.03 * fastest)
+    if not keep.any():  # still water: no arrows (the legend says the fastest is 0)
+        return
+    s = grid.cell_size_m
+    x, y = (cc[keep] + 0.5) * s, (grid.rows - rr[keep] - 0.5) * s
+    ax.quiver(x, y, uv[keep][:, 0], uv[keep][:, 1], angles="xy", scale_units="xy",
+              scale=fastest / (1.2 * step * s), color=CURRENT_RGB, width=0.0025,
+              headwidth=4, headlength=4.5, zorder=1)  # fmt: skip
 
 
 def _legend_handles(
@@ -195,6 +223,10 @@ def _legend_handles(
                 label=f"water under {grid.depth_rule.min_depth_m:g} m deep",
             )
         )
+    if grid.current_mps is not None:
+        fastest = float(np.hypot(grid.current_mps[..., 0], grid.current_mps[..., 1]).max())
+        handles.append(Line2D([], [], color=CURRENT_RGB, marker=r"$\rightarrow$", ms=10,
+                              ls="none", label=f"current (fastest {fastest:.2f} m/s)"))
     for i, track in enumerate(plan.tracks):
         label = track.name if track.name == track.role else f"{track.name} ({track.role})"
         handles.append(Line2D([], [], color=vessel_rgb(i), lw=1.8, label=label))
