@@ -112,7 +112,8 @@ def _depth_proxy(grid: Grid, region: NDArray[np.bool_]) -> NDArray[np.float64]:
     else:
         half_width = np.full(distance.shape, float(distance[region].max(initial=1.0)))
     s = np.clip(distance / np.maximum(half_width, 1.0), 0.0, 1.0)
-    return np.maximum(s * (2.0 - s), 0.02)
+    depth: NDArray[np.float64] = np.maximum(s * (2.0 - s), 0.02)
+    return depth
 
 
 def _faces(
