@@ -19,6 +19,9 @@ from usvplan.chart.gis.vector import gis_module
 from usvplan.errors import ParameterError
 from usvplan.types import Affine6, Grid
 
+#: The value that marks "no data" for GDAL (a NaN nodata is averaged in, spoiling a cell).
+_NODATA = -3.0e38
+
 
 def to_cells(
     uv: NDArray[np.floating],
@@ -57,19 +60,20 @@ def to_cells(
     affine = gis_module("rasterio.transform").Affine
     warp = gis_module("rasterio.warp")
 
-    source = np.ascontiguousarray(uv, dtype=np.float64)
-    source[~np.isfinite(source)] = np.nan
-    out = np.full((2, grid.rows, grid.cols), np.nan, dtype=np.float64)
+    source = np.array(uv, dtype=np.float64)
+    source[~np.isfinite(source)] = _NODATA  # GDAL's average skips a finite nodata value
+    out = np.full((2, grid.rows, grid.cols), _NODATA, dtype=np.float64)
     with rasterio.Env(CPL_LOG="/dev/null"):
         warp.reproject(
             source=source,
             destination=out,
             src_transform=affine.from_gdal(*transform),
             src_crs=crs,
-            src_nodata=np.nan,
+            src_nodata=_NODATA,
             dst_transform=affine.from_gdal(*grid.georef.transform),
             dst_crs=grid.georef.crs,
-            dst_nodata=np.nan,
+            dst_nodata=_NODATA,
             resampling=warp.Resampling.average,
         )
+    out[out == _NODATA] = np.nan
     return np.moveaxis(out, 0, 2)
