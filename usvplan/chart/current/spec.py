@@ -55,17 +55,19 @@ class CurrentSpec:
     flow_toward_cell: Cell | None = None
 
     def __post_init__(self) -> None:
+        if self.path is None and (self.bands or self.time is not None or self.crs):
+            raise ParameterError("--current-bands, --current-time and --current-crs need "
+                                 "--current FLOW")
+        if (self.uniform_mps is None) != (self.toward_deg is None):
+            raise ParameterError("--current-mps S and --current-toward DEG go together")
+        if self.flow_mps is None and (self.flow_toward or self.flow_toward_cell):
+            raise ParameterError("--flow-toward needs --flow-mps V")
         given = [self.path is not None, self.uniform_mps is not None, self.flow_mps is not None]
         if sum(given) != 1:
             raise ParameterError(
                 "give one current: --current FLOW, --current-mps S with --current-toward DEG, "
                 "or --flow-mps V with --flow-toward LAT,LON"
             )
-        if self.path is None and (self.bands or self.time is not None or self.crs):
-            raise ParameterError("--current-bands, --current-time and --current-crs need "
-                                 "--current FLOW")
-        if (self.uniform_mps is None) != (self.toward_deg is None):
-            raise ParameterError("--current-mps S and --current-toward DEG go together")
         if self.uniform_mps is not None:
             _check_speed(self.uniform_mps, "--current-mps")
         if self.toward_deg is not None and not math.isfinite(self.toward_deg):
@@ -75,8 +77,6 @@ class CurrentSpec:
             if self.flow_toward is None and self.flow_toward_cell is None:
                 raise ParameterError("--flow-mps V needs --flow-toward LAT,LON or "
                                      "--flow-toward-cell ROW,COL (where the water goes)")
-        elif self.flow_toward is not None or self.flow_toward_cell is not None:
-            raise ParameterError("--flow-toward needs --flow-mps V")
 
     @property
     def kind(self) -> str:
