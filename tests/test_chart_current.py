@@ -394,3 +394,31 @@ def test_slow_water_along_the_banks_lets_a_vessel_creep_upstream():
                                ground_speed_mps) is None
     assert unstemmable_section(flowing, flowing.current_mps, Cell(20, 3), Cell(10, 96), 1.2,
                                ground_speed_mps) is not None
+
+
+# --- route.png --------------------------------------------------------------------------------
+
+
+def test_route_figure_draws_the_current_under_the_tracks():
+    from log_fakes import make_grid, make_plan
+    from matplotlib.quiver import Quiver
+
+    from usvplan.export.figures.run_figures import route_canvas
+
+    grid = make_grid()
+    plan = make_plan(grid)
+    still = route_canvas(grid, plan)
+    assert not [c for c in still.axes[0].collections if isinstance(c, Quiver)]
+    flowing = with_current(grid, current_field(grid, CurrentSpec(uniform_mps=0.5,
+                                                                 toward_deg=90.0)))
+    fig = route_canvas(flowing, plan)
+    arrows = [c for c in fig.axes[0].collections if isinstance(c, Quiver)]
+    assert len(arrows) == 1
+    quiver = arrows[0]
+    assert quiver.U.size >= 20 and np.allclose(quiver.U, 0.5) and np.allclose(quiver.V, 0.0)
+    assert quiver.get_zorder() < min(line.get_zorder() for line in fig.axes[0].lines)
+    cols = (quiver.X / grid.cell_size_m).astype(int)
+    rows = (grid.rows - quiver.Y / grid.cell_size_m).astype(int)
+    assert not grid.occupancy[rows, cols].any()  # arrows on water only
+    labels = [t.get_text() for t in fig.axes[1].get_legend().get_texts()]
+    assert "current (fastest 0.50 m/s)" in labels
