@@ -296,6 +296,27 @@ def test_netcdf_units_missing_or_wrong_and_no_variables(tmp_path):
     assert chosen[water(grid)][:, 0] == pytest.approx(0.4)
 
 
+def test_netcdf_curvilinear_or_unstructured_grids_are_refused(tmp_path):
+    grid = reach_grid()
+    lat2, lon2 = np.meshgrid(np.linspace(45.0, 45.2, 20), np.linspace(14.9, 15.1, 30),
+                             indexing="ij")
+    curvilinear = tmp_path / "roms.nc"
+    xr.Dataset({"u": (("eta", "xi"), np.zeros((20, 30)), {"units": "m s-1"}),
+                "v": (("eta", "xi"), np.zeros((20, 30)), {"units": "m s-1"})},
+               coords={"lat": (("eta", "xi"), lat2), "lon": (("eta", "xi"), lon2)}
+               ).to_netcdf(curvilinear)
+    with pytest.raises(InputFileError, match=r"roms\.nc: the current is on a curvilinear grid "
+                                             r"\(2-D lat, lon\); regrid it"):
+        current_field(grid, CurrentSpec(path=curvilinear))
+    mesh = tmp_path / "fm_map.nc"
+    xr.Dataset({"mesh2d_ucx": (("time", "mesh2d_nFaces"), np.zeros((2, 50)), {"units": "m s-1"}),
+                "mesh2d_ucy": (("time", "mesh2d_nFaces"), np.zeros((2, 50)), {"units": "m s-1"})}
+               ).to_netcdf(mesh)
+    with pytest.raises(InputFileError, match="unstructured mesh or a series; export the current "
+                                             "on a regular grid"):
+        current_field(grid, CurrentSpec(path=mesh, bands=("mesh2d_ucx", "mesh2d_ucy")))
+
+
 # --- uniform and the estimate -----------------------------------------------------------------
 
 

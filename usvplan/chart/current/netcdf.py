@@ -80,17 +80,18 @@ def read_netcdf(path: Path, spec: CurrentSpec, grid: Grid) -> NDArray[np.float64
                                    f"{exc})") from None
     with ds:
         u_var, v_var = _variables(path, ds, spec.bands)
-        planes = []
-        for var in (u_var, v_var):
-            var = _one_step(path, var, spec.time)
-            planes.append(np.asarray(var.values, dtype=np.float64) * _scale(path, var))
-        y_dim, x_dim = u_var.dims[-2], u_var.dims[-1]
-        if u_var.dims[-2:] != v_var.dims[-2:]:
+        u_one, v_one = (_one_step(path, var, spec.time) for var in (u_var, v_var))
+        if u_one.dims != v_one.dims:
             raise InputFileError(path, f"{u_var.name} and {v_var.name} lie on different grids")
+        planes = [np.asarray(var.values, dtype=np.float64) * _scale(path, var)
+                  for var in (u_one, v_one)]
+        y_dim, x_dim = (str(d) for d in u_one.dims)
         xs = _axis(path, ds, x_dim)
         ys = _axis(path, ds, y_dim)
         crs = _crs(path, ds, u_var, x_dim, y_dim, spec.crs)
     uv = np.stack(planes)
+    if crs == "EPSG:4326" and float(xs.min()) >= 180.0:  # longitudes 0..360 east
+        xs = xs - 360.0
     if xs[1] < xs[0]:
         xs, uv = xs[::-1], uv[:, :, ::-1]
     if ys[1] > ys[0]:
@@ -141,16 +142,16 @@ def _scale(path: Path, var: Any) -> float:
 
 def _one_step(path: Path, var: Any, time: str | None) -> Any:
     """``var`` at one time step, reduced to its two spatial dimensions."""
-    if var.ndim < 2:
-        raise InputFileError(path, f"variable {var.name} has {var.ndim} dimension(s) "
-                                   f"{tuple(var.dims)}: an unstructured mesh or a series; export "
-                                   "the current on a regular grid")
-    time_dim = next((d for d in var.dims[:-2] if _is_time(var, d)), None)
+    time_dim = next((d for d in var.dims if _is_time(var, d)), None)
     if time_dim is not None:
         var = var.isel({time_dim: _time_index(path, var[time_dim], time)})
     elif time is not None:
         raise InputFileError(path, f"--current-time {time}: variable {var.name} has no time "
                                    "dimension")
+    if var.ndim < 2:
+        raise InputFileError(path, f"variable {var.name} lies on {tuple(var.dims)}: an "
+                                   "unstructured mesh or a series; export the current on a "
+                                   "regular grid")
     for dim in var.dims[:-2]:
         if var.sizes[dim] != 1:
             raise InputFileError(path, f"variable {var.name} has {var.sizes[dim]} steps along "
@@ -201,6 +202,12 @@ def _time_index(path: Path, coord: Any, time: str | None) -> int:
 def _axis(path: Path, ds: Any, dim: str) -> NDArray[np.float64]:
     """Evenly spaced 1-D coordinates of a spatial dimension."""
     if dim not in ds.coords and dim not in ds.variables:
+        curvilinear = [str(n) for n in ds.variables if ds[n].ndim == 2 and str(
+            ds[n].attrs.get("standard_name", n)).lower() in ("latitude", "longitude", *_LAT, *_LON)]
+        if curvilinear:
+            raise InputFileError(path, f"the current is on a curvilinear grid (2-D "
+                                       f"{', '.join(curvilinear)}); regrid it onto a regular "
+                                       "lat/lon or x/y grid first")
         raise InputFileError(path, f"dimension {dim!r} has no coordinate variable; the current "
                                    "needs x/y or lat/lon coordinates")
     values = np.asarray(ds[dim].values, dtype=np.float64)
