@@ -79,6 +79,8 @@ def current_spec(args: argparse.Namespace) -> CurrentSpec | None:
     ------
     ParameterError
         Two sources, or an option without its partner.
+    InputFileError
+        When ``--current FLOW`` names no file.
     """
     names = ("current", "current_bands", "current_time", "current_crs", "current_mps",
              "current_toward", "flow_mps", "flow_toward", "flow_toward_cell")
@@ -86,7 +88,10 @@ def current_spec(args: argparse.Namespace) -> CurrentSpec | None:
     if all(v is None for v in values.values()):
         return None
     from usvplan.chart.current.spec import CurrentSpec
+    from usvplan.errors import InputFileError
 
+    if values["current"] is not None and not values["current"].is_file():
+        raise InputFileError(values["current"], "no such current file")  # before any chart loads
     return CurrentSpec(
         path=values["current"], bands=values["current_bands"], time=values["current_time"],
         crs=values["current_crs"], uniform_mps=values["current_mps"],

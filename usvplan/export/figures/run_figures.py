@@ -55,7 +55,8 @@ def route_figure(
     cell path (cell centres, dotted) and smoothed track (solid); the formation
     every few ticks as markers of all vessels at one tick joined by a thin
     polygon (as the paper's Figs. 10-13), taken from the simulation when given,
-    else from the planned cells; the leader's start and goal; a scale bar.
+    else from the planned cells; the leader's start and goal; a scale bar; and the
+    grid's current, when it has one, as arrows under the tracks.
 
     Parameters
     ----------
@@ -82,6 +83,8 @@ def route_canvas(grid: Grid, plan: FleetPlan, *, sim: SimulationResult | None = 
     fig, ax, boxes = _route_frame(grid, _legend_handles(grid, plan, snapshots, sim))
     chart = _chart_rgb(grid)
     _draw_fleet(ax, grid, chart, plan, [p for _, p in snapshots], marker_size=3.5)
+    if grid.current_mps is not None:  # under the tracks (zorder); not in the close-up
+        _draw_current(ax, grid)
     ax.set_aspect("equal")
     ax.set_xlabel("x east (m)")
     ax.set_ylabel("y north (m)")
@@ -159,8 +162,6 @@ def _draw_fleet(
         interpolation="nearest",
         zorder=0,
     )
-    if grid.current_mps is not None:
-        _draw_current(ax, grid)
     for i, track in enumerate(plan.tracks):
         rgb = vessel_rgb(i)
         raw = cells_to_xy_m(track.cells.cells_rc, grid.rows, grid.cell_size_m)
