@@ -64,11 +64,12 @@ def add_current_options(parser: argparse.ArgumentParser, *, replaces: bool) -> N
     toward = group.add_mutually_exclusive_group()
     toward.add_argument(
         "--flow-toward", metavar="LAT,LON", type=latlon_arg, default=None,
-        help="where the estimated flow goes (downstream), degrees WGS84",
+        help="where the estimated flow goes: a point at or past the downstream end of the reach, "
+        "degrees WGS84 (the water leaves by the chart edge nearest it)",
     )
     toward.add_argument(
         "--flow-toward-cell", metavar="ROW,COL", type=cell_arg, default=None,
-        help="where the estimated flow goes (downstream), as a cell",
+        help="where the estimated flow goes, as a cell (as --flow-toward)",
     )
 
 
