@@ -11,10 +11,27 @@ from numba.core.registry import CPUDispatcher
 
 from usvplan.plan import jit
 
+PACKAGE = Path(__file__).resolve().parents[1] / "usvplan"
+
+
+def _kernel_modules() -> list[str]:
+    """Every module that declares a kernel (a line starting ``@kernel``), found in the source
+    so that a module moved or added is checked without editing this list."""
+    found = []
+    for path in sorted(PACKAGE.rglob("*.py")):
+        if any(line.startswith("@kernel") for line in path.read_text().splitlines()):
+            rel = path.relative_to(PACKAGE.parent).with_suffix("")
+            found.append(".".join(rel.parts))
+    return found
+
+
 # The modules whose kernels are declared with usvplan.plan.jit.kernel.
-KERNEL_MODULES = [
-    "ant", "baselines", "followers", "heuristic", "lfaco", "moves", "prune", "simulate",
-]
+KERNEL_MODULES = _kernel_modules()
+
+
+def test_the_kernel_modules_are_found():
+    assert {"usvplan.plan.colony.ant", "usvplan.plan.safety.simulate",
+            "usvplan.plan.moves"} <= set(KERNEL_MODULES)
 
 # Two small kernels, called in a fresh process; both compile on a cache miss.
 SNIPPET = """
@@ -28,7 +45,7 @@ assert band_clear(occ, 0.5, 0.5, 3.5, 2.5, 0.25)
 
 @pytest.mark.parametrize("name", KERNEL_MODULES)
 def test_every_kernel_is_declared_with_the_cached_decorator(name):
-    module = importlib.import_module(f"usvplan.plan.{name}")
+    module = importlib.import_module(name)
     dispatchers = [v for v in vars(module).values() if isinstance(v, CPUDispatcher)]
     own = [d for d in dispatchers if d.py_func.__module__ == module.__name__]
     assert own, f"{name} has no kernel"
