@@ -15,8 +15,16 @@ With ``c = 0``, ``g = V`` in every direction: the still-water case, the paper's 
 
 from __future__ import annotations
 
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+
+from usvplan.plan.jit import kernel
+from usvplan.plan.moves import DIRECTIONS_RC, STEP_LENGTH
+from usvplan.types import Grid
 
 
 def ground_speed_mps(
@@ -75,3 +83,198 @@ def water_speed_needed_mps(
     w = np.asarray(ground_velocity_mps, dtype=np.float64)
     c = np.asarray(current_mps, dtype=np.float64)
     return np.asarray(np.hypot(w[..., 0] - c[..., 0], w[..., 1] - c[..., 1]), dtype=np.float64)
+
+
+# ---------------------------------------------------------------- time costs on the grid
+#
+# The planner's time index (issue 19, item 2): with a current, the paper's length index L
+# (eq. 13, 15) becomes the travel time, expressed in *still-water cells*: a move of length
+# ``l`` cells made good at ground speed ``g`` costs ``l V / g``, the cells the vessel would
+# have covered in still water in that time (``time_s = cost * cell_m / V``). In still water
+# ``g = V`` and the cost is the length, so the index keeps its units and the weights a, b of
+# eq. 13 their meaning. A move or chord the vessel cannot make good is blocked.
+
+#: Cost per cell of length of a chord the vessel cannot make good in the current: finite, so
+#: a dynamic programme over chords still ends, and larger than any real time index.
+BLOCKED_COST_PER_CELL = 1e9
+
+
+@dataclass(frozen=True, slots=True)
+class Water:
+    """A current on the grid and the speed the vessel holds through the water.
+
+    Attributes
+    ----------
+    current_mps : (rows, cols, 2) float64
+        The current per cell, east and north, m/s (zero where the grid had none or NaN).
+    water_speed_mps : float
+        The vessel's planned speed through the water, m/s.
+    cell_size_m : float
+        Cell edge, metres.
+    """
+
+    current_mps: NDArray[np.float64]
+    water_speed_mps: float
+    cell_size_m: float
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.water_speed_mps) and self.water_speed_mps > 0):
+            raise ValueError(f"water_speed_mps must be > 0, got {self.water_speed_mps}")
+        if not (math.isfinite(self.cell_size_m) and self.cell_size_m > 0):
+            raise ValueError(f"cell_size_m must be > 0, got {self.cell_size_m}")
+
+    @property
+    def flowing(self) -> bool:
+        """Whether any cell has a current (else the planner keeps its still-water code)."""
+        return bool(np.any(self.current_mps != 0.0))
+
+    def seconds(self, cost_cells: float) -> float:
+        """A time index in still-water cells as seconds."""
+        return float(cost_cells) * self.cell_size_m / self.water_speed_mps
+
+
+def planned_water_speed_mps(top_speeds_mps: Sequence[float], params: object) -> float:
+    """The speed through the water the leader's route is planned for, m/s.
+
+    The fleet's top speed (its slowest vessel's) times ``params.speed_margin`` when the
+    fleet parameters have one (issue 19, item 4), else the top speed itself.
+    """
+    margin = float(getattr(params, "speed_margin", 1.0) or 1.0)
+    return float(min(top_speeds_mps)) * margin
+
+
+def water_of(grid: Grid, water_speed_mps: float) -> Water | None:
+    """The grid's current as :class:`Water`, or None when the grid carries none.
+
+    NaN (on land) reads as still water.
+    """
+    uv = grid.current_mps
+    if uv is None:
+        return None
+    current = np.nan_to_num(np.asarray(uv, dtype=np.float64), nan=0.0, posinf=0.0, neginf=0.0)
+    return Water(np.ascontiguousarray(current), float(water_speed_mps),
+                 float(grid.cell_size_m))  # fmt: skip
+
+
+def flowing_water(grid: Grid, water_speed_mps: float | None) -> Water | None:
+    """:func:`water_of` when the grid has a nonzero current and a speed is given, else None."""
+    if water_speed_mps is None:
+        return None
+    water = water_of(grid, water_speed_mps)
+    return water if water is not None and water.flowing else None
+
+
+@kernel
+def _ground_speed(u: float, v: float, east: float, north: float, speed: float) -> float:
+    """``g = c.d + sqrt(V^2 - |c x d|^2)`` for unit ``d = (east, north)``; NaN when blocked."""
+    along = u * east + v * north
+    cross = u * north - v * east
+    disc = speed * speed - cross * cross
+    if disc < 0.0:
+        return math.nan
+    g = along + math.sqrt(disc)
+    if g <= 0.0:
+        return math.nan
+    return g
+
+
+@kernel
+def chord_cost(
+    current: NDArray[np.float64], speed: float, c0: float, r0: float, c1: float, r1: float
+) -> float:
+    """Time index (still-water cells) of the chord between grid points ``(col_f, row_f)``.
+
+    The chord is cut into ``2 ceil(length)`` equal pieces (at least 2), each timed in the
+    current of the cell under its midpoint, so between two neighbouring cell centres it is
+    exactly :func:`move_costs`' move (half in each cell). A chord the vessel cannot make good
+    costs :data:`BLOCKED_COST_PER_CELL` per cell of length.
+    """
+    rows = current.shape[0]
+    cols = current.shape[1]
+    dc = c1 - c0
+    dr = r1 - r0
+    length = math.sqrt(dc * dc + dr * dr)
+    if length == 0.0:
+        return 0.0
+    east = dc / length
+    north = -dr / length
+    n = 2 * int(math.ceil(length - 1e-9))
+    if n < 2:
+        n = 2
+    piece = length / n
+    total = 0.0
+    for i in range(n):
+        t = (i + 0.5) / n
+        row = int(math.floor(r0 + t * dr))
+        col = int(math.floor(c0 + t * dc))
+        row = min(max(row, 0), rows - 1)
+        col = min(max(col, 0), cols - 1)
+        g = _ground_speed(current[row, col, 0], current[row, col, 1], east, north, speed)
+        if not math.isfinite(g):
+            return BLOCKED_COST_PER_CELL * length
+        total += piece * speed / g
+    return total
+
+
+@kernel
+def _move_costs(
+    current: NDArray[np.float64], occupancy: NDArray[np.bool_], speed: float
+) -> NDArray[np.float32]:
+    rows, cols = occupancy.shape
+    out = np.full((rows, cols, 8), np.inf, dtype=np.float32)
+    for r in range(rows):
+        for c in range(cols):
+            if occupancy[r, c]:
+                continue
+            for d in range(8):
+                r2 = r + DIRECTIONS_RC[d, 0]
+                c2 = c + DIRECTIONS_RC[d, 1]
+                if r2 < 0 or c2 < 0 or r2 >= rows or c2 >= cols or occupancy[r2, c2]:
+                    continue
+                length = STEP_LENGTH[d]
+                east = DIRECTIONS_RC[d, 1] / length
+                north = -DIRECTIONS_RC[d, 0] / length
+                g0 = _ground_speed(current[r, c, 0], current[r, c, 1], east, north, speed)
+                g1 = _ground_speed(current[r2, c2, 0], current[r2, c2, 1], east, north, speed)
+                if math.isfinite(g0) and math.isfinite(g1):
+                    out[r, c, d] = 0.5 * length * speed / g0 + 0.5 * length * speed / g1
+    return out
+
+
+def move_costs(water: Water, occupancy: NDArray[np.bool_]) -> NDArray[np.float32]:
+    """Time index of every 8-move, ``(rows, cols, 8)`` float32 in still-water cells.
+
+    ``[r, c, d]`` is the move from cell ``(r, c)`` in direction ``d``
+    (:data:`usvplan.plan.moves.DIRECTIONS_RC`): half its length timed in the start cell's
+    current and half in the target's, ``l V / g``; ``inf`` where the target is off the grid
+    or an obstacle, or the vessel cannot make the move good in either cell's current. The
+    corner and T^h rules are the move graph's (:func:`usvplan.plan.moves.move_allowed`).
+
+    Examples
+    --------
+    >>> w = Water(np.tile([1.0, 0.0], (1, 3, 1)), 2.0, 1.0)  # 1 m/s east, vessel 2 m/s
+    >>> cost = move_costs(w, np.zeros((1, 3), dtype=bool))
+    >>> float(cost[0, 1, 2]), float(cost[0, 1, 6])  # east: 3 m/s over the ground; west: 1 m/s
+    (0.6666666865348816, 2.0)
+    """
+    occ = np.ascontiguousarray(occupancy, dtype=np.bool_)
+    cur = np.ascontiguousarray(water.current_mps, dtype=np.float64)
+    if cur.shape != (*occ.shape, 2):
+        raise ValueError(f"current has shape {cur.shape}, the grid {(*occ.shape, 2)}")
+    return _move_costs(cur, occ, float(water.water_speed_mps))
+
+
+def polyline_cost(water: Water, points_cr: ArrayLike) -> float:
+    """Time index (still-water cells) of a polyline in grid coordinates ``(col_f, row_f)``."""
+    pts = np.asarray(points_cr, dtype=np.float64).reshape(-1, 2)
+    cur = np.ascontiguousarray(water.current_mps, dtype=np.float64)
+    v = float(water.water_speed_mps)
+    return float(sum(chord_cost(cur, v, *pts[i], *pts[i + 1]) for i in range(len(pts) - 1)))
+
+
+def track_time_s(water: Water, rows: int, points_xy_m: ArrayLike) -> float:
+    """Seconds to sail a plane-metre polyline at the planned speed through the water."""
+    xy = np.asarray(points_xy_m, dtype=np.float64).reshape(-1, 2)
+    s = water.cell_size_m
+    grid_f = np.column_stack([xy[:, 0] / s, rows - xy[:, 1] / s])
+    return water.seconds(polyline_cost(water, grid_f))

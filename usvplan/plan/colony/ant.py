@@ -26,6 +26,14 @@ the least index of the whole trip left if the ant takes that move. When the goal
 itself is an allowed candidate the ant steps onto it without a draw (for eq. 5,
 ``η`` is infinite there; for eq. 6 it is the largest).
 
+In a current (issue 19, item 2) the caller passes per-move costs, the time index of
+each move in still-water cells (:func:`usvplan.plan.current.move_costs`): a move with an
+infinite cost (the vessel cannot make it good against the current) is not a candidate,
+``d`` is then a time-to-go field and a candidate is rated by its move's cost plus the
+time-to-go of its cell (``a cost + b [turn] + V[j, k]`` per heading), and each walk's
+summed cost is its time index. Without costs the walk is the paper's, operation for
+operation.
+
 Trap test (optional, ``trap_budget > 0``): when the open neighbours of the
 ant's cell (water, not closed, not tabu) fall into separate runs around it, the
 runs holding candidates are flood-filled in turn, one cell each; runs that meet
@@ -72,6 +80,8 @@ _S11 = np.uint64(11)
 _INV53 = 1.0 / 9007199254740992.0  # 2**-53
 _MASK64 = (1 << 64) - 1
 _SQRT2 = math.sqrt(2.0)
+# still water: a writeable float32 array like move_costs' (a read-only one would compile apart)
+_NO_COST = np.zeros((1, 1, 8), dtype=np.float32)
 
 
 @dataclass(frozen=True, slots=True)
@@ -137,6 +147,9 @@ class ColonyWalk:
         Length of each walk in cell units (eq. 15, Lgrid = 1).
     turns : (m,) int64
         Number of direction changes of each walk (eq. 16).
+    cost_cells : (m,) float64 or None
+        With move costs (a current): each walk's time index in still-water cells, the sum
+        of its moves' costs; None in still water (the index is the length).
     """
 
     cells_rc: NDArray[np.int32]
@@ -144,6 +157,7 @@ class ColonyWalk:
     arrived: NDArray[np.bool_]
     length_cells: NDArray[np.float64]
     turns: NDArray[np.int64]
+    cost_cells: NDArray[np.float64] | None = None
 
     @property
     def ants(self) -> int:
@@ -376,17 +390,23 @@ def _walk_one(
     weight_length: float,
     weight_turns: float,
     trap_budget: int,
+    move_cost: NDArray[np.float32],
+    use_cost: bool,
     seen: NDArray[np.int64],
     epoch: NDArray[np.int64],
     queues: NDArray[np.int64],
     out_rc: NDArray[np.int32],
     out_start: int,
-) -> tuple[int, bool, float, int]:
+) -> tuple[int, bool, float, int, float]:
     """Walk one ant, writing its cells into ``out_rc[out_start:]``.
 
-    Returns (number of cells, arrived, length, turns). ``stamp`` is the tabu
+    Returns (number of cells, arrived, length, turns, cost). ``stamp`` is the tabu
     list of all ants: a cell is tabu for this ant when ``stamp == ant_mark``.
     ``out_rc`` must have room for ``max_steps + 1`` cells after ``out_start``.
+    With ``use_cost`` (a current) a move's cost is ``move_cost[r, c, d]`` instead of
+    its length (``inf``: blocked), and a candidate is rated by that cost plus the
+    cost-to-go of its cell; ``cost`` is the walk's summed move costs (its length
+    without).
     """
     state = seed
     r = start_r
@@ -397,6 +417,7 @@ def _walk_one(
     n = 1
     prev_dir = -1
     length = 0.0
+    cost = 0.0
     turns = 0
     cand_dir = np.empty(8, dtype=np.int64)
     cand_w = np.empty(8, dtype=np.float64)
@@ -404,9 +425,9 @@ def _walk_one(
     per_heading = dist.shape[2] == 8
     while True:
         if r == goal_r and c == goal_c:
-            return n, True, length, turns
+            return n, True, length, turns, cost
         if n > max_steps:
-            return n, False, length, turns
+            return n, False, length, turns, cost
         k = int(0)  # noqa: UP018 - int64, not Literal[int](0): one compile (jit.py)
         goal_dir = -1
         for d in range(8):
@@ -416,7 +437,19 @@ def _walk_one(
             c2 = c + DIRECTIONS_RC[d, 1]
             if stamp[r2, c2] == ant_mark or closed[r2, c2]:
                 continue
-            if per_heading:
+            if use_cost:
+                step = float(move_cost[r, c, d])
+                if not math.isfinite(step):
+                    continue  # the vessel cannot make this move good against the current
+                if per_heading:
+                    dj = dist[r2, c2, d] + weight_length * step
+                    if prev_dir >= 0 and d != prev_dir:
+                        dj = dj + weight_turns
+                else:
+                    dj = dist[r2, c2, 0] + step
+                if not math.isfinite(dj):
+                    continue
+            elif per_heading:
                 dj = dist[r2, c2, d]
                 if not math.isfinite(dj):
                     continue
@@ -438,7 +471,7 @@ def _walk_one(
                 use_coordination, cand_dir, cand_d, k, seen, epoch, queues, trap_budget,
             )  # fmt: skip
         if k == 0:
-            return n, False, length, turns
+            return n, False, length, turns, cost
         if goal_dir >= 0:
             chosen = goal_dir
         else:
@@ -483,6 +516,8 @@ def _walk_one(
             length += _SQRT2
         else:
             length += 1.0
+        if use_cost:
+            cost += float(move_cost[r, c, chosen])
         prev_dir = chosen
         r = r + DIRECTIONS_RC[chosen, 0]
         c = c + DIRECTIONS_RC[chosen, 1]
@@ -517,8 +552,11 @@ def _walk_colony(
     weight_length: float,
     weight_turns: float,
     trap_budget: int,
+    move_cost: NDArray[np.float32],
+    use_cost: bool,
 ) -> tuple[
-    NDArray[np.int32], NDArray[np.int64], NDArray[np.bool_], NDArray[np.float64], NDArray[np.int64]
+    NDArray[np.int32], NDArray[np.int64], NDArray[np.bool_], NDArray[np.float64],
+    NDArray[np.int64], NDArray[np.float64],
 ]:
     """Walk ``len(seeds)`` ants one after another; ant ``k`` uses tabu mark ``mark0 + k``."""
     m = seeds.shape[0]
@@ -526,6 +564,7 @@ def _walk_colony(
     arrived = np.zeros(m, dtype=np.bool_)
     lengths = np.zeros(m, dtype=np.float64)
     turns = np.zeros(m, dtype=np.int64)
+    costs = np.zeros(m, dtype=np.float64)
     cap = 4 * (max_steps + 1)
     limit = 8 * (occupancy.shape[0] + occupancy.shape[1]) + 64
     if cap > limit:
@@ -548,18 +587,19 @@ def _walk_colony(
                 bigger[i, 0] = buf[i, 0]
                 bigger[i, 1] = buf[i, 1]
             buf = bigger
-        n, ok, length, nturn = _walk_one(
+        n, ok, length, nturn, cost = _walk_one(
             occupancy, coordination, closed, dist, tau, stamp, mark0 + k,
             start_r, start_c, goal_r, goal_c, seeds[k], alpha, beta, xi, psi,
             straight_bonus, mode, use_coordination, max_steps, weight_length, weight_turns,
-            trap_budget, seen, epoch, queues, buf, used,
+            trap_budget, move_cost, use_cost, seen, epoch, queues, buf, used,
         )  # fmt: skip
         used += n
         offsets[k + 1] = used
         arrived[k] = ok
         lengths[k] = length
         turns[k] = nturn
-    return buf[:used].copy(), offsets, arrived, lengths, turns
+        costs[k] = cost
+    return buf[:used].copy(), offsets, arrived, lengths, turns, costs
 
 
 # ---------------------------------------------------------------- public wrappers
@@ -603,6 +643,7 @@ def walk_colony(
     *,
     stamp: NDArray[np.int64] | None = None,
     mark0: int = 1,
+    move_cost: NDArray[np.float32] | None = None,
 ) -> ColonyWalk:
     """Walk one iteration's ants with the compiled kernel.
 
@@ -629,6 +670,11 @@ def walk_colony(
         clearing it. A fresh zero array when omitted.
     mark0 : int
         Tabu mark of the first ant (> 0 and larger than any mark in ``stamp``).
+    move_cost : (rows, cols, 8) float32, optional
+        With a current: the time index of every move in still-water cells
+        (:func:`usvplan.plan.current.move_costs`; ``inf`` = blocked). A candidate is
+        then rated by its move's cost plus ``dist`` of its cell (a time-to-go), and
+        the walks' summed costs are returned. None: still water, the paper's rule.
 
     Returns
     -------
@@ -647,15 +693,22 @@ def walk_colony(
     if mark0 < 1:
         raise ValueError(f"mark0 must be >= 1, got {mark0}")
     seeds = np.ascontiguousarray(seeds, dtype=np.uint64)
-    cells, offsets, arrived, lengths, turns = _walk_colony(
+    use_cost = move_cost is not None
+    if move_cost is None:
+        cost_arr = _NO_COST
+    else:
+        cost_arr = np.ascontiguousarray(move_cost, dtype=np.float32)
+        if cost_arr.shape != (*occ.shape, 8):
+            raise ValueError(f"move_cost must have shape {(*occ.shape, 8)}, got {cost_arr.shape}")
+    cells, offsets, arrived, lengths, turns, costs = _walk_colony(
         occ, coord, clo, dst, tau, stamp, int(mark0),
         int(start_rc[0]), int(start_rc[1]), int(goal_rc[0]), int(goal_rc[1]), seeds,
         float(settings.alpha), float(settings.beta), float(settings.xi), float(settings.psi),
         float(settings.straight_bonus), int(settings.mode), bool(settings.use_coordination),
         int(settings.max_steps), float(settings.weight_length), float(settings.weight_turns),
-        int(settings.trap_budget),
+        int(settings.trap_budget), cost_arr, use_cost,
     )  # fmt: skip
-    return ColonyWalk(cells, offsets, arrived, lengths, turns)
+    return ColonyWalk(cells, offsets, arrived, lengths, turns, costs if use_cost else None)
 
 
 def ant_walk(

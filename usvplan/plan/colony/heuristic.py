@@ -33,6 +33,10 @@ reports there are whole water regions that cannot reach the goal), because
 their dead ends are wider than one cell; with a goal-aware field ants do not
 enter them anyway.
 
+- :func:`time_to_go`: with a current (issue 19), the geodesic field with each move
+  costing its time index (:func:`usvplan.plan.current.move_costs`); :func:`index_to_go`
+  takes the same costs.
+
 All distances are in cell units (Lgrid = 1): 1 for orthogonal and √2 for
 diagonal moves.
 """
@@ -214,6 +218,8 @@ def _index_dijkstra(
     weight_length: float,
     weight_turns: float,
     use_coordination: bool,
+    move_cost: NDArray[np.float32],
+    use_cost: bool,
 ) -> NDArray[np.float64]:
     rows, cols = occupancy.shape
     n = rows * cols
@@ -255,7 +261,13 @@ def _index_dijkstra(
         if not move_allowed(occupancy, coordination, pr, pc, k, use_coordination):
             continue
         pcell = pr * cols + pc
-        nv = key + weight_length * STEP_LENGTH[k]
+        if use_cost:
+            step = float(move_cost[pr, pc, k])
+            if not np.isfinite(step):
+                continue  # blocked against the current
+            nv = key + weight_length * step
+        else:
+            nv = key + weight_length * STEP_LENGTH[k]
         for s2 in (pcell * 9 + k, pcell * 9 + 8):
             if nv < value[s2]:
                 value[s2] = nv
@@ -278,8 +290,12 @@ def index_to_go(
     weight_length: float = 1.0,
     weight_turns: float = 1.0,
     use_coordination: bool = True,
+    move_cost: NDArray[np.float32] | None = None,
 ) -> NDArray[np.float64]:
     """Least remaining comprehensive index ``a L + b T`` (eq. 13) to the goal, per heading.
+
+    With ``move_cost`` (a current, :func:`usvplan.plan.current.move_costs`) ``L`` is the
+    time index, each move costing its entry there (``inf``: blocked).
 
     ``V[r, c, k]`` is the smallest ``a L + b T`` of a path from cell ``(r, c)`` to
     the goal for a vessel that arrived at ``(r, c)`` moving in direction ``k``
@@ -305,9 +321,95 @@ def index_to_go(
     gr, gc = int(goal_rc[0]), int(goal_rc[1])
     if not (0 <= gr < occ.shape[0] and 0 <= gc < occ.shape[1]) or occ[gr, gc]:
         raise ValueError(f"goal {goal_rc} is off the {occ.shape} grid or on an obstacle")
+    cost, use_cost = _cost_arg(move_cost, occ.shape)
     return _index_dijkstra(
-        occ, coord, gr, gc, float(weight_length), float(weight_turns), bool(use_coordination)
-    )
+        occ, coord, gr, gc, float(weight_length), float(weight_turns), bool(use_coordination),
+        cost, use_cost,
+    )  # fmt: skip
+
+
+def _cost_arg(
+    move_cost: NDArray[np.float32] | None, shape: tuple[int, ...]
+) -> tuple[NDArray[np.float32], bool]:
+    """The kernels' move-cost argument: the checked costs, or a dummy (same type) and False."""
+    if move_cost is None:
+        return np.zeros((1, 1, 8), dtype=np.float32), False
+    cost = np.ascontiguousarray(move_cost, dtype=np.float32)
+    if cost.shape != (*shape, 8):
+        raise ValueError(f"move_cost must have shape {(*shape, 8)}, got {cost.shape}")
+    return cost, True
+
+
+@kernel
+def _time_dijkstra(
+    occupancy: NDArray[np.bool_],
+    coordination: NDArray[np.bool_],
+    move_cost: NDArray[np.float32],
+    goal_r: int,
+    goal_c: int,
+    use_coordination: bool,
+) -> NDArray[np.float64]:
+    rows, cols = occupancy.shape
+    value = np.full((rows, cols), np.inf)
+    cap = 8 * rows * cols + 1
+    keys = np.empty(cap, dtype=np.float64)
+    items = np.empty(cap, dtype=np.int64)
+    value[goal_r, goal_c] = 0.0
+    size = int(0)  # noqa: UP018 - int64, not Literal[int](0): one compile (jit.py)
+    size = heap_push(keys, items, size, 0.0, goal_r * cols + goal_c)
+    while size > 0:
+        key, item, size = heap_pop(keys, items, size)
+        r = item // cols
+        c = item - r * cols
+        if key > value[r, c]:
+            continue
+        for d in range(8):
+            # costs are not symmetric in a current: relax the cell that moves *into* (r, c)
+            pr = r - DIRECTIONS_RC[d, 0]
+            pc = c - DIRECTIONS_RC[d, 1]
+            if pr < 0 or pc < 0 or pr >= rows or pc >= cols or occupancy[pr, pc]:
+                continue
+            if not move_allowed(occupancy, coordination, pr, pc, d, use_coordination):
+                continue
+            step = float(move_cost[pr, pc, d])
+            if not np.isfinite(step):
+                continue
+            nv = key + step
+            if nv < value[pr, pc]:
+                value[pr, pc] = nv
+                size = heap_push(keys, items, size, nv, pr * cols + pc)
+    return value
+
+
+def time_to_go(
+    occupancy: NDArray[np.bool_],
+    coordination: NDArray[np.bool_],
+    goal_rc: tuple[int, int],
+    move_cost: NDArray[np.float32],
+    *,
+    use_coordination: bool = True,
+) -> NDArray[np.float64]:
+    """Least time index (still-water cells) from every cell to the goal in a current.
+
+    The geodesic d(j, E) with the paper's length index read as travel time (issue 19):
+    Dijkstra backwards from the goal over the ants' moves, each costing its entry of
+    ``move_cost`` (:func:`usvplan.plan.current.move_costs`; ``inf`` = blocked). Cells
+    that cannot reach the goal get ``inf``.
+
+    Examples
+    --------
+    >>> occ = np.zeros((1, 3), dtype=bool)
+    >>> cost = np.ones((1, 3, 8), dtype=np.float32); cost[:, :, 2] = 3.0  # east is slow
+    >>> time_to_go(occ, np.zeros_like(occ), (0, 2), cost).tolist()
+    [[6.0, 3.0, 0.0]]
+    """
+    occ = np.ascontiguousarray(occupancy, dtype=np.bool_)
+    coord = np.ascontiguousarray(coordination, dtype=np.bool_)
+    gr, gc = int(goal_rc[0]), int(goal_rc[1])
+    if not (0 <= gr < occ.shape[0] and 0 <= gc < occ.shape[1]) or occ[gr, gc]:
+        raise ValueError(f"goal {goal_rc} is off the {occ.shape} grid or on an obstacle")
+    cost, _ = _cost_arg(move_cost, occ.shape)
+    return _time_dijkstra(occ, coord, cost, gr, gc, bool(use_coordination))
 
 
 # ---------------------------------------------------------------- dead ends
@@ -452,5 +554,6 @@ __all__ = [
     "heap_push",
     "heuristic_field",
     "index_to_go",
+    "time_to_go",
     "unreachable_cells",
 ]

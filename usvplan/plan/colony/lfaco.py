@@ -55,10 +55,12 @@ from usvplan.plan.colony.heuristic import (
     dead_end_cells,
     heuristic_field,
     index_to_go,
+    time_to_go,
     unreachable_cells,
 )
+from usvplan.plan.current import Water, move_costs
 from usvplan.plan.jit import kernel
-from usvplan.plan.moves import DIRECTIONS_RC
+from usvplan.plan.moves import DIRECTIONS_RC, STEP_LENGTH
 from usvplan.plan.params import AcoParams, ConcreteHeuristic
 from usvplan.types import Cell, CellPath, IterationRecord
 
@@ -94,6 +96,12 @@ class AcoResult:
         Wall time of the run, seconds (set-up included).
     closed_cells : int
         Free cells closed to the ants before the run (dead ends, unreachable).
+    length_m : float or None
+        The best path's length in metres (when the colony was given :class:`Water`).
+    time_s : float or None
+        Its travel time at the planned speed through the water, in the current if any.
+    move_time_s : (n - 1,) float64 or None
+        The time of each of its moves, seconds (summing to ``time_s``).
     """
 
     cells: CellPath | None
@@ -106,6 +114,9 @@ class AcoResult:
     interrupted: bool
     runtime_s: float
     closed_cells: int = 0
+    length_m: float | None = None
+    time_s: float | None = None
+    move_time_s: NDArray[np.float64] | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -302,6 +313,7 @@ def run_colony(
     rng: np.random.Generator | int | None,
     follower_index: FollowerIndex | None = None,
     on_iteration: Callable[[IterationRecord], None] | None = None,
+    water: Water | None = None,
 ) -> AcoResult:
     """Run an ant colony variant (shared by LF-ACO and the classic ACA baseline).
 
@@ -310,6 +322,7 @@ def run_colony(
     """
     t0 = time.perf_counter()
     occ, coord = _check_inputs(occupancy, coordination, start, goal)
+    costs = move_costs(water, occ) if water is not None and water.flowing else None
     rng = np.random.default_rng(rng)
     start_rc = (start.row, start.col)
     goal_rc = (goal.row, goal.col)
@@ -323,19 +336,28 @@ def run_colony(
             f"goal cell ({goal.row}, {goal.col}) cannot be reached from start cell "
             f"({start.row}, {start.col}) through water; pick both in the same water region"
         )
+    # in a current the length index is the time index (still-water cells): time-to-go
+    reach = geo if costs is None else time_to_go(occ, coord, goal_rc, costs,
+                                                 use_coordination=use_coord)  # fmt: skip
+    if not math.isfinite(reach[start_rc]):
+        raise PlanningError(
+            f"goal cell ({goal.row}, {goal.col}) cannot be reached from start cell "
+            f"({start.row}, {start.col}) at {water.water_speed_mps if water else 0:g} m/s "
+            "through the water: the current is faster than the vessel on every way there"
+        )
     if first.heuristic == "geodesic":
-        dist = geo
+        dist = reach
     elif first.heuristic == "index":
         dist = index_to_go(
             occ, coord, goal_rc, weight_length=first.weight_length,
-            weight_turns=first.weight_turns, use_coordination=use_coord,
+            weight_turns=first.weight_turns, use_coordination=use_coord, move_cost=costs,
         )  # fmt: skip
     else:
         dist = heuristic_field("paper", occ, coord, goal_rc, use_coordination=use_coord)
     if first.close_dead_ends:
         closed = dead_end_cells(
             occ, coord, start_rc, goal_rc, use_coordination=use_coord,
-            closed=unreachable_cells(geo, occ),
+            closed=unreachable_cells(reach, occ),
         )  # fmt: skip
     else:
         closed = np.zeros_like(occ)
@@ -355,7 +377,7 @@ def run_colony(
         tmin = rule.tau_min if rule.tau_min is not None else tmax / (2.0 * n_cells)
         return (min(tmin, 0.5 * tmax), tmax) if rule.tau_min is None else (tmin, tmax)
 
-    s_est = max(a * float(geo[start_rc]), 1e-9) if a > 0 else max(b, 1e-9)
+    s_est = max(a * float(reach[start_rc]), 1e-9) if a > 0 else max(b, 1e-9)
     tmin, tmax = bounds(s_est, int(math.ceil(geo[start_rc])) + 1)
     if rule.tau0 is not None:
         tau0 = rule.tau0
@@ -378,7 +400,8 @@ def run_colony(
             seeds = rng.integers(0, np.iinfo(np.uint64).max, size=ants, dtype=np.uint64,
                                  endpoint=True)  # fmt: skip
             walk = walk_colony(occ, coord, closed, dist, tau, start_rc, goal_rc, seeds,
-                               rule.walk, stamp=stamp, mark0=1 + (it - 1) * ants)  # fmt: skip
+                               rule.walk, stamp=stamp, mark0=1 + (it - 1) * ants,
+                               move_cost=costs)  # fmt: skip
             record, it_best, it_worst, s_all = _score(walk, a, b, it)
             deposit = np.zeros(ants, dtype=np.float64)
             best_extra = 0.0
@@ -421,6 +444,7 @@ def run_colony(
         logger.warning(
             "colony interrupted after %d iterations; keeping the best path", len(history)
         )
+    length_m, time_s, move_time_s = _timing(best_cells, water, costs)
     return AcoResult(
         cells=None if best_cells is None else CellPath(best_cells),
         best_index=best_s,
@@ -432,14 +456,38 @@ def run_colony(
         interrupted=interrupted,
         runtime_s=time.perf_counter() - t0,
         closed_cells=n_closed,
+        length_m=length_m,
+        time_s=time_s,
+        move_time_s=move_time_s,
     )
+
+
+def _timing(
+    cells: NDArray[np.int64] | None, water: Water | None, costs: NDArray[np.float32] | None
+) -> tuple[float | None, float | None, NDArray[np.float64] | None]:
+    """Length (m), time (s) and per-move times (s) of a path at the planned water speed."""
+    if cells is None or water is None:
+        return None, None, None
+    steps = np.diff(cells, axis=0)
+    dirs = np.array([_direction_of(int(dr), int(dc)) for dr, dc in steps], dtype=np.int64)
+    length_m = float(STEP_LENGTH[dirs].sum()) * water.cell_size_m if dirs.size else 0.0
+    if costs is None:
+        index = STEP_LENGTH[dirs]
+    else:
+        index = costs[cells[:-1, 0], cells[:-1, 1], dirs].astype(np.float64)
+    move_time_s = index * water.cell_size_m / water.water_speed_mps
+    return length_m, float(move_time_s.sum()), move_time_s
 
 
 def _score(
     walk: ColonyWalk, a: float, b: float, iteration: int
 ) -> tuple[IterationRecord, int, int, NDArray[np.float64]]:
-    """Index S_k of every ant (eq. 13), the iteration's best and worst, and its record."""
-    s_all = a * walk.length_cells + b * walk.turns.astype(np.float64)
+    """Index S_k of every ant (eq. 13), the iteration's best and worst, and its record.
+
+    In a current the length L_k is the walk's time index (still-water cells).
+    """
+    span = walk.length_cells if walk.cost_cells is None else walk.cost_cells
+    s_all = a * span + b * walk.turns.astype(np.float64)
     arrived = walk.arrived
     n_arr = int(arrived.sum())
     if n_arr == 0:
@@ -472,6 +520,7 @@ def plan_leader(
     rng: np.random.Generator | int | None,
     follower_index: FollowerIndex | None = None,
     on_iteration: Callable[[IterationRecord], None] | None = None,
+    water: Water | None = None,
 ) -> AcoResult:
     """Plan the leader's path with the improved ant colony (paper 3, Algorithm 1).
 
@@ -495,6 +544,15 @@ def plan_leader(
         ``(n, 2)`` int64; the iteration-best leader deposits ``Q / F_k`` more.
     on_iteration : callable, optional
         Called with each iteration's :class:`~usvplan.types.IterationRecord`.
+    water : Water, optional
+        The current and the vessel's planned speed through the water
+        (:func:`usvplan.plan.current.water_of`). With a nonzero current the colony
+        minimises travel time (issue 19): the length index L (eq. 13, 15) becomes the
+        time index, each move costing ``l V / g`` still-water cells (``g`` the ground
+        speed along it, the vessel crabbing), a move the vessel cannot make good is
+        blocked, and the geodesic and index heuristics become times to go. Given at
+        all, the result reports ``length_m``, ``time_s`` and ``move_time_s``. None or
+        still water: the paper's colony, unchanged.
 
     Returns
     -------
@@ -526,7 +584,7 @@ def plan_leader(
     return run_colony(
         occupancy, coordination, start, goal, rule, ants=params.ants,
         iterations=params.iterations, rng=rng, follower_index=follower_index,
-        on_iteration=on_iteration,
+        on_iteration=on_iteration, water=water,
     )  # fmt: skip
 
 
