@@ -24,7 +24,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from usvplan.plan.jit import kernel
 from usvplan.plan.moves import DIRECTIONS_RC, STEP_LENGTH
-from usvplan.types import Grid
+from usvplan.types import Formation, Grid
 
 
 def ground_speed_mps(
@@ -141,6 +141,12 @@ def planned_water_speed_mps(top_speeds_mps: Sequence[float], params: object) -> 
     """
     margin = float(getattr(params, "speed_margin", 1.0) or 1.0)
     return float(min(top_speeds_mps)) * margin
+
+
+def fleet_water_speed_mps(formation: Formation, params: object) -> float:
+    """:func:`planned_water_speed_mps` of a formation's vessels (leader and followers)."""
+    speeds = [formation.leader_max_speed_mps, *(f.max_speed_mps for f in formation.followers)]
+    return planned_water_speed_mps(speeds, params)
 
 
 def water_of(grid: Grid, water_speed_mps: float) -> Water | None:

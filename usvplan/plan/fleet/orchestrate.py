@@ -29,6 +29,7 @@ from numpy.typing import NDArray
 
 from usvplan.errors import ParameterError, PlanningError
 from usvplan.plan.colony.lfaco import AcoResult, plan_leader
+from usvplan.plan.current import fleet_water_speed_mps, water_of
 from usvplan.plan.fleet.checks import clearance_m, formation_figures, gate, plan_tracks
 from usvplan.plan.fleet.followers import follower_index_of
 from usvplan.plan.fleet.grid_fleet import followers_for, plan_grid_followers
@@ -171,6 +172,7 @@ def _colony(
     result = plan_leader(
         grid.occupancy, grid.coordination, start, goal, aco, rng=rng,
         follower_index=hook, on_iteration=on_iteration,
+        water=water_of(grid, fleet_water_speed_mps(formation, fleet)),  # time-optimal (#19)
     )  # fmt: skip
     if result.cells is None:
         hint = "iterations" + ("" if aco.heuristic == "geodesic" else ", or --heuristic geodesic")

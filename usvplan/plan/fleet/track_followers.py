@@ -64,6 +64,7 @@ from numpy.typing import NDArray
 
 from usvplan.errors import PlanningError
 from usvplan.frames import cells_to_xy_m, xy_m_to_cells, xy_m_to_grid_f
+from usvplan.plan.current import fleet_water_speed_mps
 from usvplan.plan.fleet.grid_fleet import end_cells
 from usvplan.plan.fleet.schedule import schedule_stations, stretches_over, timed_tracks
 from usvplan.plan.fleet.stage import FleetContext, FleetMotion
@@ -599,10 +600,11 @@ def plan_track_followers(ctx: FleetContext) -> FleetMotion:
     """
     setup = ctx.setup
     with ctx.clock.stage("smoothing"):
-        route = leader_route(ctx.grid, ctx.leader_rc, ctx.fleet)
+        water_mps = fleet_water_speed_mps(ctx.formation, ctx.fleet)  # time-optimal in a current
+        route = leader_route(ctx.grid, ctx.leader_rc, ctx.fleet, water_speed_mps=water_mps)
         if ctx.formation.followers:
             route = formation_route(ctx.grid, ctx.leader_rc, _lateral_m(ctx), ctx.fleet,
-                                    route) or route  # fmt: skip
+                                    route, water_speed_mps=water_mps) or route  # fmt: skip
         step = STATION_CELLS * setup.cell_m
         if ctx.formation.followers:
             step = min(step, 0.25 * setup.spacing_m)

@@ -168,15 +168,22 @@ def grown_obstacles(occupancy: NDArray[np.bool_], leader_rc: NDArray[np.int64],
 
 
 def _fine_grid(grid: Grid, occupancy: NDArray[np.bool_], k: int) -> Grid:
-    """A grid of the fine obstacle cells in the chart's plane frame (same origin, cells / k)."""
+    """A grid of the fine obstacle cells in the chart's plane frame (same origin, cells / k).
+
+    The chart's current, if any, is repeated onto the fine cells.
+    """
+    current = None
+    if grid.current_mps is not None:
+        current = np.repeat(np.repeat(np.asarray(grid.current_mps), k, axis=0), k, axis=1)
+        current = np.where(occupancy[..., None], np.float32(0.0), current)
     return Grid(occupancy, occupancy.astype(np.float32), np.zeros_like(occupancy),
                 grid.cell_size_m / k, None, 1.0, 0.0, None, grid.source_name,
-                grid.source_sha256)  # fmt: skip
+                grid.source_sha256, current_mps=current)  # fmt: skip
 
 
 def formation_route(grid: Grid, leader_rc: NDArray[np.int64], half_width_m: float,
-                    fleet: FleetParams, plain: LeaderRoute, *,
-                    max_ratio: float = 1.015) -> LeaderRoute | None:  # fmt: skip
+                    fleet: FleetParams, plain: LeaderRoute, *, max_ratio: float = 1.015,
+                    water_speed_mps: float | None = None) -> LeaderRoute | None:  # fmt: skip
     """The leader's route pulled taut around the obstacles grown by (a share of) the half-width.
 
     Parameters
@@ -193,6 +200,10 @@ def formation_route(grid: Grid, leader_rc: NDArray[np.int64], half_width_m: floa
         The route smoothed at the plain track clearance (the length reference).
     max_ratio : float
         The route may be at most this many times longer than ``plain``.
+    water_speed_mps : float, optional
+        The leader's planned speed through the water. With it and a current on the
+        grid (``plain.time_s`` set) the route is smoothed for time and may take at
+        most ``max_ratio`` times as long as ``plain`` instead (issue 19).
 
     Returns
     -------
@@ -216,12 +227,17 @@ def formation_route(grid: Grid, leader_rc: NDArray[np.int64], half_width_m: floa
             continue
         grown, path = got
         path = _corners(path)
-        route = leader_route(_fine_grid(grid, grown, k), path, fine_fleet)
-        if (route.level != "taut" or route.length_m > max_ratio * plain.length_m
+        route = leader_route(_fine_grid(grid, grown, k), path, fine_fleet,
+                             water_speed_mps=water_speed_mps)  # fmt: skip
+        if route.time_s is not None and plain.time_s is not None:
+            too_long = route.time_s > max_ratio * plain.time_s
+        else:
+            too_long = route.length_m > max_ratio * plain.length_m
+        if (route.level != "taut" or too_long
                 or heading_change_rad(route.xy_m) > turn_budget
                 or min_clearance_m(obstacles, route.xy_m) < need_m):  # fmt: skip
             continue
         level = "taut, formation width" if share == 1.0 else \
             f"taut, {share:.0%} of the formation width"  # fmt: skip
-        return LeaderRoute(route.xy_m, route.turns, level)
+        return LeaderRoute(route.xy_m, route.turns, level, route.time_s)
     return None

@@ -8,6 +8,11 @@ every leg, taut leg and arc chord keeping the band of ``track_clearance_cells``
 strategy are then offsets of this track, so the whole fleet is as short and as
 straight as a lone vessel.
 
+In a current (issue 19) every stage minimises travel time instead of length at the
+planned speed through the water (:class:`usvplan.plan.current.Water`): pruning and the taut
+string take no shortcut that is slower in the current, and the smoothing keeps the
+fastest candidate, so the colony's time-optimal path is not smoothed back to the shortest.
+
 The result is checked exactly (:func:`usvplan.plan.safety.checks.min_clearance_m`
 against the obstacle cells): the band test is exact between cell centres but
 not at a vertex that slid off one, so when the exact clearance falls short the
@@ -23,11 +28,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from usvplan.frames import cells_to_xy_m
+from usvplan.plan.current import Water, flowing_water, track_time_s
 from usvplan.plan.moves import count_turns
 from usvplan.plan.params import FleetParams
 from usvplan.plan.safety.checks import min_clearance_m
 from usvplan.plan.track.clearance import MAX_CLEARANCE_CELLS, prune_with_clearance
-from usvplan.plan.track.prune import timing_keep_mask
+from usvplan.plan.track.prune import timing_keep_mask, tpoa_prune
 from usvplan.plan.track.smooth import smooth_cells, smooth_track
 from usvplan.types import Grid
 
@@ -51,11 +57,14 @@ class LeaderRoute:
         Corners of the track before rounding (paper eq. 16 on the pruned path).
     level : str
         The smoothing level that held the clearance (one of :data:`LEVELS`).
+    time_s : float or None
+        In a current: the time to sail it at the planned speed through the water.
     """
 
     xy_m: NDArray[np.float64]
     turns: int
     level: str
+    time_s: float | None = None
 
     @property
     def length_m(self) -> float:
@@ -70,8 +79,8 @@ def obstacle_grid(grid: Grid) -> Grid:
     )
 
 
-def _candidate(grid: Grid, cells: NDArray[np.int64], level: str,
-               fleet: FleetParams) -> tuple[NDArray[np.float64], int]:  # fmt: skip
+def _candidate(grid: Grid, cells: NDArray[np.int64], level: str, fleet: FleetParams,
+               water: Water | None) -> tuple[NDArray[np.float64], int]:  # fmt: skip
     """The track at one smoothing level and its corner count."""
     occ = np.asarray(grid.occupancy, dtype=bool)
     cell_m = float(grid.cell_size_m)
@@ -82,10 +91,13 @@ def _candidate(grid: Grid, cells: NDArray[np.int64], level: str,
         _, smoothed = smooth_cells(
             occ, cell_m, cells, must_keep=timing_keep_mask(cells), lam=fleet.lam,
             arc_spacing_m=fleet.arc_spacing_m, pruning="shortest", tighten=True,
-            clearance_cells=band,
+            clearance_cells=band, water=water,
         )  # fmt: skip
         return np.asarray(smoothed.track_xy_m, dtype=np.float64), smoothed.turns
-    kept = prune_with_clearance(occ, cells, clearance_cells=band)
+    if water is None:
+        kept = prune_with_clearance(occ, cells, clearance_cells=band)
+    else:  # the same pruning, taking no shortcut that is slower in the current
+        kept = tpoa_prune(occ, cells, clearance_cells=band, water=water)
     pts = cells_to_xy_m(cells[kept], grid.rows, cell_m)
     if level == "pruned":
         return pts, count_turns(pts)
@@ -94,7 +106,8 @@ def _candidate(grid: Grid, cells: NDArray[np.int64], level: str,
     return np.asarray(smoothed.track_xy_m, dtype=np.float64), smoothed.turns
 
 
-def leader_route(grid: Grid, leader_rc: NDArray[np.int64], fleet: FleetParams) -> LeaderRoute:
+def leader_route(grid: Grid, leader_rc: NDArray[np.int64], fleet: FleetParams, *,
+                 water_speed_mps: float | None = None) -> LeaderRoute:  # fmt: skip
     """Smooth the leader's cell path as a lone vessel's, keeping the track clearance.
 
     Parameters
@@ -105,6 +118,10 @@ def leader_route(grid: Grid, leader_rc: NDArray[np.int64], fleet: FleetParams) -
         The leader's cell path (row, col), 8-connected.
     fleet : FleetParams
         ``track_clearance_cells``, ``lam``, ``arc_spacing_m`` and ``smooth`` are used.
+    water_speed_mps : float, optional
+        The leader's planned speed through the water
+        (:func:`usvplan.plan.current.planned_water_speed_mps`). With it and a nonzero
+        ``grid.current_mps`` the route is smoothed for time, not length.
 
     Returns
     -------
@@ -115,10 +132,16 @@ def leader_route(grid: Grid, leader_rc: NDArray[np.int64], fleet: FleetParams) -
     cells = np.asarray(leader_rc, dtype=np.int64)
     need_m = fleet.track_clearance_cells * grid.cell_size_m
     obstacles = obstacle_grid(grid)
+    water = flowing_water(grid, water_speed_mps)
+
+    def route(xy: NDArray[np.float64], turns: int, level: str) -> LeaderRoute:
+        time_s = None if water is None else track_time_s(water, grid.rows, xy)
+        return LeaderRoute(xy, turns, level, time_s)
+
     for level in LEVELS[:-1] if fleet.smooth else ():
-        xy, turns = _candidate(grid, cells, level, fleet)
+        xy, turns = _candidate(grid, cells, level, fleet, water)
         if min_clearance_m(obstacles, xy) >= need_m - 1e-9:
-            return LeaderRoute(xy, turns, level)
+            return route(xy, turns, level)
         LOG.debug("leader route at level %r grazes an obstacle; stepping back", level)
-    xy, turns = _candidate(grid, cells, "raw", fleet)
-    return LeaderRoute(xy, turns, "raw")
+    xy, turns = _candidate(grid, cells, "raw", fleet, water)
+    return route(xy, turns, "raw")

@@ -22,6 +22,11 @@ point, since from it the rest of the path may need more or longer legs.
 polyline is shortest among all subsets whose legs are in sight (eq. 20), by
 dynamic programming over the path order. Its graph contains every leg the
 greedy pruning uses, so it is never longer than :func:`tpoa_prune`.
+
+In a current (issue 19) both take a :class:`usvplan.plan.current.Water`: a leg's length
+becomes its travel time, sampled along it in the current, so the greedy pruning takes a
+shortcut only when it is not slower than the cells it replaces and the dynamic programme
+keeps the fastest subsequence: a time-optimal path is not pruned back to the shortest.
 """
 
 from __future__ import annotations
@@ -31,8 +36,37 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from usvplan.plan.current import Water, chord_cost
 from usvplan.plan.jit import kernel
 from usvplan.plan.moves import band_clear, segment_clear_f
+
+_NO_CURRENT = np.zeros((1, 1, 2), dtype=np.float64)  # still water: same kernel types
+_TIME_TOL = 1e-9
+
+
+@kernel
+def _prefix_cost(
+    current: NDArray[np.float64], speed: float, points_cr: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """Time index along the path up to each point (still-water cells; waits cost 0)."""
+    n = points_cr.shape[0]
+    out = np.zeros(n)
+    for i in range(1, n):
+        out[i] = out[i - 1] + chord_cost(current, speed, points_cr[i - 1, 0],
+                                         points_cr[i - 1, 1], points_cr[i, 0],
+                                         points_cr[i, 1])  # fmt: skip
+    return out
+
+
+def _water_args(
+    water: Water | None, points_cr: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], float, bool, NDArray[np.float64]]:
+    """The kernels' current, speed, flag and the path's prefix time index."""
+    if water is None or not water.flowing:
+        return _NO_CURRENT, 1.0, False, np.zeros(points_cr.shape[0])
+    cur = np.ascontiguousarray(water.current_mps, dtype=np.float64)
+    speed = float(water.water_speed_mps)
+    return cur, speed, True, _prefix_cost(cur, speed, points_cr)
 
 
 @kernel
@@ -42,10 +76,15 @@ def _tpoa_kernel(
     limit: NDArray[np.int64],
     half: float,
     work: NDArray[np.int64],
+    current: NDArray[np.float64],
+    speed: float,
+    use_water: bool,
+    prefix: NDArray[np.float64],
 ) -> NDArray[np.int64]:
     """Kept indices: from ``a`` the farthest ``b <= limit[a]`` in sight (Algorithm 2).
 
-    ``work[0]`` counts the sight tests made.
+    ``work[0]`` counts the sight tests made. With ``use_water`` a leg in sight is taken
+    only when it is not slower in the current than the path it replaces (``prefix``).
     """
     n = points_cr.shape[0]
     kept = np.empty(n, dtype=np.int64)
@@ -60,7 +99,13 @@ def _tpoa_kernel(
                 occupancy, points_cr[a, 0], points_cr[a, 1], points_cr[b, 0], points_cr[b, 1],
                 half,
             ):  # fmt: skip
-                break
+                if not use_water:
+                    break
+                along = prefix[b] - prefix[a]
+                chord = chord_cost(current, speed, points_cr[a, 0], points_cr[a, 1],
+                                   points_cr[b, 0], points_cr[b, 1])  # fmt: skip
+                if chord <= along + _TIME_TOL * (1.0 + along):
+                    break
             b -= 1
         kept[count] = b
         count += 1
@@ -78,6 +123,9 @@ def _shortest_kernel(
     window: int,
     half: float,
     work: NDArray[np.int64],
+    current: NDArray[np.float64],
+    speed: float,
+    use_water: bool,
 ) -> NDArray[np.int64]:
     """Kept indices of the shortest in-sight subsequence (DP in path order).
 
@@ -85,7 +133,8 @@ def _shortest_kernel(
     ... <= limit[a]``, the scan ending after ``max_misses`` consecutive points
     out of sight or ``window`` points (``<= 0``: no such bound); the legs of the
     greedy pruning ``greedy`` are always in the graph. ``work[0]`` counts the
-    sight tests made.
+    sight tests made. With ``use_water`` a leg's length is its time index in the
+    current (:func:`usvplan.plan.current.chord_cost`): the fastest subsequence.
     """
     n = points_cr.shape[0]
     dist = np.full(n, np.inf)
@@ -108,7 +157,10 @@ def _shortest_kernel(
                 work[0] += 1
             if b == a + 1 or band_clear(occupancy, ca, ra, cb, rb, half):
                 misses = 0
-                through = dist[a] + math.hypot(cb - ca, rb - ra)
+                if use_water:
+                    through = dist[a] + chord_cost(current, speed, ca, ra, cb, rb)
+                else:
+                    through = dist[a] + math.hypot(cb - ca, rb - ra)
                 if through < dist[b]:
                     dist[b] = through
                     pred[b] = a
@@ -120,7 +172,10 @@ def _shortest_kernel(
             g += 1
         if g < greedy.shape[0] - 1 and greedy[g] == a:
             b = greedy[g + 1]
-            leg = math.hypot(points_cr[b, 0] - ca, points_cr[b, 1] - ra)
+            if use_water:
+                leg = chord_cost(current, speed, ca, ra, points_cr[b, 0], points_cr[b, 1])
+            else:
+                leg = math.hypot(points_cr[b, 0] - ca, points_cr[b, 1] - ra)
             if dist[a] + leg < dist[b]:
                 dist[b] = dist[a] + leg
                 pred[b] = a
@@ -165,6 +220,7 @@ def tpoa_prune(
     must_keep: NDArray[np.bool_] | None = None,
     clearance_cells: float = 0.0,
     work: NDArray[np.int64] | None = None,
+    water: Water | None = None,
 ) -> NDArray[np.int64]:
     """Indices of the points of a cell path kept by TPOA (paper eq. 20, Algorithm 2).
 
@@ -184,6 +240,12 @@ def tpoa_prune(
     work : (1,) int64 array, optional
         When given, the number of sight tests (eq. 20) made is added to
         ``work[0]``: the pruning's cost, counted for tests and benchmarks.
+    water : Water, optional
+        A current and the planned speed through the water (issue 19): a shortcut in
+        sight is taken only when it is not slower in the current than the cells it
+        replaces (its time sampled along it, :func:`usvplan.plan.current.chord_cost`),
+        so a time-optimal path is not pruned back to the shortest. None or still
+        water: the paper's rule.
 
     Returns
     -------
@@ -212,7 +274,9 @@ def tpoa_prune(
     occ, points_cr, limit = _prepare(occupancy, cells_rc, must_keep)
     if points_cr.shape[0] == 1:
         return np.zeros(1, dtype=np.int64)
-    return _tpoa_kernel(occ, points_cr, limit, float(clearance_cells), _counter(work))
+    cur, speed, use_water, prefix = _water_args(water, points_cr)
+    return _tpoa_kernel(occ, points_cr, limit, float(clearance_cells), _counter(work), cur,
+                        speed, use_water, prefix)  # fmt: skip
 
 
 def _counter(work: NDArray[np.int64] | None) -> NDArray[np.int64]:
@@ -266,6 +330,7 @@ def shortest_prune(
     window: int | None = None,
     clearance_cells: float = 0.0,
     work: NDArray[np.int64] | None = None,
+    water: Water | None = None,
 ) -> NDArray[np.int64]:
     """Indices of the path points whose in-sight polyline is shortest (ours, after eq. 20).
 
@@ -297,6 +362,10 @@ def shortest_prune(
     work : (1,) int64 array, optional
         When given, the number of sight tests (eq. 20) made (the greedy pass's included) is added to
         ``work[0]``: the pruning's cost, counted for tests and benchmarks.
+    water : Water, optional
+        A current (issue 19): the fastest subsequence instead, each leg timed in the
+        current sampled along it (:func:`usvplan.plan.current.chord_cost`); never
+        slower than the greedy pruning with the same ``water``, nor than the input.
 
     Returns
     -------
@@ -330,10 +399,12 @@ def shortest_prune(
         return np.zeros(1, dtype=np.int64)
     half = float(clearance_cells)
     tests = _counter(work)
-    greedy = _tpoa_kernel(occ, points_cr, limit, half, tests)
+    cur, speed, use_water, prefix = _water_args(water, points_cr)
+    greedy = _tpoa_kernel(occ, points_cr, limit, half, tests, cur, speed, use_water, prefix)
     return _shortest_kernel(
-        occ, points_cr, limit, greedy, max_misses or 0, window or 0, half, tests
-    )
+        occ, points_cr, limit, greedy, max_misses or 0, window or 0, half, tests, cur, speed,
+        use_water,
+    )  # fmt: skip
 
 
 def timing_keep_mask(

@@ -50,6 +50,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from usvplan.errors import SafetyError
 from usvplan.frames import cells_to_xy_m, xy_m_to_grid_f
+from usvplan.plan.current import Water, track_time_s
 from usvplan.plan.moves import count_turns, first_blocked_segment
 from usvplan.plan.track.prune import shortest_prune, tpoa_prune
 from usvplan.plan.track.taut import tighten_polyline
@@ -456,6 +457,7 @@ def smooth_cells(
     tighten: bool = False,
     pruning: str = "greedy",
     clearance_cells: float = 0.0,
+    water: Water | None = None,
 ) -> tuple[NDArray[np.int64], SmoothedTrack]:
     """Prune a cell path by TPOA and round its corners: the whole of paper section 5.
 
@@ -492,6 +494,11 @@ def smooth_cells(
         Every pruned leg, taut leg and arc chord keeps this clearance (its copies
         this many cells to either side are clear too; :func:`usvplan.plan.moves.band_clear`).
         0 (default): the paper's test, legs may touch obstacle corners.
+    water : Water, optional
+        A current and the planned speed through the water (issue 19): pruning and the
+        taut string take no shortcut that is slower in the current, and "shortest"
+        above reads "fastest" (the track's time sampled along it,
+        :func:`usvplan.plan.current.track_time_s`). None or still water: by length.
 
     Returns
     -------
@@ -516,8 +523,15 @@ def smooth_cells(
     rows = occ.shape[0]
     half = float(clearance_cells)
     prune = shortest_prune if pruning == "shortest" else tpoa_prune
-    kept = prune(occ, cells, must_keep=must_keep, clearance_cells=half)
+    timed = water is not None and water.flowing
+    flow = water if timed else None
+    kept = prune(occ, cells, must_keep=must_keep, clearance_cells=half, water=flow)
     pts = cells_to_xy_m(cells[kept], rows, cell_size_m)
+
+    def measure(track: SmoothedTrack) -> float:
+        if flow is None:
+            return track.length_m
+        return track_time_s(flow, rows, track.track_xy_m)
 
     def rounded(points: NDArray[np.float64]) -> SmoothedTrack:
         return smooth_track(
@@ -529,9 +543,9 @@ def smooth_cells(
     if not tighten:
         return best_kept, best
     if pruning != "greedy":  # the paper's pruning is a candidate too: its arcs may cut more
-        greedy = tpoa_prune(occ, cells, must_keep=must_keep, clearance_cells=half)
+        greedy = tpoa_prune(occ, cells, must_keep=must_keep, clearance_cells=half, water=flow)
         track = rounded(cells_to_xy_m(cells[greedy], rows, cell_size_m))
-        if track.length_m < best.length_m:
+        if measure(track) < measure(best):
             best_kept, best = greedy, track
     pinned = None if must_keep is None else np.asarray(must_keep, dtype=bool)
     candidates = (
@@ -541,8 +555,8 @@ def smooth_cells(
     )  # fmt: skip
     for index, points, fixed in candidates:
         taut_xy, source = tighten_polyline(occ, rows, cell_size_m, points, fixed=fixed,
-                                           clearance_cells=half)  # fmt: skip
+                                           clearance_cells=half, water=flow)  # fmt: skip
         track = rounded(taut_xy)
-        if track.length_m < best.length_m:
+        if measure(track) < measure(best):
             best_kept, best = index[source], track
     return best_kept, best

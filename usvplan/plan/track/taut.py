@@ -14,6 +14,11 @@ Vertices move off the cell centres, so a tightened track no longer passes the
 planner's tick cells: use it for a single vessel (or a leader whose followers
 are re-timed), not where the formation must hold at the tick positions.
 
+In a current (issue 19) a slide or a drop is kept only when the two legs at the vertex
+are not slower in the current than before (their times sampled along them,
+:func:`usvplan.plan.current.chord_cost`), so a time-optimal path is never pulled back
+to the shortest one; every kept move still shortens the path.
+
 Frames: plane metres ``(x_m, y_m)``; the checks run in fractional grid
 coordinates ``(col_f, row_f)`` (:mod:`usvplan.frames`).
 """
@@ -26,6 +31,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from usvplan.frames import xy_m_to_grid_f
+from usvplan.plan.current import Water, chord_cost
 from usvplan.plan.jit import kernel
 from usvplan.plan.moves import band_clear, first_blocked_segment
 
@@ -111,6 +117,7 @@ def tighten_polyline(
     bisection_steps: int = 24,
     tol_m: float | None = None,
     clearance_cells: float = 0.0,
+    water: Water | None = None,
 ) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
     """Shorten a clear polyline by sliding its inner vertices toward the taut path.
 
@@ -138,6 +145,10 @@ def tighten_polyline(
         Every leg, and its copies this many cells to either side, must stay
         clear (:func:`usvplan.plan.moves.band_clear`): the taut path keeps about
         this distance from the corners it wraps. 0: it may touch them.
+    water : Water, optional
+        A current and the planned speed through the water: a slide or drop that
+        would make the legs at a vertex slower in the current is not made. None or
+        still water: the plain taut string.
 
     Returns
     -------
@@ -182,6 +193,23 @@ def tighten_polyline(
         if pinned.shape != (len(pts),):
             raise ValueError(f"fixed must have shape ({len(pts)},), got {pinned.shape}")
     tol = 1e-6 * cell_size_m if tol_m is None else tol_m
+    timed = water is not None and water.flowing
+    cur = np.ascontiguousarray(water.current_mps, dtype=np.float64) if timed else None
+    speed = float(water.water_speed_mps) if timed and water is not None else 1.0
+
+    def leg_time(p: NDArray[np.float64], q: NDArray[np.float64]) -> float:
+        s = cell_size_m
+        return float(chord_cost(cur, speed, p[0] / s, rows - p[1] / s, q[0] / s,
+                                rows - q[1] / s))  # fmt: skip
+
+    Vec = NDArray[np.float64]
+
+    def not_slower(a: Vec, old: Vec, new: Vec | None, b: Vec) -> bool:
+        if not timed:
+            return True
+        before = leg_time(a, old) + leg_time(old, b)
+        after = leg_time(a, b) if new is None else leg_time(a, new) + leg_time(new, b)
+        return after <= before + 1e-9 * (1.0 + before)
     # a wait is a point repeated in the input; points that slide onto each other are not
     same = np.all(xy[1:] == xy[:-1], axis=1)
     waits = np.zeros(len(pts), dtype=bool)
@@ -190,13 +218,18 @@ def tighten_polyline(
 
     def length() -> float:
         arr = np.array(pts)
+        if timed:  # the time index, in cells, scaled to metres like the tolerance
+            return cell_size_m * sum(leg_time(p, q) for p, q in zip(arr[:-1], arr[1:],
+                                                                    strict=True))  # fmt: skip
         return float(np.hypot(*np.diff(arr, axis=0).T).sum()) if len(arr) > 1 else 0.0
 
     def movable(i: int) -> bool:
         return not (pinned[src[i]] or waits[src[i]])
 
     def drop_in_sight(check: _Sight, i: int) -> bool:
-        if movable(i) and check.seg(pts[i - 1], pts[i + 1]):
+        if movable(i) and check.seg(pts[i - 1], pts[i + 1]) and not_slower(
+            pts[i - 1], pts[i], None, pts[i + 1]
+        ):
             del pts[i]
             del src[i]
             return True
@@ -215,8 +248,10 @@ def tighten_polyline(
             ab = b - a
             t = float(np.clip((v - a) @ ab / (ab @ ab), 0.0, 1.0)) if ab @ ab > 0 else 0.0
             targets = np.array([a + t * ab, a, b])
-            pts[i] = _slide_all(occ, rows, cell_size_m, sight.clearance_cells, a, v, b, targets,
-                                bisection_steps)  # fmt: skip
+            slid = _slide_all(occ, rows, cell_size_m, sight.clearance_cells, a, v, b, targets,
+                              bisection_steps)  # fmt: skip
+            if not_slower(a, v, slid, b):
+                pts[i] = slid
             i += 1
         after = length()
         if before - after < tol:
