@@ -14,9 +14,10 @@ import pytest
 
 from usvplan.chart.grid import coordination_cells
 from usvplan.errors import PlanningError
+from usvplan.plan.colony.costs import move_costs
 from usvplan.plan.colony.heuristic import geodesic_distance, index_to_go, time_to_go
 from usvplan.plan.colony.lfaco import plan_leader
-from usvplan.plan.current import Water, move_costs, water_of
+from usvplan.plan.current import Water, water_of
 from usvplan.plan.moves import DIRECTIONS_RC
 from usvplan.plan.params import AcoParams
 from usvplan.types import Cell, Grid

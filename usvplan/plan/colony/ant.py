@@ -27,7 +27,7 @@ itself is an allowed candidate the ant steps onto it without a draw (for eq. 5,
 ``η`` is infinite there; for eq. 6 it is the largest).
 
 In a current (issue 19, item 2) the caller passes per-move costs, the time index of
-each move in still-water cells (:func:`usvplan.plan.current.move_costs`): a move with an
+each move in still-water cells (:func:`usvplan.plan.colony.costs.move_costs`): a move with an
 infinite cost (the vessel cannot make it good against the current) is not a candidate,
 ``d`` is then a time-to-go field and a candidate is rated by its move's cost plus the
 time-to-go of its cell (``a cost + b [turn] + V[j, k]`` per heading), and each walk's
@@ -672,7 +672,7 @@ def walk_colony(
         Tabu mark of the first ant (> 0 and larger than any mark in ``stamp``).
     move_cost : (rows, cols, 8) float32, optional
         With a current: the time index of every move in still-water cells
-        (:func:`usvplan.plan.current.move_costs`; ``inf`` = blocked). A candidate is
+        (:func:`usvplan.plan.colony.costs.move_costs`; ``inf`` = blocked). A candidate is
         then rated by its move's cost plus ``dist`` of its cell (a time-to-go), and
         the walks' summed costs are returned. None: still water, the paper's rule.
 

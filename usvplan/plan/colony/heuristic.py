@@ -34,7 +34,7 @@ their dead ends are wider than one cell; with a goal-aware field ants do not
 enter them anyway.
 
 - :func:`time_to_go`: with a current (issue 19), the geodesic field with each move
-  costing its time index (:func:`usvplan.plan.current.move_costs`); :func:`index_to_go`
+  costing its time index (:func:`usvplan.plan.colony.costs.move_costs`); :func:`index_to_go`
   takes the same costs.
 
 All distances are in cell units (Lgrid = 1): 1 for orthogonal and √2 for
@@ -294,7 +294,7 @@ def index_to_go(
 ) -> NDArray[np.float64]:
     """Least remaining comprehensive index ``a L + b T`` (eq. 13) to the goal, per heading.
 
-    With ``move_cost`` (a current, :func:`usvplan.plan.current.move_costs`) ``L`` is the
+    With ``move_cost`` (a current, :func:`usvplan.plan.colony.costs.move_costs`) ``L`` is the
     time index, each move costing its entry there (``inf``: blocked).
 
     ``V[r, c, k]`` is the smallest ``a L + b T`` of a path from cell ``(r, c)`` to
@@ -393,7 +393,7 @@ def time_to_go(
 
     The geodesic d(j, E) with the paper's length index read as travel time (issue 19):
     Dijkstra backwards from the goal over the ants' moves, each costing its entry of
-    ``move_cost`` (:func:`usvplan.plan.current.move_costs`; ``inf`` = blocked). Cells
+    ``move_cost`` (:func:`usvplan.plan.colony.costs.move_costs`; ``inf`` = blocked). Cells
     that cannot reach the goal get ``inf``.
 
     Examples

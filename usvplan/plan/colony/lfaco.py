@@ -51,6 +51,7 @@ from numpy.typing import NDArray
 
 from usvplan.errors import ParameterError, PlanningError
 from usvplan.plan.colony.ant import MODE_LFACO, ColonyWalk, WalkSettings, walk_colony
+from usvplan.plan.colony.costs import move_costs
 from usvplan.plan.colony.heuristic import (
     dead_end_cells,
     heuristic_field,
@@ -58,7 +59,7 @@ from usvplan.plan.colony.heuristic import (
     time_to_go,
     unreachable_cells,
 )
-from usvplan.plan.current import Water, move_costs
+from usvplan.plan.current import Water
 from usvplan.plan.jit import kernel
 from usvplan.plan.moves import DIRECTIONS_RC, STEP_LENGTH
 from usvplan.plan.params import AcoParams, ConcreteHeuristic

@@ -194,8 +194,11 @@ def tighten_polyline(
             raise ValueError(f"fixed must have shape ({len(pts)},), got {pinned.shape}")
     tol = 1e-6 * cell_size_m if tol_m is None else tol_m
     timed = water is not None and water.flowing
-    cur = np.ascontiguousarray(water.current_mps, dtype=np.float64) if timed else None
-    speed = float(water.water_speed_mps) if timed and water is not None else 1.0
+    cur = np.zeros((1, 1, 2))
+    speed = 1.0
+    if water is not None and timed:
+        cur = np.ascontiguousarray(water.current_mps, dtype=np.float64)
+        speed = float(water.water_speed_mps)
 
     def leg_time(p: NDArray[np.float64], q: NDArray[np.float64]) -> float:
         s = cell_size_m
