@@ -3,6 +3,7 @@ smoothing keep the colony's fastest route instead of pulling it back to the shor
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 
 import numpy as np
@@ -13,6 +14,7 @@ from usvplan.chart.grid import coordination_cells
 from usvplan.frames import cells_to_xy_m
 from usvplan.plan.current import polyline_cost, track_time_s, water_of
 from usvplan.plan.fleet.orchestrate import plan_fleet
+from usvplan.plan.formation import formation_by_name
 from usvplan.plan.params import AcoParams, FleetParams
 from usvplan.plan.track.leader_route import leader_route
 from usvplan.plan.track.prune import shortest_prune, tpoa_prune
@@ -97,3 +99,15 @@ def test_the_plan_goes_up_the_slow_arm_and_down_the_fast_one(seed: int) -> None:
     grid = reach()
     assert _arm_of_track(grid, _leader_xy(grid, EAST, WEST, seed)) == "south"
     assert _arm_of_track(grid, _leader_xy(grid, WEST, EAST, seed)) == "north"
+
+
+def test_a_triangle_goes_up_the_slow_arm() -> None:
+    tri = formation_by_name("triangle")
+    tri = dataclasses.replace(
+        tri, leader_max_speed_mps=VESSEL_MPS,
+        followers=tuple(dataclasses.replace(f, max_speed_mps=2.2) for f in tri.followers),
+    )  # fmt: skip
+    grid = reach()
+    plan = plan_fleet(grid, tri, EAST, WEST, aco=AcoParams(ants=12, iterations=12),
+                      fleet=FleetParams(spacing_m=30.0), rng=1)  # fmt: skip
+    assert _arm_of_track(grid, np.asarray(plan.tracks[0].track_xy_m)) == "south"

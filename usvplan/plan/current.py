@@ -135,9 +135,19 @@ class Water:
 def planned_water_speed_mps(top_speeds_mps: Sequence[float], params: object) -> float:
     """The speed through the water the leader's route is planned for, m/s.
 
-    The fleet's top speed (its slowest vessel's) times ``params.speed_margin`` when the
-    fleet parameters have one (issue 19, item 4), else the top speed itself.
+    ``params.cruise_speed_mps`` when the fleet parameters fix one; else the fleet's top
+    speed (its slowest vessel's) times ``params.speed_margin`` when they have one (issue
+    19, item 4), else the top speed itself.
+
+    Examples
+    --------
+    >>> from usvplan.plan.params import FleetParams
+    >>> planned_water_speed_mps([1.8, 2.0], FleetParams())
+    1.8
     """
+    cruise = getattr(params, "cruise_speed_mps", None)
+    if cruise is not None:
+        return float(cruise)
     margin = float(getattr(params, "speed_margin", 1.0) or 1.0)
     return float(min(top_speeds_mps)) * margin
 
