@@ -30,7 +30,7 @@ from usvplan.types import Cell, Grid
 
 #: No cell runs faster than this many times V: a chart's narrows (a bridge, a lock, a drawing
 #: artefact) is deeper or wider than the chart shows, and continuity alone would race there.
-MAX_RATIO = 2.5
+MAX_RATIO = 2.0
 #: Manning's law: u = h^(2/3) S^(1/2) / n, so the discharge per width goes as h^(5/3).
 MANNING_EXPONENT = 2.0 / 3.0
 
