@@ -443,3 +443,17 @@ def test_route_figure_draws_the_current_under_the_tracks():
     assert not grid.occupancy[rows, cols].any()  # arrows on water only
     labels = [t.get_text() for t in fig.axes[1].get_legend().get_texts()]
     assert "current (fastest 0.50 m/s)" in labels
+
+
+def test_estimate_toward_a_position_on_a_georeferenced_grid():
+    from usvplan.frames import GeoFrame
+    from usvplan.types import LatLon
+
+    grid = reach_grid(bank=3)
+    lat, lon = GeoFrame.for_grid(grid).grid_f_to_latlon([-2.0], [6.0])  # past the west edge
+    field = current_field(grid, CurrentSpec(flow_mps=0.9,
+                                            flow_toward=LatLon(float(lat[0]), float(lon[0]))))
+    mid = field.uv_mps[6, 3:27]
+    assert (mid[:, 0] < 0).all() and np.hypot(mid[:, 0], mid[:, 1]).mean() == pytest.approx(0.9,
+                                                                                             rel=0.1)
+    assert "toward cell 6,-2" in field.source.name
