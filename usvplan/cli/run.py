@@ -7,16 +7,20 @@ first), starts the fleet together, keeps it on the plan's clock, holds it on a
 broken safety rule, and logs the voyage to ``RUN/voyage-YYYYmmdd-HHMMSS.mcap``.
 Exit 0 when every vessel completed its mission; 1 when the voyage ended at a
 hold (``--resume end``) or a safety check stopped it before the start; 2 for bad
-input (nothing sent); 130 after Ctrl-C (every vessel put in LOITER first).
+input (nothing sent: a bad key file, ``--live`` on a port in use too); 130 after
+Ctrl-C (every vessel put in LOITER first). ``--signing-key FILE`` signs every
+link (MAVLink 2 signing); ``--live [HOST:]PORT`` serves the voyage to Foxglove.
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 from usvplan.cli.options import connect_arg, connections_of, non_negative_int, positive_float
+from usvplan.cli.upload import add_signing_arg, signing_key_of
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -61,6 +65,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
                    help="mission protocol answer timeout, seconds (default 1.5)")
     p.add_argument("--retries", type=non_negative_int, default=3, metavar="N",
                    help="mission protocol re-sends (default 3)")
+    add_signing_arg(p)
+    p.add_argument("--live", metavar="[HOST:]PORT",
+                   help="serve the voyage live over the Foxglove WebSocket protocol (the voyage "
+                   "log's topics: Map and Plot panels), e.g. 8765 (host default 127.0.0.1)")
     p.set_defaults(run=run)
 
 
@@ -68,9 +76,12 @@ def run(args: argparse.Namespace) -> int:
     """Validate, sail, print the outcome."""
     from usvplan.export.missions.upload import validate_connection
     from usvplan.sail.control import SpeedLaw
+    from usvplan.sail.live_view import LiveView, parse_live_address
     from usvplan.sail.run_folder import load_voyage_plan
     from usvplan.sail.supervisor import ResumePolicy, RunOptions, run_voyage
 
+    key = signing_key_of(args)
+    live_at = None if args.live is None else parse_live_address(args.live)
     connections = {name: validate_connection(c)
                    for name, c in connections_of(args.connect).items()}
     options = RunOptions(
@@ -80,11 +91,19 @@ def run(args: argparse.Namespace) -> int:
         fix_timeout_s=args.fix_timeout, upload=args.upload,
         resume=ResumePolicy.parse(args.resume), off_track_m=args.off_track_m,
         message_rate_hz=args.rate, mission_timeout_s=args.timeout,
-        mission_retries=args.retries,
+        mission_retries=args.retries, signing_key=key,
     )
     plan = load_voyage_plan(args.run_dir, list(connections))
-    outcome = run_voyage(plan, connections, options, out=sys.stdout,
-                         stdin=sys.stdin if options.resume.kind == "operator" else None)
+    live = None if live_at is None else LiveView(*live_at)  # a port in use: exit 2
+    if live is not None:
+        print(f"live view: {live.url} (Foxglove: Open connection, Foxglove WebSocket)",
+              flush=True)
+    try:
+        outcome = run_voyage(plan, connections, replace(options, tap=live), out=sys.stdout,
+                             stdin=sys.stdin if options.resume.kind == "operator" else None)
+    finally:
+        if live is not None:
+            live.close()
     spread = ("-" if outcome.arrival_spread_s is None
               else f"{outcome.arrival_spread_s:.1f} s")
     print(f"voyage {outcome.status}: formation error mean {outcome.formation_error_mean_m:.1f} m"

@@ -3,7 +3,9 @@
 Prints one line once its link is open (the connection a ground station uses,
 e.g. ``udpout:127.0.0.1:14551`` for ``usvplan upload``/``run``), then runs
 until Ctrl-C (or SIGTERM), which ends it cleanly with exit 0. ``-v`` logs its
-mode changes. Bad options: one line, exit 2.
+mode changes. ``--signing-key FILE`` makes it sign and reject unsigned packets,
+as ArduPilot with a key does; it says at the end how many it ignored. Bad
+options (and a bad key file): one line, exit 2.
 """
 
 from __future__ import annotations
@@ -11,6 +13,7 @@ from __future__ import annotations
 import argparse
 import signal
 import threading
+from pathlib import Path
 from types import FrameType
 from typing import TYPE_CHECKING
 
@@ -54,6 +57,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
                    help="start position (default: the home of the first mission uploaded)")
     p.add_argument("--heading-deg", type=finite_float, metavar="DEG",
                    help="start heading, compass (default: along the mission's first leg)")
+    p.add_argument("--signing-key", type=Path, metavar="FILE",
+                   help="MAVLink 2 signing with the 32-byte secret in FILE (32 raw bytes, or 64 "
+                   "hex digits): sign every packet, reject unsigned ones but RADIO_STATUS, as "
+                   "ArduPilot does (default: no key until a SETUP_SIGNING installs one)")
     hull = p.add_argument_group("hull (usvplan simulate's unicycle)")
     hull.add_argument("--max-speed-mps", type=positive_float, default=1.2, metavar="V",
                       help="top speed through the water (default 1.2)")
@@ -105,7 +112,7 @@ def _config(args: argparse.Namespace) -> SimBoatConfig:
         fix_delay_s=args.fix_delay_s, stream_hz=args.stream_hz,
         cruise_speed_mps=args.cruise_speed_mps, wp_radius_m=args.wp_radius_m,
         loiter_radius_m=args.loiter_radius_m, mission_done_loiter=args.mission_done_loiter,
-        max_wall_step_s=args.max_wall_step_s,
+        max_wall_step_s=args.max_wall_step_s, signing_key=args.signing_key,
     )
 
 
@@ -134,8 +141,9 @@ def run(args: argparse.Namespace) -> int:
             gcs = boat.wait_ready()
         except OSError as exc:
             raise ParameterError(f"--connect {config.connect}: {exc}") from None
+        signed = ", signed" if boat.signing.enabled else ""
         print(f"usvplan sim-boat {config.name}: SIMULATOR, system {config.sysid}, on "
-              f"{config.connect}, time x{config.time_scale:g}; ground station: {gcs}",
+              f"{config.connect}, time x{config.time_scale:g}{signed}; ground station: {gcs}",
               flush=True)
         while thread.is_alive():
             thread.join(timeout=0.2)
@@ -147,4 +155,6 @@ def run(args: argparse.Namespace) -> int:
         signal.signal(signal.SIGTERM, previous)
     print(f"usvplan sim-boat {config.name}: stopped at t = {boat.t_s:.1f} s (simulated)",
           flush=True)
+    if boat.signing.enabled:
+        print(f"usvplan sim-boat {boat.signing.line(config.name)}", flush=True)
     return 0

@@ -3,7 +3,9 @@
 Each vessel gets its mission, fence and rally points over its own link (the
 MAVLink mission protocol, pymavlink). One line per vessel on stdout; exit 0
 when every upload was accepted (and read back identical), 1 when any failed,
-2 for a bad run folder, vessel name or connection string.
+2 for a bad run folder, vessel name, connection string or signing key file.
+``--signing-key FILE`` signs the links (MAVLink 2 signing); ``--setup-signing``
+installs that key on every vessel first (SETUP_SIGNING, over a cable).
 """
 
 from __future__ import annotations
@@ -13,6 +15,21 @@ import sys
 from pathlib import Path
 
 from usvplan.cli.options import connect_arg, connections_of, non_negative_int, positive_float
+
+
+def add_signing_arg(p: argparse.ArgumentParser) -> None:
+    """``--signing-key FILE`` (upload, run)."""
+    p.add_argument("--signing-key", type=Path, metavar="FILE",
+                   help="sign every MAVLink packet with the 32-byte secret in FILE (32 raw "
+                   "bytes, or 64 hex digits), and ignore a vessel's unsigned packets once it "
+                   "signs (MAVLink 2 signing, as ArduPilot)")
+
+
+def signing_key_of(args: argparse.Namespace) -> bytes | None:
+    """The key of ``--signing-key`` (None without it); a bad file raises InputFileError."""
+    from usvplan.export.missions.signing import read_signing_key
+
+    return None if args.signing_key is None else read_signing_key(args.signing_key)
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -42,6 +59,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
                    help="seconds to wait for a vehicle's first heartbeat (default 5)")
     p.add_argument("--no-verify", action="store_true",
                    help="do not read the mission back after the upload")
+    add_signing_arg(p)
+    p.add_argument("--setup-signing", action="store_true",
+                   help="first install the --signing-key on every vessel (SETUP_SIGNING; send "
+                   "it over a cable: it crosses the link in clear), then upload signed")
     p.set_defaults(run=run)
 
 
@@ -49,6 +70,7 @@ def run(args: argparse.Namespace) -> int:
     """Upload and print one line per vessel."""
     from usvplan.export.missions.upload import upload_missions
 
+    key = signing_key_of(args)
     reports = upload_missions(
         args.run_dir,
         connections_of(args.connect),
@@ -56,6 +78,8 @@ def run(args: argparse.Namespace) -> int:
         retries=args.retries,
         heartbeat_timeout_s=args.heartbeat_timeout,
         verify=not args.no_verify,
+        signing_key=key,
+        setup_signing=args.setup_signing,
     )
     for report in reports:
         print(report.line())

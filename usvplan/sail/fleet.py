@@ -51,12 +51,16 @@ class Fleet:
         Vessel name -> connection string.
     on_packet : callable
         Receives ``(vessel, raw_bytes)`` of every packet (from the link threads).
+    signing_key : bytes, optional
+        Sign every link with this MAVLink 2 secret (:class:`~usvplan.sail.link.VesselLink`).
     """
 
     def __init__(self, plan: VoyagePlan, connections: Mapping[str, str],
-                 on_packet: Callable[[str, bytes], None]) -> None:
+                 on_packet: Callable[[str, bytes], None], *,
+                 signing_key: bytes | None = None) -> None:
         self.plan = plan
-        self.links = {name: VesselLink(name, connections[name], on_packet=on_packet)
+        self.links = {name: VesselLink(name, connections[name], on_packet=on_packet,
+                                       signing_key=signing_key)
                       for name in plan.names}
         self.log: VoyageLog | None = None
         self._pool = ThreadPoolExecutor(max_workers=max(len(self.links), 1),
@@ -82,7 +86,8 @@ class Fleet:
             if not ok:
                 raise VesselUnreachable(
                     f"vessel {link.name!r} at {link.connection}: no heartbeat within "
-                    f"{heartbeat_timeout_s:g} s (nothing was sent to any vessel)")
+                    f"{heartbeat_timeout_s:g} s (nothing was sent to any vessel)"
+                    f"{link.silence_hint()}")
 
     def check_missions(self, *, upload: bool, timeout_s: float, retries: int) -> None:
         """Upload (when asked), read back and compare every vessel's mission, fence, rally.
@@ -102,10 +107,16 @@ class Fleet:
             verb = "uploaded and read back" if upload else "read back"
             if problem is not None:
                 self.note("error", f"{link.name}: mission check failed: {problem}")
+                hint = link.silence_hint()
                 raise SafetyError(
                     f"vessel {link.name!r} does not hold the mission of {self.plan.run_dir} "
-                    f"({problem}); the fleet was not started (use --upload to send it)")
+                    f"({problem}{hint}); the fleet was not started"
+                    + ("" if hint else " (use --upload to send it)"))
             self.note("info", f"{link.name}: mission {verb}, identical to the run folder")
+
+    def signing_lines(self) -> list[str]:
+        """One line per signed link: what was signed, ignored and accepted ([] without a key)."""
+        return [line for k in self.links.values() if (line := k.signing_line()) is not None]
 
     def start(self) -> None:
         """Start every link's reader thread."""

@@ -17,6 +17,11 @@ reader thread owns the receive side:
   ``timeout_s`` up to ``retries`` times (MAVLink command protocol).
 
 Sends from the reader thread and from the caller are serialised by a lock.
+
+With a ``signing_key`` every packet sent is signed (MAVLink 2 signing), and
+once the vessel signs its unsigned packets are ignored and counted
+(:class:`usvplan.export.missions.signing.LinkSigning`, role "station");
+:meth:`VesselLink.signing_line` says how it went.
 """
 
 from __future__ import annotations
@@ -32,6 +37,7 @@ from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
+from usvplan.export.missions.signing import LinkSigning, signing_hint
 from usvplan.export.missions.upload import open_link, wait_vehicle_heartbeat
 
 LOG = logging.getLogger(__name__)
@@ -166,13 +172,16 @@ class VesselLink:
         Vessel name and pymavlink connection string (``udpout:HOST:PORT`` ...).
     on_packet : callable, optional
         Called from the reader thread with ``(name, raw_bytes)`` for every packet.
+    signing_key : bytes, optional
+        The 32-byte MAVLink 2 signing secret (None: the link is not signed).
     """
 
-    def __init__(self, name: str, connection: str, *, on_packet: PacketSink | None = None
-                 ) -> None:
+    def __init__(self, name: str, connection: str, *, on_packet: PacketSink | None = None,
+                 signing_key: bytes | None = None) -> None:
         self.name = name
         self.connection = connection
         self._on_packet = on_packet
+        self._signing = LinkSigning(signing_key, role="station")
         self._link: Any = None
         self.target: tuple[int, int] | None = None
         self._state = VesselState()
@@ -189,6 +198,7 @@ class VesselLink:
     def open(self) -> None:
         """Open the connection (nothing is sent)."""
         self._link = open_link(self.connection)
+        self._signing.attach(self._link)
 
     @property
     def raw(self) -> Any:
@@ -202,6 +212,14 @@ class VesselLink:
             with self._lock:
                 self._state = replace(self._state, heartbeat_s=time.monotonic())
         return self.target is not None
+
+    def signing_line(self) -> str | None:
+        """How the link was signed, for the voyage's summary (None: no key)."""
+        return self._signing.line(self.name) if self._signing.enabled else None
+
+    def silence_hint(self) -> str:
+        """Why the vessel may not answer, from the signing counters ("" when none)."""
+        return signing_hint(self._link, self._signing)
 
     # --- reader thread -----------------------------------------------------------------------
 
@@ -218,6 +236,7 @@ class VesselLink:
         while not self._stop.is_set():
             now = time.monotonic()
             if now >= next_beat:
+                self._signing.keep_time()
                 self._send(lambda mav: mav.heartbeat_send(
                     MAV_TYPE_GCS, mavlink2.MAV_AUTOPILOT_INVALID, 0, 0, 0))
                 next_beat = now + 1.0

@@ -61,7 +61,7 @@ from usvplan.sail.live_table import LiveTable
 from usvplan.sail.plan_clock import scheduled_formation_errors_m
 from usvplan.sail.rules import Hold, RuleLimits
 from usvplan.sail.run_folder import VoyagePlan
-from usvplan.sail.voyage_log import VoyageLog, voyage_file_name
+from usvplan.sail.voyage_log import Tap, VoyageLog, voyage_file_name
 from usvplan.sail.voyage_state import VoyageTracker
 
 LOG = logging.getLogger(__name__)
@@ -129,6 +129,8 @@ class RunOptions:
     mission_retries: int = 3
     correct_speeds: bool = True
     enforce_rules: bool = True
+    signing_key: bytes | None = None  # MAVLink 2 signing of every link (sail.link)
+    tap: Tap | None = None  # the live view: sees every voyage log message
 
 
 @dataclass(frozen=True, slots=True)
@@ -334,14 +336,14 @@ def run_voyage(plan: VoyagePlan, connections: Mapping[str, str], options: RunOpt
         if sink:
             sink[0].packet(name, data)
 
-    fleet = Fleet(plan, connections, on_packet)
+    fleet = Fleet(plan, connections, on_packet, signing_key=options.signing_key)
     voyage: _Voyage | None = None
     try:
         fleet.reach(options.heartbeat_timeout_s)
         path = plan.run_dir / voyage_file_name(time.time())
         with VoyageLog.create(path, metadata={
                 "run": str(plan.run_dir), "vessels": ",".join(plan.names),
-                **{f"connect.{n}": c for n, c in connections.items()}}) as log:
+                **{f"connect.{n}": c for n, c in connections.items()}}, tap=options.tap) as log:
             sink.append(log)
             fleet.log = log
             fleet.check_missions(upload=options.upload, timeout_s=options.mission_timeout_s,
@@ -354,6 +356,9 @@ def run_voyage(plan: VoyagePlan, connections: Mapping[str, str], options: RunOpt
             except BaseException as exc:
                 voyage.hold_all("stopped", f"{type(exc).__name__}: {exc}")
                 raise
+            finally:
+                for line in fleet.signing_lines():  # what signing let in and kept out
+                    voyage.say("info", line)
             log.set_status(status, "; ".join(h.line() for h in voyage.holds))
         stats = voyage.tracker.summary()
         return VoyageOutcome(status, path, tuple(voyage.holds), stats.formation_error_mean_m,

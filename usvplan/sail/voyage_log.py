@@ -41,7 +41,7 @@ import contextlib
 import threading
 import time
 import types
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any, BinaryIO, Self
 
@@ -54,7 +54,10 @@ from usvplan.export.log.values import fix_topic
 from usvplan.export.palette import RGB
 from usvplan.fileio import atomic_output
 
-__all__ = ["VoyageLog", "voyage_file_name", "voyage_schemas"]
+__all__ = ["Tap", "VoyageLog", "voyage_file_name", "voyage_schema_data", "voyage_schemas"]
+
+#: Sees every message as it is logged: (topic, schema name, JSON bytes, log time ns).
+Tap = Callable[[str, str, bytes, int], None]
 
 TOPIC_FLEET = "/voyage/fleet"
 TOPIC_COMMANDS = "/voyage/commands"
@@ -103,6 +106,13 @@ def voyage_schemas() -> dict[str, dict[str, Any]]:
     }
 
 
+def voyage_schema_data(name: str) -> bytes:
+    """The JSON Schema of a voyage channel's schema ``name`` (``foxglove.*`` or ``usvplan.*``)."""
+    if name.startswith("foxglove."):
+        return fm.official_schema(name.removeprefix("foxglove."))
+    return fm.dumps(voyage_schemas()[name])
+
+
 def voyage_file_name(wall_s: float) -> str:
     """``voyage-YYYYmmdd-HHMMSS.mcap`` of a Unix time (UTC)."""
     return time.strftime("voyage-%Y%m%d-%H%M%S.mcap", time.gmtime(wall_s))
@@ -117,8 +127,9 @@ class VoyageLog:
     """An open voyage MCAP; :meth:`create` it and use it as a context manager."""
 
     def __init__(self, path: Path, output: contextlib.AbstractContextManager[BinaryIO],
-                 stream: BinaryIO) -> None:
+                 stream: BinaryIO, tap: Tap | None = None) -> None:
         self._path = path
+        self._tap = tap
         self._output = output
         self._writer = Writer(stream, compression=CompressionType.ZSTD, chunk_size=256 * 1024)
         self._lock = threading.Lock()
@@ -132,13 +143,17 @@ class VoyageLog:
         self._closed = False
 
     @classmethod
-    def create(cls, path: str | Path, *, metadata: Mapping[str, str]) -> VoyageLog:
-        """Open ``path`` (written under a temporary name until closed) and record ``metadata``."""
+    def create(cls, path: str | Path, *, metadata: Mapping[str, str], tap: Tap | None = None
+               ) -> VoyageLog:
+        """Open ``path`` (written under a temporary name until closed) and record ``metadata``.
+
+        ``tap`` (the live view) sees every message logged, from the writing thread.
+        """
         target = Path(path)
         output = atomic_output(target)
         stream = output.__enter__()
         try:
-            log = cls(target, output, stream)
+            log = cls(target, output, stream, tap)
             log._writer.start(profile="", library=f"usvplan {__version__}")
             log._writer.add_metadata("usvplan.voyage", dict(metadata))
         except BaseException as exc:
@@ -247,15 +262,15 @@ class VoyageLog:
                 self._channels[topic] = self._writer.register_channel(
                     topic=topic, message_encoding=MessageEncoding.JSON,
                     schema_id=self._schema_id(schema))
+            data = fm.dumps(build(t))
             self._writer.add_message(channel_id=self._channels[topic], log_time=t,
-                                     publish_time=t, data=fm.dumps(build(t)),
-                                     sequence=self._messages)
+                                     publish_time=t, data=data, sequence=self._messages)
             self._messages += 1
+            if self._tap is not None:
+                self._tap(topic, schema, data, t)
 
     def _schema_id(self, name: str) -> int:
         if name not in self._schemas:
-            data = (fm.official_schema(name.removeprefix("foxglove."))
-                    if name.startswith("foxglove.") else fm.dumps(voyage_schemas()[name]))
             self._schemas[name] = self._writer.register_schema(
-                name=name, encoding=SchemaEncoding.JSONSchema, data=data)
+                name=name, encoding=SchemaEncoding.JSONSchema, data=voyage_schema_data(name))
         return self._schemas[name]

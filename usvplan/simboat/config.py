@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, fields
+from pathlib import Path
 
 from usvplan.errors import ParameterError
 from usvplan.export.missions.upload import validate_connection
@@ -33,7 +34,9 @@ class SimBoatConfig:
     """Everything a sim-boat is told (the ``usvplan sim-boat`` options, by the same names).
 
     Speeds m/s, angles degrees compass (the current flows TOWARD ``current_deg``),
-    times seconds of the simulated clock unless said otherwise.
+    times seconds of the simulated clock unless said otherwise. ``signing_key`` is a
+    key file (:func:`usvplan.export.missions.signing.read_signing_key`): the boat
+    signs and rejects unsigned packets, as ArduPilot with a key does.
     """
 
     connect: str = "udpin:127.0.0.1:0"
@@ -56,6 +59,7 @@ class SimBoatConfig:
     loiter_radius_m: float = 2.0
     mission_done_loiter: bool = False
     max_wall_step_s: float = 0.25
+    signing_key: Path | None = None
 
     def __post_init__(self) -> None:
         _check_connect(self.connect)

@@ -29,6 +29,12 @@ it has no position (GPS_RAW_INT fix_type 0, no GLOBAL_POSITION_INT). The fix
 comes ``fix_delay_s`` of simulated time after it has a position. Until it is
 first armed it points along the mission's first leg (``heading_deg`` overrides).
 
+Signing (``signing_key``, or a key installed by SETUP_SIGNING, kept in memory
+only): every packet it sends is signed, and of the unsigned or badly signed
+packets only RADIO_STATUS and RADIO are accepted, as ArduPilot does on a
+telemetry port (:mod:`usvplan.export.missions.signing`); :meth:`SimBoat.signing`
+counts the rest.
+
 Commands: MAV_CMD_COMPONENT_ARM_DISARM (400), DO_SET_MODE (176, param1 with
 MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, param2 the Rover mode), MISSION_START (300),
 DO_CHANGE_SPEED (178), SET_MESSAGE_INTERVAL (511), REQUEST_MESSAGE (512: the
@@ -51,6 +57,7 @@ from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
+from usvplan.export.missions.signing import LinkSigning, read_signing_key
 from usvplan.export.missions.upload import open_link
 from usvplan.simboat.boat_model import (
     BoatState,
@@ -129,6 +136,8 @@ class SimBoat:
         self._pilot = Autopilot(self._limits, config.settings(), self._plane)
         self._view: BoatView = self._make_view()  # refreshed below, once placed
         self._mav: Any = None
+        key = None if config.signing_key is None else read_signing_key(config.signing_key)
+        self._signing = LinkSigning(key, role="vessel")
         if config.start is not None:
             self._place(*config.start)
         self._refresh_view()
@@ -149,6 +158,11 @@ class SimBoat:
             raise OSError(f"cannot open {self.config.connect}: {self._open_error}")
         return self._gcs_connection
 
+    @property
+    def signing(self) -> LinkSigning:
+        """The link's signing: whether it signs, and what it accepted and ignored."""
+        return self._signing
+
     def view(self) -> BoatView:
         """The boat as it was at the end of the last loop turn (thread-safe)."""
         with self._lock:
@@ -163,6 +177,7 @@ class SimBoat:
             self._open_error = str(exc)
             self._ready.set()
             raise
+        self._signing.attach(link)
         try:
             self._serve(link, stop)
         finally:
@@ -245,6 +260,7 @@ class SimBoat:
     def _send_due(self, now: float, links: _Links) -> None:
         view = self.view()
         if now >= links.next_heartbeat_s:
+            self._signing.keep_time()
             send_heartbeat(self._mav, view)
             links.next_heartbeat_s = now + HEARTBEAT_EVERY_S
         if now >= links.next_announce_s:
@@ -287,6 +303,10 @@ class SimBoat:
         elif kind == "MISSION_SET_CURRENT":
             self._pilot.set_current(int(msg.seq), self._state)
             self._flush_events(links)
+        elif kind == "SETUP_SIGNING":
+            signs = self._signing.install(bytes(msg.secret_key), int(msg.initial_timestamp))
+            LOG.info("sim-boat %s: SETUP_SIGNING: signing %s", self.config.name,
+                     "on" if signs else "off")
 
     def _on_command(self, msg: Any, links: _Links) -> None:
         command = int(msg.command)

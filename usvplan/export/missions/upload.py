@@ -20,6 +20,11 @@ place.
 MAVLink 2 is needed for ``mission_type``: each link gets its own MAVLink 2
 encoder instead of switching pymavlink's process-wide dialect (the
 ``MAVLINK20`` environment variable).
+
+With a signing key (``--signing-key``) every packet sent is signed and a
+vessel's unsigned packets are ignored once it signs (:mod:`.signing`);
+``setup_signing`` first installs the key on the vessel with SETUP_SIGNING and
+waits until its packets come signed with it.
 """
 
 from __future__ import annotations
@@ -47,6 +52,7 @@ from usvplan.export.missions.items import (
     MissionItem,
 )
 from usvplan.export.missions.qgc_plan import read_plan
+from usvplan.export.missions.signing import LinkSigning, signing_hint, signing_timestamp
 from usvplan.export.missions.waypoints import read_waypoints
 from usvplan.export.missions.write import PLAN_SUFFIX, WAYPOINTS_SUFFIX, vessel_stems
 from usvplan.export.summary import read_summary
@@ -456,16 +462,50 @@ def transfer_on_link(link: Any, target: tuple[int, int], files: VesselFiles, *, 
     return None
 
 
+def _install_key(link: Any, target: tuple[int, int], signing: LinkSigning, timeout_s: float,
+                 retries: int) -> None:
+    """SETUP_SIGNING to the vehicle until its packets come signed with our key."""
+    assert signing.key is not None
+    for _ in range(retries + 1):
+        link.mav.setup_signing_send(target[0], target[1], list(signing.key),
+                                    signing_timestamp())
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline and not signing.peer_signs():
+            link.recv_match(blocking=True, timeout=min(0.1, timeout_s))
+        if signing.peer_signs():
+            return
+    raise _TransferFailed(
+        "the vehicle did not take the signing key (SETUP_SIGNING): its packets are not "
+        "signed with it; a vehicle that already signs takes a new key only over its USB "
+        f"cable{signing_hint(link, signing)}")
+
+
+def _signing_note(signing: LinkSigning) -> str:
+    """How the link was signed, for the report ("" without a key)."""
+    if not signing.enabled:
+        return ""
+    c = signing.counts()
+    if not signing.peer_signs():
+        return "; we signed, the vehicle did NOT sign (its unsigned packets were accepted)"
+    return (f"; signed both ways ({c.unsigned_ignored} unsigned, {c.bad_signature} badly "
+            "signed packets ignored)")
+
+
 def _upload_one(files: VesselFiles, connection: str, *, timeout_s: float, retries: int,
-                heartbeat_timeout_s: float, verify: bool) -> UploadReport:
+                heartbeat_timeout_s: float, verify: bool, signing_key: bytes | None = None,
+                setup_signing: bool = False) -> UploadReport:
     started = time.monotonic()
     counts = (len(files.mission), len(files.fence), len(files.rally))
     session: _Session | None = None
     link = None
+    signing = LinkSigning(signing_key, role="station")
     try:
         link = open_link(connection)
+        signing.attach(link)
         target = _wait_heartbeat(link, heartbeat_timeout_s)
         session = _Session(link, target[0], target[1], timeout_s, retries)
+        if setup_signing:
+            _install_key(link, target, signing, timeout_s, retries)
         session.upload(files.mission, MISSION_TYPE_MISSION)
         session.upload(files.fence, MISSION_TYPE_FENCE)  # empty: clears an old fence
         if files.rally:
@@ -482,10 +522,14 @@ def _upload_one(files: VesselFiles, connection: str, *, timeout_s: float, retrie
                 if problem is not None:
                     raise _TransferFailed(f"read-back differs: {problem}")
             detail = "accepted and read back identical"
-        detail += files.fence_note
+        if setup_signing:
+            detail = "signing key installed; " + detail
+        detail += files.fence_note + _signing_note(signing)
         ok = True
     except _TransferFailed as exc:
         ok, detail = False, str(exc)
+        if "signing key" not in detail:
+            detail += signing_hint(link, signing)
     except (OSError, ValueError) as exc:
         ok, detail = False, f"cannot use the link: {exc}"
     finally:
@@ -508,6 +552,8 @@ def upload_missions(
     retries: int = 3,
     heartbeat_timeout_s: float = 5.0,
     verify: bool = True,
+    signing_key: bytes | None = None,
+    setup_signing: bool = False,
 ) -> list[UploadReport]:
     """Upload each named vessel's mission, fence and rally points from a run folder.
 
@@ -526,6 +572,11 @@ def upload_missions(
         Seconds to wait for the vehicle's first heartbeat.
     verify : bool, optional
         Read the mission back after the upload and compare it.
+    signing_key : bytes, optional
+        The 32-byte MAVLink 2 signing secret: sign every packet, ignore the
+        vessel's unsigned ones once it signs (:mod:`.signing`).
+    setup_signing : bool, optional
+        Install ``signing_key`` on every vessel first (SETUP_SIGNING; over a cable).
 
     Returns
     -------
@@ -537,8 +588,11 @@ def upload_missions(
     InputFileError
         When the run folder or a vessel's mission files are missing or corrupt.
     ParameterError
-        When a vessel is not in the run or a connection string is malformed.
+        When a vessel is not in the run or a connection string is malformed, or
+        ``setup_signing`` without a key.
     """
+    if setup_signing and signing_key is None:
+        raise ParameterError("--setup-signing needs --signing-key FILE (the key to install)")
     if not (math.isfinite(timeout_s) and timeout_s > 0):
         raise ParameterError(f"timeout must be > 0 s, got {timeout_s}")
     if retries < 0:
@@ -552,7 +606,8 @@ def upload_missions(
     reports = []
     for name, connection in connections.items():
         report = _upload_one(files[name], connection, timeout_s=timeout_s, retries=retries,
-                             heartbeat_timeout_s=heartbeat_timeout_s, verify=verify)
+                             heartbeat_timeout_s=heartbeat_timeout_s, verify=verify,
+                             signing_key=signing_key, setup_signing=setup_signing)
         LOG.info("%s", report.line())
         reports.append(report)
     return reports
