@@ -343,9 +343,10 @@ def run_voyage(plan: VoyagePlan, connections: Mapping[str, str], options: RunOpt
         path = plan.run_dir / voyage_file_name(time.time())
         with VoyageLog.create(path, metadata={
                 "run": str(plan.run_dir), "vessels": ",".join(plan.names),
-                **{f"connect.{n}": c for n, c in connections.items()}}, tap=options.tap) as log:
+                **{f"connect.{n}": c for n, c in connections.items()}}) as log:
             sink.append(log)
             fleet.log = log
+            log.tap = options.tap  # the live view, or None
             fleet.check_missions(upload=options.upload, timeout_s=options.mission_timeout_s,
                                  retries=options.mission_retries)
             fleet.start()

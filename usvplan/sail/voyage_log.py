@@ -127,9 +127,8 @@ class VoyageLog:
     """An open voyage MCAP; :meth:`create` it and use it as a context manager."""
 
     def __init__(self, path: Path, output: contextlib.AbstractContextManager[BinaryIO],
-                 stream: BinaryIO, tap: Tap | None = None) -> None:
+                 stream: BinaryIO) -> None:
         self._path = path
-        self._tap = tap
         self._output = output
         self._writer = Writer(stream, compression=CompressionType.ZSTD, chunk_size=256 * 1024)
         self._lock = threading.Lock()
@@ -143,17 +142,13 @@ class VoyageLog:
         self._closed = False
 
     @classmethod
-    def create(cls, path: str | Path, *, metadata: Mapping[str, str], tap: Tap | None = None
-               ) -> VoyageLog:
-        """Open ``path`` (written under a temporary name until closed) and record ``metadata``.
-
-        ``tap`` (the live view) sees every message logged, from the writing thread.
-        """
+    def create(cls, path: str | Path, *, metadata: Mapping[str, str]) -> VoyageLog:
+        """Open ``path`` (written under a temporary name until closed) and record ``metadata``."""
         target = Path(path)
         output = atomic_output(target)
         stream = output.__enter__()
         try:
-            log = cls(target, output, stream, tap)
+            log = cls(target, output, stream)
             log._writer.start(profile="", library=f"usvplan {__version__}")
             log._writer.add_metadata("usvplan.voyage", dict(metadata))
         except BaseException as exc:
@@ -173,6 +168,9 @@ class VoyageLog:
     def set_status(self, status: str, detail: str = "") -> None:
         """How the voyage ended (``complete``, ``held``, ``interrupted``, ``failed``)."""
         self._status, self._detail = status, detail
+
+    #: The live view (:data:`Tap`): sees every message as it is logged, in the writing thread.
+    tap: Tap | None = None
 
     # --- messages ---------------------------------------------------------------------------
 
@@ -263,11 +261,11 @@ class VoyageLog:
                     topic=topic, message_encoding=MessageEncoding.JSON,
                     schema_id=self._schema_id(schema))
             data = fm.dumps(build(t))
+            if self.tap is not None:
+                self.tap(topic, schema, data, t)
             self._writer.add_message(channel_id=self._channels[topic], log_time=t,
                                      publish_time=t, data=data, sequence=self._messages)
             self._messages += 1
-            if self._tap is not None:
-                self._tap(topic, schema, data, t)
 
     def _schema_id(self, name: str) -> int:
         if name not in self._schemas:
