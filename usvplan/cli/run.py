@@ -7,9 +7,7 @@ first), starts the fleet together, keeps it on the plan's clock, holds it on a
 broken safety rule, and logs the voyage to ``RUN/voyage-YYYYmmdd-HHMMSS.mcap``.
 Exit 0 when every vessel completed its mission; 1 when the voyage ended at a
 hold (``--resume end``) or a safety check stopped it before the start; 2 for bad
-input (nothing sent: a bad key file, ``--live`` on a port in use too); 130 after
-Ctrl-C (every vessel put in LOITER first). ``--signing-key FILE`` signs every
-link (MAVLink 2 signing); ``--live [HOST:]PORT`` serves the voyage to Foxglove.
+input (nothing sent); 130 after Ctrl-C (every vessel put in LOITER first).
 """
 
 from __future__ import annotations
@@ -38,6 +36,11 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
                    "leader=udpout:192.168.1.10:14550 (one per vessel of the run)")
     p.add_argument("--upload", action="store_true",
                    help="upload every vessel's mission, fence and rally points first")
+    add_signing_arg(p)  # --signing-key FILE: MAVLink 2 signing of every link
+    p.add_argument("--live", metavar="[HOST:]PORT",
+                   help="serve the voyage live over the Foxglove WebSocket protocol (the voyage "
+                   "log's topics: Map and Plot panels), e.g. 8765 (host default 127.0.0.1; a "
+                   "port in use: exit 2, nothing sent)")
     p.add_argument("--tolerance-s", type=positive_float, default=5.0, metavar="S",
                    help="lag tolerated before a speed correction, seconds (default 5)")
     p.add_argument("--tolerance-m", type=positive_float, default=5.0, metavar="M",
@@ -65,10 +68,6 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
                    help="mission protocol answer timeout, seconds (default 1.5)")
     p.add_argument("--retries", type=non_negative_int, default=3, metavar="N",
                    help="mission protocol re-sends (default 3)")
-    add_signing_arg(p)
-    p.add_argument("--live", metavar="[HOST:]PORT",
-                   help="serve the voyage live over the Foxglove WebSocket protocol (the voyage "
-                   "log's topics: Map and Plot panels), e.g. 8765 (host default 127.0.0.1)")
     p.set_defaults(run=run)
 
 

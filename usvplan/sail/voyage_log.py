@@ -54,10 +54,7 @@ from usvplan.export.log.values import fix_topic
 from usvplan.export.palette import RGB
 from usvplan.fileio import atomic_output
 
-__all__ = ["Tap", "VoyageLog", "voyage_file_name", "voyage_schema_data", "voyage_schemas"]
-
-#: Sees every message as it is logged: (topic, schema name, JSON bytes, log time ns).
-Tap = Callable[[str, str, bytes, int], None]
+__all__ = ["VoyageLog", "voyage_file_name", "voyage_schemas"]
 
 TOPIC_FLEET = "/voyage/fleet"
 TOPIC_COMMANDS = "/voyage/commands"
@@ -104,6 +101,10 @@ def voyage_schemas() -> dict[str, dict[str, Any]]:
                 "vessel": text, "data": {"type": "string", "contentEncoding": "base64"}},
             ["vessel", "data"]),
     }
+
+
+#: Sees every message as it is logged: (topic, schema name, JSON bytes, log time ns).
+Tap = Callable[[str, str, bytes, int], None]
 
 
 def voyage_schema_data(name: str) -> bytes:
