@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import io
 import signal
 import socket
 
@@ -9,14 +10,16 @@ import pytest
 from conftest import assert_one_line_error
 from export_runs import geo_run
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
-from sail_runs import sim_boats
+from sail_runs import NAMES, sim_boats, tiny_triangle_run
 
-from usvplan.errors import InputFileError
+from usvplan.errors import InputFileError, SafetyError
 from usvplan.export.missions.signing import (
     LinkSigning,
     read_signing_key,
     signing_timestamp,
 )
+from usvplan.sail.run_folder import load_voyage_plan
+from usvplan.sail.supervisor import RunOptions, run_voyage
 from usvplan.simboat.launch import start_fleet_sims
 
 KEY = bytes(range(1, 33))
@@ -232,3 +235,28 @@ def test_setup_signing_needs_a_key(tmp_path, run_cli, listener):
                      "--setup-signing")
     assert_one_line_error(result, "--setup-signing needs --signing-key")
     assert _nothing_came(sock)
+
+
+def test_signed_upload_to_a_boat_without_a_key_says_it_did_not_sign(tmp_path, run_cli,
+                                                                      key_file):
+    with sim_boats([{}]) as (connections, boats, _):
+        result = run_cli("upload", geo_run(tmp_path), "--connect", f"leader={connections[0]}",
+                         "--signing-key", key_file, *FAST)
+        assert not boats[0].signing.enabled
+    assert result.code == 0, result.out
+    assert "the vehicle did NOT sign" in result.out
+
+
+def test_unsigned_run_against_signing_boats_stops_before_the_start(tmp_path, key_file):
+    run_dir = tiny_triangle_run(tmp_path)
+    plan = load_voyage_plan(run_dir, list(NAMES))
+    options = RunOptions(upload=True, mission_timeout_s=0.3, mission_retries=1,
+                         heartbeat_timeout_s=5.0)
+    with sim_boats([{}, {}, {}], signing_key=key_file) as (connections, boats, _):
+        with pytest.raises(SafetyError, match="give --signing-key FILE"):
+            run_voyage(plan, dict(zip(NAMES, connections, strict=True)), options,
+                       out=io.StringIO())
+        views = [b.view() for b in boats]
+        ignored = [b.signing.counts().unsigned_ignored for b in boats]
+    assert all(v.mission_items == 0 and not v.armed for v in views)
+    assert all(n > 0 for n in ignored), ignored
