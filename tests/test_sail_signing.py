@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import io
+import logging
 import signal
 import socket
 
@@ -18,6 +19,7 @@ from usvplan.export.missions.signing import (
     read_signing_key,
     signing_timestamp,
 )
+from usvplan.sail.fleet import Fleet
 from usvplan.sail.run_folder import load_voyage_plan
 from usvplan.sail.supervisor import RunOptions, run_voyage
 from usvplan.simboat.launch import start_fleet_sims
@@ -260,3 +262,20 @@ def test_unsigned_run_against_signing_boats_stops_before_the_start(tmp_path, key
         ignored = [b.signing.counts().unsigned_ignored for b in boats]
     assert all(v.mission_items == 0 and not v.armed for v in views)
     assert all(n > 0 for n in ignored), ignored
+
+
+def test_run_warns_of_a_boat_that_does_not_sign(tmp_path, caplog):
+    plan = load_voyage_plan(tiny_triangle_run(tmp_path), list(NAMES))
+    with sim_boats([{}, {}, {}]) as (connections, _, _):
+        fleet = Fleet(plan, dict(zip(NAMES, connections, strict=True)), lambda n, b: None,
+                      signing_key=KEY)
+        try:
+            fleet.reach(5.0)
+            with caplog.at_level(logging.WARNING, logger="usvplan"):
+                fleet.check_missions(upload=True, timeout_s=0.5, retries=2)
+            lines = fleet.signing_lines()
+        finally:
+            fleet.close()
+    warned = [r.getMessage() for r in caplog.records if r.levelno == logging.WARNING]
+    assert len(warned) == 3 and all("does not sign its packets" in w for w in warned)
+    assert len(lines) == 3 and all("the vessel did NOT" in ln for ln in lines)

@@ -113,6 +113,9 @@ class Fleet:
                     f"({problem}{hint}); the fleet was not started"
                     + ("" if hint else " (use --upload to send it)"))
             self.note("info", f"{link.name}: mission {verb}, identical to the run folder")
+            if link.unsigned_peer():
+                self.note("warning", f"{link.name}: does not sign its packets (no key on it?): "
+                          "they are accepted unsigned; see usvplan upload --setup-signing")
 
     def signing_lines(self) -> list[str]:
         """One line per signed link: what was signed, ignored and accepted ([] without a key)."""
@@ -150,10 +153,10 @@ class Fleet:
             LOG.warning("%s", r.line())
 
     def note(self, level: str, message: str) -> None:
-        """A line for the voyage log's /log (and the Python log)."""
+        """A line for the voyage log's /log (and the Python log: a warning on stderr)."""
         if self.log is not None:
             self.log.log(level, message)
-        LOG.info("%s", message)
+        LOG.log(logging.WARNING if level == "warning" else logging.INFO, "%s", message)
 
     def require(self, results: Mapping[str, CommandResult], what: str) -> None:
         """Raise SafetyError naming the vessels that did not accept ``what``."""

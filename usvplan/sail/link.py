@@ -217,6 +217,10 @@ class VesselLink:
         """How the link was signed, for the voyage's summary (None: no key)."""
         return self._signing.line(self.name) if self._signing.enabled else None
 
+    def unsigned_peer(self) -> bool:
+        """Whether we sign but the vessel has not sent a packet signed with our key."""
+        return self._signing.enabled and not self._signing.peer_signs()
+
     def silence_hint(self) -> str:
         """Why the vessel may not answer, from the signing counters ("" when none)."""
         return signing_hint(self._link, self._signing)
