@@ -14,9 +14,11 @@ from __future__ import annotations
 
 import argparse
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 from usvplan.cli.options import connect_arg, connections_of, non_negative_int, positive_float
+from usvplan.cli.upload import add_signing_arg, signing_key_of
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
@@ -34,6 +36,11 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
                    "leader=udpout:192.168.1.10:14550 (one per vessel of the run)")
     p.add_argument("--upload", action="store_true",
                    help="upload every vessel's mission, fence and rally points first")
+    add_signing_arg(p)  # --signing-key FILE: MAVLink 2 signing of every link
+    p.add_argument("--live", metavar="[HOST:]PORT",
+                   help="serve the voyage live over the Foxglove WebSocket protocol (the voyage "
+                   "log's topics: Map and Plot panels), e.g. 8765 (host default 127.0.0.1; a "
+                   "port in use: exit 2, nothing sent)")
     p.add_argument("--tolerance-s", type=positive_float, default=5.0, metavar="S",
                    help="lag tolerated before a speed correction, seconds (default 5)")
     p.add_argument("--tolerance-m", type=positive_float, default=5.0, metavar="M",
@@ -68,9 +75,12 @@ def run(args: argparse.Namespace) -> int:
     """Validate, sail, print the outcome."""
     from usvplan.export.missions.upload import validate_connection
     from usvplan.sail.control import SpeedLaw
+    from usvplan.sail.live_view import LiveView, parse_live_address
     from usvplan.sail.run_folder import load_voyage_plan
     from usvplan.sail.supervisor import ResumePolicy, RunOptions, run_voyage
 
+    key = signing_key_of(args)
+    live_at = None if args.live is None else parse_live_address(args.live)
     connections = {name: validate_connection(c)
                    for name, c in connections_of(args.connect).items()}
     options = RunOptions(
@@ -80,11 +90,19 @@ def run(args: argparse.Namespace) -> int:
         fix_timeout_s=args.fix_timeout, upload=args.upload,
         resume=ResumePolicy.parse(args.resume), off_track_m=args.off_track_m,
         message_rate_hz=args.rate, mission_timeout_s=args.timeout,
-        mission_retries=args.retries,
+        mission_retries=args.retries, signing_key=key,
     )
     plan = load_voyage_plan(args.run_dir, list(connections))
-    outcome = run_voyage(plan, connections, options, out=sys.stdout,
-                         stdin=sys.stdin if options.resume.kind == "operator" else None)
+    live = None if live_at is None else LiveView(*live_at)  # a port in use: exit 2
+    if live is not None:
+        print(f"live view: {live.url} (Foxglove: Open connection, Foxglove WebSocket)",
+              flush=True)
+    try:
+        outcome = run_voyage(plan, connections, replace(options, tap=live), out=sys.stdout,
+                             stdin=sys.stdin if options.resume.kind == "operator" else None)
+    finally:
+        if live is not None:
+            live.close()
     spread = ("-" if outcome.arrival_spread_s is None
               else f"{outcome.arrival_spread_s:.1f} s")
     print(f"voyage {outcome.status}: formation error mean {outcome.formation_error_mean_m:.1f} m"
