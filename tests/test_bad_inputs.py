@@ -351,10 +351,11 @@ def _tree(d: Path) -> set[str]:
 
 
 @pytest.mark.parametrize("case", CASES, ids=[c.name for c in CASES])
-def test_bad_input_case(case: Case, tmp_path: Path, run_cli, monkeypatch):
+def test_bad_input_case(case: Case, tmp_path: Path, run_cli, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
     if case.setup is not None:
         case.setup(tmp_path)
+        capsys.readouterr()  # the setup's own output (a first-run kernel compile note) is not the case's
     before = _tree(tmp_path)
     result = run_cli(*case.argv, *(["--quiet"] if case.argv[0] == "plan" else []))
     assert "Traceback" not in result.err
