@@ -93,6 +93,8 @@ class CrewFigures:
     out_share: float | None = None
     single_file: str = ""
     sim_violations: int = 0
+    separation_ratio: float | None = None
+    sim_separation_m: float | None = None
     post_colony_s: float | None = None
 
 
@@ -173,6 +175,11 @@ def crew_task(case: CrewCase) -> CrewFigures:
         out_share=m.out_of_formation_share,
         single_file=_stretches(plan),
         sim_violations=len(sim.violations),
+        separation_ratio=(
+            None if m.min_separation_m is None or not resolved.get("min_separation_m")
+            else m.min_separation_m / float(resolved["min_separation_m"])
+        ),  # fmt: skip
+        sim_separation_m=sim.min_separation_m,
         post_colony_s=post,
     )
 
@@ -210,6 +217,11 @@ def _med(values: Iterable[float | None]) -> str:
     return f"{float(np.median(vals)):.3f}" if vals else "-"
 
 
+def _min(values: Iterable[float | None]) -> str:
+    vals = [v for v in values if v is not None and math.isfinite(v)]
+    return f"{min(vals):.3f}" if vals else "-"
+
+
 def _med_deg(figures: Sequence[CrewFigures]) -> str:
     """Median heading change of the leader and of the lone vessel, degrees."""
     lead = _med(f.leader_turn_deg for f in figures)
@@ -224,8 +236,9 @@ def crew_table(figures: Sequence[CrewFigures]) -> list[str]:
         "turning ratio | heading change leader / lone, deg | follower ÷ leader turning | "
         "formation error mean ÷ spacing | "
         "max ÷ spacing | max ÷ spacing off single file | share out of formation | "
-        "sim violations | post-colony s | single file (first seed) |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "sim violations | separation ÷ min | sim separation m | post-colony s | "
+        "single file (first seed) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     keys: list[tuple[str, str]] = []
     for f in figures:
@@ -241,7 +254,8 @@ def crew_table(figures: Sequence[CrewFigures]) -> list[str]:
             f"{_med(f.follower_turning for f in ok)} | "
             f"{_med(f.error_mean for f in ok)} | {_med(f.error_max for f in ok)} | "
             f"{_med(f.error_max_off_single for f in ok)} | {_med(f.out_share for f in ok)} | "
-            f"{sum(f.sim_violations for f in ok)} | {_med(f.post_colony_s for f in ok)} | "
+            f"{sum(f.sim_violations for f in ok)} | {_min(f.separation_ratio for f in ok)} | "
+            f"{_min(f.sim_separation_m for f in ok)} | {_med(f.post_colony_s for f in ok)} | "
             f"{(ok[0].single_file or 'none') if ok else '-'} |"
         )
     fails = [f for f in figures if f.error is not None]

@@ -223,7 +223,10 @@ def _crew_section(n_seeds: int, mapper: Callable[..., Iterable[CrewFigures]]) ->
         "and the forming up from a start cell where the slot is over the bank; track "
         "followers only). Share of ticks farther than the tolerance from the slot; single "
         "file: the stretches each follower sails on the leader's wake (first seed, the "
-        "leader's x range). Post-colony s: the planner's wall time after the colony. "
+        "leader's x range). Separation ÷ min: the plan's least distance between two "
+        "vessels over its minimum separation; sim separation: the simulated boats' least "
+        "distance, metres (both the least over the seeds). Post-colony s: the planner's "
+        "wall time after the colony. "
         f"Medians over {n_seeds} seed(s).",
         "",
         *crew_table(figures),
