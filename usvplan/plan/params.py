@@ -221,6 +221,13 @@ class FleetParams:
     track_clearance_cells : float
         A smoothed track passing closer than this (cells) to an obstacle cell is
         stepped back to less smoothing (the raw tick motion keeps half a cell).
+        0.2 by default: the simulated boat (paper 6.5 unicycle, line-of-sight
+        guidance) runs up to about 0.1 m wide of a 1 m grid's track at 0.9 of
+        1.2 m/s, so at 0.1 cells it grounded on the classic 20x20 ACO map.
+    speed_margin : float
+        In (0, 1]: plans use at most this share of each vessel's top speed
+        through the water (track followers and the lone vessel), so a boat
+        sailing the plan has speed in hand to regain the clock.
     followers : {"track", "paper"}
         ``track`` (default): followers hold their heading-relative slot along
         the leader's smoothed track, fall in on its wake where the water is too
@@ -246,8 +253,9 @@ class FleetParams:
     arc_spacing_m: float | None = None
     formation_tolerance_m: float | None = None
     separation_margin_cells: float = 0.15
-    track_clearance_cells: float = 0.1
+    track_clearance_cells: float = 0.2
     followers: FollowerKind = "track"
+    speed_margin: float = 0.9
 
     def __post_init__(self) -> None:
         positive = ("spacing_m", "spacing_cells", "cruise_speed_mps", "arc_spacing_m",
@@ -264,6 +272,10 @@ class FleetParams:
             value = getattr(self, name)
             if not (math.isfinite(value) and 0 <= value <= 0.3):
                 raise ParameterError(f"{name} {value!r} must be in [0, 0.3] cells")
+        if not (math.isfinite(self.speed_margin) and 0.0 < self.speed_margin <= 1.0):
+            raise ParameterError(
+                f"speed_margin {self.speed_margin!r} must be in (0, 1] (a share of the top speed)"
+            )
         if self.followers not in ("track", "paper"):
             raise ParameterError(f"followers {self.followers!r} is not 'track' or 'paper'")
         if self.frame not in ("heading", "chart"):

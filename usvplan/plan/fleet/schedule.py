@@ -1,19 +1,26 @@
-"""The fleet's schedule at top speed: each stretch as long as its slowest-needed vessel takes.
+"""The fleet's schedule: each stretch as long as its slowest-needed vessel takes.
 
 All vessels pass the same stations together (station ``i`` of every vessel at
 the same time ``t_i``; :mod:`usvplan.plan.fleet.track_followers` puts them there).
 Between stations ``i`` and ``i + 1`` vessel ``v`` sails ``d_v,i`` metres, so the
 stretch lasts
 
-    Δt_i = max over v of  max(d_v,i / u_v,  ψ_v,i / ω)
+    Δt_i = max over v of  max(d_v,i / u_v,  ψ_v,i / (η ω))
 
-with ``u_v`` the vessel's own top speed, ``ψ_v,i`` the heading change it makes
-on the stretch (half of the change at each end station) and ``ω`` the top turn
-rate (paper 6.5: 1.5 rad/s). On a straight reach every vessel sails the same
+with ``u_v`` the vessel's planned speed (its top speed times
+``FleetParams.speed_margin``, given by the caller), ``ψ_v,i`` the heading
+change it makes on the stretch (half of the change at each end station), ``ω``
+the top turn rate (paper 6.5: 1.5 rad/s) and ``η`` = :data:`TURN_RATE_SHARE`:
+the plan turns at most at that share of the top rate, so the boat slows for a
+turn (on an arc of radius R it sails at most ``η ω R``) and its guidance has
+the rest of the rate to correct its error; at the full rate the simulated boat
+of :mod:`usvplan.plan.safety.simulate` lags through every bend and runs wide of
+it (on the classic 20x20 ACO map it grounded on a corner the track passes
+0.11 m off). On a straight reach every vessel sails the same
 distance and the fleet sails at the top speed of its slowest member; on a bend
 the outer follower sails farther and sets the pace while the leader eases off;
 a follower slower than the leader sets the pace everywhere. No vessel is ever
-asked for more than its top speed: ``d_v,i / Δt_i <= u_v``.
+asked for more than its planned speed: ``d_v,i / Δt_i <= u_v``.
 
 :func:`timed_tracks` then drops every station a vessel passes at constant
 velocity (its position within ``tol_m`` of the straight, constant-speed motion
@@ -30,6 +37,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from usvplan.plan.fleet.timing import TimedTrack
+
+TURN_RATE_SHARE = 0.5
+"""The share of the top turn rate the schedule plans a turn at (``η``); the
+guidance keeps the rest to correct the boat's tracking error."""
 
 
 def _turns(xy: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -59,9 +70,10 @@ def schedule_stations(pos_m: NDArray[np.float64], speeds_mps: Sequence[float],
     pos_m : (V, n, 2) float
         Every vessel's position at every station, plane metres.
     speeds_mps : sequence of float
-        Each vessel's top speed, m/s.
+        Each vessel's planned speed, m/s (its top speed times the speed margin).
     max_turn_rate_rad_s : float
-        The vessels' top turn rate.
+        The vessels' top turn rate; turns are planned at
+        :data:`TURN_RATE_SHARE` of it.
 
     Returns
     -------
@@ -81,7 +93,7 @@ def schedule_stations(pos_m: NDArray[np.float64], speeds_mps: Sequence[float],
     step = np.diff(pos, axis=1)
     dist = np.hypot(step[..., 0], step[..., 1])  # (V, n - 1)
     need = dist / speeds[:, None]
-    turn = np.stack([_turns(p) for p in pos]) / max_turn_rate_rad_s
+    turn = np.stack([_turns(p) for p in pos]) / (TURN_RATE_SHARE * max_turn_rate_rad_s)
     dt = np.max(np.maximum(need, turn), axis=0) if pos.shape[1] > 1 else np.zeros(0)
     return np.concatenate([[0.0], np.cumsum(dt)])
 

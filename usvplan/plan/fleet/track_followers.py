@@ -616,7 +616,8 @@ def plan_track_followers(ctx: FleetContext) -> FleetMotion:
             share = np.zeros((0, st.s_m.shape[0]))
             forming = np.zeros(share.shape, dtype=bool)
     with ctx.clock.stage("schedule"):
-        t_s = schedule_stations(pos, ctx.speeds_mps, ctx.fleet.max_turn_rate_rad_s)
+        planned = [ctx.fleet.speed_margin * u for u in ctx.speeds_mps]  # FleetParams.speed_margin
+        t_s = schedule_stations(pos, planned, ctx.fleet.max_turn_rate_rad_s)
         timed = timed_tracks(ctx.names, pos, t_s, ctx.speeds_mps, tol_m=0.01 * setup.cell_m)
     gap = pos[1:].transpose(1, 0, 2) - slots  # (n, F, 2)
     err = np.hypot(gap[..., 0], gap[..., 1])
