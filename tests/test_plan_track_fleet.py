@@ -78,9 +78,12 @@ def _route_s(grid, speed_mps) -> float:
     return route.length_cells * grid.cell_size_m / speed_mps
 
 
-def test_a_straight_reach_is_sailed_at_top_speed(reach):
+MARGIN = FleetParams().speed_margin  # plans sail at this share of the top speed
+
+
+def test_a_straight_reach_is_sailed_at_the_planned_speed(reach):
     plan = _plan(reach)
-    top = min(t.max_speed_mps for t in plan.tracks)
+    top = MARGIN * min(t.max_speed_mps for t in plan.tracks)
     assert _arrival(plan) <= 1.02 * _route_s(reach, top)
     at = np.linspace(0.2, 0.8, 50) * _arrival(plan)
     for track in plan.tracks:
@@ -104,12 +107,12 @@ def test_followers_slower_than_the_leader_set_the_pace(reach):
                                        FollowerSlot("f2", np.pi / 4, 1.0, 0.8)),
                      leader_max_speed_mps=1.2)  # fmt: skip
     plan = _plan(reach, formation=slow)
-    assert _arrival(plan) <= 1.02 * _route_s(reach, 0.8)
+    assert _arrival(plan) <= 1.02 * _route_s(reach, MARGIN * 0.8)
     at = np.linspace(0.2, 0.8, 50) * _arrival(plan)
-    for track in plan.tracks:  # the whole fleet at the slow followers' top speed
+    for track in plan.tracks:  # the whole fleet at the slow followers' planned speed
         pos = position_at(_AsTimed(track), at)
         speed = np.hypot(*np.diff(pos, axis=0).T) / np.diff(at)
-        assert np.allclose(speed, 0.8, rtol=1e-3)
+        assert np.allclose(speed, MARGIN * 0.8, rtol=1e-3)
     check_leg_speeds([_AsTimed(t) for t in plan.tracks])
 
 
@@ -131,19 +134,20 @@ def test_the_outer_follower_sets_the_pace_round_a_real_bend(bend):
     plan = _plan(bend)
     t_lead, xy_lead = _timed(plan.tracks[0])
     speeds = np.array([w.speed_mps for w in plan.tracks[0].waypoints[1:]])
-    assert speeds.max() == pytest.approx(1.2, rel=1e-3)  # straight reaches at top speed
-    assert speeds.min() < 0.9 * 1.2  # the leader eases off round the bend
-    # while it does, a follower sails at its top speed
-    slow = np.flatnonzero(speeds < 0.9 * 1.2)
+    planned = MARGIN * 1.2
+    assert speeds.max() == pytest.approx(planned, rel=1e-3)  # straight reaches, planned speed
+    assert speeds.min() < 0.9 * planned  # the leader eases off round the bend
+    # while it does, a follower sails at its planned speed
+    slow = np.flatnonzero(speeds < 0.9 * planned)
     mid = 0.5 * (t_lead[slow[len(slow) // 2]] + t_lead[slow[len(slow) // 2] + 1])
     fastest = 0.0
     for track in plan.tracks[1:]:
         t, xy = _timed(track)
         k = int(np.searchsorted(t, mid)) - 1
         fastest = max(fastest, float(np.hypot(*(xy[k + 1] - xy[k])) / (t[k + 1] - t[k])))
-    # top speed between stations; a waypoint leg merging a few stations of a curving
+    # planned speed between stations; a waypoint leg merging a few stations of a curving
     # track is a chord of them, so a few thousandths slower
-    assert fastest == pytest.approx(1.2, rel=5e-3)
+    assert fastest == pytest.approx(planned, rel=5e-3)
 
 
 def test_a_narrows_is_passed_single_file_and_the_slot_regained(narrows):
