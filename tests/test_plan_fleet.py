@@ -80,10 +80,11 @@ def test_a_lone_vessels_track_is_taut_yet_keeps_the_clearance(seed):
     assert min_clearance_m(grid, xy) >= fleet.track_clearance_cells * grid.cell_size_m
     assert plan.parameters["resolved"]["leader_route"] == "taut"  # no stretch stepped back
     speeds = [w.speed_mps for w in lead.waypoints[1:]]
-    assert max(speeds) <= lead.max_speed_mps + 1e-9
-    # top speed (no formation to keep), eased only where an arc would need more than the
-    # top turn rate (paper 6.5)
-    assert max(speeds) == pytest.approx(lead.max_speed_mps, rel=1e-9)
+    planned = fleet.speed_margin * lead.max_speed_mps
+    assert max(speeds) <= planned * (1 + 1e-9)
+    # the planned speed (no formation to keep), eased only where an arc would need more than
+    # the planned share of the top turn rate (paper 6.5)
+    assert max(speeds) == pytest.approx(planned, rel=1e-9)
 
 
 def test_triangle_keeps_the_rules(narrow):
