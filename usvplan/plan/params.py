@@ -224,6 +224,13 @@ class FleetParams:
         0.2 by default: the simulated boat (paper 6.5 unicycle, line-of-sight
         guidance) runs up to about 0.1 m wide of a 1 m grid's track at 0.9 of
         1.2 m/s, so at 0.1 cells it grounded on the classic 20x20 ACO map.
+    separation_allowance_m : float or None
+        Track followers keep every two vessels this much (metres) farther apart
+        than ``min_separation_m``, room for both boats' tracking error; None
+        (default): twice the error of the simulated boat measured round the bends
+        the schedule plans at the fleet's planned speed
+        (:func:`usvplan.plan.fleet.margins.separation_allowance`). Never less
+        than ``separation_margin_cells``.
     speed_margin : float
         In (0, 1]: plans use at most this share of each vessel's top speed
         through the water (track followers and the lone vessel), so a boat
@@ -255,6 +262,7 @@ class FleetParams:
     separation_margin_cells: float = 0.15
     track_clearance_cells: float = 0.2
     followers: FollowerKind = "track"
+    separation_allowance_m: float | None = None
     speed_margin: float = 0.9
 
     def __post_init__(self) -> None:
@@ -264,6 +272,12 @@ class FleetParams:
             value = getattr(self, name)
             if value is not None and not (math.isfinite(value) and value > 0):
                 raise ParameterError(f"{name} {value!r} must be a positive number")
+        if self.separation_allowance_m is not None and not (
+            math.isfinite(self.separation_allowance_m) and self.separation_allowance_m >= 0
+        ):
+            raise ParameterError(
+                f"separation_allowance_m {self.separation_allowance_m!r} must be >= 0"
+            )
         if self.min_separation_m is not None and not (
             math.isfinite(self.min_separation_m) and self.min_separation_m >= 0
         ):

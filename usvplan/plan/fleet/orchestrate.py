@@ -195,6 +195,13 @@ def _motion(ctx: FleetContext) -> FleetMotion:
     except PlanningError as exc:
         if kind != "track":
             raise
+        eased = ctx.setup.relaxed(ctx.fleet.separation_margin_cells, str(exc))
+        if eased is not None:  # track followers keeping the plain margin (issue 19)
+            LOG.info("track followers cannot keep the separation allowance (%s)", exc)
+            try:
+                return FOLLOWER_STAGES[kind](replace(ctx, setup=eased))
+            except PlanningError:
+                pass
         LOG.info("track followers cannot hold (%s); using the paper's grid followers", exc)
         motion = plan_grid_followers(ctx)
         resolved = {**motion.resolved, "followers": "paper", "track_followers_failed": str(exc)}

@@ -10,13 +10,14 @@ metres (:class:`FleetSetup`), which every later stage reads.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
 from scipy import ndimage
 
 from usvplan.errors import ParameterError, PlanningError
+from usvplan.plan.fleet.margins import SeparationAllowance, separation_allowance
 from usvplan.plan.params import FleetParams
 from usvplan.types import Cell, Formation, Grid
 
@@ -33,6 +34,19 @@ class FleetSetup:
     ratios: NDArray[np.float64]
     chart_heading_rad: float
     tolerance_m: float
+    allowance: SeparationAllowance | None = None
+    """Track followers: what ``plan_sep_cells`` keeps beyond ``sep_cells`` (issue 19)."""
+
+    def relaxed(self, margin_cells: float, why: str) -> FleetSetup | None:
+        """The setup keeping only ``margin_cells`` beyond the minimum separation, or None.
+
+        None when the allowance is no more than that already.
+        """
+        got = self.allowance
+        if got is None or got.allowance_m <= margin_cells * self.cell_m + 1e-12:
+            return None
+        eased = replace(got, allowance_m=margin_cells * self.cell_m, relaxed=why)
+        return replace(self, plan_sep_cells=self.sep_cells + margin_cells, allowance=eased)
 
     @property
     def spacing_m(self) -> float:
@@ -164,6 +178,12 @@ def resolve_setup(grid: Grid, formation: Formation, start: Cell, goal: Cell,
         tol = max(cell_m, 0.5 * spacing_m)
     sep_cells = sep_m / cell_m
     plan_sep = sep_cells + fleet.separation_margin_cells if formation.followers else 0.0
+    allowance = None
+    if formation.followers and fleet.followers == "track":  # the paper's followers: Tables 4-6
+        allowance = separation_allowance(
+            [fleet.speed_margin * u for u in speeds], speeds, fleet.max_turn_rate_rad_s, cell_m,
+            fleet.separation_margin_cells * cell_m, fleet.separation_allowance_m)  # fmt: skip
+        plan_sep = sep_cells + allowance.allowance_m / cell_m
     return FleetSetup(cell_m, spacing_cells, sep_cells, plan_sep, cruise, np.array(ratios, float),
-                  heading, tol)  # fmt: skip
+                  heading, tol, allowance)  # fmt: skip
 

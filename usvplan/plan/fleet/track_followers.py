@@ -636,6 +636,9 @@ def plan_track_followers(ctx: FleetContext) -> FleetMotion:
         "formation_error_max_off_single_file_m": _error_off_single_file_m(
             st, share, err, _fall_in_m(ctx, st.s_m), forming),
     }
+    if setup.allowance is not None:  # issue 19: room for the boats' tracking error
+        resolved["separation_allowance"] = setup.allowance.as_dict()
+        resolved["planned_separation_m"] = setup.plan_sep_cells * setup.cell_m
     return FleetMotion(
         timed=timed,
         cells_rc=cells,
