@@ -62,3 +62,100 @@ def test_lone_vessel_sails_its_plan_on_benchmark_maps(
     top = lead.max_speed_mps
     speeds = [w.speed_mps for w in lead.waypoints]
     assert max(speeds) <= FleetParams().speed_margin * top * (1 + 1e-9)
+
+
+# --- speed margin -------------------------------------------------------------------------------
+
+
+def _summary(run_dir: Path) -> dict:
+    import json
+
+    return json.loads((run_dir / "summary.json").read_text(encoding="utf-8"))
+
+
+def test_speed_margin_option_sets_the_planned_speed_and_is_in_the_summary(tmp_path, run_cli):
+    from usvplan.chart.bundled import bundled_map_path
+
+    grid = bundled_map_path("paper_20x20")
+    for margin in ("0.5", "0.9"):
+        out = tmp_path / f"run{margin}"
+        res = run_cli("plan", grid, "--ants", "10", "--iterations", "5", "--speed-margin", margin,
+                      "--no-figures", "--no-log", "-q", "--out", out)  # fmt: skip
+        assert res.code == 0, res.err
+        doc = _summary(out)
+        assert doc["parameters"]["fleet_params"]["speed_margin"] == float(margin)
+        (vessel,) = doc["vessels"]
+        speeds = [w["speed_mps"] for w in vessel["waypoints"][1:]]
+        assert max(speeds) == pytest.approx(float(margin) * vessel["max_speed_mps"], rel=1e-9)
+    slow, fast = (_summary(tmp_path / f"run{m}")["vessels"][0] for m in ("0.5", "0.9"))
+    assert slow["arrival_s"] > 1.5 * fast["arrival_s"]  # t_s follow the planned speed
+
+
+@pytest.mark.parametrize("value", ["0", "1.5", "-0.2"])
+def test_speed_margin_out_of_range_is_one_line_exit_2(tmp_path, run_cli, value):
+    from conftest import assert_one_line_error
+
+    from usvplan.chart.bundled import bundled_map_path
+
+    res = run_cli("plan", bundled_map_path("paper_20x20"), "--speed-margin", value,
+                  "--out", tmp_path / "run")  # fmt: skip
+    assert_one_line_error(res, "speed_margin")
+    assert not (tmp_path / "run").exists()
+
+
+# --- separation allowance -----------------------------------------------------------------------
+
+
+def _narrows(cell_m: float):
+    """A channel 17 cells wide, a narrows one cell wide in its middle (followers single file)."""
+    import hashlib
+
+    import numpy as np
+
+    from usvplan.chart.grid import coordination_cells
+    from usvplan.types import Grid
+
+    water = np.zeros((25, 90), dtype=bool)
+    water[4:21, 2:88] = True
+    water[4:12, 40:50] = False
+    water[13:21, 40:50] = False
+    occ = ~water
+    return Grid(occ, occ.astype(np.float32), coordination_cells(occ), cell_m, None, 0.5, 0.0,
+                None, "narrows", hashlib.sha256(occ.tobytes()).hexdigest(), Cell(12, 4),
+                Cell(12, 85))  # fmt: skip
+
+
+def test_tracking_error_grows_with_speed_and_is_what_the_boat_shows():
+    from usvplan.plan.fleet.margins import tracking_error
+
+    slow = tracking_error(0.4, 1.5, 2.0, 1.2)
+    fast = tracking_error(1.08, 1.5, 2.0, 1.2)
+    assert 0.0 < slow.error_m < fast.error_m < 2.0  # metres on 2 m cells: real, not zero
+    assert fast.lookahead_m == pytest.approx(max(1.0, 2 * 1.08 / 1.5))
+
+
+def test_fleet_keeps_the_separation_allowance_through_a_narrows():
+    # 2 m cells, 6 m spacing: the boats' tracking error (about 0.35 m each at 1.08 m/s) is more
+    # than the old margin (0.15 cells = 0.3 m for the pair); single file through the narrows is
+    # where the planned separation binds
+    grid = _narrows(2.0)
+    tri = formation_by_name("triangle")
+    aco = AcoParams(ants=20, iterations=15)
+    plan = plan_fleet(grid, tri, grid.default_start, grid.default_goal, aco=aco,
+                      fleet=FleetParams(spacing_m=6.0), rng=0)  # fmt: skip
+    resolved = plan.parameters["resolved"]
+    got = resolved["separation_allowance"]
+    sep = resolved["min_separation_m"]
+    assert got["relaxed"] is None
+    assert got["tracking_error_m"] > 0 and got["derived"]
+    assert got["allowance_m"] == pytest.approx(2 * got["tracking_error_m"])
+    assert got["allowance_m"] > 0.15 * grid.cell_size_m
+    assert resolved["planned_separation_m"] == pytest.approx(sep + got["allowance_m"])
+    assert plan.metrics.min_separation_m >= sep + got["allowance_m"] - 1e-9
+    sim = simulate_fleet(grid, plan)
+    assert sim.violations == ()
+    # without the allowance the plan brings two vessels nearer than that
+    bare_fleet = FleetParams(spacing_m=6.0, separation_allowance_m=0.0)
+    bare = plan_fleet(grid, tri, grid.default_start, grid.default_goal, aco=aco,
+                      fleet=bare_fleet, rng=0)  # fmt: skip
+    assert bare.metrics.min_separation_m < sep + got["allowance_m"]
