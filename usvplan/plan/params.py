@@ -221,9 +221,9 @@ class FleetParams:
     track_clearance_cells : float
         A smoothed track passing closer than this (cells) to an obstacle cell is
         stepped back to less smoothing (the raw tick motion keeps half a cell).
-        0.2 by default: the simulated boat (paper 6.5 unicycle, line-of-sight
-        guidance) runs up to about 0.1 m wide of a 1 m grid's track at 0.9 of
-        1.2 m/s, so at 0.1 cells it grounded on the classic 20x20 ACO map.
+        A plan keeps at least the simulated boat's tracking error, up to 0.3
+        cells (:func:`usvplan.plan.fleet.margins.with_tracking_clearance`): at
+        0.1 cells of a 1 m grid the boat grounded on the classic 20x20 ACO map.
     separation_allowance_m : float or None
         Track followers keep every two vessels this much (metres) farther apart
         than ``min_separation_m``, room for both boats' tracking error; None
@@ -260,7 +260,7 @@ class FleetParams:
     arc_spacing_m: float | None = None
     formation_tolerance_m: float | None = None
     separation_margin_cells: float = 0.15
-    track_clearance_cells: float = 0.2
+    track_clearance_cells: float = 0.1
     followers: FollowerKind = "track"
     separation_allowance_m: float | None = None
     speed_margin: float = 0.9

@@ -13,20 +13,24 @@ of heading change ψ and radius R, a straight out, for ψ in
 and takes the largest distance of the boat from the track. Two vessels may
 each be that far off towards each other, so the plan keeps every pair
 ``2 e`` farther apart than the minimum separation
-(:func:`separation_allowance_m`).
+(:func:`separation_allowance`). A smoothed track keeps at least ``e`` from the
+obstacles too (:func:`with_tracking_clearance`): ``track_clearance_cells`` of a
+cell is plenty on a chart of 10-80 m cells, not on a 1 m grid.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from functools import lru_cache
 
 import numpy as np
 from numpy.typing import NDArray
 
 from usvplan.plan.fleet.schedule import TURN_RATE_SHARE, schedule_stations
+from usvplan.plan.params import FleetParams
 from usvplan.plan.safety.simulate import _simulate
+from usvplan.types import Formation
 
 TURNS_DEG = (30.0, 60.0, 90.0, 135.0)
 """Heading changes of the measured bends, degrees."""
@@ -35,6 +39,8 @@ RADII = (4.0, 2.0, 1.0, 0.5, 0.25)
 a radius below a tenth of a cell is raised to it."""
 RUN_IN_LOOKAHEADS = 6.0
 """Straight before and after each bend, in lookaheads (the boat settles on it)."""
+MAX_TRACK_CLEARANCE_CELLS = 0.3
+"""The most track clearance asked for (the raw cell-centre path keeps 0.35 cells)."""
 DT_S = 0.01
 """Integration step, seconds (as the plan's simulation: paper 6.5)."""
 
@@ -205,3 +211,27 @@ def separation_allowance(planned_mps: list[float], top_mps: list[float],
         "the fastest planned speed (two vessels may each be that far off towards each "
         "other); at least the separation margin",
     )  # fmt: skip
+
+
+def planned_speeds(formation: Formation, fleet: FleetParams) -> tuple[list[float], list[float]]:
+    """Each vessel's planned speed (top times the speed margin) and top speed, leader first."""
+    top = [formation.leader_max_speed_mps, *(s.max_speed_mps for s in formation.followers)]
+    return [fleet.speed_margin * u for u in top], top
+
+
+def with_tracking_clearance(fleet: FleetParams, formation: Formation,
+                            cell_m: float) -> FleetParams:  # fmt: skip
+    """``fleet`` with a track clearance of at least the boat's tracking error ``e``.
+
+    At most :data:`MAX_TRACK_CLEARANCE_CELLS`; ``e`` at the fastest planned speed
+    (:func:`tracking_error`). On the classic 20x20 ACO map (1 m cells) ``e`` is
+    0.28 m where 0.1 cells is 0.1 m: the simulated boat grounded on a corner.
+    """
+    planned, top = planned_speeds(formation, fleet)
+    v = int(np.argmax(planned))
+    e = tracking_error(float(planned[v]), float(fleet.max_turn_rate_rad_s), float(cell_m),
+                       float(top[v]))  # fmt: skip
+    need = min(e.error_m / cell_m, MAX_TRACK_CLEARANCE_CELLS)
+    if need <= fleet.track_clearance_cells:
+        return fleet
+    return replace(fleet, track_clearance_cells=need)

@@ -32,6 +32,7 @@ from usvplan.plan.colony.lfaco import AcoResult, plan_leader
 from usvplan.plan.fleet.checks import clearance_m, formation_figures, gate, plan_tracks
 from usvplan.plan.fleet.followers import follower_index_of
 from usvplan.plan.fleet.grid_fleet import followers_for, plan_grid_followers
+from usvplan.plan.fleet.margins import with_tracking_clearance
 from usvplan.plan.fleet.setup import FleetSetup, resolve_setup, validate_endpoints
 from usvplan.plan.fleet.stage import FleetContext, FleetMotion, FollowerStage
 from usvplan.plan.fleet.track_followers import plan_track_followers
@@ -107,6 +108,8 @@ def plan_fleet(
     clock = StageClock()
     with clock.stage("colony"):
         labels = validate_endpoints(grid, start, goal)
+        asked = fleet
+        fleet = with_tracking_clearance(fleet, formation, float(grid.cell_size_m))  # issue 19
         setup = resolve_setup(grid, formation, start, goal, fleet)
         rng = np.random.default_rng(rng)
         aco = aco.for_vessels(formation.size)
@@ -138,8 +141,9 @@ def plan_fleet(
         "start_cell": [start.row, start.col],
         "goal_cell": [goal.row, goal.col],
         "aco": aco.as_dict(),
-        "fleet_params": asdict(fleet),
-        "resolved": _resolved(setup, motion),
+        "fleet_params": asdict(asked),
+        "resolved": {**_resolved(setup, motion),
+                     "track_clearance_cells": fleet.track_clearance_cells},
     }
     return FleetPlan(
         formation=formation,

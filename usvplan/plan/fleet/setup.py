@@ -17,7 +17,7 @@ from numpy.typing import NDArray
 from scipy import ndimage
 
 from usvplan.errors import ParameterError, PlanningError
-from usvplan.plan.fleet.margins import SeparationAllowance, separation_allowance
+from usvplan.plan.fleet.margins import SeparationAllowance, planned_speeds, separation_allowance
 from usvplan.plan.params import FleetParams
 from usvplan.types import Cell, Formation, Grid
 
@@ -181,7 +181,7 @@ def resolve_setup(grid: Grid, formation: Formation, start: Cell, goal: Cell,
     allowance = None
     if formation.followers and fleet.followers == "track":  # the paper's followers: Tables 4-6
         allowance = separation_allowance(
-            [fleet.speed_margin * u for u in speeds], speeds, fleet.max_turn_rate_rad_s, cell_m,
+            *planned_speeds(formation, fleet), fleet.max_turn_rate_rad_s, cell_m,
             fleet.separation_margin_cells * cell_m, fleet.separation_allowance_m)  # fmt: skip
         plan_sep = sep_cells + allowance.allowance_m / cell_m
     return FleetSetup(cell_m, spacing_cells, sep_cells, plan_sep, cruise, np.array(ratios, float),
