@@ -87,6 +87,8 @@ def test_speed_margin_option_sets_the_planned_speed_and_is_in_the_summary(tmp_pa
         (vessel,) = doc["vessels"]
         speeds = [w["speed_mps"] for w in vessel["waypoints"][1:]]
         assert max(speeds) == pytest.approx(float(margin) * vessel["max_speed_mps"], rel=1e-9)
+        planned = doc["parameters"]["resolved"]["planned_speed_mps"][vessel["name"]]
+        assert planned == pytest.approx(float(margin) * vessel["max_speed_mps"])
     slow, fast = (_summary(tmp_path / f"run{m}")["vessels"][0] for m in ("0.5", "0.9"))
     assert slow["arrival_s"] > 1.5 * fast["arrival_s"]  # t_s follow the planned speed
 

@@ -238,7 +238,7 @@ class FleetParams:
     followers : {"track", "paper"}
         ``track`` (default): followers hold their heading-relative slot along
         the leader's smoothed track, fall in on its wake where the water is too
-        narrow, and the fleet sails on a schedule at top speed
+        narrow, and the fleet sails on a schedule at the planned speed
         (:mod:`usvplan.plan.fleet.track_followers`, :mod:`usvplan.plan.fleet.schedule`).
         ``paper``: the paper's grid followers, tick by tick, on the tick clock
         (:mod:`usvplan.plan.fleet.grid_fleet`), as Tables 4-6 are reproduced.

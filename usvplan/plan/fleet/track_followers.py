@@ -629,6 +629,7 @@ def plan_track_followers(ctx: FleetContext) -> FleetMotion:
     resolved: dict[str, object] = {
         "followers": "track",
         "leader_route": route.level,
+        "planned_speed_mps": dict(zip(ctx.names, planned, strict=True)),  # issue 19
         "single_file_s": {
             ctx.names[f + 1]: stretches_over(t_s, share[f] <= SINGLE_FILE_LIMIT + 1e-9)
             for f in range(nv - 1)
