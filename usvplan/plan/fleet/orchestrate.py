@@ -109,7 +109,8 @@ def plan_fleet(
     with clock.stage("colony"):
         labels = validate_endpoints(grid, start, goal)
         asked = fleet
-        fleet = with_tracking_clearance(fleet, formation, float(grid.cell_size_m))  # issue 19
+        if fleet.followers == "track":  # issue 19; the paper's tick clock is slow (Tables 4-6)
+            fleet = with_tracking_clearance(fleet, formation, float(grid.cell_size_m))
         setup = resolve_setup(grid, formation, start, goal, fleet)
         rng = np.random.default_rng(rng)
         aco = aco.for_vessels(formation.size)
