@@ -64,6 +64,23 @@ def test_lone_vessel_sails_its_plan_on_benchmark_maps(
     assert max(speeds) <= FleetParams().speed_margin * top * (1 + 1e-9)
 
 
+def test_on_fine_cells_the_lone_vessel_slows_to_keep_its_clearance():
+    # the classic map at 0.25 m cells: 0.3 cells is 7.5 cm, less than the boat's tracking error
+    # at 0.9 of its top speed, so the plan slows (the simulated boat grounded at 1.08 m/s)
+    import dataclasses
+
+    grid = ingest_chart(_shared() / "aco" / "aco20_classic.txt").grid
+    grid = dataclasses.replace(grid, cell_size_m=0.25)
+    plan = plan_fleet(grid, formation_by_name("single"), Cell(0, 0), Cell(19, 19),
+                      aco=AcoParams(), fleet=FleetParams(), rng=0)  # fmt: skip
+    resolved = plan.parameters["resolved"]
+    assert resolved["speed_margin"] < FleetParams().speed_margin
+    assert resolved["track_clearance_cells"] == pytest.approx(0.3)
+    assert plan.parameters["fleet_params"]["speed_margin"] == FleetParams().speed_margin
+    sim = simulate_fleet(grid, plan)
+    assert sim.violations == ()
+
+
 # --- speed margin -------------------------------------------------------------------------------
 
 

@@ -41,6 +41,10 @@ RUN_IN_LOOKAHEADS = 6.0
 """Straight before and after each bend, in lookaheads (the boat settles on it)."""
 MAX_TRACK_CLEARANCE_CELLS = 0.3
 """The most track clearance asked for (the raw cell-centre path keeps 0.35 cells)."""
+MIN_SPEED_SHARE = 0.05
+"""The least share of the planned speed :func:`with_tracking_clearance` slows to."""
+SPEED_STEPS = 7
+"""Bisection halvings of the speed share (to within 1 %)."""
 DT_S = 0.01
 """Integration step, seconds (as the plan's simulation: paper 6.5)."""
 
@@ -223,15 +227,29 @@ def with_tracking_clearance(fleet: FleetParams, formation: Formation,
                             cell_m: float) -> FleetParams:  # fmt: skip
     """``fleet`` with a track clearance of at least the boat's tracking error ``e``.
 
-    At most :data:`MAX_TRACK_CLEARANCE_CELLS`; ``e`` at the fastest planned speed
-    (:func:`tracking_error`). On the classic 20x20 ACO map (1 m cells) ``e`` is
-    0.28 m where 0.1 cells is 0.1 m: the simulated boat grounded on a corner.
+    ``e`` at the fastest planned speed (:func:`tracking_error`). On the classic
+    20x20 ACO map (1 m cells) it is 0.28 m where 0.1 cells is 0.1 m: the
+    simulated boat grounded on a corner. The clearance is at most
+    :data:`MAX_TRACK_CLEARANCE_CELLS`; where ``e`` is more than that (cells
+    under about 1 m at 1 m/s), the speed margin is lowered, by bisection to
+    :data:`SPEED_STEPS` halvings, until ``e`` fits.
     """
     planned, top = planned_speeds(formation, fleet)
     v = int(np.argmax(planned))
-    e = tracking_error(float(planned[v]), float(fleet.max_turn_rate_rad_s), float(cell_m),
-                       float(top[v]))  # fmt: skip
-    need = min(e.error_m / cell_m, MAX_TRACK_CLEARANCE_CELLS)
+
+    def error_cells(share: float) -> float:
+        e = tracking_error(float(share * planned[v]), float(fleet.max_turn_rate_rad_s),
+                           float(cell_m), float(top[v]))  # fmt: skip
+        return e.error_m / cell_m
+
+    need = error_cells(1.0)
     if need <= fleet.track_clearance_cells:
         return fleet
-    return replace(fleet, track_clearance_cells=need)
+    if need <= MAX_TRACK_CLEARANCE_CELLS:
+        return replace(fleet, track_clearance_cells=need)
+    lo, hi = MIN_SPEED_SHARE, 1.0  # hi: too fast; lo: assumed to fit
+    for _ in range(SPEED_STEPS):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if error_cells(mid) <= MAX_TRACK_CLEARANCE_CELLS else (lo, mid)
+    return replace(fleet, track_clearance_cells=MAX_TRACK_CLEARANCE_CELLS,
+                   speed_margin=lo * fleet.speed_margin)  # fmt: skip

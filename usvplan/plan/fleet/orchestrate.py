@@ -144,7 +144,8 @@ def plan_fleet(
         "aco": aco.as_dict(),
         "fleet_params": asdict(asked),
         "resolved": {**_resolved(setup, motion),
-                     "track_clearance_cells": fleet.track_clearance_cells},
+                     "track_clearance_cells": fleet.track_clearance_cells,
+                     "speed_margin": fleet.speed_margin},
     }
     return FleetPlan(
         formation=formation,
