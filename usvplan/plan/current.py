@@ -142,8 +142,10 @@ def planned_water_speed_mps(top_speeds_mps: Sequence[float], params: object) -> 
     Examples
     --------
     >>> from usvplan.plan.params import FleetParams
-    >>> planned_water_speed_mps([1.8, 2.0], FleetParams())
+    >>> planned_water_speed_mps([1.8, 2.0], FleetParams(speed_margin=1.0))
     1.8
+    >>> round(planned_water_speed_mps([1.8, 2.0], FleetParams()), 3)  # the default margin 0.9
+    1.62
     """
     cruise = getattr(params, "cruise_speed_mps", None)
     if cruise is not None:
