@@ -178,3 +178,21 @@ def test_fleet_keeps_the_separation_allowance_through_a_narrows():
     bare = plan_fleet(grid, tri, grid.default_start, grid.default_goal, aco=aco,
                       fleet=bare_fleet, rng=0)  # fmt: skip
     assert bare.metrics.min_separation_m < sep + got["allowance_m"]
+
+
+# --- turns --------------------------------------------------------------------------------------
+
+
+def test_schedule_plans_turns_at_the_turn_rate_share():
+    # an arc of radius 2 m at a planned 1.08 m/s: at the full 1.5 rad/s it could be sailed at
+    # 3 m/s, at the planned share at most 0.5 * 1.5 * 2 = 1.5 m/s; on a 0.5 m radius 0.375 m/s
+    import numpy as np
+
+    from usvplan.plan.fleet.schedule import TURN_RATE_SHARE, schedule_stations
+
+    for radius, expect in ((2.0, 1.08), (0.5, TURN_RATE_SHARE * 1.5 * 0.5)):
+        ang = np.linspace(0.0, np.pi / 2, 40)
+        arc = np.stack([radius * np.cos(ang), radius * np.sin(ang)], axis=1)
+        t = schedule_stations(arc[None], [1.08], 1.5)
+        speed = np.hypot(*np.diff(arc, axis=0).T) / np.diff(t)
+        assert speed[1:-1] == pytest.approx(expect, rel=2e-2)  # the ends carry half a turn
