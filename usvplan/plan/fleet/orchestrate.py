@@ -33,6 +33,7 @@ from usvplan.plan.current import fleet_water_speed_mps, water_of
 from usvplan.plan.fleet.checks import clearance_m, formation_figures, gate, plan_tracks
 from usvplan.plan.fleet.followers import follower_index_of
 from usvplan.plan.fleet.grid_fleet import followers_for, plan_grid_followers
+from usvplan.plan.fleet.margins import with_tracking_clearance
 from usvplan.plan.fleet.setup import FleetSetup, resolve_setup, validate_endpoints
 from usvplan.plan.fleet.stage import FleetContext, FleetMotion, FollowerStage
 from usvplan.plan.fleet.track_followers import plan_track_followers
@@ -108,6 +109,9 @@ def plan_fleet(
     clock = StageClock()
     with clock.stage("colony"):
         labels = validate_endpoints(grid, start, goal)
+        asked = fleet
+        if fleet.followers == "track":  # issue 19; the paper's tick clock is slow (Tables 4-6)
+            fleet = with_tracking_clearance(fleet, formation, float(grid.cell_size_m))
         setup = resolve_setup(grid, formation, start, goal, fleet)
         rng = np.random.default_rng(rng)
         aco = aco.for_vessels(formation.size)
@@ -139,8 +143,10 @@ def plan_fleet(
         "start_cell": [start.row, start.col],
         "goal_cell": [goal.row, goal.col],
         "aco": aco.as_dict(),
-        "fleet_params": asdict(fleet),
-        "resolved": _resolved(setup, motion),
+        "fleet_params": asdict(asked),
+        "resolved": {**_resolved(setup, motion),
+                     "track_clearance_cells": fleet.track_clearance_cells,
+                     "speed_margin": fleet.speed_margin},
     }
     return FleetPlan(
         formation=formation,
@@ -197,6 +203,13 @@ def _motion(ctx: FleetContext) -> FleetMotion:
     except PlanningError as exc:
         if kind != "track":
             raise
+        eased = ctx.setup.relaxed(ctx.fleet.separation_margin_cells, str(exc))
+        if eased is not None:  # track followers keeping the plain margin (issue 19)
+            LOG.info("track followers cannot keep the separation allowance (%s)", exc)
+            try:
+                return FOLLOWER_STAGES[kind](replace(ctx, setup=eased))
+            except PlanningError:
+                pass
         LOG.info("track followers cannot hold (%s); using the paper's grid followers", exc)
         motion = plan_grid_followers(ctx)
         resolved = {**motion.resolved, "followers": "paper", "track_followers_failed": str(exc)}
