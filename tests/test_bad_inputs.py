@@ -355,7 +355,7 @@ def test_bad_input_case(case: Case, tmp_path: Path, run_cli, monkeypatch, capsys
     monkeypatch.chdir(tmp_path)
     if case.setup is not None:
         case.setup(tmp_path)
-        capsys.readouterr()  # the setup's own output (a first-run kernel compile note) is not the case's
+        capsys.readouterr()  # the setup's output (a first-run compile note) is not the case's
     before = _tree(tmp_path)
     result = run_cli(*case.argv, *(["--quiet"] if case.argv[0] == "plan" else []))
     assert "Traceback" not in result.err
