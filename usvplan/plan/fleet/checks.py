@@ -19,6 +19,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from usvplan.frames import GeoFrame
+from usvplan.plan.fleet.ground_speed import Flow, check_water_speeds
 from usvplan.plan.fleet.setup import FleetSetup
 from usvplan.plan.fleet.stage import FleetMotion
 from usvplan.plan.fleet.timing import TimedTrack, check_leg_speeds
@@ -36,7 +37,11 @@ def gate(grid: Grid, motion: FleetMotion, setup: FleetSetup) -> FleetSafety:
         minimum separation, or a leg is faster than its vessel's top speed.
     """
     safety = check_fleet(grid, motion.timed, setup.sep_cells * setup.cell_m)
-    check_leg_speeds(motion.timed)
+    flow = Flow.of_grid(grid)
+    if flow is None:
+        check_leg_speeds(motion.timed)
+    else:  # ground speeds: the top speed bounds the speed through the water
+        check_water_speeds(motion.timed, flow)
     return safety
 
 

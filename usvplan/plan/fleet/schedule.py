@@ -24,11 +24,12 @@ is no longer than the path it cuts, in the same time).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
 
+from usvplan.plan.fleet.ground_speed import Flow, holds_water_speed, stretch_ground_speeds
 from usvplan.plan.fleet.timing import TimedTrack
 
 
@@ -51,7 +52,8 @@ def _turns(xy: NDArray[np.float64]) -> NDArray[np.float64]:
 
 
 def schedule_stations(pos_m: NDArray[np.float64], speeds_mps: Sequence[float],
-                      max_turn_rate_rad_s: float) -> NDArray[np.float64]:  # fmt: skip
+                      max_turn_rate_rad_s: float, *,
+                      flow: Flow | None = None) -> NDArray[np.float64]:  # fmt: skip
     """The time of every station: each stretch as long as its slowest-needed vessel takes.
 
     Parameters
@@ -62,6 +64,10 @@ def schedule_stations(pos_m: NDArray[np.float64], speeds_mps: Sequence[float],
         Each vessel's top speed, m/s.
     max_turn_rate_rad_s : float
         The vessels' top turn rate.
+    flow : Flow, optional
+        The current: ``u_v`` is then the ground speed the vessel makes on the
+        stretch at its speed through the water
+        (:func:`usvplan.plan.fleet.ground_speed.stretch_ground_speeds`).
 
     Returns
     -------
@@ -81,6 +87,8 @@ def schedule_stations(pos_m: NDArray[np.float64], speeds_mps: Sequence[float],
     step = np.diff(pos, axis=1)
     dist = np.hypot(step[..., 0], step[..., 1])  # (V, n - 1)
     need = dist / speeds[:, None]
+    if flow is not None:  # ground speeds in the current (still water: the line above)
+        need = np.where(dist > 1e-12, dist / stretch_ground_speeds(pos, speeds, flow), 0.0)
     turn = np.stack([_turns(p) for p in pos]) / max_turn_rate_rad_s
     dt = np.max(np.maximum(need, turn), axis=0) if pos.shape[1] > 1 else np.zeros(0)
     return np.concatenate([[0.0], np.cumsum(dt)])
@@ -98,27 +106,32 @@ def _within(xy_m: NDArray[np.float64], t_s: NDArray[np.float64], i: int, j: int,
     return bool(np.hypot(*(xy_m[k] - lerp).T).max() <= tol_m)
 
 
-def keep_space_time(xy_m: NDArray[np.float64], t_s: NDArray[np.float64],
-                    tol_m: float) -> NDArray[np.int64]:  # fmt: skip
+def keep_space_time(xy_m: NDArray[np.float64], t_s: NDArray[np.float64], tol_m: float,
+                    ok: Callable[[int, int], bool] | None = None) -> NDArray[np.int64]:  # fmt: skip
     """Stations to keep so the constant-velocity legs between them stay within ``tol_m``.
 
     From each kept station the next is found by doubling the reach while the
     leg holds every station between within ``tol_m`` of where a vessel sailing
     straight at constant speed would be at that station's time, then by
-    bisection; every leg kept is checked against all the stations it replaces.
+    bisection; every leg kept is checked against all the stations it replaces
+    (and, given ``ok``, a leg from station ``i`` to ``j`` only where ``ok(i, j)``).
     """
+
+    def fits(i: int, j: int) -> bool:
+        return _within(xy_m, t_s, i, j, tol_m) and (ok is None or ok(i, j))
+
     n = xy_m.shape[0]
     kept = [0]
     i = 0
     while i < n - 1:
         good, reach = i + 1, 1
-        while good + reach < n and _within(xy_m, t_s, i, good + reach, tol_m):
+        while good + reach < n and fits(i, good + reach):
             good += reach
             reach *= 2
         lo, hi = good, min(good + reach, n)  # good holds; hi - 1 may not
         while hi - lo > 1:
             mid = (lo + hi) // 2
-            if _within(xy_m, t_s, i, mid, tol_m):
+            if fits(i, mid):
                 lo = mid
             else:
                 hi = mid
@@ -127,14 +140,25 @@ def keep_space_time(xy_m: NDArray[np.float64], t_s: NDArray[np.float64],
     return np.asarray(kept, dtype=np.int64)
 
 
+def _water_ok(xy_m: NDArray[np.float64], t_s: NDArray[np.float64], top_mps: float,
+              flow: Flow) -> Callable[[int, int], bool]:  # fmt: skip
+    """Whether the leg from station ``i`` to ``j`` needs at most ``top_mps`` through the water."""
+    return lambda i, j: holds_water_speed(xy_m[[i, j]], t_s[[i, j]], top_mps, flow)
+
+
 def timed_tracks(
     names: Sequence[str], pos_m: NDArray[np.float64], t_s: NDArray[np.float64],
-    speeds_mps: Sequence[float], *, tol_m: float,
+    speeds_mps: Sequence[float], *, tol_m: float, flow: Flow | None = None,
 ) -> tuple[TimedTrack, ...]:  # fmt: skip
-    """Every vessel's timed track from the stations, with the constant-velocity ones dropped."""
+    """Every vessel's timed track from the stations, with the constant-velocity ones dropped.
+
+    With a ``flow``, a merged leg is kept only where it needs no more than the
+    vessel's speed through the water at every sample (legs split where the current changes).
+    """
     out = []
     for v, name in enumerate(names):
-        kept = keep_space_time(pos_m[v], t_s, tol_m)
+        ok = None if flow is None else _water_ok(pos_m[v], t_s, float(speeds_mps[v]), flow)
+        kept = keep_space_time(pos_m[v], t_s, tol_m, ok)
         xy, t = pos_m[v][kept], t_s[kept]
         length = np.hypot(*np.diff(xy, axis=0).T)
         duration = np.diff(t)

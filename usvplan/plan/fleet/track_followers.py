@@ -65,6 +65,7 @@ from numpy.typing import NDArray
 from usvplan.errors import PlanningError
 from usvplan.frames import cells_to_xy_m, xy_m_to_cells, xy_m_to_grid_f
 from usvplan.plan.fleet.grid_fleet import end_cells
+from usvplan.plan.fleet.ground_speed import Flow
 from usvplan.plan.fleet.schedule import schedule_stations, stretches_over, timed_tracks
 from usvplan.plan.fleet.stage import FleetContext, FleetMotion
 from usvplan.plan.formation import slot_offsets, slot_offsets_rc
@@ -616,8 +617,10 @@ def plan_track_followers(ctx: FleetContext) -> FleetMotion:
             share = np.zeros((0, st.s_m.shape[0]))
             forming = np.zeros(share.shape, dtype=bool)
     with ctx.clock.stage("schedule"):
-        t_s = schedule_stations(pos, ctx.speeds_mps, ctx.fleet.max_turn_rate_rad_s)
-        timed = timed_tracks(ctx.names, pos, t_s, ctx.speeds_mps, tol_m=0.01 * setup.cell_m)
+        flow = Flow.of_grid(ctx.grid)  # None in still water
+        t_s = schedule_stations(pos, ctx.speeds_mps, ctx.fleet.max_turn_rate_rad_s, flow=flow)
+        timed = timed_tracks(ctx.names, pos, t_s, ctx.speeds_mps, tol_m=0.01 * setup.cell_m,
+                             flow=flow)  # fmt: skip
     gap = pos[1:].transpose(1, 0, 2) - slots  # (n, F, 2)
     err = np.hypot(gap[..., 0], gap[..., 1])
     nv = pos.shape[0]

@@ -43,6 +43,7 @@ from scipy import ndimage
 
 from usvplan.plan.formation import slot_offsets
 from usvplan.plan.jit import kernel
+from usvplan.plan.safety.flow_field import current_at, grid_current
 from usvplan.types import FleetPlan, Grid, SimulationResult, VesselTrace
 
 _K_HEADING = 3.0  # 1/s, heading-error gain
@@ -199,6 +200,34 @@ def _speed_command(
     return 0.0 if stopped else cmd
 
 
+@kernel
+def _ground_velocity(
+    cmd: float, psi: float, cu: float, cv: float, vmax: float, stopped: bool
+) -> tuple[float, float]:
+    """Ground velocity (m/s) of a vessel asked for ``cmd`` over the ground on course ``psi``.
+
+    As ArduPilot Rover does: it holds the course over the ground (crabbing) and the
+    ground speed, through the water at most ``vmax``; where ``cmd`` needs more, it
+    makes the most ground speed it can on the course (:func:`usvplan.plan.current.
+    ground_speed_mps`), and where the course cannot be made good at all it sails
+    flat out towards it and drifts. Stopped at its goal it holds station.
+    """
+    if stopped:
+        return 0.0, 0.0
+    dx, dy = math.cos(psi), math.sin(psi)
+    wx, wy = cmd * dx - cu, cmd * dy - cv
+    need = math.sqrt(wx * wx + wy * wy)
+    if need <= vmax:
+        return cmd * dx, cmd * dy
+    along = cu * dx + cv * dy
+    cross = cu * dy - cv * dx
+    disc = vmax * vmax - cross * cross
+    if disc >= 0.0 and along + math.sqrt(disc) > 0.0:
+        g = along + math.sqrt(disc)
+        return g * dx, g * dy
+    return cu + wx * vmax / need, cv + wy * vmax / need
+
+
 # per-vessel state: x, y, heading, speed (floats); leg, clock cursor (ints)
 _X, _Y, _PSI, _U = 0, 1, 2, 3
 _LEG, _CURSOR = 0, 1
@@ -229,7 +258,7 @@ def _move_block(
     v: int, wxy: NDArray[np.float64], wt: NDArray[np.float64], ws: NDArray[np.float64],
     wn: NDArray[np.int64], legs: NDArray[np.float64], vmax: float, rmax: float, dt: float,
     look: float, fstate: NDArray[np.float64], istate: NDArray[np.int64], first: int, last: int,
-    out: NDArray[np.float64],
+    out: NDArray[np.float64], cur: NDArray[np.float64], has_cur: bool, cell: float,
 ) -> None:  # fmt: skip
     """Step vessel ``v`` from step ``first`` up to ``last``, its states into ``out``.
 
@@ -273,13 +302,25 @@ def _move_block(
         s_plan, cursor = _clock_s(t, wt[v], ws[v], n, cursor)
         s_ahead, cursor = _clock_s(t + dt, wt[v], ws[v], n, cursor)
         err = _wrap(psi_d - psi)
-        cmd = _speed_command((s_ahead - s_plan) / dt, s_plan, s_act, err, v_turn, dist_end,
-                             vmax, i >= n - 1 and dist_end < 1e-3)  # fmt: skip
-        r = min(max(_K_HEADING * err, -rmax), rmax)
-        u = cmd
-        psi = _wrap(psi + r * dt)
-        x += cmd * math.cos(psi) * dt
-        y += cmd * math.sin(psi) * dt
+        stopped = i >= n - 1 and dist_end < 1e-3
+        if has_cur:  # a ground-speed command; the top speed bounds the water speed
+            cmd = _speed_command((s_ahead - s_plan) / dt, s_plan, s_act, err, v_turn, dist_end,
+                                 math.inf, stopped)  # fmt: skip
+            r = min(max(_K_HEADING * err, -rmax), rmax)
+            psi = _wrap(psi + r * dt)
+            cu, cv = current_at(cur, x, y, cell)
+            gx, gy = _ground_velocity(cmd, psi, cu, cv, vmax, stopped)
+            u = math.sqrt(gx * gx + gy * gy)
+            x += gx * dt
+            y += gy * dt
+        else:
+            cmd = _speed_command((s_ahead - s_plan) / dt, s_plan, s_act, err, v_turn, dist_end,
+                                 vmax, stopped)  # fmt: skip
+            r = min(max(_K_HEADING * err, -rmax), rmax)
+            u = cmd
+            psi = _wrap(psi + r * dt)
+            x += cmd * math.cos(psi) * dt
+            y += cmd * math.sin(psi) * dt
     fstate[v, _X], fstate[v, _Y], fstate[v, _PSI], fstate[v, _U] = x, y, psi, u
     istate[v, _LEG], istate[v, _CURSOR] = leg, cursor
 
@@ -349,7 +390,7 @@ def _simulate(
     wxy: NDArray[np.float64], wt: NDArray[np.float64], ws: NDArray[np.float64],
     wn: NDArray[np.int64], vmax: NDArray[np.float64], rmax: float, dt: float, look: float,
     t_end: float, occ: NDArray[np.bool_], cell: float, near: NDArray[np.int64], has_land: bool,
-    sep: float, every: int,
+    sep: float, every: int, cur: NDArray[np.float64] | None = None,
 ) -> tuple[
     NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64],
     NDArray[np.float64], NDArray[np.float64],
@@ -378,11 +419,13 @@ def _simulate(
     legs = _leg_table(wxy, wn, vmax, rmax)
     lands, n_lands, floor2 = _land_candidates(near, cell)
     fstate, istate = _start_state(wxy, wn, legs)
+    has_cur = cur is not None
+    water = np.zeros((1, 1, 2)) if cur is None else cur
     buffers = [np.empty((nv, min(BLOCK_STEPS, steps + 1), 4)) for _ in range(2)]
 
     def move(v: int, first: int, count: int, out: NDArray[np.float64]) -> None:
         _move_block(v, wxy, wt, ws, wn, legs, float(vmax[v]), rmax, dt, look, fstate, istate,
-                    first, first + count, out[v])  # fmt: skip
+                    first, first + count, out[v], water, has_cur, cell)  # fmt: skip
 
     def check(first: int, count: int, pos: NDArray[np.float64]) -> None:
         _check_block(pos, first, count, steps, dt, occ, cell, lands, n_lands, floor2, has_land, sep,
@@ -535,6 +578,7 @@ def simulate_fleet(
     rec, rec_t, rec_sep, ground, clear, info = _simulate(
         wxy, wt, ws, wn, vmax, float(max_turn_rate_rad_s), float(dt_s), float(lookahead_m),
         float(t_end), occ, cell, near, has_land, sep if nv > 1 else -1.0, every,
+        grid_current(grid),
     )  # fmt: skip
     names = [tr.name for tr in tracks]
     traces = tuple(
