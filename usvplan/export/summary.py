@@ -13,7 +13,7 @@ Layout (``format_version`` :data:`FORMAT_VERSION`)::
                   "track_xy_m": [[x, y], ...],
                   "waypoints": [{"x_m", "y_m", "lat", "lon", "t_s", "speed_mps"}, ...],
                   "length_raw_m", "length_m", "turns_raw", "turns", "max_speed_mps",
-                  "arrival_s"}, ...],
+                  "arrival_s", "legs"}, ...],
      "metrics": {"runtime_s", "iterations", "best_iteration", "arrival_rate",
                  "min_separation_m", "min_clearance_m", "formation_error_mean_m",
                  "formation_error_max_m", "out_of_formation_share", "arrival_s"},
@@ -32,7 +32,11 @@ text grids the paper's cell-unit frame, cell size 1 m); ``lat``/``lon`` are
 WGS84 degrees, null on text grids; times are seconds on the fleet's common clock.
 ``arrival_s`` (added in version 1 without changing other fields, so files
 without it still read) is a vessel's last waypoint time, and for the fleet the
-latest of them.
+latest of them. ``legs`` (added likewise, only when the grid carries a current) gives
+each leg between consecutive waypoints as ``{"ground_speed_mps", "water_speed_mps",
+"current_mps": [u, v]}``: its speed over the ground (the clock's, what the missions set),
+the most it needs through the water anywhere along it (at most ``max_speed_mps``), and
+the mean current along it (:func:`usvplan.plan.fleet.ground_speed.leg_water_speeds`).
 """
 
 from __future__ import annotations
@@ -51,6 +55,7 @@ from usvplan.chart.store import grid_meta
 from usvplan.errors import InputFileError
 from usvplan.fileio import write_text_atomic
 from usvplan.json_text import dumps_indented
+from usvplan.plan.fleet.ground_speed import Flow, leg_water_speeds
 from usvplan.types import FleetPlan, Grid, IterationRecord, Track, Waypoint
 
 __all__ = ["FORMAT_NAME", "FORMAT_VERSION", "SUMMARY_FILE", "read_summary", "summary_document",
@@ -120,9 +125,22 @@ def _waypoint_json(wp: Waypoint, vessel: str, k: int) -> dict[str, Any]:
     }
 
 
-def _vessel_json(track: Track) -> dict[str, Any]:
+def _legs_json(track: Track, flow: Flow) -> list[dict[str, Any]]:
+    """Per leg: ground speed, the most it needs through the water, the mean current."""
+    xy = np.array([[w.xy.x_m, w.xy.y_m] for w in track.waypoints], dtype=np.float64)
+    t = np.array([w.t_s for w in track.waypoints], dtype=np.float64)
+    legs = leg_water_speeds(xy, t, flow)
+    what = f"vessel {track.name!r} leg"
+    return [
+        {"ground_speed_mps": _finite(g, what), "water_speed_mps": _finite(w, what),
+         "current_mps": [_finite(c[0], what), _finite(c[1], what)]}
+        for g, w, c in zip(legs.ground_mps, legs.water_mps, legs.current_mps, strict=True)
+    ]  # fmt: skip
+
+
+def _vessel_json(track: Track, flow: Flow | None = None) -> dict[str, Any]:
     what = f"vessel {track.name!r}"
-    return {
+    out = {
         "name": track.name,
         "role": track.role,
         "cells": track.cells.cells_rc.astype(int).tolist(),
@@ -136,6 +154,9 @@ def _vessel_json(track: Track) -> dict[str, Any]:
         "max_speed_mps": _finite(track.max_speed_mps, f"{what} max_speed_mps"),
         "arrival_s": _finite(_arrival_s(track), f"{what} arrival_s"),
     }
+    if flow is not None:
+        out["legs"] = _legs_json(track, flow)
+    return out
 
 
 def _arrival_s(track: Track) -> float:
@@ -182,7 +203,7 @@ def summary_document(grid: Grid, plan: FleetPlan) -> dict[str, Any]:
         "format_version": FORMAT_VERSION,
         "grid": _plain(grid_meta(grid)),
         "parameters": parameters,
-        "vessels": [_vessel_json(t) for t in plan.tracks],
+        "vessels": [_vessel_json(t, Flow.of_grid(grid)) for t in plan.tracks],
         "metrics": metrics_json,
         "convergence": [_convergence_json(r) for r in plan.convergence],
         "depth_limit": _depth_limit_json(grid),
@@ -301,6 +322,17 @@ def _check_vessel(vessel: Any, index: int) -> None:
         previous_t = wp["t_s"]
     for key in ("length_raw_m", "length_m", "max_speed_mps"):
         _check_number(vessel[key], f"{where} {key}")
+    legs = vessel.get("legs")
+    if legs is not None:
+        if not isinstance(legs, list) or len(legs) != len(waypoints) - 1:
+            raise _Invalid(f"{where} legs is not a list of one entry per leg")
+        for k, leg in enumerate(legs):
+            if not isinstance(leg, dict):
+                raise _Invalid(f"{where} leg {k} is not an object")
+            _need(leg, ("ground_speed_mps", "water_speed_mps", "current_mps"), f"{where} leg {k}")
+            for key in ("ground_speed_mps", "water_speed_mps"):
+                _check_number(leg[key], f"{where} leg {k} {key}")
+            _check_pairs([leg["current_mps"]], f"{where} leg {k} current_mps", integer=False)
     for key in ("turns_raw", "turns"):
         if not isinstance(vessel[key], int) or isinstance(vessel[key], bool):
             raise _Invalid(f"{where} {key} is not an integer")
