@@ -14,7 +14,8 @@ timed waypoints. Then:
 1. every leg touches no obstacle cell of the grid's ``occupancy`` (which holds
    land grown by the clearance), corners included: the exact closed-square test
    of :func:`usvplan.plan.moves.segment_clear_f`;
-2. no leg asks for more than the vessel's top speed;
+2. no leg asks for more than the vessel's top speed (with a current in the grid: its
+   speed through the water, ground speed against the current along the leg);
 3. every mission waypoint that is one of the summary's waypoints is reached at
    the summary's time (the common clock), within :data:`CLOCK_TOLERANCE_S`;
 4. every pair of vessels stays at least the run's ``min_separation_m`` apart at
@@ -45,6 +46,7 @@ from usvplan.export.missions.write import PLAN_SUFFIX, WAYPOINTS_SUFFIX, vessel_
 from usvplan.export.summary import SUMMARY_FILE, read_summary
 from usvplan.fileio import existing_run_folder
 from usvplan.frames import GeoFrame, xy_m_to_grid_f
+from usvplan.plan.fleet.ground_speed import Flow, leg_water_speeds
 from usvplan.plan.moves import segment_clear_f
 from usvplan.plan.safety.checks import separation_along
 from usvplan.types import Grid
@@ -206,6 +208,18 @@ class _Stop:
     arrive_s: float
     leave_s: float
     label: str
+
+
+def _check_water(name: str, timed: _Timed, top: float, flow: Flow) -> None:
+    """No leg (or hold) needs more than ``top`` through the water in the grid's current."""
+    legs = leg_water_speeds(timed.xy_m, timed.t_s, flow)
+    for k, label in enumerate(timed.leg_labels):
+        if legs.water_mps[k] > top * (1 + SPEED_SLACK):
+            raise SafetyError(
+                f"vessel {name!r}: {label} at {legs.ground_mps[k]:.3f} m/s over the ground needs "
+                f"{legs.water_mps[k]:.3f} m/s through the water in the current, more than its "
+                f"top speed {top:g} m/s"
+            )
 
 
 def _timed_from_mission(path: Path, items: list[MissionItem], vessel: dict[str, Any],
@@ -383,6 +397,7 @@ def check_run(run_dir: str | os.PathLike[str], grid: Grid | None = None) -> Chec
     vessels = summary["vessels"]
     stems = vessel_stems([v["name"] for v in vessels])
     frame = GeoFrame.for_grid(grid) if grid.georef is not None else None
+    flow = Flow.of_grid(grid)
     timed_all: list[_Timed] = []
     checks: list[VesselCheck] = []
     plans: dict[str, dict[str, Any]] = {}
@@ -408,12 +423,15 @@ def check_run(run_dir: str | os.PathLike[str], grid: Grid | None = None) -> Chec
             source = SUMMARY_FILE
         _check_legs_clear(timed, grid)
         top = float(vessel["max_speed_mps"])
-        for label, speed in speeds:
-            if speed > top * (1 + SPEED_SLACK):
-                raise SafetyError(
-                    f"vessel {name!r}: {label} needs {speed:.3f} m/s, more than "
-                    f"its top speed {top:g} m/s"
-                )
+        if flow is not None:  # in a current the top speed bounds the speed through the water
+            _check_water(name, timed, top, flow)
+        else:
+            for label, speed in speeds:
+                if speed > top * (1 + SPEED_SLACK):
+                    raise SafetyError(
+                        f"vessel {name!r}: {label} needs {speed:.3f} m/s, more than "
+                        f"its top speed {top:g} m/s"
+                    )
         if frame is not None:
             plan_path = folder / f"{stems[name]}{PLAN_SUFFIX}"
             plans[name] = read_plan(plan_path)
