@@ -46,8 +46,10 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[
         "--no-pmp", action="store_true", help="skip python-motion-planning's ant colony"
     )
     parser.add_argument(
-        "--suite", choices=("all", "single", "fleet"), default="all",
-        help="single: Table 3 and the baselines; fleet: Tables 4-6 and F_k on/off (default: all)",
+        "--suite", choices=("all", "single", "fleet", "current"), default="all",
+        help="single: Table 3 and the baselines; fleet: Tables 4-6 and F_k on/off; current: "
+        "a reach with an island and a current against a time-optimal reference, its section "
+        "replaced in (or added to) --out (default: all)",
     )  # fmt: skip
     from usvplan.cli.options import add_executor_options
 
@@ -83,6 +85,17 @@ def run(args: argparse.Namespace) -> int:
                                    large=not args.no_large, progress=progress,
                                    mapper=mapper)  # fmt: skip
 
+    if args.suite == "current":
+        from usvplan.bench.current import merge_section, run_current_bench
+
+        with task_mapper(spec) as mapper:
+            section = run_current_bench(seeds=args.seeds, aco=params, progress=progress,
+                                        mapper=mapper)  # fmt: skip
+        old = args.out.read_text(encoding="utf-8") if args.out.is_file() else ""
+        write_text_atomic(args.out, merge_section(old, section))
+        print(section)
+        print(f"wrote {args.out}")
+        return 0
     if args.suite == "fleet":
         text = fleet_report()
         write_text_atomic(args.out, text)

@@ -575,10 +575,11 @@ def simulate_fleet(
     t_end = t_last + settle_s
     steps = int(math.ceil(t_end / dt_s))
     every = max(1, int(math.ceil(steps / max_samples)))
+    cur = grid_current(grid)
     rec, rec_t, rec_sep, ground, clear, info = _simulate(
         wxy, wt, ws, wn, vmax, float(max_turn_rate_rad_s), float(dt_s), float(lookahead_m),
         float(t_end), occ, cell, near, has_land, sep if nv > 1 else -1.0, every,
-        grid_current(grid),
+        *(() if cur is None else (cur,)),
     )  # fmt: skip
     names = [tr.name for tr in tracks]
     traces = tuple(
