@@ -66,6 +66,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
                        help="uniform current speed (default 0)")
     water.add_argument("--current-deg", type=finite_float, default=0.0, metavar="DEG",
                        help="direction the current flows TOWARD, compass (default 0)")
+    water.add_argument("--current-grid", metavar="GRID",
+                       help="a geo-referenced .grid.npz whose current (usvplan ingest/plan "
+                       "--current) flows where the boat is, added to --current-mps")
     water.add_argument("--speed-bias", type=positive_float, default=1.0, metavar="K",
                        help="achieved / commanded speed, e.g. 0.9 for a boat 10%% slow")
     sim = p.add_argument_group("simulation")
@@ -101,6 +104,7 @@ def _config(args: argparse.Namespace) -> SimBoatConfig:
         heading_deg=args.heading_deg, max_speed_mps=args.max_speed_mps,
         turn_rate_rad_s=args.turn_rate_rad_s, accel_mps2=args.accel_mps2,
         current_mps=args.current_mps, current_deg=args.current_deg,
+        current_grid=args.current_grid,
         speed_bias=args.speed_bias, time_scale=args.time_scale, step_s=args.step_s,
         fix_delay_s=args.fix_delay_s, stream_hz=args.stream_hz,
         cruise_speed_mps=args.cruise_speed_mps, wp_radius_m=args.wp_radius_m,

@@ -13,9 +13,14 @@ Model (the unicycle of :mod:`usvplan.plan.safety.simulate`, paper 6.5, plus wate
   faster than ``accel_mps2`` either way (``bias`` is ``--speed-bias``: a boat
   with 0.9 achieves 0.9 of what it is told, even at its top speed); with the
   motors off the target is 0, so the boat coasts to a stop at that rate;
-- the ground velocity is ``u (cos ψ, sin ψ)`` plus the uniform current, which
-  is how a current pushes the boat along and across its track (the speed loop
-  regulates speed through the water, as a throttle-calibrated boat does);
+- the ground velocity is ``u (cos ψ, sin ψ)`` plus the current at the boat (uniform,
+  plus the chart's current field when one is given, :attr:`Water.flow`), which is how
+  a current pushes the boat along and across its track. The speed loop regulates speed
+  over the ground along the heading, as ArduPilot Rover's speed controller does (its
+  forward speed is the EKF's ground velocity along the vehicle's heading): the target
+  through the water is ``demand - c.(cos ψ, sin ψ)``, within ``[0, u_max]``, so a boat
+  in a following current slows through the water and one stemming it runs at most
+  flat out;
 - explicit Euler in ``dt_s`` (``simulate`` uses 0.01 s; the sim-boat 0.05 s).
 
 Guidance helpers, each a small pure function:
@@ -36,7 +41,8 @@ clockwise (``--current-deg 90`` pushes the boat east).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, field
 
 __all__ = [
     "HEADING_GAIN_PER_S",
@@ -163,6 +169,16 @@ class Water:
     current_east_mps: float = 0.0
     current_north_mps: float = 0.0
     speed_bias: float = 1.0
+    flow: Callable[[float, float], tuple[float, float]] | None = field(default=None,
+                                                                        compare=False)
+    """The chart's current (east, north m/s) at a plane point (x, y m), added to the uniform one."""
+
+    def at(self, x_m: float, y_m: float) -> tuple[float, float]:
+        """The current (east, north) m/s at plane point ``(x_m, y_m)``."""
+        if self.flow is None:
+            return self.current_east_mps, self.current_north_mps
+        east, north = self.flow(x_m, y_m)
+        return east + self.current_east_mps, north + self.current_north_mps
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.current_east_mps) and math.isfinite(self.current_north_mps)):
@@ -197,8 +213,9 @@ class BoatState:
 
     def ground_velocity_mps(self, water: Water) -> tuple[float, float]:
         """(east, north) velocity over the ground, m/s."""
-        return (self.speed_mps * math.cos(self.heading_rad) + water.current_east_mps,
-                self.speed_mps * math.sin(self.heading_rad) + water.current_north_mps)
+        east, north = water.at(self.x_m, self.y_m)
+        return (self.speed_mps * math.cos(self.heading_rad) + east,
+                self.speed_mps * math.sin(self.heading_rad) + north)
 
 
 @dataclass(frozen=True, slots=True)
@@ -223,9 +240,12 @@ class Demand:
 def step(state: BoatState, demand: Demand, limits: BoatLimits, water: Water, dt_s: float
          ) -> BoatState:
     """The boat ``dt_s`` seconds later (explicit Euler, see the module docstring)."""
+    east, north = water.at(state.x_m, state.y_m)
     target = 0.0
-    if demand.thrust:
-        target = water.speed_bias * min(max(demand.speed_mps, 0.0), limits.max_speed_mps)
+    if demand.thrust:  # ground speed along the heading: the current's share is given
+        along = east * math.cos(state.heading_rad) + north * math.sin(state.heading_rad)
+        target = water.speed_bias * min(max(demand.speed_mps - along, 0.0),
+                                        limits.max_speed_mps)  # fmt: skip
     dv = limits.accel_mps2 * dt_s
     speed = state.speed_mps + min(max(target - state.speed_mps, -dv), dv)
     heading = state.heading_rad
@@ -233,8 +253,8 @@ def step(state: BoatState, demand: Demand, limits: BoatLimits, water: Water, dt_
         rate = HEADING_GAIN_PER_S * wrap_rad(demand.heading_rad - heading)
         rate = min(max(rate, -limits.turn_rate_rad_s), limits.turn_rate_rad_s)
         heading = wrap_rad(heading + rate * dt_s)
-    ve = speed * math.cos(heading) + water.current_east_mps
-    vn = speed * math.sin(heading) + water.current_north_mps
+    ve = speed * math.cos(heading) + east
+    vn = speed * math.sin(heading) + north
     return BoatState(state.x_m + ve * dt_s, state.y_m + vn * dt_s, heading, speed)
 
 

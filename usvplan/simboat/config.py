@@ -9,14 +9,51 @@ a ``usvplan sim-boat`` process; a bad value raises
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, fields
+
+import numpy as np
 
 from usvplan.errors import ParameterError
 from usvplan.export.missions.upload import validate_connection
 from usvplan.simboat.boat_model import BoatLimits, Water
 from usvplan.simboat.pilot import PilotSettings
 
-__all__ = ["SimBoatConfig", "config_to_args"]
+__all__ = ["SimBoatConfig", "chart_current", "config_to_args"]
+
+
+def chart_current(path: str) -> Callable[[float, float], tuple[float, float]]:
+    """The current (east, north m/s) of a geo-referenced ``.grid.npz`` at a lat/lon (degrees).
+
+    Sampled as the planner's schedule and check simulation do
+    (:mod:`usvplan.plan.safety.flow_field`), so a sim-boat sails the water the plan was
+    timed for.
+
+    Raises
+    ------
+    InputFileError
+        The file is not a readable grid.
+    ParameterError
+        The grid has no geo-reference or no current.
+    """
+    from usvplan.chart.store import load_grid
+    from usvplan.frames import GeoFrame
+    from usvplan.plan.safety.flow_field import current_at, grid_current
+
+    grid = load_grid(path)
+    cur = grid_current(grid)
+    if grid.georef is None or cur is None:
+        raise ParameterError(f"current-grid {path}: the grid has no "
+                             f"{'geo-reference' if grid.georef is None else 'current'}")
+    geo = GeoFrame.for_grid(grid)
+    cell = float(grid.cell_size_m)
+
+    def at(lat_deg: float, lon_deg: float) -> tuple[float, float]:
+        x, y = geo.latlon_to_xy_m(np.array([[lat_deg, lon_deg]]))[0]
+        east, north = current_at(cur, float(x), float(y), cell)
+        return float(east), float(north)
+
+    return at
 
 
 def _check_connect(text: str) -> None:
@@ -46,6 +83,7 @@ class SimBoatConfig:
     accel_mps2: float = 1.0
     current_mps: float = 0.0
     current_deg: float = 0.0
+    current_grid: str | None = None
     speed_bias: float = 1.0
     time_scale: float = 1.0
     step_s: float = 0.05

@@ -60,7 +60,7 @@ from usvplan.simboat.boat_model import (
     plane_rad_to_compass_deg,
     step,
 )
-from usvplan.simboat.config import SimBoatConfig
+from usvplan.simboat.config import SimBoatConfig, chart_current
 from usvplan.simboat.missions import MissionServer
 from usvplan.simboat.pilot import MODE_NAMES, MODE_RTL, Autopilot
 from usvplan.simboat.telemetry import (
@@ -123,6 +123,10 @@ class SimBoat:
         self._budget_s = 0.0
         self._state: BoatState | None = None
         self._plane = TangentPlane(*(config.start or (0.0, 0.0)))
+        if config.current_grid is not None:  # the chart's current where the boat is
+            here = chart_current(config.current_grid)
+            self._water = replace(self._water, flow=lambda x, y: here(
+                *self._plane.to_latlon_deg(x, y)))
         self._fix_at_s = math.inf
         self._ever_armed = False
         self._last_demand: Demand | None = None

@@ -13,6 +13,7 @@ topic                  schema                  contents
 /plan/scene            foxglove.SceneUpdate    every vessel's final track, raw and smoothed
 /plan/geojson          foxglove.GeoJSON        every vessel's final track, [lon, lat]
 /fleet/VESSEL/fix      foxglove.LocationFix    simulated positions (Map panel)
+/fleet/VESSEL/current  usvplan.Current         the current at the vessel (grids with one)
 /tf                    foxglove.FrameTransform ``chart`` -> VESSEL at the same instants
 /log                   foxglove.Log            planner messages
 =====================  ======================  ==========================================
@@ -63,6 +64,7 @@ from usvplan.export.log.values import (
 from usvplan.export.palette import vessel_hex, vessel_rgb
 from usvplan.fileio import atomic_output
 from usvplan.frames import GeoFrame
+from usvplan.plan.safety.flow_field import currents_at, grid_current
 from usvplan.types import FleetPlan, Grid, IterationRecord, SimulationResult, VesselTrace
 
 LOGGER = logging.getLogger(__name__)
@@ -76,6 +78,31 @@ TOPIC_PLAN_GEOJSON = "/plan/geojson"
 TOPIC_TF = "/tf"
 TOPIC_LOG = "/log"
 BEST_PATH_ID = "aco/best_path"
+CURRENT_SCHEMA = "usvplan.Current"
+
+
+def current_topic(vessel: str) -> str:
+    """The topic of the current at a vessel: ``/fleet/VESSEL/current``."""
+    return fix_topic(vessel).removesuffix("/fix") + "/current"
+
+
+def _current_schema() -> fm.Json:
+    """JSON Schema of ``usvplan.Current``: the water's velocity at a vessel (Plot panel)."""
+    number = {"type": "number"}
+    return {
+        "title": CURRENT_SCHEMA,
+        "description": "The current at the simulated vessel's position (the grid's current, "
+        "bilinear between cell centres), m/s",
+        "type": "object",
+        "properties": {
+            "timestamp": {"type": "object", "title": "time", "properties": {
+                "sec": {"type": "integer", "minimum": 0},
+                "nsec": {"type": "integer", "minimum": 0, "maximum": 999999999}}},
+            "east_mps": number | {"description": "Current toward the east, m/s"},
+            "north_mps": number | {"description": "Current toward the north, m/s"},
+            "speed_mps": number | {"description": "Current speed, m/s"},
+        },
+    }  # fmt: skip
 
 _NS = 1_000_000_000
 #: The encoder of :func:`usvplan.export.log.foxglove_messages.dumps`, built once (a run
@@ -431,6 +458,15 @@ class RunLog:
                                    0, keep[ok], t_ns[ok], fixes))  # fmt: skip
         tfs = text.transforms(t_ns, xy[:, 0], xy[:, 1], heading)
         streams.append(_Stream(TOPIC_TF, "foxglove.FrameTransform", vessel, 1, keep, t_ns, tfs))
+        cur = grid_current(self._grid)
+        if cur is not None and len(keep):
+            uv = currents_at(cur, xy, self._grid.cell_size_m)
+            datas = [_ENCODER.encode({"timestamp": fm.stamp(int(t)), "east_mps": float(u),
+                                      "north_mps": float(v), "speed_mps": math.hypot(u, v)}
+                                     ).encode("utf-8")
+                     for t, (u, v) in zip(t_ns.tolist(), uv.tolist(), strict=True)]  # fmt: skip
+            streams.append(_Stream(current_topic(trace.name), CURRENT_SCHEMA, vessel, 2, keep,
+                                   t_ns, datas))  # fmt: skip
         return streams
 
     def _write_merged(self, streams: list[_Stream]) -> None:
@@ -555,6 +591,8 @@ class RunLog:
         if name not in self._schemas:
             if name.startswith("foxglove."):
                 data = fm.official_schema(name.removeprefix("foxglove."))
+            elif name == CURRENT_SCHEMA:
+                data = fm.dumps(_current_schema())
             else:
                 data = fm.dumps(fm.aco_iteration_schema())
             self._schemas[name] = self._writer.register_schema(

@@ -88,7 +88,7 @@ def schedule_stations(pos_m: NDArray[np.float64], speeds_mps: Sequence[float],
     dist = np.hypot(step[..., 0], step[..., 1])  # (V, n - 1)
     need = dist / speeds[:, None]
     if flow is not None:  # ground speeds in the current (still water: the line above)
-        need = np.where(dist > 1e-12, dist / stretch_ground_speeds(pos, speeds, flow), 0.0)
+        need = np.where(dist > 1e-12, dist / stretch_ground_speeds(pos, speeds_mps, flow), 0.0)
     turn = np.stack([_turns(p) for p in pos]) / max_turn_rate_rad_s
     dt = np.max(np.maximum(need, turn), axis=0) if pos.shape[1] > 1 else np.zeros(0)
     return np.concatenate([[0.0], np.cumsum(dt)])
