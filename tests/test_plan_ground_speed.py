@@ -193,3 +193,9 @@ def test_summary_has_per_leg_speeds(tmp_path) -> None:  # type: ignore[no-untype
     (tmp_path / "summary.json").write_text(json.dumps(bad))
     with pytest.raises(Exception, match="legs"):
         read_summary(tmp_path)
+
+
+def test_paper_followers_refuse_a_current_with_a_reason() -> None:
+    with pytest.raises(PlanningError, match="still-water tick clock"):
+        plan_fleet(reach_grid(), _fleet("triangle"), WEST, EAST, aco=AcoParams(),
+                   fleet=FleetParams(spacing_m=20.0, followers="paper"), rng=1)  # fmt: skip

@@ -509,6 +509,9 @@ def plan_grid_followers(ctx: FleetContext) -> FleetMotion:
         The formation cannot be placed at the start or goal, or cannot follow.
     """
     setup, formation = ctx.setup, ctx.formation
+    if ctx.grid.current_mps is not None and bool(np.any(ctx.grid.current_mps)):
+        raise PlanningError("the paper's grid followers keep a still-water tick clock and do "
+                            "not plan in a current; use the track followers (the default)")
     with ctx.clock.stage("followers"):
         run, headings = _tick_run(ctx)
     with ctx.clock.stage("schedule"):  # the tick clock: a tick lasts its move at the cruise speed

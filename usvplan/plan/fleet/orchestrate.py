@@ -32,6 +32,7 @@ from usvplan.plan.colony.lfaco import AcoResult, plan_leader
 from usvplan.plan.fleet.checks import clearance_m, formation_figures, gate, plan_tracks
 from usvplan.plan.fleet.followers import follower_index_of
 from usvplan.plan.fleet.grid_fleet import followers_for, plan_grid_followers
+from usvplan.plan.fleet.ground_speed import Flow
 from usvplan.plan.fleet.setup import FleetSetup, resolve_setup, validate_endpoints
 from usvplan.plan.fleet.stage import FleetContext, FleetMotion, FollowerStage
 from usvplan.plan.fleet.track_followers import plan_track_followers
@@ -193,7 +194,7 @@ def _motion(ctx: FleetContext) -> FleetMotion:
     try:
         return FOLLOWER_STAGES[kind](ctx)
     except PlanningError as exc:
-        if kind != "track":
+        if kind != "track" or Flow.of_grid(ctx.grid) is not None:  # no paper fleet in a current
             raise
         LOG.info("track followers cannot hold (%s); using the paper's grid followers", exc)
         motion = plan_grid_followers(ctx)
