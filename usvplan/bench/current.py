@@ -286,9 +286,39 @@ def run_current_bench(*, seeds: int = 1, aco: AcoParams | None = None,
     return _report(rows, seeds)
 
 
+def verdicts(rows: Sequence[CurrentRow]) -> list[str]:
+    """One line per case: the plan's figures against the targets, met or missed."""
+    out = []
+    for r in rows:
+        if r.planner != "plan" or not math.isfinite(r.ratio):
+            continue
+        target = TARGET_SINGLE if r.case.startswith("single") else TARGET_LEADER
+        clock = abs(r.clock_error or 0.0) <= TARGET_CLOCK
+        water = (r.water_ratio or 0.0) <= 1.0 + 1e-6
+        marks = [f"time {r.ratio:.3f}x ({'met' if r.ratio <= target else 'missed'}, <= "
+                 f"{target}x)", f"clock {'met' if clock else 'missed'}",
+                 f"water speed {'met' if water else 'missed'}"]  # fmt: skip
+        out.append(f"- {r.case}: " + ", ".join(marks))
+    return out
+
+
+_READING = (
+    "Reading: the plan's clock is its ground-speed schedule "
+    "(`usvplan.plan.fleet.ground_speed`), so the simulated boat arrives when the plan says, "
+    "upstream and downstream, and no leg asks any vessel for more than its speed through the "
+    "water; a plan that ignores the current is wrong by half its time upstream and asks for "
+    "more than the vessel can make. The route itself is still the colony's shortest one: "
+    "upstream it takes the fast arm, and the time against the reference is what the "
+    "time-optimal colony (issue 19 item 2, another branch) is to close. A fleet is timed by "
+    "its slowest-needed vessel on every stretch, each in its own current, so a triangle "
+    "upstream in the fast arm is slower still than one vessel.\n"
+)
+
+
 def _report(rows: Sequence[CurrentRow], seeds: int) -> str:
     failed = [r for r in rows if r.note]
     notes = "".join(f"\n- {r.case}, {r.planner}: {r.note}" for r in failed)
+    notes += "\n" + "\n".join(verdicts(rows)) + "\n\n" + _READING
     return (
         f"{SECTION_TITLE}\n\n"
         f"`usvplan bench --suite current --seeds {seeds}`: the drawn 1.4 km reach of "

@@ -5,8 +5,9 @@ between its banks, and the river flows east. An island in its middle (500 m
 long) splits it into a wide northern arm on the reach's centre line (the
 shortest route) flowing 1.4 m/s mid-arm and a narrow southern arm round the
 island's far side flowing 0.35 m/s; elsewhere mid-channel runs 1.0 m/s. Across
-every section the current falls off towards the banks, ``U (1 - exp(-d / 15 m))``
-with ``d`` the distance to the nearest bank (the bank profile), and the arms'
+every section the current falls off towards the banks as ``1 - exp(-d / 15 m)``
+with ``d`` the distance to the nearest bank (the bank profile), scaled so the
+section's middle runs at its stated speed, and the arms'
 speeds blend into the reach's over 100 m at either end of the island.
 """
 
@@ -55,7 +56,17 @@ def reach_current(water: np.ndarray) -> np.ndarray:
     arm = np.where(rows < ISLAND_ROWS[0], WIDE_ARM_MPS, NARROW_ARM_MPS)
     mid = MID_MPS + inside * (arm - MID_MPS)
     bank = ndimage.distance_transform_edt(water) * CELL_M
-    speed = mid * (1.0 - np.exp(-bank / BANK_SCALE_M))
+    profile = 1.0 - np.exp(-bank / BANK_SCALE_M)
+    # each section (a column, or one arm of it beside the island) peaks at its stated speed
+    in_island = (cols >= ISLAND_COLS[0]) & (cols <= ISLAND_COLS[1])
+    section = np.where(in_island, np.where(rows < ISLAND_ROWS[0], 1, 2), 0)
+    peak = np.ones_like(profile)
+    for c in range(COLS):
+        for k in (0, 1, 2):
+            cells = water[:, c] & (section[:, c] == k)
+            if cells.any():
+                peak[cells, c] = profile[cells, c].max()
+    speed = mid * profile / peak
     cur = np.zeros((ROWS, COLS, 2), dtype=np.float32)
     cur[..., 0] = np.where(water, speed, 0.0)
     return cur

@@ -16,6 +16,14 @@ integrated with explicit Euler steps of ``dt_s`` (paper 6.5: 1.2 m/s, 1.5 rad/s,
   large (``cos`` of it) and before sharp turns (so a unicycle can make them), and
   clipped to the speed limits.
 
+In a current (``Grid.current_mps``, sampled at the vessel's position by
+:mod:`usvplan.plan.safety.flow_field`) the vessel sails as ArduPilot Rover does:
+``ψ`` is its course over the ground (it crabs), the speed command is its ground
+speed, and it makes that good as long as it needs at most its top speed through
+the water (:func:`_ground_velocity`); else it makes the most it can along its
+course, or drifts where it cannot stem the current. Without a current the steps
+are exactly the still-water ones above.
+
 The steps run in blocks of :data:`BLOCK_STEPS`: each vessel's motion depends on
 its own state only, so the vessels move through a block side by side in
 threads (the kernels release the GIL) while the block before is checked, the
