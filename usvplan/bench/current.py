@@ -288,17 +288,20 @@ def run_current_bench(*, seeds: int = 1, aco: AcoParams | None = None,
 
 def verdicts(rows: Sequence[CurrentRow]) -> list[str]:
     """One line per case: the plan's figures against the targets, met or missed."""
-    out = []
+    cases: dict[str, list[CurrentRow]] = {}
     for r in rows:
-        if r.planner != "plan" or not math.isfinite(r.ratio):
-            continue
-        target = TARGET_SINGLE if r.case.startswith("single") else TARGET_LEADER
-        clock = abs(r.clock_error or 0.0) <= TARGET_CLOCK
-        water = (r.water_ratio or 0.0) <= 1.0 + 1e-6
-        marks = [f"time {r.ratio:.3f}x ({'met' if r.ratio <= target else 'missed'}, <= "
+        if r.planner == "plan" and math.isfinite(r.ratio):
+            cases.setdefault(r.case, []).append(r)
+    out = []
+    for case, rs in cases.items():
+        target = TARGET_SINGLE if case.startswith("single") else TARGET_LEADER
+        ratio = max(r.ratio for r in rs)
+        clock = max(abs(r.clock_error or 0.0) for r in rs) <= TARGET_CLOCK
+        water = max(r.water_ratio or 0.0 for r in rs) <= 1.0 + 1e-6
+        marks = [f"time {ratio:.3f}x ({'met' if ratio <= target else 'missed'}, <= "
                  f"{target}x)", f"clock {'met' if clock else 'missed'}",
                  f"water speed {'met' if water else 'missed'}"]  # fmt: skip
-        out.append(f"- {r.case}: " + ", ".join(marks))
+        out.append(f"- {case}{' (worst seed)' if len(rs) > 1 else ''}: " + ", ".join(marks))
     return out
 
 
