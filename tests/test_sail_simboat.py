@@ -326,14 +326,18 @@ def test_current_and_speed_bias_push_the_boat_as_configured(tmp_path, gcs_for):
         for gcs, t0 in zip((slow, pushed, crossed), started, strict=True):
             gcs.recv("GLOBAL_POSITION_INT", 3.0, lambda m, t=t0: m.time_boot_ms > t + 10_000)
         assert speed_over(slow, plane, 10_000)[0] == pytest.approx(0.8, abs=0.02)
-        assert speed_over(pushed, plane, 10_000)[0] == pytest.approx(1.3, abs=0.02)
+        # a following current: it holds its 1 m/s over the ground (as ArduPilot Rover does)
+        assert speed_over(pushed, plane, 10_000)[0] == pytest.approx(1.0, abs=0.02)
         # a cross current: LOS settles where atan(e / Δ) = asin(c / u) (north of the leg;
-        # the boat drifted north while it waited, disarmed, for the start)
+        # the boat drifted north while it waited, disarmed, for the start), u its speed
+        # through the water: 1 m/s over the ground along its heading ψ, sin ψ = -c / u, so
+        # u = 1 - c sin ψ = 1 + c² / u
         msg = crossed.recv("GLOBAL_POSITION_INT", 3.0,
                            lambda m: m.time_boot_ms > started[2] + 40_000)
         _, y = plane.to_xy_m(msg.lat / 1e7, msg.lon / 1e7)
         lookahead = 2.0 * 1.2 / 1.5
-        assert y == pytest.approx(lookahead * math.tan(math.asin(0.3 / 1.0)), abs=0.05)
+        u = (1.0 + math.sqrt(1.0 + 4 * 0.3**2)) / 2.0
+        assert y == pytest.approx(lookahead * math.tan(math.asin(0.3 / u)), abs=0.05)
 
 
 def test_every_command_gets_an_ack(tmp_path, gcs_for):
