@@ -12,6 +12,7 @@ from usvplan.bench.reach import EAST, VESSEL_MPS, WEST, reach_grid
 from usvplan.errors import PlanningError, SafetyError
 from usvplan.export.summary import read_summary, summary_document, write_summary
 from usvplan.plan.fleet.ground_speed import (
+    PLAN_WATER_SHARE,
     Flow,
     check_water_speeds,
     leg_water_speeds,
@@ -84,9 +85,10 @@ def test_upstream_stretch_takes_longer_than_still_water() -> None:
     flow = Flow.of_grid(_open_grid((-1.0, 0.0)))  # against a 1 m/s westward current
     assert flow is not None
     g = stretch_ground_speeds(pos, [2.0], flow)
-    assert g[0, 0] == pytest.approx(1.0)
+    v = 2.0 * PLAN_WATER_SHARE  # a thousandth in hand for the missions' rounding
+    assert g[0, 0] == pytest.approx(v - 1.0)
     t = schedule_stations(pos, [2.0], 1.5, flow=flow)
-    assert t[-1] == pytest.approx(100.0)
+    assert t[-1] == pytest.approx(100.0 / (v - 1.0))
     assert schedule_stations(pos, [2.0], 1.5)[-1] == pytest.approx(50.0)  # still water
 
 
@@ -95,10 +97,11 @@ def test_cross_current_crabs_and_ground_speed_is_kept() -> None:
     flow = Flow.of_grid(_open_grid((0.0, 1.0)))
     assert flow is not None
     t = schedule_stations(pos, [2.0], 1.5, flow=flow)
-    assert t[-1] == pytest.approx(100.0 / np.sqrt(3.0))
+    v = 2.0 * PLAN_WATER_SHARE
+    assert t[-1] == pytest.approx(100.0 / np.sqrt(v**2 - 1.0))
     legs = leg_water_speeds(pos[0], t, flow)
-    assert legs.ground_mps[0] == pytest.approx(np.sqrt(3.0))
-    assert legs.water_mps[0] == pytest.approx(2.0)
+    assert legs.ground_mps[0] == pytest.approx(np.sqrt(v**2 - 1.0))
+    assert legs.water_mps[0] == pytest.approx(v)
 
 
 def test_a_current_the_vessel_cannot_stem_is_a_planning_error() -> None:
@@ -125,7 +128,8 @@ def test_legs_split_where_the_current_changes() -> None:
     t = schedule_stations(pos, [2.0], 1.5, flow=flow)
     (track,) = timed_tracks(["v"], pos, t, [2.0], tol_m=0.1, flow=flow)
     speeds = track.speed_mps[1:]
-    assert speeds.max() == pytest.approx(2.0) and speeds.min() == pytest.approx(1.0)
+    v = 2.0 * PLAN_WATER_SHARE
+    assert speeds.max() == pytest.approx(v) and speeds.min() == pytest.approx(v - 1.0)
     assert len(track.xy_m) > 2  # one ground speed would idle in the still half
     assert check_water_speeds([track], flow) <= 1.0 + 1e-9
     (still,) = timed_tracks(["v"], pos, schedule_stations(pos, [2.0], 1.5), [2.0], tol_m=0.1)

@@ -10,6 +10,8 @@ through the water makes good at most
 
     g = min over the stretch's samples of  c.d + sqrt(V**2 - |c x d|**2)
 
+(``V`` here :data:`PLAN_WATER_SHARE` of the top speed, a thousandth in hand for the
+missions' rounding)
 (:func:`usvplan.plan.current.ground_speed_mps`), the current ``c`` sampled every
 :data:`SAMPLE_CELLS` of a cell, ends included (:mod:`usvplan.plan.safety.flow_field`).
 :func:`stretch_ground_speeds` gives it for every vessel and stretch of the fleet's
@@ -46,6 +48,13 @@ SAMPLE_CELLS = 0.25
 
 WATER_RTOL = 1e-9
 """Relative slack on the speed through the water (rounding only)."""
+
+PLAN_WATER_SHARE = 0.999
+"""The schedule's share of each vessel's top speed through the water. The missions drive
+straight chords between waypoints rounded to 1e-7 degrees, thinned within the acceptance
+radius, with whole-second holds; on a leg planned at exactly the top speed through the
+water that rounding alone can ask for a few millionths more in a cross-current, which
+``usvplan check`` (and the boat) would not have. A thousandth in hand covers it."""
 
 _F = NDArray[np.float64]
 
@@ -127,7 +136,8 @@ def stretch_ground_speeds(pos_m: _F, speeds_mps: Sequence[float], flow: Flow) ->
         if not moving.any():
             continue
         pts, leg = leg_samples(a[moving], b[moving], flow.step_m)
-        g = ground_speed_mps(flow.at(pts), d[moving][leg], float(speeds_mps[v]))
+        top = PLAN_WATER_SHARE * float(speeds_mps[v])
+        g = ground_speed_mps(flow.at(pts), d[moving][leg], top)
         if np.isnan(g).any():
             k = int(np.argmax(np.isnan(g)))
             c = flow.at(pts[k])
@@ -187,9 +197,13 @@ def leg_water_speeds(xy_m: ArrayLike, t_s: ArrayLike, flow: Flow) -> LegWater:
 
 
 def holds_water_speed(xy_m: _F, t_s: _F, top_mps: float, flow: Flow) -> bool:
-    """Whether the one leg ``xy_m[0] -> xy_m[1]`` in ``t_s`` needs at most ``top_mps``."""
+    """Whether the leg ``xy_m[0] -> xy_m[1]`` needs at most the planned share of ``top_mps``.
+
+    The share is :data:`PLAN_WATER_SHARE`, through the water, the leg timed by ``t_s``.
+    """
     legs = leg_water_speeds(xy_m, t_s, flow)
-    return bool(legs.water_mps.max(initial=0.0) <= top_mps * (1 + WATER_RTOL))
+    return bool(legs.water_mps.max(initial=0.0)
+                <= PLAN_WATER_SHARE * top_mps * (1 + WATER_RTOL))  # fmt: skip
 
 
 def check_water_speeds(tracks: Sequence[TimedTrack], flow: Flow, *,
