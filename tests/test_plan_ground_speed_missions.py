@@ -36,3 +36,13 @@ def test_triangle_in_a_current_exports_ground_speeds_that_check_passes(tmp_path)
     speeds = [i.params[1] for i in items if i.command == MAV_CMD_DO_CHANGE_SPEED]
     assert max(speeds) > plan.tracks[0].max_speed_mps  # helped by the current, over the ground
     assert all(i.params[0] == 1.0 for i in items if i.command == MAV_CMD_DO_CHANGE_SPEED)
+
+
+def test_a_zero_current_plans_exactly_as_still_water() -> None:
+    grid = default_grid()
+    zero = replace(grid, current_mps=np.zeros((grid.rows, grid.cols, 2), dtype=np.float32))
+    assert grid.default_start is not None and grid.default_goal is not None
+    plans = [plan_fleet(g, formation_by_name("triangle"), grid.default_start, grid.default_goal,
+                        aco=AcoParams(), fleet=FleetParams(), rng=3) for g in (grid, zero)]
+    for a, b in zip(plans[0].tracks, plans[1].tracks, strict=True):
+        assert a.waypoints == b.waypoints
