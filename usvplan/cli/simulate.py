@@ -44,8 +44,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
                    help="the .grid.npz to simulate on (default: the run's grid.npz)")  # fmt: skip
     p.add_argument("--dt", type=positive_float, default=0.01, metavar="S",
                    help="integration step, seconds (default: 0.01)")  # fmt: skip
-    p.add_argument("--max-speed", type=positive_float, default=1.2, metavar="MPS",
-                   help="unicycle top speed, m/s (default: 1.2)")  # fmt: skip
+    p.add_argument("--max-speed", type=positive_float, default=None, metavar="MPS",
+                   help="unicycle top speed through the water, m/s (default: each vessel's "
+                   "own, 1.2 for the paper's fleets)")  # fmt: skip
     p.add_argument("--max-turn-rate", type=positive_float, default=1.5, metavar="RAD_S",
                    help="unicycle top turn rate, rad/s (default: 1.5)")  # fmt: skip
     p.add_argument("--lookahead", type=positive_float, default=None, metavar="M",
@@ -122,12 +123,24 @@ def run(args: argparse.Namespace) -> int:
         max_turn_rate_rad_s=args.max_turn_rate, lookahead_m=args.lookahead,
     )  # fmt: skip
     err = sim.formation_error_m
+    cap = max(t.max_speed_mps for t in plan.tracks) if args.max_speed is None else args.max_speed
     print(f"simulated {len(plan.tracks)} vessel(s) for {sim.t_s[-1]:.1f} s in {args.dt:g} s steps "
-          f"(unicycle <= {args.max_speed:g} m/s, <= {args.max_turn_rate:g} rad/s)")  # fmt: skip
-    for tr in sim.traces:
+          f"(unicycle <= {cap:g} m/s, <= {args.max_turn_rate:g} rad/s)")  # fmt: skip
+    flowing = grid.current_mps is not None and bool(np.any(grid.current_mps))
+    if flowing:
+        peak = float(np.hypot(*np.moveaxis(np.asarray(grid.current_mps), -1, 0)).max())
+        print(f"  in the grid's current (up to {peak:.2f} m/s): speeds over the ground, each "
+              "vessel within its top speed through the water")
+    for tr, planned in zip(sim.traces, plan.tracks, strict=True):
         dist = float(np.hypot(*np.diff(tr.xy_m, axis=0).T).sum()) if len(tr.t_s) > 1 else 0.0
         top = float(tr.speed_mps.max())
-        print(f"  {tr.name:<14} sailed {dist:9.1f} m, top speed {top:.2f} m/s")
+        line = f"  {tr.name:<14} sailed {dist:9.1f} m, top speed {top:.2f} m/s"
+        if flowing:  # the plan's clock against the simulated arrival
+            end = planned.waypoints[-1]
+            near = np.hypot(*(tr.xy_m - [end.xy.x_m, end.xy.y_m]).T) < 1.0
+            got = f"arrived {tr.t_s[np.argmax(near)]:.1f} s" if near.any() else "did not arrive"
+            line += f", {got} (planned {end.t_s:.1f} s)"
+        print(line)
     print(f"  min separation     {_m(sim.min_separation_m)}")
     print(f"  min clearance      {_m(sim.min_clearance_m)}")
     if len(plan.tracks) > 1:

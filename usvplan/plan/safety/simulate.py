@@ -505,7 +505,7 @@ def simulate_fleet(
     plan: FleetPlan,
     *,
     dt_s: float = 0.01,
-    max_speed_mps: float = 1.2,
+    max_speed_mps: float | None = None,
     max_turn_rate_rad_s: float = 1.5,
     lookahead_m: float | None = None,
     min_separation_m: float | None = None,
@@ -524,7 +524,8 @@ def simulate_fleet(
         Integration step, seconds (paper: 0.01 s).
     max_speed_mps, max_turn_rate_rad_s : float
         Unicycle limits (paper: 1.2 m/s, 1.5 rad/s); each vessel is further
-        limited to its own top speed.
+        limited to its own top speed (through the water), which alone bounds it
+        when ``max_speed_mps`` is None (the default; the paper's fleets make 1.2 m/s).
     lookahead_m : float, optional
         Line-of-sight lookahead Δ, metres; default the larger of half a cell
         and twice the turning radius at the cruise speed.
@@ -541,6 +542,8 @@ def simulate_fleet(
         Traces, formation error and separation over time, the minima, and one
         violation sentence per grounding or first separation breach.
     """
+    if max_speed_mps is None:
+        max_speed_mps = math.inf
     if not (dt_s > 0 and max_speed_mps > 0 and max_turn_rate_rad_s > 0):
         raise ValueError("dt_s, max_speed_mps and max_turn_rate_rad_s must be > 0")
     tracks = plan.tracks
