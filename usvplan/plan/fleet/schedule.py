@@ -13,7 +13,9 @@ rate (paper 6.5: 1.5 rad/s). On a straight reach every vessel sails the same
 distance and the fleet sails at the top speed of its slowest member; on a bend
 the outer follower sails farther and sets the pace while the leader eases off;
 a follower slower than the leader sets the pace everywhere. No vessel is ever
-asked for more than its top speed: ``d_v,i / Δt_i <= u_v``.
+asked for more than its top speed: ``d_v,i / Δt_i <= u_v``. In a current ``u_v``
+is the ground speed the vessel makes on that stretch at its top speed through the
+water, every time a ground speed (:mod:`usvplan.plan.fleet.ground_speed`).
 
 :func:`timed_tracks` then drops every station a vessel passes at constant
 velocity (its position within ``tol_m`` of the straight, constant-speed motion
