@@ -310,11 +310,12 @@ _READING = (
     "(`usvplan.plan.fleet.ground_speed`), so the simulated boat arrives when the plan says, "
     "upstream and downstream, and no leg asks any vessel for more than its speed through the "
     "water; a plan that ignores the current is wrong by half its time upstream and asks for "
-    "more than the vessel can make. The route itself is still the colony's shortest one: "
-    "upstream it takes the fast arm, and the time against the reference is what the "
-    "time-optimal colony (issue 19 item 2, another branch) is to close. A fleet is timed by "
-    "its slowest-needed vessel on every stretch, each in its own current, so a triangle "
-    "upstream in the fast arm is slower still than one vessel.\n"
+    "more than the vessel can make. The time against the reference is the route's: the "
+    "time-optimal colony (issue 19 item 2) should take the slow arm upstream and the fast one "
+    "downstream; a ratio below 1 is the lattice's coarseness (16 directions, half-cell "
+    "points), not a plan faster than possible. A fleet is timed by its slowest-needed vessel "
+    "on every stretch, each in its own current on its own track, so a triangle's leader "
+    "arrives later than a lone vessel.\n"
 )
 
 
