@@ -33,6 +33,7 @@ from usvplan.plan.current import fleet_water_speed_mps, water_of
 from usvplan.plan.fleet.checks import clearance_m, formation_figures, gate, plan_tracks
 from usvplan.plan.fleet.followers import follower_index_of
 from usvplan.plan.fleet.grid_fleet import followers_for, plan_grid_followers
+from usvplan.plan.fleet.ground_speed import Flow
 from usvplan.plan.fleet.margins import with_tracking_clearance
 from usvplan.plan.fleet.setup import FleetSetup, resolve_setup, validate_endpoints
 from usvplan.plan.fleet.stage import FleetContext, FleetMotion, FollowerStage
@@ -201,7 +202,7 @@ def _motion(ctx: FleetContext) -> FleetMotion:
     try:
         return FOLLOWER_STAGES[kind](ctx)
     except PlanningError as exc:
-        if kind != "track":
+        if kind != "track" or Flow.of_grid(ctx.grid) is not None:  # no paper fleet in a current
             raise
         eased = ctx.setup.relaxed(ctx.fleet.separation_margin_cells, str(exc))
         if eased is not None:  # track followers keeping the plain margin (issue 19)

@@ -66,6 +66,7 @@ from usvplan.errors import PlanningError
 from usvplan.frames import cells_to_xy_m, xy_m_to_cells, xy_m_to_grid_f
 from usvplan.plan.current import fleet_water_speed_mps
 from usvplan.plan.fleet.grid_fleet import end_cells
+from usvplan.plan.fleet.ground_speed import Flow
 from usvplan.plan.fleet.schedule import schedule_stations, stretches_over, timed_tracks
 from usvplan.plan.fleet.stage import FleetContext, FleetMotion
 from usvplan.plan.formation import slot_offsets, slot_offsets_rc
@@ -619,8 +620,10 @@ def plan_track_followers(ctx: FleetContext) -> FleetMotion:
             forming = np.zeros(share.shape, dtype=bool)
     with ctx.clock.stage("schedule"):
         planned = [ctx.fleet.speed_margin * u for u in ctx.speeds_mps]  # FleetParams.speed_margin
-        t_s = schedule_stations(pos, planned, ctx.fleet.max_turn_rate_rad_s)
-        timed = timed_tracks(ctx.names, pos, t_s, ctx.speeds_mps, tol_m=0.01 * setup.cell_m)
+        flow = Flow.of_grid(ctx.grid)  # None in still water
+        t_s = schedule_stations(pos, planned, ctx.fleet.max_turn_rate_rad_s, flow=flow)
+        timed = timed_tracks(ctx.names, pos, t_s, ctx.speeds_mps, tol_m=0.01 * setup.cell_m,
+                             flow=flow, water_speeds_mps=planned)  # fmt: skip
     gap = pos[1:].transpose(1, 0, 2) - slots  # (n, F, 2)
     err = np.hypot(gap[..., 0], gap[..., 1])
     nv = pos.shape[0]
