@@ -6,8 +6,14 @@ heartbeat), verifies each vessel holds its mission (``--upload`` sends it
 first), starts the fleet together, keeps it on the plan's clock, holds it on a
 broken safety rule, and logs the voyage to ``RUN/voyage-YYYYmmdd-HHMMSS.mcap``.
 Exit 0 when every vessel completed its mission; 1 when the voyage ended at a
-hold (``--resume end``) or a safety check stopped it before the start; 2 for bad
-input (nothing sent); 130 after Ctrl-C (every vessel put in LOITER first).
+hold (``--resume end``, nobody to answer it, ``--command end``) or a safety
+check stopped it before the start; 2 for bad input (nothing sent); 130 after
+Ctrl-C (every vessel put in LOITER first).
+
+``usvplan run RUN --command resume|end|status`` talks to the voyage of RUN
+running elsewhere (its socket ``RUN/.voyage.sock``) and prints its answer:
+exit 0 when done, 1 when refused (not held, still starting), 2 when no voyage
+of RUN is running (nothing sent to any vessel).
 """
 
 from __future__ import annotations
@@ -30,7 +36,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     )
     p.add_argument("run_dir", metavar="RUN", type=Path, help="a missions/RUN folder")
     p.add_argument("--connect", metavar="VESSEL=CONNECTION", type=connect_arg, action="append",
-                   required=True, help="vessel name and pymavlink connection, e.g. "
+                   default=None, help="vessel name and pymavlink connection, e.g. "
                    "leader=udpout:192.168.1.10:14550 (one per vessel of the run)")
     p.add_argument("--upload", action="store_true",
                    help="upload every vessel's mission, fence and rally points first")
@@ -52,20 +58,31 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
                    help="off-track limit, metres (default: max(grid clearance, the plan's "
                    "min clearance to land))")
     p.add_argument("--resume", default="operator", metavar="POLICY",
-                   help="after a hold: operator (type 'resume', default), end (end the voyage, "
-                   "fleet in LOITER, exit 1) or auto-after:S (resume S s after the hold once "
-                   "no rule is broken)")
+                   help="after a hold: operator (type 'resume' or 'end', default; with stdin "
+                   "closed a hold ends the voyage), command (wait for --command from "
+                   "elsewhere), end (end the voyage, fleet in LOITER, exit 1) or auto-after:S "
+                   "(resume S s after the hold once no rule is broken)")
     p.add_argument("--rate", type=positive_float, default=5.0, metavar="HZ",
                    help="telemetry rate asked of every vessel, Hz (default 5)")
     p.add_argument("--timeout", type=positive_float, default=1.5, metavar="S",
                    help="mission protocol answer timeout, seconds (default 1.5)")
     p.add_argument("--retries", type=non_negative_int, default=3, metavar="N",
                    help="mission protocol re-sends (default 3)")
+    p.add_argument("--command", choices=("resume", "end", "status"), default=None,
+                   help="do not sail: tell the voyage of RUN running elsewhere to resume from "
+                   "its hold or to end (fleet in LOITER), or ask its status")
     p.set_defaults(run=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    """Validate, sail, print the outcome."""
+    """Validate, sail, print the outcome (or send ``--command`` to a running voyage)."""
+    if args.command is not None:
+        return _command(args)
+    if not args.connect:
+        from usvplan.errors import ParameterError
+
+        raise ParameterError("--connect VESSEL=CONNECTION is required (one per vessel of the "
+                             "run), or --command to talk to a running voyage")
     from usvplan.export.missions.upload import validate_connection
     from usvplan.sail.control import SpeedLaw
     from usvplan.sail.run_folder import load_voyage_plan
@@ -95,5 +112,17 @@ def run(args: argparse.Namespace) -> int:
     if outcome.status != "complete":
         for hold in outcome.holds:
             print(f"usvplan run: {hold.line()}", file=sys.stderr)
+        if outcome.end_detail:
+            print(f"usvplan run: {outcome.end_detail}", file=sys.stderr)
         return 1
     return 0
+
+
+def _command(args: argparse.Namespace) -> int:
+    """``--command``: send it, print the answer; 0 done, 1 refused."""
+    from usvplan.sail.command_socket import send_command
+
+    reply = send_command(args.run_dir, args.command)
+    ok = reply.startswith("ok")
+    print(f"usvplan run: {reply}", file=sys.stdout if ok else sys.stderr)
+    return 0 if ok else 1

@@ -23,7 +23,9 @@ Sequence (:func:`run_voyage`):
    stops the motors and a boat drifts with the current; LOITER keeps it within
    ``LOIT_RADIUS`` of where it stopped, so a held fleet stays where it was),
    says which rule and vessel, and waits for the operator (:class:`ResumePolicy`);
-   resuming sends AUTO, which continues the mission at its current item;
+   resuming sends AUTO, which continues the mission at its current item. An
+   operator away from the terminal resumes or ends the voyage with
+   ``usvplan run RUN --command resume|end`` (:mod:`usvplan.sail.command_socket`);
 5. the voyage ends when every vessel reached its last waypoint: all are put in
    LOITER (acknowledged) before it returns. Ctrl-C and any error also put every
    vessel in LOITER before the exception goes on, so ``run`` never leaves the
@@ -47,6 +49,7 @@ import numpy as np
 
 from usvplan.errors import ParameterError, SafetyError
 from usvplan.export.palette import vessel_rgb
+from usvplan.sail.command_socket import CommandBox, CommandServer
 from usvplan.sail.control import SpeedLaw
 from usvplan.sail.fleet import Fleet
 from usvplan.sail.link import (
@@ -76,10 +79,18 @@ class ResumePolicy:
     """What happens after a hold.
 
     ``operator`` (default): wait until the operator types ``resume`` (then the
-    fleet resumes; a rule still broken holds it again at once) or Ctrl-C.
+    fleet resumes; a rule still broken holds it again at once) or ``end``, or sends
+    either with ``usvplan run RUN --command``, or Ctrl-C. Nobody can type on a stdin
+    at end of file (``/dev/null``, a closed pipe, a service): then the hold ends the
+    voyage with the fleet in LOITER (exit 1), and says so.
+    ``command``: wait only for ``usvplan run RUN --command resume|end`` (a voyage run
+    as a service, its operator elsewhere).
     ``end``: end the voyage at the first hold, the fleet left in LOITER (exit 1).
     ``auto-after:S``: resume by itself S wall seconds after the hold, once no
     rule is broken (for unattended tests and trials).
+
+    Under every policy ``--command resume`` resumes a hold at once and ``--command
+    end`` ends the voyage, held or sailing, with the fleet in LOITER.
     """
 
     kind: str = "operator"
@@ -87,14 +98,14 @@ class ResumePolicy:
 
     @classmethod
     def parse(cls, text: str) -> ResumePolicy:
-        """``operator``, ``end`` or ``auto-after:S``.
+        """``operator``, ``command``, ``end`` or ``auto-after:S``.
 
         Raises
         ------
         ParameterError
             For anything else.
         """
-        if text in ("operator", "end"):
+        if text in ("operator", "command", "end"):
             return cls(text)
         head, _, value = text.partition(":")
         if head == "auto-after":
@@ -104,7 +115,8 @@ class ResumePolicy:
                 after = math.nan
             if math.isfinite(after) and after >= 0:
                 return cls("auto-after", after)
-        raise ParameterError(f"--resume {text!r}: use operator, end or auto-after:SECONDS")
+        raise ParameterError(f"--resume {text!r}: use operator, command, end or "
+                             "auto-after:SECONDS")
 
 
 @dataclass(frozen=True, slots=True)
@@ -135,8 +147,10 @@ class RunOptions:
 class VoyageOutcome:
     """How a voyage ended and its figures.
 
-    ``status`` is ``complete`` (every vessel reached its last waypoint) or
-    ``held`` (ended at a hold by ``--resume end``); ``holds`` every hold's line.
+    ``status`` is ``complete`` (every vessel reached its last waypoint), ``held``
+    (ended at a hold: ``--resume end``, ``--command end``, or nobody to answer it)
+    or ``ended`` (by ``--command end`` while sailing); ``holds`` every hold's line,
+    ``end_detail`` how a voyage that did not complete ended.
     """
 
     status: str
@@ -147,6 +161,7 @@ class VoyageOutcome:
     arrival_spread_s: float | None
     speed_commands: int
     scheduled_formation_error_max_m: float
+    end_detail: str = ""
 
 
 def _scheduled_max_m(plan: VoyagePlan) -> float:
@@ -158,31 +173,47 @@ def _scheduled_max_m(plan: VoyagePlan) -> float:
     return float(scheduled_formation_errors_m(plan.tracks, plan.formation, times).max())
 
 
-def _stdin_lines(stream: TextIO | None) -> queue.Queue[str]:
-    """A queue of the lines typed on ``stream`` (read by a daemon thread)."""
-    lines: queue.Queue[str] = queue.Queue()
-    if stream is None:
-        return lines
+class _Stdin:
+    """The lines typed on a stream (read by a daemon thread), and whether it reached its end."""
 
-    def read() -> None:
+    def __init__(self, stream: TextIO | None) -> None:
+        self.lines: queue.Queue[str] = queue.Queue()
+        self.closed = threading.Event()
+        if stream is None:
+            self.closed.set()
+            return
+        threading.Thread(target=self._read, args=(stream,), name="stdin", daemon=True).start()
+
+    def _read(self, stream: TextIO) -> None:
         try:
             for line in stream:
-                lines.put(line.strip().lower())
+                self.lines.put(line.strip().lower())
         except (OSError, ValueError):
-            return
+            pass
+        self.closed.set()
 
-    threading.Thread(target=read, name="stdin", daemon=True).start()
-    return lines
+    def take(self) -> str | None:
+        """The oldest line typed, or None."""
+        try:
+            return self.lines.get_nowait()
+        except queue.Empty:
+            return None
+
+
+_NOBODY = ("stdin is closed, so nobody can type resume: the voyage ends at a hold with the "
+           "fleet in LOITER (--resume command waits for usvplan run RUN --command instead)")
 
 
 class _Voyage:
     """One voyage in progress (the loop of :func:`run_voyage`)."""
 
     def __init__(self, plan: VoyagePlan, fleet: Fleet, log: VoyageLog, options: RunOptions,
-                 out: TextIO, stdin: TextIO | None) -> None:
+                 out: TextIO, stdin: TextIO | None, commands: CommandBox) -> None:
         self.plan, self.fleet, self.log, self.options = plan, fleet, log, options
         self.table = LiveTable(out, tty=out.isatty())
-        self.lines = _stdin_lines(stdin) if options.resume.kind == "operator" else None
+        self.stdin = _Stdin(stdin if options.resume.kind == "operator" else None)
+        self.commands = commands
+        self.end_detail = ""
         limits = RuleLimits(
             link_timeout_s=options.link_timeout_s, min_separation_m=plan.min_separation_m,
             off_track_m=options.off_track_m if options.off_track_m else plan.off_track_m,
@@ -238,6 +269,9 @@ class _Voyage:
             now = time.monotonic()
             states = self._states()
             step = self.tracker.step(states, now)
+            if self.commands.take() == "end":
+                self._end_now()
+                return "ended"
             for name, values in step.samples.items():
                 self.log.sample(name, values)
             for name, fix in step.fixes:
@@ -268,33 +302,53 @@ class _Voyage:
         self.table.note(hold.line())
         self.hold_all("hold", hold.line())
         self.tracker.paused(time.monotonic(), self._states())
+        self.commands.set_state("held", hold.line())
         policy = self.options.resume
         if policy.kind == "end":
-            self.log.hold("end", hold.rule, hold.vessel, "voyage ended at the hold")
-            return False
-        self.table.note("fleet held in LOITER; type 'resume' to go on, Ctrl-C to end"
-                        if policy.kind == "operator" else
-                        f"fleet held in LOITER; resuming {policy.after_s:g} s after the hold "
-                        "once no rule is broken")
+            return self._end_at(hold, "voyage ended at the hold (--resume end)")
+        self.table.note({
+            "operator": "fleet held in LOITER; type 'resume' to go on, 'end' or Ctrl-C to end",
+            "command": "fleet held in LOITER; waiting for usvplan run RUN --command resume|end",
+        }.get(policy.kind, f"fleet held in LOITER; resuming {policy.after_s:g} s after the "
+                           "hold once no rule is broken"))
         since = time.monotonic()
         while True:
+            wanted = self.commands.take()
+            if wanted is None and policy.kind == "operator":
+                if self.stdin.closed.is_set() and self.stdin.lines.empty():
+                    return self._end_at(hold, f"voyage ended at the hold: {_NOBODY}")
+                wanted = self.stdin.take()
+            if wanted == "end":
+                return self._end_at(hold, "voyage ended at the hold by the operator")
+            if wanted == "resume":
+                break
             time.sleep(0.1)
             now = time.monotonic()
-            states = self._states()
-            if policy.kind == "operator":
-                assert self.lines is not None
-                try:
-                    if self.lines.get_nowait() == "resume":
-                        break
-                except queue.Empty:
-                    pass
-            elif now - since >= policy.after_s and self.tracker.broken(states, now) is None:
+            if (policy.kind == "auto-after" and now - since >= policy.after_s
+                    and self.tracker.broken(self._states(), now) is None):
                 break
         self.log.hold("resume", hold.rule, hold.vessel, "resumed")
         self.table.note(f"resuming: AUTO to {', '.join(self.plan.names)}")
         self.fleet.set_mode_all(MODE_AUTO)
         self.tracker.resumed(time.monotonic(), self._states())
+        self.commands.set_state("sailing")
         return True
+
+    def _end_at(self, hold: Hold, why: str) -> bool:
+        """End the voyage at ``hold`` (the fleet is in LOITER already): False."""
+        self.log.hold("end", hold.rule, hold.vessel, why)
+        self.say("warning", why)
+        self.end_detail = why
+        self.commands.set_state("ending")
+        return False
+
+    def _end_now(self) -> None:
+        """``--command end`` while sailing: every vessel to LOITER, the voyage over."""
+        why = "voyage ended by the operator (usvplan run --command end)"
+        self.commands.set_state("ending")
+        self.log.hold("end", "operator", ",".join(self.plan.names), why)
+        self.hold_all("end", why)
+        self.end_detail = why
 
     def _states(self) -> dict[str, VesselState]:
         return {n: k.state() for n, k in self.fleet.links.items()}
@@ -326,6 +380,8 @@ def run_voyage(plan: VoyagePlan, connections: Mapping[str, str], options: RunOpt
         A vessel does not hold its mission, has no fix, or refused to arm or start.
     KeyboardInterrupt
         After Ctrl-C, once every vessel was put in LOITER.
+    ParameterError
+        Another voyage of this run is running (nothing was sent).
     """
     out = sys.stdout if out is None else out
     sink: list[VoyageLog] = []
@@ -334,9 +390,11 @@ def run_voyage(plan: VoyagePlan, connections: Mapping[str, str], options: RunOpt
         if sink:
             sink[0].packet(name, data)
 
-    fleet = Fleet(plan, connections, on_packet)
-    voyage: _Voyage | None = None
+    commands = CommandBox()
+    server = CommandServer.open(plan.run_dir, commands)
+    fleet: Fleet | None = None
     try:
+        fleet = Fleet(plan, connections, on_packet)
         fleet.reach(options.heartbeat_timeout_s)
         path = plan.run_dir / voyage_file_name(time.time())
         with VoyageLog.create(path, metadata={
@@ -347,17 +405,26 @@ def run_voyage(plan: VoyagePlan, connections: Mapping[str, str], options: RunOpt
             fleet.check_missions(upload=options.upload, timeout_s=options.mission_timeout_s,
                                  retries=options.mission_retries)
             fleet.start()
-            voyage = _Voyage(plan, fleet, log, options, out, stdin)
+            voyage = _Voyage(plan, fleet, log, options, out, stdin, commands)
+            if options.resume.kind == "operator" and voyage.stdin.closed.wait(0.05):
+                voyage.say("warning", _NOBODY)
             try:
                 voyage.start()
+                commands.set_state("sailing")
                 status = voyage.sail()
             except BaseException as exc:
                 voyage.hold_all("stopped", f"{type(exc).__name__}: {exc}")
                 raise
-            log.set_status(status, "; ".join(h.line() for h in voyage.holds))
+            log.set_status(status, "; ".join(
+                [h.line() for h in voyage.holds] + [voyage.end_detail] * bool(voyage.end_detail)))
         stats = voyage.tracker.summary()
-        return VoyageOutcome(status, path, tuple(voyage.holds), stats.formation_error_mean_m,
-                             stats.formation_error_max_m, stats.arrival_spread_s,
-                             stats.speed_commands, _scheduled_max_m(plan))
+        return VoyageOutcome(status, log.path, tuple(voyage.holds),
+                             stats.formation_error_mean_m, stats.formation_error_max_m,
+                             stats.arrival_spread_s, stats.speed_commands,
+                             _scheduled_max_m(plan), voyage.end_detail)
     finally:
-        fleet.close()
+        commands.set_state("ending")
+        if fleet is not None:
+            fleet.close()
+        if server is not None:
+            server.close()

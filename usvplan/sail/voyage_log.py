@@ -26,10 +26,19 @@ log-time order (``pymavlink``'s ``MAVLink.parse_buffer``). Log times are wall
 time (Unix ns) on a monotonic clock from the moment the log opened, so they
 never go backwards; plan times, on each vessel's own clock, are fields.
 
-The file is written under a temporary name beside the target and renamed when
-closed, which :class:`VoyageLog` does in ``__exit__`` whatever stopped the run
-(the end of the mission, Ctrl-C, a lost link, a crash); the metadata record
-``usvplan.voyage`` holds the run folder and connections, ``usvplan.status``
+The file is written under its final name from the start, as it goes, so it
+outlives the process that writes it: messages gather in small zstd chunks
+(``CHUNK_BYTES``), and at least every ``FLUSH_S`` seconds the chunk in
+progress is closed, written and ``os.fsync``'d (a flusher thread does it when
+the loop is quiet). A SIGKILL, an out-of-memory kill or a power cut leaves a
+file whose header, metadata and every chunk up to the last second are whole,
+with no summary or footer: MCAP's streaming readers (and
+:func:`usvplan.sail.voyage_read.read_voyage`, which says the voyage was *cut
+short*) read it up to there, and ``mcap recover`` rewrites it whole. When the
+voyage ends by itself or by an exception (the end of the mission, Ctrl-C, a
+lost link, a crash), :class:`VoyageLog` finishes it in ``__exit__``: summary,
+indexes and footer. The metadata record ``usvplan.voyage`` (written and synced
+first) holds the run folder and connections, ``usvplan.status`` (written last)
 how it ended. Writing is serialised: link threads log packets while the
 control loop logs its samples.
 """
@@ -37,7 +46,8 @@ control loop logs its samples.
 from __future__ import annotations
 
 import base64
-import contextlib
+import logging
+import os
 import threading
 import time
 import types
@@ -52,9 +62,15 @@ from usvplan import __version__
 from usvplan.export.log import foxglove_messages as fm
 from usvplan.export.log.values import fix_topic
 from usvplan.export.palette import RGB
-from usvplan.fileio import atomic_output
 
-__all__ = ["VoyageLog", "voyage_file_name", "voyage_schemas"]
+LOG = logging.getLogger(__name__)
+
+__all__ = ["CHUNK_BYTES", "FLUSH_S", "VoyageLog", "voyage_file_name", "voyage_schemas"]
+
+CHUNK_BYTES = 32 * 1024
+"""A chunk is closed once this much is in it (and at every flush)."""
+FLUSH_S = 0.5
+"""Longest time a logged message waits before it is written and synced to disk."""
 
 TOPIC_FLEET = "/voyage/fleet"
 TOPIC_COMMANDS = "/voyage/commands"
@@ -108,6 +124,17 @@ def voyage_file_name(wall_s: float) -> str:
     return time.strftime("voyage-%Y%m%d-%H%M%S.mcap", time.gmtime(wall_s))
 
 
+def _open_new(path: Path) -> tuple[BinaryIO, Path]:
+    """``path`` created for writing (never an existing file: then ``STEM-2.mcap``, ...)."""
+    for k in range(1, 1000):
+        candidate = path if k == 1 else path.with_name(f"{path.stem}-{k}{path.suffix}")
+        try:
+            return candidate.open("xb"), candidate
+        except FileExistsError:
+            continue
+    raise FileExistsError(f"{path}: and 998 more like it exist")
+
+
 def vessel_topic(vessel: str, what: str) -> str:
     """``/voyage/VESSEL/what`` with the vessel name made topic-safe."""
     return fix_topic(vessel).replace("/fleet/", "/voyage/", 1).removesuffix("/fix") + f"/{what}"
@@ -116,39 +143,49 @@ def vessel_topic(vessel: str, what: str) -> str:
 class VoyageLog:
     """An open voyage MCAP; :meth:`create` it and use it as a context manager."""
 
-    def __init__(self, path: Path, output: contextlib.AbstractContextManager[BinaryIO],
-                 stream: BinaryIO) -> None:
+    def __init__(self, path: Path, stream: BinaryIO) -> None:
         self._path = path
-        self._output = output
-        self._writer = Writer(stream, compression=CompressionType.ZSTD, chunk_size=256 * 1024)
-        self._lock = threading.Lock()
+        self._stream = stream
+        self._writer = Writer(stream, compression=CompressionType.ZSTD, chunk_size=CHUNK_BYTES)
+        self._lock = threading.Lock()  # the writer
+        self._sync = threading.Lock()  # flush + fsync against close
         self._t0_ns = time.time_ns()
         self._m0_ns = time.monotonic_ns()
         self._schemas: dict[str, int] = {}
         self._channels: dict[str, int] = {}
         self._messages = 0
+        self._unsynced = 0
         self._status = "complete"
         self._detail = ""
         self._closed = False
+        self._stop = threading.Event()
+        self._flusher = threading.Thread(target=self._flush_often, name="voyage-log",
+                                         daemon=True)
 
     @classmethod
     def create(cls, path: str | Path, *, metadata: Mapping[str, str]) -> VoyageLog:
-        """Open ``path`` (written under a temporary name until closed) and record ``metadata``."""
+        """Create ``path`` (or ``STEM-2.mcap``... when taken), record ``metadata``, sync it.
+
+        The file is written under this name from the start (see the module docstring).
+        """
         target = Path(path)
-        output = atomic_output(target)
-        stream = output.__enter__()
+        stream, target = _open_new(target)
         try:
-            log = cls(target, output, stream)
+            log = cls(target, stream)
             log._writer.start(profile="", library=f"usvplan {__version__}")
             log._writer.add_metadata("usvplan.voyage", dict(metadata))
-        except BaseException as exc:
-            output.__exit__(type(exc), exc, exc.__traceback__)
+            log._writer.flush()  # type: ignore[no-untyped-call]
+            os.fsync(stream.fileno())
+        except BaseException:
+            stream.close()
+            target.unlink(missing_ok=True)
             raise
+        log._flusher.start()
         return log
 
     @property
     def path(self) -> Path:
-        """Where the finished file goes."""
+        """The file."""
         return self._path
 
     def now_ns(self) -> int:
@@ -210,9 +247,22 @@ class VoyageLog:
 
     # --- closing ----------------------------------------------------------------------------
 
+    def flush(self) -> None:
+        """Close the chunk in progress, write it and ``os.fsync`` the file (a no-op when closed)."""
+        with self._sync:
+            with self._lock:
+                if self._closed or not self._unsynced:
+                    return
+                self._writer.flush()  # type: ignore[no-untyped-call]
+                self._unsynced = 0
+            os.fsync(self._stream.fileno())
+
     def close(self) -> None:
-        """Finish the MCAP (summary, indexes, footer) and move it into place; twice is fine."""
-        with self._lock:
+        """Finish the MCAP (status, summary, indexes, footer), sync and close it; twice is fine."""
+        self._stop.set()
+        if self._flusher.is_alive() and threading.current_thread() is not self._flusher:
+            self._flusher.join()
+        with self._sync, self._lock:
             if self._closed:
                 return
             self._closed = True
@@ -222,10 +272,19 @@ class VoyageLog:
             try:
                 self._writer.add_metadata("usvplan.status", status)
                 self._writer.finish()  # type: ignore[no-untyped-call]
-            except BaseException as exc:
-                self._output.__exit__(type(exc), exc, exc.__traceback__)
-                raise
-            self._output.__exit__(None, None, None)
+                self._stream.flush()
+                os.fsync(self._stream.fileno())
+            finally:
+                self._stream.close()
+
+    def _flush_often(self) -> None:
+        """The flusher thread: what the loop logged reaches the disk within ``FLUSH_S``."""
+        while not self._stop.wait(FLUSH_S / 2):
+            try:
+                self.flush()
+            except OSError as exc:
+                LOG.warning("voyage log %s: %s", self._path, exc)
+                return
 
     def __enter__(self) -> Self:
         return self
@@ -251,6 +310,7 @@ class VoyageLog:
                                      publish_time=t, data=fm.dumps(build(t)),
                                      sequence=self._messages)
             self._messages += 1
+            self._unsynced += 1
 
     def _schema_id(self, name: str) -> int:
         if name not in self._schemas:

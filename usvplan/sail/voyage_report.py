@@ -4,7 +4,8 @@ Writes beside the log (or into ``out_dir``) ``STEM-tracks.png`` (planned vs
 actual tracks), ``STEM-lag.png`` (lag over plan time per vessel) and
 ``STEM-formation.png`` (formation error over the leader's plan time, with the
 formation error of the missions themselves sailed exactly on the clock when the
-run folder beside the log can be read).
+run folder beside the log can be read). A log cut short (its writer killed) is
+drawn up to where it ends, and a line says so.
 """
 
 from __future__ import annotations
@@ -71,6 +72,10 @@ def report_voyage(path: str | Path, *, out_dir: str | Path | None = None,
                    [v.lag_s for v in record.vessels], tolerance_s=tolerance_s, title=title),
     ]
     lines = [f"{record.path}: voyage {record.status}, {len(names)} vessels"]
+    if record.cut_short:
+        lines.append(f"  the log was cut short: it ends {record.log_span_s:.1f} s in, without "
+                     "its end record (the run was killed or lost power); read up to its last "
+                     "whole chunk (`mcap recover` rewrites it whole)")
     for v in record.vessels:
         if len(v.lag_s):
             lines.append(f"  {v.name:<12} lag mean {np.mean(v.lag_s):+.1f} s, largest "
