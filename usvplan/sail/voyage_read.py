@@ -146,7 +146,8 @@ def read_voyage(path: str | Path) -> VoyageRecord:
     except FileNotFoundError:
         raise InputFileError(p, "not found") from None
     except (*_TRUNCATED, OSError, KeyError, EOFError) as exc:
-        raise InputFileError(p, f"is not a readable voyage MCAP ({exc})") from None
+        raise InputFileError(p, f"is not a readable voyage MCAP ({str(exc) or type(exc).__name__})"
+                             ) from None
     meta = scan.metadata
     if "usvplan.voyage" not in meta:
         raise InputFileError(p, "is not a usvplan voyage log (no usvplan.voyage record)")
