@@ -51,6 +51,7 @@ from usvplan.errors import ParameterError, SafetyError
 from usvplan.export.palette import vessel_rgb
 from usvplan.sail.command_socket import CommandBox, CommandServer
 from usvplan.sail.control import SpeedLaw
+from usvplan.sail.fix_gate import FixGate
 from usvplan.sail.fleet import Fleet
 from usvplan.sail.link import (
     MAV_CMD_COMPONENT_ARM_DISARM,
@@ -204,6 +205,11 @@ _NOBODY = ("stdin is closed, so nobody can type resume: the voyage ends at a hol
            "fleet in LOITER (--resume command waits for usvplan run RUN --command instead)")
 
 
+def _plane_xy(plan: VoyagePlan, lat_deg: float, lon_deg: float) -> tuple[float, float]:
+    xy = plan.geo.latlon_to_xy_m([[lat_deg, lon_deg]])[0]
+    return float(xy[0]), float(xy[1])
+
+
 class _Voyage:
     """One voyage in progress (the loop of :func:`run_voyage`)."""
 
@@ -214,6 +220,10 @@ class _Voyage:
         self.stdin = _Stdin(stdin if options.resume.kind == "operator" else None)
         self.commands = commands
         self.end_detail = ""
+        self.gate = FixGate(lambda lat, lon: _plane_xy(plan, lat, lon),
+                            {t.name: t.top_speed_mps for t in plan.tracks})
+        self.reheld: dict[str, float] = {}
+        self.held_at = math.inf
         limits = RuleLimits(
             link_timeout_s=options.link_timeout_s, min_separation_m=plan.min_separation_m,
             off_track_m=options.off_track_m if options.off_track_m else plan.off_track_m,
@@ -300,8 +310,11 @@ class _Voyage:
         self.holds.append(hold)
         self.log.hold("hold", hold.rule, hold.vessel, hold.detail)
         self.table.note(hold.line())
-        self.hold_all("hold", hold.line())
+        # the schedule stops now, not once every LOITER was acknowledged (a vessel whose
+        # link is down takes every re-send's timeout to refuse, while the others wait)
         self.tracker.paused(time.monotonic(), self._states())
+        self.hold_all("hold", hold.line())
+        self.held_at = time.monotonic()
         self.commands.set_state("held", hold.line())
         policy = self.options.resume
         if policy.kind == "end":
@@ -323,14 +336,16 @@ class _Voyage:
             if wanted == "resume":
                 break
             time.sleep(0.1)
+            self._keep_holding()
             now = time.monotonic()
             if (policy.kind == "auto-after" and now - since >= policy.after_s
                     and self.tracker.broken(self._states(), now) is None):
                 break
         self.log.hold("resume", hold.rule, hold.vessel, "resumed")
         self.table.note(f"resuming: AUTO to {', '.join(self.plan.names)}")
+        sent = time.monotonic()  # the schedule goes on as AUTO goes out (acknowledged or not)
         self.fleet.set_mode_all(MODE_AUTO)
-        self.tracker.resumed(time.monotonic(), self._states())
+        self.tracker.resumed(sent, self._states())
         self.commands.set_state("sailing")
         return True
 
@@ -351,7 +366,31 @@ class _Voyage:
         self.end_detail = why
 
     def _states(self) -> dict[str, VesselState]:
-        return {n: k.state() for n, k in self.fleet.links.items()}
+        """Every link's state, its position through the GPS gate (jumps said and logged)."""
+        states = {}
+        for name, link in self.fleet.links.items():
+            states[name], note = self.gate.gate(name, link.state())
+            if note is not None:
+                self.say("warning", note.line())
+        return states
+
+    def _keep_holding(self) -> None:
+        """LOITER again to a vessel heard while held but not loitering (its LOITER was lost).
+
+        Only heartbeats sent well after the hold's LOITER went out count (one sent just
+        before it may arrive after its acknowledgement).
+        """
+        now = time.monotonic()
+        states = self._states()
+        strays = [n for n, st in states.items()
+                  if st.heartbeat_s is not None and st.heartbeat_s > self.held_at + 0.5
+                  and st.custom_mode is not None and st.custom_mode != MODE_LOITER
+                  and now - self.reheld.get(n, -math.inf) > 2.0]
+        if strays:
+            self.reheld.update(dict.fromkeys(strays, now))
+            modes = ", ".join(f"{n} in {states[n].mode_name}" for n in strays)
+            self.say("warning", f"{modes} while the fleet is held: LOITER again")
+            self.fleet.set_mode_all(MODE_LOITER, names=strays)
 
     def hold_all(self, why: str, detail: str) -> None:
         """LOITER to every vessel (acknowledged or reported)."""
