@@ -13,7 +13,9 @@ Sequence (:func:`run_voyage`):
    ``time_boot_ms`` since the start (midway between sending AUTO and its
    acknowledgements, mapped through each vessel's position stream), less the
    time the fleet was held: a held fleet's schedule is paused, not lost;
-3. the control loop (``control_hz``): each vessel's progress, lag and slot error
+3. the control loop (``control_hz``): each vessel's position through the GPS
+   gate (:mod:`usvplan.sail.fix_gate`: a lone jump is ignored and logged, a
+   lasting one taken), its progress, lag and slot error
    (:mod:`usvplan.sail.plan_clock`), the safety rules (:mod:`usvplan.sail.rules`),
    the speed law (:mod:`usvplan.sail.control`) turned into MAV_CMD_DO_CHANGE_SPEED
    (ground speed; sent when the wanted speed differs from what the autopilot is
@@ -23,7 +25,11 @@ Sequence (:func:`run_voyage`):
    stops the motors and a boat drifts with the current; LOITER keeps it within
    ``LOIT_RADIUS`` of where it stopped, so a held fleet stays where it was),
    says which rule and vessel, and waits for the operator (:class:`ResumePolicy`);
-   resuming sends AUTO, which continues the mission at its current item. An
+   resuming sends AUTO, which continues the mission at its current item. The
+   schedule stops when the hold is decided and goes on when AUTO goes out, so a
+   vessel whose link is down (its LOITER re-sent until it times out) costs the
+   others no plan time; a vessel heard again while held but not in LOITER (its
+   LOITER was lost with its link) is told LOITER again. An
    operator away from the terminal resumes or ends the voyage with
    ``usvplan run RUN --command resume|end`` (:mod:`usvplan.sail.command_socket`);
 5. the voyage ends when every vessel reached its last waypoint: all are put in

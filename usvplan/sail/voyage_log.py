@@ -193,7 +193,7 @@ class VoyageLog:
         return self._t0_ns + time.monotonic_ns() - self._m0_ns
 
     def set_status(self, status: str, detail: str = "") -> None:
-        """How the voyage ended (``complete``, ``held``, ``interrupted``, ``failed``)."""
+        """How the voyage ended (``complete``, ``held``, ``ended``, ``interrupted``, ``failed``)."""
         self._status, self._detail = status, detail
 
     # --- messages ---------------------------------------------------------------------------
