@@ -180,3 +180,34 @@ def test_command_without_a_voyage_is_bad_input(run_cli, tmp_path):
     assert_one_line_error(run_cli("run", tmp_path / "nope", "--command", "end"),
                           "run folder not found")
     assert_one_line_error(run_cli("run", tmp_path), "--connect", "required")
+
+
+def test_sigterm_is_ctrl_c_every_vessel_in_loiter(run_dir):
+    import signal
+
+    with sim_boats([{}, {}, {}], time_scale=5.0) as (connections, boats, _):
+        before = set(run_dir.glob("voyage-*.mcap"))
+        proc = subprocess.Popen(
+            [sys.executable, "-m", "usvplan.cli.main", "run", str(run_dir), "--upload",
+             "--resume", "command", *connect_args(connections)], stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE, stdin=subprocess.DEVNULL, text=True,
+            env=os.environ | {"PYTHONUNBUFFERED": "1"})
+        try:
+            deadline = time.monotonic() + 60
+            while time.monotonic() < deadline:
+                line = proc.stdout.readline()
+                if "fleet started" in line or not line:
+                    break
+            time.sleep(0.5)
+            assert [b.view().mode for b in boats] == [MODE_AUTO] * 3
+            proc.send_signal(signal.SIGTERM)  # a service stopped
+            out, err = proc.communicate(timeout=30)
+        finally:
+            proc.kill()
+        modes = [b.view().mode for b in boats]
+    assert proc.returncode == 130, err
+    assert modes == [MODE_LOITER] * 3
+    (log,) = set(run_dir.glob("voyage-*.mcap")) - before
+    status, _ = holds_of(log)
+    assert status["status"] == "interrupted"
+    assert not (run_dir / SOCKET_NAME).exists()

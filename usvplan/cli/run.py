@@ -8,7 +8,7 @@ broken safety rule, and logs the voyage to ``RUN/voyage-YYYYmmdd-HHMMSS.mcap``.
 Exit 0 when every vessel completed its mission; 1 when the voyage ended at a
 hold (``--resume end``, nobody to answer it, ``--command end``) or a safety
 check stopped it before the start; 2 for bad input (nothing sent); 130 after
-Ctrl-C (every vessel put in LOITER first).
+Ctrl-C or SIGTERM (every vessel put in LOITER first).
 
 ``usvplan run RUN --command resume|end|status`` talks to the voyage of RUN
 running elsewhere (its socket ``RUN/.voyage.sock``) and prints its answer:
@@ -19,7 +19,11 @@ of RUN is running (nothing sent to any vessel).
 from __future__ import annotations
 
 import argparse
+import contextlib
+import signal
 import sys
+import threading
+from collections.abc import Iterator
 from pathlib import Path
 
 from usvplan.cli.options import connect_arg, connections_of, non_negative_int, positive_float
@@ -75,6 +79,29 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
 
 
 def run(args: argparse.Namespace) -> int:
+    """:func:`_run`, with SIGTERM (a service stopped) taken as Ctrl-C: the fleet in LOITER."""
+    with _sigterm_as_ctrl_c():
+        return _run(args)
+
+
+@contextlib.contextmanager
+def _sigterm_as_ctrl_c() -> Iterator[None]:
+    """SIGTERM raises KeyboardInterrupt while inside (main thread only; restored after)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def stop(signum: int, frame: object) -> None:
+        raise KeyboardInterrupt(f"signal {signum}")
+
+    previous = signal.signal(signal.SIGTERM, stop)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def _run(args: argparse.Namespace) -> int:
     """Validate, sail, print the outcome (or send ``--command`` to a running voyage)."""
     if args.command is not None:
         return _command(args)
