@@ -71,7 +71,7 @@ from usvplan.sail.live_table import LiveTable
 from usvplan.sail.plan_clock import scheduled_formation_errors_m
 from usvplan.sail.rules import Hold, RuleLimits
 from usvplan.sail.run_folder import VoyagePlan
-from usvplan.sail.voyage_log import VoyageLog, voyage_file_name
+from usvplan.sail.voyage_log import Tap, VoyageLog, voyage_file_name
 from usvplan.sail.voyage_state import VoyageTracker
 
 LOG = logging.getLogger(__name__)
@@ -148,6 +148,8 @@ class RunOptions:
     mission_retries: int = 3
     correct_speeds: bool = True
     enforce_rules: bool = True
+    signing_key: bytes | None = None  # MAVLink 2 signing of every link (sail.link)
+    tap: Tap | None = None  # the live view: sees every voyage log message
 
 
 @dataclass(frozen=True, slots=True)
@@ -439,7 +441,7 @@ def run_voyage(plan: VoyagePlan, connections: Mapping[str, str], options: RunOpt
     server = CommandServer.open(plan.run_dir, commands)
     fleet: Fleet | None = None
     try:
-        fleet = Fleet(plan, connections, on_packet)
+        fleet = Fleet(plan, connections, on_packet, signing_key=options.signing_key)
         fleet.reach(options.heartbeat_timeout_s)
         path = plan.run_dir / voyage_file_name(time.time())
         with VoyageLog.create(path, metadata={
@@ -447,6 +449,7 @@ def run_voyage(plan: VoyagePlan, connections: Mapping[str, str], options: RunOpt
                 **{f"connect.{n}": c for n, c in connections.items()}}) as log:
             sink.append(log)
             fleet.log = log
+            log.tap = options.tap  # the live view, or None
             fleet.check_missions(upload=options.upload, timeout_s=options.mission_timeout_s,
                                  retries=options.mission_retries)
             fleet.start()
@@ -460,6 +463,9 @@ def run_voyage(plan: VoyagePlan, connections: Mapping[str, str], options: RunOpt
             except BaseException as exc:
                 voyage.hold_all("stopped", f"{type(exc).__name__}: {exc}")
                 raise
+            finally:
+                for line in fleet.signing_lines():  # what signing let in and kept out
+                    voyage.say("info", line)
             log.set_status(status, "; ".join(
                 [h.line() for h in voyage.holds] + [voyage.end_detail] * bool(voyage.end_detail)))
         stats = voyage.tracker.summary()

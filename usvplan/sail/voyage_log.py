@@ -51,7 +51,7 @@ import os
 import threading
 import time
 import types
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any, BinaryIO, Self
 
@@ -117,6 +117,17 @@ def voyage_schemas() -> dict[str, dict[str, Any]]:
                 "vessel": text, "data": {"type": "string", "contentEncoding": "base64"}},
             ["vessel", "data"]),
     }
+
+
+#: Sees every message as it is logged: (topic, schema name, JSON bytes, log time ns).
+Tap = Callable[[str, str, bytes, int], None]
+
+
+def voyage_schema_data(name: str) -> bytes:
+    """The JSON Schema of a voyage channel's schema ``name`` (``foxglove.*`` or ``usvplan.*``)."""
+    if name.startswith("foxglove."):
+        return fm.official_schema(name.removeprefix("foxglove."))
+    return fm.dumps(voyage_schemas()[name])
 
 
 def voyage_file_name(wall_s: float) -> str:
@@ -195,6 +206,9 @@ class VoyageLog:
     def set_status(self, status: str, detail: str = "") -> None:
         """How the voyage ended (``complete``, ``held``, ``ended``, ``interrupted``, ``failed``)."""
         self._status, self._detail = status, detail
+
+    #: The live view (:data:`Tap`): sees every message as it is logged, in the writing thread.
+    tap: Tap | None = None
 
     # --- messages ---------------------------------------------------------------------------
 
@@ -306,16 +320,16 @@ class VoyageLog:
                 self._channels[topic] = self._writer.register_channel(
                     topic=topic, message_encoding=MessageEncoding.JSON,
                     schema_id=self._schema_id(schema))
+            data = fm.dumps(build(t))
+            if self.tap is not None:
+                self.tap(topic, schema, data, t)
             self._writer.add_message(channel_id=self._channels[topic], log_time=t,
-                                     publish_time=t, data=fm.dumps(build(t)),
-                                     sequence=self._messages)
+                                     publish_time=t, data=data, sequence=self._messages)
             self._messages += 1
             self._unsynced += 1
 
     def _schema_id(self, name: str) -> int:
         if name not in self._schemas:
-            data = (fm.official_schema(name.removeprefix("foxglove."))
-                    if name.startswith("foxglove.") else fm.dumps(voyage_schemas()[name]))
             self._schemas[name] = self._writer.register_schema(
-                name=name, encoding=SchemaEncoding.JSONSchema, data=data)
+                name=name, encoding=SchemaEncoding.JSONSchema, data=voyage_schema_data(name))
         return self._schemas[name]
