@@ -136,10 +136,11 @@ def test_gate_ignores_one_jump_and_takes_a_lasting_one():
         seen.append((round(s.lat_deg * M_PER_DEG, 1), note and note.action))
     assert seen == [(0.0, None), (0.2, None), (0.2, "ignored"), (0.6, None), (0.8, None)]
     seen = []
-    for k, x in enumerate([101.0, 101.2, 101.4, 101.6], start=5):  # it stays there
+    for k, x in enumerate([101.0, 101.2, 101.4, 101.6], start=30):  # it stays there
         s, note = gate.gate("b", state(x, 200 * k, k))
         seen.append((round(s.lat_deg * M_PER_DEG, 1), note and note.action))
     assert seen == [(0.8, "ignored"), (0.8, "ignored"), (101.4, "accepted"), (101.6, None)]
+    assert gate.gate("b", state(1.6, 6000, 98))[1].action == "ignored"  # late, and far
     assert gate.gate("b", state(500.0, 10, 99))[1] is None  # a reboot: the gate starts again
 
 

@@ -8,8 +8,9 @@ last good position stands in for it, and the jump is reported. When
 ``persist`` jumped samples in a row agree with one another (within the same
 bound), the receiver is telling the truth, or at least insisting: the new
 position is taken, and the safety rules judge it (a boat really off its track
-or out of its fence is held). A clock that goes back (a reboot) restarts the
-gate at the new sample.
+or out of its fence is held). A clock that goes back more than ``REBOOT_MS``
+(a reboot) restarts the gate at the new sample; a sample a little older than
+the last good one (a packet reordered) is gated as if no time had passed.
 """
 
 from __future__ import annotations
@@ -20,7 +21,10 @@ from dataclasses import dataclass, replace
 
 from usvplan.sail.link import VesselState
 
-__all__ = ["FixGate", "GateNote"]
+__all__ = ["REBOOT_MS", "FixGate", "GateNote"]
+
+REBOOT_MS = 5000
+"""A ``time_boot_ms`` this far behind the last good fix is a vessel that rebooted."""
 
 Plane = Callable[[float, float], tuple[float, float]]
 
@@ -76,7 +80,7 @@ class FixGate:
             return replace(state, lat_deg=track.shown.lat_deg, lon_deg=track.shown.lon_deg), None
         xy = self._plane(state.lat_deg, state.lon_deg)
         ms = state.time_boot_ms
-        if track is None or ms < track.good_ms:
+        if track is None or ms < track.good_ms - REBOOT_MS:
             self._tracks[name] = _Track(xy, ms, [], state.position_s, state)
             return state, None
         jump = math.dist(xy, track.good_xy)
