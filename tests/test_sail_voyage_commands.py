@@ -175,8 +175,8 @@ def test_command_box_answers_from_the_voyage_state():
 
 
 def test_command_without_a_voyage_is_bad_input(run_cli, tmp_path):
-    assert_one_line_error(run_cli("run", tmp_path, "--command", "end"), "no voyage", str(tmp_path),
-                          "nothing was sent")
+    assert_one_line_error(run_cli("run", tmp_path, "--command", "end"), "usvplan run: error",
+                          "no voyage", str(tmp_path), "nothing was sent")
     assert_one_line_error(run_cli("run", tmp_path / "nope", "--command", "end"),
                           "run folder not found")
     assert_one_line_error(run_cli("run", tmp_path), "--connect", "required")

@@ -80,6 +80,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     p.add_argument("--retries", type=non_negative_int, default=3, metavar="N",
                    help="mission protocol re-sends (default 3)")
     p.add_argument("--command", choices=("resume", "end", "status"), default=None,
+                   dest="voyage_command",  # args.command is the subcommand's name
                    help="do not sail: tell the voyage of RUN running elsewhere to resume from "
                    "its hold or to end (fleet in LOITER), or ask its status")
     p.set_defaults(run=run)
@@ -110,7 +111,7 @@ def _sigterm_as_ctrl_c() -> Iterator[None]:
 
 def _run(args: argparse.Namespace) -> int:
     """Validate, sail, print the outcome (or send ``--command`` to a running voyage)."""
-    if args.command is not None:
+    if args.voyage_command is not None:
         return _command(args)
     if not args.connect:
         from usvplan.errors import ParameterError
@@ -167,7 +168,7 @@ def _command(args: argparse.Namespace) -> int:
     """``--command``: send it, print the answer; 0 done, 1 refused."""
     from usvplan.sail.command_socket import send_command
 
-    reply = send_command(args.run_dir, args.command)
+    reply = send_command(args.run_dir, args.voyage_command)
     ok = reply.startswith("ok")
     print(f"usvplan run: {reply}", file=sys.stdout if ok else sys.stderr)
     return 0 if ok else 1
