@@ -618,7 +618,8 @@ def plan_track_followers(ctx: FleetContext) -> FleetMotion:
             share = np.zeros((0, st.s_m.shape[0]))
             forming = np.zeros(share.shape, dtype=bool)
     with ctx.clock.stage("schedule"):
-        t_s = schedule_stations(pos, ctx.speeds_mps, ctx.fleet.max_turn_rate_rad_s)
+        planned = [ctx.fleet.speed_margin * u for u in ctx.speeds_mps]  # FleetParams.speed_margin
+        t_s = schedule_stations(pos, planned, ctx.fleet.max_turn_rate_rad_s)
         timed = timed_tracks(ctx.names, pos, t_s, ctx.speeds_mps, tol_m=0.01 * setup.cell_m)
     gap = pos[1:].transpose(1, 0, 2) - slots  # (n, F, 2)
     err = np.hypot(gap[..., 0], gap[..., 1])
@@ -630,6 +631,7 @@ def plan_track_followers(ctx: FleetContext) -> FleetMotion:
     resolved: dict[str, object] = {
         "followers": "track",
         "leader_route": route.level,
+        "planned_speed_mps": dict(zip(ctx.names, planned, strict=True)),  # issue 19
         "single_file_s": {
             ctx.names[f + 1]: stretches_over(t_s, share[f] <= SINGLE_FILE_LIMIT + 1e-9)
             for f in range(nv - 1)
@@ -637,6 +639,9 @@ def plan_track_followers(ctx: FleetContext) -> FleetMotion:
         "formation_error_max_off_single_file_m": _error_off_single_file_m(
             st, share, err, _fall_in_m(ctx, st.s_m), forming),
     }
+    if setup.allowance is not None:  # issue 19: room for the boats' tracking error
+        resolved["separation_allowance"] = setup.allowance.as_dict()
+        resolved["planned_separation_m"] = setup.plan_sep_cells * setup.cell_m
     return FleetMotion(
         timed=timed,
         cells_rc=cells,
