@@ -49,7 +49,7 @@ import os
 from collections.abc import Mapping
 from dataclasses import asdict
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -57,8 +57,10 @@ from usvplan.chart.store import grid_meta
 from usvplan.errors import InputFileError
 from usvplan.fileio import write_text_atomic
 from usvplan.json_text import dumps_indented
-from usvplan.plan.fleet.ground_speed import Flow, leg_water_speeds
 from usvplan.types import FleetPlan, Grid, IterationRecord, Track, Waypoint
+
+if TYPE_CHECKING:  # the planner loads only when a summary is written, not when one is read
+    from usvplan.plan.fleet.ground_speed import Flow
 
 __all__ = ["FORMAT_NAME", "FORMAT_VERSION", "SUMMARY_FILE", "read_summary", "summary_document",
            "write_summary"]
@@ -131,6 +133,8 @@ def _legs_json(track: Track, flow: Flow) -> list[dict[str, Any]]:
     """Per leg: ground speed, the most it needs through the water, the mean current."""
     xy = np.array([[w.xy.x_m, w.xy.y_m] for w in track.waypoints], dtype=np.float64)
     t = np.array([w.t_s for w in track.waypoints], dtype=np.float64)
+    from usvplan.plan.fleet.ground_speed import leg_water_speeds
+
     legs = leg_water_speeds(xy, t, flow)
     what = f"vessel {track.name!r} leg"
     return [
@@ -200,12 +204,15 @@ def summary_document(grid: Grid, plan: FleetPlan) -> dict[str, Any]:
     metrics_json["arrival_s"] = _finite(max(_arrival_s(t) for t in plan.tracks), "arrival_s")
     parameters = _plain(plan.parameters)
     parameters["seed"] = int(plan.seed)
+    from usvplan.plan.fleet.ground_speed import Flow
+
+    flow = Flow.of_grid(grid)
     doc = {
         "format": FORMAT_NAME,
         "format_version": FORMAT_VERSION,
         "grid": _plain(grid_meta(grid)),
         "parameters": parameters,
-        "vessels": [_vessel_json(t, Flow.of_grid(grid)) for t in plan.tracks],
+        "vessels": [_vessel_json(t, flow) for t in plan.tracks],
         "metrics": metrics_json,
         "convergence": [_convergence_json(r) for r in plan.convergence],
         "depth_limit": _depth_limit_json(grid),
