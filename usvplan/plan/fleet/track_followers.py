@@ -57,7 +57,7 @@ from __future__ import annotations
 
 import logging
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -68,6 +68,15 @@ from usvplan.plan.current import fleet_water_speed_mps
 from usvplan.plan.fleet.grid_fleet import end_cells
 from usvplan.plan.fleet.schedule import schedule_stations, stretches_over, timed_tracks
 from usvplan.plan.fleet.stage import FleetContext, FleetMotion
+from usvplan.plan.fleet.time_gap import (
+    LAG_TOL_S,
+    SLACK_SHARE,
+    Voyage,
+    common_ticks,
+    lag_stretches,
+    time_gap_motion,
+)
+from usvplan.plan.fleet.timing import TimedTrack
 from usvplan.plan.formation import slot_offsets, slot_offsets_rc
 from usvplan.plan.moves import count_turns, path_length_cells
 from usvplan.plan.safety.checks import point_clearances_cells, segment_clearances_cells
@@ -400,8 +409,14 @@ def _lower(room: _F, share: _F, f: int, legs: NDArray[np.bool_]) -> int:
     return changed
 
 
-def _mark_conflicts(ctx: FleetContext, pos: _F, share: _F, room: _F) -> tuple[int, int]:
+def _mark_conflicts(ctx: FleetContext, pos: _F, share: _F, room: _F,
+                    timed_apart: bool = False) -> tuple[int, int]:  # fmt: skip
     """Lower the room where legs graze land, back up, or bring two vessels too close.
+
+    With ``timed_apart`` (the followers then sail a time gap behind,
+    :mod:`usvplan.plan.fleet.time_gap`) a leg on which every follower involved
+    is single file already is no conflict for backing up or separation: there
+    the follower waits or slows on its track instead.
 
     Returns
     -------
@@ -413,14 +428,19 @@ def _mark_conflicts(ctx: FleetContext, pos: _F, share: _F, room: _F) -> tuple[in
     conflicts = lowered = 0
     nf = pos.shape[0] - 1
     lead_step = np.diff(pos[0], axis=0)
+    single = share <= SINGLE_FILE_LIMIT + 1e-9
+    on_file = single[:, :-1] & single[:, 1:]  # (F, n - 1) single file over the whole leg
     for f in range(nf):
         bad = _grazing(ctx, pos[f + 1], need)
-        bad |= np.einsum("ij,ij->i", np.diff(pos[f + 1], axis=0), lead_step) < -1e-9
+        backs = np.einsum("ij,ij->i", np.diff(pos[f + 1], axis=0), lead_step) < -1e-9
+        bad |= backs & ~on_file[f] if timed_apart else backs
         conflicts += int(bad.sum())
         lowered += _lower(room, share, f, bad) if bad.any() else 0
     for a in range(nf + 1):
         for b in range(a + 1, nf + 1):
             bad = _close_pairs(pos[a], pos[b], sep_m)
+            if timed_apart:
+                bad &= ~(on_file[b - 1] & (on_file[a - 1] if a else True))
             if not bad.any():
                 continue
             conflicts += int(bad.sum())
@@ -509,12 +529,14 @@ def _wakes(st: _Stations, behind: _F, anchors: _F) -> _F:
 
 
 def follower_stations(
-    ctx: FleetContext, st: _Stations, headings: NDArray[np.float64]
+    ctx: FleetContext, st: _Stations, headings: NDArray[np.float64], timed_apart: bool = False
 ) -> tuple[_F, _F, _F, NDArray[np.bool_]]:
     """Every vessel's position at the stations (V, n, 2), the slots (n, F, 2) and shares (F, n).
 
     Also (F, n) where each follower is still forming up: it started off its
     slot (over the bank) and the leader has not yet sailed its wake distance.
+    With ``timed_apart`` the positions are each follower's path only, to be
+    sailed a time gap behind (:func:`_mark_conflicts`).
 
     Raises
     ------
@@ -535,7 +557,7 @@ def follower_stations(
     for _ in range(_MAX_ROUNDS):
         share = np.stack([share_profile(st.s_m, r, blend_m) for r in room])
         pos = np.concatenate([st.leader_xy_m[None], blend_points(share, q, beside, wakes)])
-        conflicts, lowered = _mark_conflicts(ctx, pos, share, room)
+        conflicts, lowered = _mark_conflicts(ctx, pos, share, room, timed_apart)
         if conflicts == 0:
             return pos, slots, share, forming
         if lowered == 0:
@@ -590,6 +612,76 @@ def _error_off_single_file_m(st: _Stations, share: _F, err: _F, blend_m: float,
     return worst
 
 
+def _at_index(idx: _F, values: _F) -> _F:
+    """``values`` (n, ...) interpolated at fractional station indices ``idx``."""
+    n = values.shape[0]
+    flat = values.reshape(n, -1)
+    k = np.arange(n, dtype=np.float64)
+    out = np.stack([np.interp(idx, k, flat[:, j]) for j in range(flat.shape[1])], axis=1)
+    return np.asarray(out.reshape(idx.shape[0], *values.shape[1:]), dtype=np.float64)
+
+
+def _station_index(voyage: Voyage, t_s: _F) -> _F:
+    """A vessel's fractional station index at times ``t_s`` (it rests through its waits)."""
+    n = voyage.xy_m.shape[0]
+    times = np.stack([voyage.arrive_s, voyage.depart_s], axis=1).ravel()
+    idx = np.repeat(np.arange(n, dtype=np.float64), 2)
+    return np.asarray(np.interp(t_s, times, idx), dtype=np.float64)
+
+
+def _time_gap_motion(ctx: FleetContext, st: _Stations, headings: _F, pos: _F, slots: _F,
+                     share: _F, forming: NDArray[np.bool_], t_nom: _F,
+                     failed: str) -> tuple[FleetMotion, tuple[TimedTrack, ...]]:  # fmt: skip
+    """The followers on their paths ``pos``, a time gap behind (:mod:`.time_gap`)."""
+    setup = ctx.setup
+    order = [int(f) for f in np.argsort(_wake_distances(ctx), kind="stable")]
+    voyages = time_gap_motion(pos, t_nom, ctx.speeds_mps, ctx.fleet.max_turn_rate_rad_s,
+                              setup.plan_sep_cells * setup.cell_m, order,
+                              setup.spacing_m + setup.plan_sep_cells * setup.cell_m,
+                              SLACK_SHARE * ctx.fleet.separation_margin_cells * setup.cell_m,
+                              )  # fmt: skip
+    tick_pos, ticks = common_ticks(voyages)
+    timed = timed_tracks(ctx.names, tick_pos, ticks, ctx.speeds_mps, tol_m=0.01 * setup.cell_m)
+    lead = voyages[0]
+    lead_idx = _station_index(lead, ticks)
+    tick_slots = _at_index(lead_idx, slots)  # (k, F, 2)
+    tick_headings = _at_index(lead_idx, np.unwrap(headings)[:, None])[:, 0]
+    gap = tick_pos[1:].transpose(1, 0, 2) - tick_slots
+    err = np.hypot(gap[..., 0], gap[..., 1])
+    reach = _fall_in_m(ctx, st.s_m)
+    single_file, time_gap, worst = {}, {}, 0.0
+    for f in range(pos.shape[0] - 1):
+        own = _station_index(voyages[f + 1], ticks)
+        near = np.rint(own).astype(np.int64)
+        single = share[f] <= SINGLE_FILE_LIMIT + 1e-9
+        lag = lag_stretches(voyages[f + 1], lead)
+        late = _at_index(own, lag.astype(np.float64)[:, None])[:, 0] > 0
+        name = ctx.names[f + 1]
+        single_file[name] = stretches_over(ticks, _at_index(own, share[f][:, None])[:, 0]
+                                           <= SINGLE_FILE_LIMIT + 1e-9)  # fmt: skip
+        time_gap[name] = stretches_over(ticks, late)
+        off = off_single_file(st.s_m, single, reach)[near] & ~forming[f][near] & ~late
+        if off.any():
+            worst = max(worst, float(err[off, f].max()))
+    waits = lead.depart_s - lead.arrive_s > LAG_TOL_S
+    nv = pos.shape[0]
+    cells = np.stack([xy_m_to_cells(tick_pos[v], ctx.grid.rows, setup.cell_m)
+                      for v in range(nv)], axis=1)  # fmt: skip
+    cells = np.clip(cells, 0, [ctx.grid.rows - 1, ctx.grid.cols - 1])
+    resolved: dict[str, object] = {
+        "single_file_s": single_file,
+        "formation_error_max_off_single_file_m": worst,
+        "follower_strategy": "time gap",
+        "rigid_slots_failed": failed,
+        "time_gap_s": time_gap,
+        "leader_waits_s": [[float(lead.arrive_s[i]), float(lead.depart_s[i])]
+                           for i in np.flatnonzero(waits)],  # fmt: skip
+    }
+    motion = FleetMotion(timed, cells, ticks, np.asarray(tick_headings), err, (), (), (),
+                         resolved)  # fmt: skip
+    return motion, timed
+
+
 def plan_track_followers(ctx: FleetContext) -> FleetMotion:
     """The fleet as offsets of the leader's smoothed track, on a schedule at top speed.
 
@@ -609,24 +701,42 @@ def plan_track_followers(ctx: FleetContext) -> FleetMotion:
         if ctx.formation.followers:
             step = min(step, 0.25 * setup.spacing_m)
         st = _stations(route, step, _wake_distances(ctx))
+    failed = None
     with ctx.clock.stage("followers"):
         headings = _headings(ctx, st)
         if ctx.formation.followers:
-            pos, slots, share, forming = follower_stations(ctx, st, headings)
+            try:
+                pos, slots, share, forming = follower_stations(ctx, st, headings)
+            except PlanningError as exc:
+                LOG.info("rigid slots cannot hold (%s); the followers sail a time gap behind "
+                         "where they go single file", exc)  # fmt: skip
+                failed = str(exc)
+                pos, slots, share, forming = follower_stations(ctx, st, headings, True)
         else:
             pos, slots = st.leader_xy_m[None], np.zeros((st.s_m.shape[0], 0, 2))
             share = np.zeros((0, st.s_m.shape[0]))
             forming = np.zeros(share.shape, dtype=bool)
     with ctx.clock.stage("schedule"):
         t_s = schedule_stations(pos, ctx.speeds_mps, ctx.fleet.max_turn_rate_rad_s)
-        timed = timed_tracks(ctx.names, pos, t_s, ctx.speeds_mps, tol_m=0.01 * setup.cell_m)
+        if failed is not None:
+            gapped, _ = _time_gap_motion(ctx, st, headings, pos, slots, share, forming, t_s,
+                                         failed)  # fmt: skip
+        else:
+            timed = timed_tracks(ctx.names, pos, t_s, ctx.speeds_mps, tol_m=0.01 * setup.cell_m)
+    nv = pos.shape[0]
+    raw_len = path_length_cells(ctx.leader_rc) * setup.cell_m
+    lengths = (raw_len, *(float(np.hypot(*np.diff(p, axis=0).T).sum()) for p in pos[1:]))
+    if failed is not None:
+        return replace(gapped, turns=tuple(route.turns for _ in range(nv)),
+                       turns_raw=tuple(count_turns(ctx.leader_rc) for _ in range(nv)),
+                       length_raw_m=lengths,
+                       resolved={"followers": "track", "leader_route": route.level,
+                                 **gapped.resolved})  # fmt: skip
     gap = pos[1:].transpose(1, 0, 2) - slots  # (n, F, 2)
     err = np.hypot(gap[..., 0], gap[..., 1])
-    nv = pos.shape[0]
     cells = np.stack([xy_m_to_cells(pos[v], ctx.grid.rows, setup.cell_m) for v in range(nv)],
                      axis=1)  # fmt: skip
     cells = np.clip(cells, 0, [ctx.grid.rows - 1, ctx.grid.cols - 1])
-    raw_len = path_length_cells(ctx.leader_rc) * setup.cell_m
     resolved: dict[str, object] = {
         "followers": "track",
         "leader_route": route.level,
@@ -645,6 +755,6 @@ def plan_track_followers(ctx: FleetContext) -> FleetMotion:
         formation_error_m=err,
         turns=tuple(route.turns for _ in range(nv)),
         turns_raw=tuple(count_turns(ctx.leader_rc) for _ in range(nv)),
-        length_raw_m=(raw_len, *(float(np.hypot(*np.diff(p, axis=0).T).sum()) for p in pos[1:])),
+        length_raw_m=lengths,
         resolved=resolved,
     )
