@@ -233,16 +233,18 @@ def hairpin() -> Grid:
     return _grid(water, Cell(4, 4), Cell(10, 4))
 
 
-def test_where_even_single_file_breaks_a_rule_the_paper_followers_take_over(hairpin):
+def test_where_even_single_file_breaks_a_rule_the_followers_wait_on_a_time_gap(hairpin):
     # single file on the leader's track would sail east while the leader, past the
-    # hairpin, sails west: a follower backing up against the leader's way is a conflict
-    # no share of the slot resolves, so the track stage gives up; without the fallback
-    # plan_fleet would raise here
+    # hairpin, sails west: no share of the slot resolves that on the common clock, so
+    # the followers sail their paths a time gap behind, waiting on the track before the
+    # hairpin, instead of the paper's grid followers (issue 20)
     from usvplan.plan.safety.simulate import simulate_fleet
 
     plan = _plan(hairpin, fleet=FleetParams())
     resolved = plan.parameters["resolved"]
-    assert resolved["followers"] == "paper"
-    assert "even single file" in resolved["track_followers_failed"]
+    assert resolved["followers"] == "track"
+    assert resolved["follower_strategy"] == "time gap"
+    assert "even single file" in resolved["rigid_slots_failed"]
+    assert any(resolved["time_gap_s"].values())
     assert [t.cells.end for t in plan.tracks][0] == hairpin.default_goal
-    assert simulate_fleet(hairpin, plan).ok  # and the plan that replaces it keeps the rules
+    assert simulate_fleet(hairpin, plan).ok

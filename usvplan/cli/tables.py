@@ -9,6 +9,36 @@ def _m(value: float | None) -> str:
     return "-" if value is None else f"{value:.2f}"
 
 
+def _spans(spans: object) -> str:
+    """``[[t0, t1], ...]`` as ``t0-t1 s, ...``."""
+    return ", ".join(f"{a:.0f}-{b:.0f} s" for a, b in spans) if isinstance(spans, list) else ""
+
+
+def strategy_lines(resolved: dict[str, object]) -> list[str]:
+    """Which follower strategy the plan used and where, when it is not the plain one (issue 20)."""
+    kind = resolved.get("follower_strategy")
+    if kind is None:
+        return []
+    lines = [f"followers: {kind}"
+             + (f" (track followers could not hold: {resolved['track_followers_failed']})"
+                if "track_followers_failed" in resolved else "")]  # fmt: skip
+    got = resolved.get("strategy_candidates")
+    if isinstance(got, dict):
+        lines.append("  candidates: " + "; ".join(
+            f"{k} failed" if "failed" in v else f"{k} arrives {v['arrival_s']:.0f} s"
+            for k, v in got.items()))  # fmt: skip
+    for key, what in (("single_file_s", "single file"), ("time_gap_s", "behind its place")):
+        spans = resolved.get(key)
+        if isinstance(spans, dict):
+            for name, s in spans.items():
+                if s:
+                    lines.append(f"  {name} {what}: {_spans(s)}")
+    if resolved.get("leader_waits_s"):
+        waits = _spans(resolved['leader_waits_s'])
+        lines.append(f"  leader waits for the fleet to re-form: {waits}")
+    return lines
+
+
 def plan_table(outcome: RunOutcome) -> str:
     """Per-vessel lengths and turns (paper Table 4 columns), then the fleet's metrics."""
     plan = outcome.plan
@@ -43,6 +73,8 @@ def plan_table(outcome: RunOutcome) -> str:
         f"formation error mean {m.formation_error_mean_m:.2f} m / max "
         f"{m.formation_error_max_m:.2f} m, out of formation {m.out_of_formation_share:.0%}",
     ]
+    resolved = plan.parameters.get("resolved")
+    lines += strategy_lines(resolved if isinstance(resolved, dict) else {})
     if outcome.simulation is not None:
         s = outcome.simulation
         lines.append(

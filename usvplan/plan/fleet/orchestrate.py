@@ -11,8 +11,11 @@ them in a :class:`~usvplan.stages.StageClock` (``FleetPlan.stage_times_s``):
    enters the pheromone (eq. 12) when ``follower_feedback`` is on.
 2. ``smoothing``, ``followers``, ``schedule``: the follower strategy named by
    ``FleetParams.followers`` (one interface, :mod:`usvplan.plan.fleet.stage`):
-   ``track`` (default; :mod:`usvplan.plan.fleet.track_followers`) or ``paper``
-   (:mod:`usvplan.plan.fleet.grid_fleet`).
+   ``track`` (default; :mod:`usvplan.plan.fleet.track_followers`, a time gap behind
+   where rigid slots cannot hold, :mod:`usvplan.plan.fleet.time_gap`) or ``paper``
+   (:mod:`usvplan.plan.fleet.grid_fleet`). Where track followers cannot hold even
+   so, the candidates (single file the whole way, the paper's) are compared by the
+   crew's figures (:func:`_choose`), never the paper's taken silently.
 3. ``checks``: the exact safety gate and the plan's tracks and metrics
    (:mod:`usvplan.plan.fleet.checks`).
 """
@@ -20,6 +23,7 @@ them in a :class:`~usvplan.stages.StageClock` (``FleetPlan.stage_times_s``):
 from __future__ import annotations
 
 import logging
+import math
 import time
 from collections.abc import Callable
 from dataclasses import asdict, replace
@@ -27,7 +31,7 @@ from dataclasses import asdict, replace
 import numpy as np
 from numpy.typing import NDArray
 
-from usvplan.errors import ParameterError, PlanningError
+from usvplan.errors import ParameterError, PlanningError, SafetyError
 from usvplan.plan.colony.lfaco import AcoResult, plan_leader
 from usvplan.plan.current import fleet_water_speed_mps, water_of
 from usvplan.plan.fleet.checks import clearance_m, formation_figures, gate, plan_tracks
@@ -35,7 +39,7 @@ from usvplan.plan.fleet.followers import follower_index_of
 from usvplan.plan.fleet.grid_fleet import followers_for, plan_grid_followers
 from usvplan.plan.fleet.setup import FleetSetup, resolve_setup, validate_endpoints
 from usvplan.plan.fleet.stage import FleetContext, FleetMotion, FollowerStage
-from usvplan.plan.fleet.track_followers import plan_track_followers
+from usvplan.plan.fleet.track_followers import plan_file_followers, plan_track_followers
 from usvplan.plan.formation import formation_to_dict
 from usvplan.plan.params import AcoParams, FleetParams
 from usvplan.stages import StageClock
@@ -185,11 +189,14 @@ def _colony(
 
 
 def _motion(ctx: FleetContext) -> FleetMotion:
-    """The follower strategy's motion; where track followers cannot hold, the paper's.
+    """The follower strategy's motion; where track followers cannot hold, the best candidate.
 
-    Track followers fail only where even single file on the leader's track
-    would come too near land or another vessel (a passage narrower than the
-    file); the paper's grid followers may still wait and pass one at a time.
+    Track followers fail only where even a time gap behind on the leader's
+    track cannot keep the rules (a vessel ahead resting for good on a
+    follower's way). The candidates then are the whole fleet single file a
+    time gap behind and the paper's grid followers; of those that pass the
+    safety gate the plan takes the one that arrives first, then the one with
+    the larger least separation, then clearance (:func:`_choose`), and says so.
     """
     kind = ctx.fleet.followers
     try:
@@ -197,10 +204,43 @@ def _motion(ctx: FleetContext) -> FleetMotion:
     except PlanningError as exc:
         if kind != "track":
             raise
-        LOG.info("track followers cannot hold (%s); using the paper's grid followers", exc)
-        motion = plan_grid_followers(ctx)
-        resolved = {**motion.resolved, "followers": "paper", "track_followers_failed": str(exc)}
-        return replace(motion, resolved=resolved)
+        return _choose(ctx, exc)
+
+
+CANDIDATES: dict[str, FollowerStage] = {
+    "single file": plan_file_followers,
+    "paper": plan_grid_followers,
+}
+"""The strategies tried, in order, where track followers cannot hold."""
+
+
+def _choose(ctx: FleetContext, failed: PlanningError) -> FleetMotion:
+    """The candidate with the crew's best figures: arrival, then separation, then clearance."""
+    figures: dict[str, dict[str, object]] = {}
+    best: tuple[tuple[float, float, float], str, FleetMotion] | None = None
+    for name, stage in CANDIDATES.items():
+        try:
+            motion = stage(ctx)
+            safety = gate(ctx.grid, motion, ctx.setup)
+        except (PlanningError, SafetyError) as exc:
+            figures[name] = {"failed": str(exc)}
+            continue
+        arrival = max(float(t.t_s[-1]) for t in motion.timed)
+        sep = safety.min_separation_m if safety.min_separation_m is not None else math.inf
+        clear = clearance_m(ctx.grid, safety.min_clearance_m, motion.timed)
+        figures[name] = {"arrival_s": arrival, "min_separation_m": sep, "min_clearance_m": clear}
+        key = (arrival, -sep, -clear)
+        if best is None or key < best[0]:
+            best = (key, name, motion)
+    if best is None:
+        raise PlanningError(f"{failed}; and no other follower strategy holds: "
+                            + "; ".join(f"{k}: {v['failed']}" for k, v in figures.items()))
+    _, name, motion = best
+    LOG.warning("track followers cannot hold (%s); using %s followers, the first to arrive of %s",
+                failed, name, ", ".join(figures))  # fmt: skip
+    resolved = {**motion.resolved, "follower_strategy": name,
+                "track_followers_failed": str(failed), "strategy_candidates": figures}
+    return replace(motion, resolved=resolved)
 
 
 def _resolved(setup: FleetSetup, motion: FleetMotion) -> dict[str, object]:

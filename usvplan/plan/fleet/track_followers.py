@@ -529,14 +529,16 @@ def _wakes(st: _Stations, behind: _F, anchors: _F) -> _F:
 
 
 def follower_stations(
-    ctx: FleetContext, st: _Stations, headings: NDArray[np.float64], timed_apart: bool = False
+    ctx: FleetContext, st: _Stations, headings: NDArray[np.float64], timed_apart: bool = False,
+    single_file: bool = False,
 ) -> tuple[_F, _F, _F, NDArray[np.bool_]]:
     """Every vessel's position at the stations (V, n, 2), the slots (n, F, 2) and shares (F, n).
 
     Also (F, n) where each follower is still forming up: it started off its
     slot (over the bank) and the leader has not yet sailed its wake distance.
     With ``timed_apart`` the positions are each follower's path only, to be
-    sailed a time gap behind (:func:`_mark_conflicts`).
+    sailed a time gap behind (:func:`_mark_conflicts`); with ``single_file``
+    every follower is on the leader's track the whole way.
 
     Raises
     ------
@@ -553,6 +555,8 @@ def follower_stations(
     beside = _beside(ctx, st, wakes)
     q = slots.transpose(1, 0, 2)
     room = _room(ctx, slots, beside, wakes)
+    if single_file:
+        room = np.zeros_like(room)
     blend_m = _blend_m(ctx)
     for _ in range(_MAX_ROUNDS):
         share = np.stack([share_profile(st.s_m, r, blend_m) for r in room])
@@ -671,7 +675,7 @@ def _time_gap_motion(ctx: FleetContext, st: _Stations, headings: _F, pos: _F, sl
     resolved: dict[str, object] = {
         "single_file_s": single_file,
         "formation_error_max_off_single_file_m": worst,
-        "follower_strategy": "time gap",
+        "follower_strategy": "single file" if failed.startswith("single file") else "time gap",
         "rigid_slots_failed": failed,
         "time_gap_s": time_gap,
         "leader_waits_s": [[float(lead.arrive_s[i]), float(lead.depart_s[i])]
@@ -682,13 +686,26 @@ def _time_gap_motion(ctx: FleetContext, st: _Stations, headings: _F, pos: _F, sl
     return motion, timed
 
 
-def plan_track_followers(ctx: FleetContext) -> FleetMotion:
+def plan_file_followers(ctx: FleetContext) -> FleetMotion:
+    """The whole fleet single file on the leader's track, each follower a time gap behind.
+
+    A candidate where the formation cannot hold even with time gaps
+    (:mod:`usvplan.plan.fleet.orchestrate` chooses among the candidates).
+    """
+    return plan_track_followers(ctx, single_file=True)
+
+
+def plan_track_followers(ctx: FleetContext, *, single_file: bool = False) -> FleetMotion:
     """The fleet as offsets of the leader's smoothed track, on a schedule at top speed.
+
+    Where rigid slots on the common clock cannot hold, the followers sail their
+    paths a time gap behind (:mod:`usvplan.plan.fleet.time_gap`);
+    ``single_file`` puts them on the leader's track all the way so.
 
     Raises
     ------
     PlanningError
-        Single file on the leader's track does not keep the rules either.
+        The followers cannot keep the rules even a time gap behind.
     """
     setup = ctx.setup
     with ctx.clock.stage("smoothing"):
@@ -706,12 +723,15 @@ def plan_track_followers(ctx: FleetContext) -> FleetMotion:
         headings = _headings(ctx, st)
         if ctx.formation.followers:
             try:
+                if single_file:
+                    raise PlanningError("single file the whole way, a time gap behind")
                 pos, slots, share, forming = follower_stations(ctx, st, headings)
             except PlanningError as exc:
                 LOG.info("rigid slots cannot hold (%s); the followers sail a time gap behind "
                          "where they go single file", exc)  # fmt: skip
                 failed = str(exc)
-                pos, slots, share, forming = follower_stations(ctx, st, headings, True)
+                pos, slots, share, forming = follower_stations(ctx, st, headings, True,
+                                                               single_file)  # fmt: skip
         else:
             pos, slots = st.leader_xy_m[None], np.zeros((st.s_m.shape[0], 0, 2))
             share = np.zeros((0, st.s_m.shape[0]))
