@@ -1,0 +1,164 @@
+"""Issue 20, item 1: through narrows and sharp bends without a fallback that doubles the voyage.
+
+On the sound (:func:`usvplan.bench.narrows.sound_grid`) rigid slots on the common
+clock cannot hold: single file on the leader's track would back into the
+leader round the sharp bends. Before issue 20 the plan then fell back to the
+paper's grid followers and arrived more than twice as late as the route at top
+speed; now the followers sail their paths a time gap behind, waiting or slowing
+on the track where they must.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from usvplan.bench.baselines import theta_star
+from usvplan.bench.narrows import SOUND_SPACING_M, sound_grid
+from usvplan.errors import PlanningError
+from usvplan.export.summary import summary_document
+from usvplan.plan.fleet import orchestrate
+from usvplan.plan.fleet.orchestrate import plan_fleet
+from usvplan.plan.fleet.time_gap import Voyage, clear_while, free_after_s, retime
+from usvplan.plan.formation import formation_by_name
+from usvplan.plan.params import AcoParams, FleetParams
+from usvplan.plan.safety.simulate import simulate_fleet
+
+FAST = AcoParams(ants=20, iterations=15)
+"""The settings the issue's figures were taken with (2.14x on today's code at seed 1)."""
+
+
+@pytest.fixture(scope="module")
+def sound():
+    return sound_grid()
+
+
+def _plan(grid, seed=1):
+    return plan_fleet(grid, formation_by_name("triangle"), grid.default_start, grid.default_goal,
+                      aco=FAST, fleet=FleetParams(spacing_m=SOUND_SPACING_M), rng=seed)  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def sound_plan(sound):
+    return _plan(sound)
+
+
+def _route_at_top_speed_s(grid, plan) -> float:
+    route = theta_star(grid.occupancy, grid.default_start, grid.default_goal)
+    slowest = min(t.max_speed_mps for t in plan.tracks)
+    return route.length_cells * grid.cell_size_m / slowest
+
+
+def _arrival_s(plan) -> float:
+    return max(t.waypoints[-1].t_s for t in plan.tracks)
+
+
+def test_the_sound_is_planned_without_the_paper_followers(sound_plan):
+    resolved = sound_plan.parameters["resolved"]
+    assert resolved["followers"] == "track"
+    assert resolved["follower_strategy"] == "time gap"
+    assert "track_followers_failed" not in resolved
+    assert "even single file" in resolved["rigid_slots_failed"]
+
+
+def test_the_sound_arrives_within_15_percent_of_the_route_at_top_speed(sound, sound_plan):
+    assert _arrival_s(sound_plan) <= 1.15 * _route_at_top_speed_s(sound, sound_plan)
+
+
+@pytest.mark.parametrize("seed", [2, 3])
+def test_other_seeds_arrive_as_soon_too(sound, seed):
+    plan = _plan(sound, seed)
+    assert plan.parameters["resolved"]["followers"] == "track"
+    assert _arrival_s(plan) <= 1.15 * _route_at_top_speed_s(sound, plan)
+    assert simulate_fleet(sound, plan).ok
+
+
+def test_the_sound_keeps_separation_and_clearance_in_simulation(sound, sound_plan):
+    sim = simulate_fleet(sound, sound_plan)
+    assert sim.ok, sim.violations[:3]
+    min_sep = sound_plan.parameters["resolved"]["min_separation_m"]
+    assert sound_plan.metrics.min_separation_m >= min_sep
+    assert sim.min_separation_m >= min_sep
+    assert sound_plan.metrics.min_clearance_m > 0
+
+
+def test_the_followers_re_form_after_the_narrows(sound_plan):
+    # behind their places only in stretches, not to the end: the fleet arrives together
+    resolved = sound_plan.parameters["resolved"]
+    arrival = _arrival_s(sound_plan)
+    lead = sound_plan.tracks[0].waypoints[-1].t_s
+    for name, spans in resolved["time_gap_s"].items():
+        for t0, t1 in spans:
+            assert t1 < lead - 60.0, (name, t0, t1)
+    assert arrival - lead < 0.1 * lead
+    assert sound_plan.metrics.out_of_formation_share < 0.6
+
+
+def test_the_strategy_and_its_stretches_are_in_summary_json(sound, sound_plan):
+    doc = summary_document(sound, sound_plan)
+    resolved = doc["parameters"]["resolved"]
+    assert resolved["follower_strategy"] == "time gap"
+    gaps = resolved["time_gap_s"]
+    assert set(gaps) == {"follower1", "follower2"}
+    assert any(gaps.values())
+    for spans in (*gaps.values(), *resolved["single_file_s"].values()):
+        for t0, t1 in spans:
+            assert 0.0 <= t0 <= t1 <= doc["metrics"]["arrival_s"]
+
+
+def test_where_track_followers_cannot_hold_the_candidates_are_compared(sound, monkeypatch):
+    def fails(ctx):
+        raise PlanningError("no room (a test)")
+
+    monkeypatch.setitem(orchestrate.FOLLOWER_STAGES, "track", fails)
+    plan = _plan(sound)
+    resolved = plan.parameters["resolved"]
+    cands = resolved["strategy_candidates"]
+    assert set(cands) == {"single file", "paper"}
+    held = {k: v["arrival_s"] for k, v in cands.items() if "arrival_s" in v}
+    assert resolved["follower_strategy"] == min(held, key=held.get)
+    assert resolved["track_followers_failed"] == "no room (a test)"
+    assert _arrival_s(plan) == pytest.approx(min(held.values()))
+    assert simulate_fleet(sound, plan).ok
+
+
+def test_the_plan_table_says_which_strategy_and_where(sound_plan):
+    from usvplan.cli.tables import strategy_lines
+
+    lines = strategy_lines(sound_plan.parameters["resolved"])
+    assert lines[0].startswith("followers: time gap")
+    assert any("behind its place" in line for line in lines)
+    assert strategy_lines({"followers": "track"}) == []
+
+
+# --- the time-gap clock on its own ---------------------------------------------------------
+
+
+def _voyage(xy, t):
+    xy = np.asarray(xy, float)
+    t = np.asarray(t, float)
+    return Voyage(xy, t, t)
+
+
+def test_free_after_is_the_last_moment_a_vessel_ahead_is_in_reach():
+    # a vessel sails east along y = 0 from x = 0 to 100 in 100 s; a point at (50, 0) is
+    # within 10 m of it until it reaches x = 60 (t = 60 s)
+    lead = _voyage([[0.0, 0.0], [100.0, 0.0]], [0.0, 100.0])
+    got = free_after_s(np.array([[50.0, 0.0], [50.0, 30.0], [95.0, 0.0]]), [lead], 10.0)
+    assert got[0] == pytest.approx(60.0)
+    assert got[1] == -np.inf  # never in reach
+    assert got[2] == np.inf  # it rests within reach at its end
+
+
+def test_a_follower_waits_for_a_crossing_vessel_and_then_sails_at_top_speed():
+    # a vessel crosses the follower's way (x = 50) southwards from t = 30 to 90 s, just as the
+    # follower (1 m/s) would pass there
+    cross = _voyage([[50.0, 20.0], [50.0, -20.0], [50.0, -200.0]], [30.0, 90.0, 270.0])
+    xy = np.stack([np.linspace(0.0, 100.0, 11), np.zeros(11)], axis=1)
+    got = retime(xy, np.zeros(11), np.full(10, 10.0), [cross], 10.0)
+    moving = [clear_while(xy[i], xy[i + 1], got.depart_s[i], got.arrive_s[i + 1],
+                          [cross.times_points()], 10.0 - 1e-6)
+              for i in range(10)]  # fmt: skip
+    assert all(moving)
+    assert got.arrive_s[-1] > 100.0  # it waited
+    assert np.all(np.diff(got.arrive_s) >= 10.0 - 1e-9)  # never faster than its top speed
