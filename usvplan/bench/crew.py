@@ -35,6 +35,7 @@ from typing import Any
 import numpy as np
 
 from usvplan.bench.baselines import theta_star
+from usvplan.bench.narrows import NARROWS_CHARTS
 from usvplan.bench.winding import winding_channel_grid
 from usvplan.chart.bundled import DEFAULT_CHART, bundled_dir, default_grid
 from usvplan.chart.ingest import ingest_chart
@@ -68,6 +69,8 @@ class CrewCase:
     def label(self) -> str:
         """A short name for the table."""
         where = "" if self.ends is None else " upper arm"
+        if self.chart in NARROWS_CHARTS:
+            return NARROWS_CHARTS[self.chart][0]
         if self.chart == "winding":
             return f"winding channel{where}"
         if self.chart == "default":
@@ -98,6 +101,8 @@ class CrewFigures:
 
 def chart_grid(chart: str) -> Grid:
     """The grid a case names."""
+    if chart in NARROWS_CHARTS:
+        return NARROWS_CHARTS[chart][1]()
     if chart == "winding":
         return winding_channel_grid()
     if chart == "default":
@@ -191,6 +196,17 @@ def crew_cases(seeds: Sequence[int]) -> list[Task]:
             cases.append(CrewCase("bundled:3", followers, seed, ends=UPPER_ARM))
             cases.append(CrewCase("default", followers, seed))
             cases.append(CrewCase("winding", followers, seed, spacing_m=20.0))
+    return [(crew_task, (c,)) for c in cases]
+
+
+def narrows_cases(seeds: Sequence[int]) -> list[Task]:
+    """Issue 20's cases: the sound and the wide S-bend (:mod:`usvplan.bench.narrows`).
+
+    Both strategies, each chart at the triangle spacing it is drawn for.
+    """
+    cases = [CrewCase(chart, followers, seed, spacing_m=NARROWS_CHARTS[chart][2])
+             for followers in ("track", "paper") for chart in NARROWS_CHARTS
+             for seed in seeds]  # fmt: skip
     return [(crew_task, (c,)) for c in cases]
 
 

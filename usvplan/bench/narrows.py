@@ -41,6 +41,7 @@ Both carry their default start and goal and no geo-reference.
 from __future__ import annotations
 
 import hashlib
+from collections.abc import Callable
 
 import numpy as np
 from numpy.typing import NDArray
@@ -109,3 +110,10 @@ def s_bend_grid() -> Grid:
 
     return _grid(water, S_BEND_CELL_M, "wide S-bend with an island (synthetic)", on_line(4),
                  on_line(cols - 5))  # fmt: skip
+
+
+NARROWS_CHARTS: dict[str, tuple[str, Callable[[], Grid], float]] = {
+    "sound": ("sound with narrows and two sharp bends", sound_grid, SOUND_SPACING_M),
+    "s-bend": ("wide S-bend with a small island", s_bend_grid, S_BEND_SPACING_M),
+}
+"""The crew bench's cases of these charts by name: (label, grid, triangle spacing m)."""

@@ -41,8 +41,16 @@ vessels would come within the planned separation at any time between two
 stations (every vessel moves linearly between stations on the common schedule,
 so the closest approach of a pair is exact), the room there is lowered by
 a tenth and the blend redone until nothing is in conflict. When even single
-file on the wake does not hold, :class:`~usvplan.errors.PlanningError` says so
-and :mod:`usvplan.plan.fleet.orchestrate` falls back to the paper's grid followers.
+file on the wake does not hold on the common clock (a passage narrower than
+the file, a hairpin where the file would back into the leader), the
+followers keep their paths but sail them a time gap behind, waiting or
+slowing on the track and re-forming after (:mod:`usvplan.plan.fleet.time_gap`;
+the conflicts where a follower is single file are then left to its clock).
+Only when that cannot hold either, :class:`~usvplan.errors.PlanningError`
+says so and :mod:`usvplan.plan.fleet.orchestrate` compares the other candidates.
+The plan's resolved figures then add ``follower_strategy`` (``"time gap"``),
+``rigid_slots_failed``, ``time_gap_s`` (each follower's stretches behind its
+place) and ``leader_waits_s``.
 
 The plan's resolved figures add ``formation_error_max_off_single_file_m``: the
 largest distance of a follower from its slot outside its single-file
