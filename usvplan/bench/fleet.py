@@ -35,6 +35,7 @@ from usvplan.bench.crew import (
     CrewFigures,
     crew_cases,
     crew_table,
+    narrows_cases,
     run_crew,
 )
 from usvplan.chart.bundled import DEFAULT_CHART, bundled_dir, bundled_map_path
@@ -203,7 +204,8 @@ def _chart(px: int, rate: float) -> Grid:
 
 def _crew_section(n_seeds: int, mapper: Callable[..., Iterable[CrewFigures]]) -> list[str]:
     """Issue 11's table: what a crew sees, track followers (default) against the paper's."""
-    figures = run_crew(crew_cases(list(range(n_seeds))), mapper=mapper)
+    seeds = list(range(n_seeds))
+    figures = run_crew(crew_cases(seeds) + narrows_cases(seeds), mapper=mapper)
     return [
         "### What a crew sees: arrival, smoothness, formation (issue 11)",
         "",
