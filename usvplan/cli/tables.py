@@ -19,9 +19,12 @@ def strategy_lines(resolved: dict[str, object]) -> list[str]:
     kind = resolved.get("follower_strategy")
     if kind is None:
         return []
-    lines = [f"followers: {kind}"
-             + (f" (track followers could not hold: {resolved['track_followers_failed']})"
-                if "track_followers_failed" in resolved else "")]  # fmt: skip
+    why = ""
+    if "track_followers_failed" in resolved:
+        why = f" (track followers could not hold: {resolved['track_followers_failed']})"
+    elif kind == "time gap":
+        why = " behind their places where rigid slots on one clock could not hold"
+    lines = [f"followers: {kind}{why}"]
     got = resolved.get("strategy_candidates")
     if isinstance(got, dict):
         lines.append("  candidates: " + "; ".join(
