@@ -55,7 +55,7 @@ for the whole leg to clear for good."""
 SLACK_SHARE = 0.5
 """On the move a follower may come this share of the separation margin inside the planned
 separation (the synchronous stations keep it exactly; a time gap shifts them a hair)."""
-_CHUNK = 256
+_CHUNK = 64
 
 
 @dataclass(frozen=True, slots=True)
@@ -100,11 +100,19 @@ def free_after_s(points_m: _F, ahead: list[Voyage], need_m: float) -> _F:
     """
     out = np.full(points_m.shape[0], -np.inf)
     for v in ahead:
-        a, b, t0, t1, rest = v.legs()
-        d = b - a
-        dd = np.einsum("ij,ij->i", d, d)
+        a_all, b_all, t0_all, t1_all, rest = v.legs()
+        lo_xy = np.minimum(a_all, b_all) - need_m
+        hi_xy = np.maximum(a_all, b_all) + need_m
         for lo in range(0, points_m.shape[0], _CHUNK):
-            w = a[None, :, :] - points_m[lo : lo + _CHUNK, None, :]  # (p, k, 2)
+            chunk = points_m[lo : lo + _CHUNK]
+            # only the legs whose box (grown by the reach) meets the chunk's
+            meets = np.all((lo_xy <= chunk.max(axis=0)) & (hi_xy >= chunk.min(axis=0)), axis=1)
+            if not meets.any():
+                continue
+            a, t0, t1 = a_all[meets], t0_all[meets], t1_all[meets]
+            d = b_all[meets] - a
+            dd = np.einsum("ij,ij->i", d, d)
+            w = a[None, :, :] - chunk[:, None, :]  # (p, k, 2)
             wd = np.einsum("pkj,kj->pk", w, d)
             ww = np.einsum("pkj,pkj->pk", w, w) - need_m * need_m
             with np.errstate(divide="ignore", invalid="ignore"):
