@@ -200,8 +200,11 @@ def _motion(ctx: FleetContext) -> FleetMotion:
     """
     kind = ctx.fleet.followers
     try:
-        return FOLLOWER_STAGES[kind](ctx)
-    except PlanningError as exc:
+        motion = FOLLOWER_STAGES[kind](ctx)
+        if "rigid_slots_failed" in motion.resolved:  # a time gap behind: checked here too
+            gate(ctx.grid, motion, ctx.setup)
+        return motion
+    except (PlanningError, SafetyError) as exc:
         if kind != "track":
             raise
         return _choose(ctx, exc)
@@ -214,7 +217,7 @@ CANDIDATES: dict[str, FollowerStage] = {
 """The strategies tried, in order, where track followers cannot hold."""
 
 
-def _choose(ctx: FleetContext, failed: PlanningError) -> FleetMotion:
+def _choose(ctx: FleetContext, failed: PlanningError | SafetyError) -> FleetMotion:
     """The candidate with the crew's best figures: arrival, then separation, then clearance."""
     figures: dict[str, dict[str, object]] = {}
     best: tuple[tuple[float, float, float], str, FleetMotion] | None = None

@@ -206,17 +206,29 @@ def retime(xy_m: _F, earliest_s: _F, leg_s: _F, ahead: list[Voyage], need_m: flo
         for _ in range(TRIES):
             end = max(go + float(leg_s[i]), soonest)
             if math.isfinite(end) and clear_while(xy_m[i], xy_m[i + 1], go, end, motions,
-                                                  need_m - slack_m):  # fmt: skip
+                                                  need_m - slack_m) and (
+                    i or _start_clear(xy_m[0], go, motions, need_m - slack_m)):  # fmt: skip
                 break
             go += step
         else:
             go = max(float(arrive[i]), float(whole[i]))
             end = max(go + float(leg_s[i]), soonest)
+            if i == 0 and not _start_clear(xy_m[0], go, motions, need_m - slack_m):
+                raise PlanningError("a vessel ahead passes a follower's start before it leaves")
         if not math.isfinite(end):
             raise PlanningError("a vessel ahead rests for good on the follower's way")
         depart[i], arrive[i + 1] = go, end
     depart[-1] = arrive[-1]
     return Voyage(xy_m, arrive, depart)
+
+
+def _start_clear(xy: _F, until_s: float, motions: list[tuple[_F, _F]], need_m: float) -> bool:
+    """Whether a follower waiting at its start until ``until_s`` keeps ``need_m`` from all.
+
+    Elsewhere a follower rests only where the vessels ahead are clear for good;
+    its start it did not choose.
+    """
+    return until_s <= 0.0 or clear_while(xy, xy, 0.0, until_s, motions, need_m)
 
 
 def _leader(xy_m: _F, t_s: _F, waits_s: _F) -> Voyage:

@@ -735,8 +735,9 @@ def plan_track_followers(ctx: FleetContext, *, single_file: bool = False) -> Fle
                     raise PlanningError("single file the whole way, a time gap behind")
                 pos, slots, share, forming = follower_stations(ctx, st, headings)
             except PlanningError as exc:
-                LOG.info("rigid slots cannot hold (%s); the followers sail a time gap behind "
-                         "where they go single file", exc)  # fmt: skip
+                if not single_file:
+                    LOG.info("rigid slots cannot hold (%s); the followers sail a time gap "
+                             "behind where they go single file", exc)  # fmt: skip
                 failed = str(exc)
                 pos, slots, share, forming = follower_stations(ctx, st, headings, True,
                                                                single_file)  # fmt: skip
@@ -747,8 +748,12 @@ def plan_track_followers(ctx: FleetContext, *, single_file: bool = False) -> Fle
     with ctx.clock.stage("schedule"):
         t_s = schedule_stations(pos, ctx.speeds_mps, ctx.fleet.max_turn_rate_rad_s)
         if failed is not None:
-            gapped, _ = _time_gap_motion(ctx, st, headings, pos, slots, share, forming, t_s,
-                                         failed)  # fmt: skip
+            try:
+                gapped, _ = _time_gap_motion(ctx, st, headings, pos, slots, share, forming, t_s,
+                                             failed)  # fmt: skip
+            except PlanningError as exc:
+                raise PlanningError(f"formation {ctx.formation.name!r}: followers a time gap "
+                                    f"behind do not hold either: {exc}") from exc
         else:
             timed = timed_tracks(ctx.names, pos, t_s, ctx.speeds_mps, tol_m=0.01 * setup.cell_m)
     nv = pos.shape[0]
