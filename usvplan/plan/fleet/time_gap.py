@@ -50,8 +50,8 @@ MAX_WAITS = 24
 LEG_SAMPLES = 4
 """Each leg of a follower is checked against the vessels ahead at this many points and its ends."""
 TRIES = 8
-"""Departures a follower tries on a leg (a quarter of the leg's time apart) before it waits
-for the whole leg to clear for good."""
+"""Slower legs and later departures a follower tries on a leg (a quarter of the leg's time
+apart) before it waits for the whole leg to clear for good."""
 SLACK_SHARE = 0.5
 """On the move a follower may come this share of the separation margin inside the planned
 separation (the synchronous stations keep it exactly; a time gap shifts them a hair)."""
@@ -169,9 +169,10 @@ def retime(xy_m: _F, earliest_s: _F, leg_s: _F, ahead: list[Voyage], need_m: flo
 
     Leg by leg it sets off as soon as the leg keeps the planned separation
     from every vessel ahead at every moment (:func:`clear_while`) and it may
-    rest at the leg's end for good (:func:`free_after_s`), trying its arrival
-    time and up to :data:`TRIES` later departures; else it waits until the whole
-    leg is clear for good (:func:`leg_free_s`), which always holds.
+    rest at the leg's end for good (:func:`free_after_s`): at once at its top
+    speed, else sailing the leg slower or setting off later, by up to
+    :data:`TRIES` quarter-legs; else it waits until the whole leg is clear for
+    good (:func:`leg_free_s`), which always holds.
 
     Parameters
     ----------
@@ -201,15 +202,16 @@ def retime(xy_m: _F, earliest_s: _F, leg_s: _F, ahead: list[Voyage], need_m: flo
     depart = np.zeros(n)
     for i in range(n - 1):
         soonest = max(float(earliest_s[i + 1]), float(rest[i + 1]))
-        go = float(arrive[i])
         step = max(0.25 * float(leg_s[i]), 0.5)
-        for _ in range(TRIES):
-            end = max(go + float(leg_s[i]), soonest)
+        for k in range(2 * TRIES - 1):
+            # slow down on the leg by k steps, else wait k steps before it
+            late = (k + 1) // 2 * step
+            go = float(arrive[i]) + (late if k % 2 == 0 else 0.0)
+            end = max(go + float(leg_s[i]), soonest) + (late if k % 2 else 0.0)
             if math.isfinite(end) and clear_while(xy_m[i], xy_m[i + 1], go, end, motions,
                                                   need_m - slack_m) and (
                     i or _start_clear(xy_m[0], go, motions, need_m - slack_m)):  # fmt: skip
                 break
-            go += step
         else:
             go = max(float(arrive[i]), float(whole[i]))
             end = max(go + float(leg_s[i]), soonest)
