@@ -162,3 +162,36 @@ def test_a_follower_waits_for_a_crossing_vessel_and_then_sails_at_top_speed():
     assert all(moving)
     assert got.arrive_s[-1] > 100.0  # it waited
     assert np.all(np.diff(got.arrive_s) >= 10.0 - 1e-9)  # never faster than its top speed
+
+
+@pytest.fixture(scope="module")
+def u_turn():
+    """Two wide reaches side by side, a row of land between, joined by a U-turn two cells wide."""
+    import hashlib
+
+    from usvplan.chart.grid import coordination_cells
+    from usvplan.types import Cell, Grid
+
+    water = np.zeros((30, 120), dtype=bool)
+    water[2:12, 2:70] = True
+    water[13:28, 2:70] = True
+    water[5:21, 70:72] = True
+    occ = ~water
+    return Grid(occ, occ.astype(np.float32), coordination_cells(occ), 10.0, None, 0.5, 0.0, None,
+                "u-turn", hashlib.sha256(occ.tobytes()).hexdigest(), Cell(3, 4), Cell(26, 4))
+
+
+def test_round_a_u_turn_the_first_to_arrive_of_the_candidates_is_taken(u_turn):
+    # a triangle at 50 m cannot even form up at the start beside the bank: track followers
+    # cannot hold, the paper's followers cannot reach their goals (before issue 20 the plan
+    # failed); single file a time gap behind holds
+    plan = plan_fleet(u_turn, formation_by_name("triangle"), u_turn.default_start,
+                      u_turn.default_goal, aco=FAST, fleet=FleetParams(spacing_m=50.0),
+                      rng=0)  # fmt: skip
+    resolved = plan.parameters["resolved"]
+    cands = resolved["strategy_candidates"]
+    assert resolved["follower_strategy"] == "single file"
+    held = [v["arrival_s"] for v in cands.values() if "arrival_s" in v]
+    assert cands["single file"]["arrival_s"] == min(held)
+    assert _arrival_s(plan) <= 1.15 * _route_at_top_speed_s(u_turn, plan)
+    assert simulate_fleet(u_turn, plan).ok
