@@ -176,7 +176,8 @@ def crew_task(case: CrewCase) -> CrewFigures:
         error_max=m.formation_error_max_m / spacing,
         error_max_off_single=None if off is None else float(off) / spacing,
         out_share=m.out_of_formation_share,
-        single_file=_stretches(plan),
+        single_file="; ".join(filter(None, [str(resolved.get("follower_strategy", "")),
+                                            _stretches(plan)])),  # issue 20: which strategy
         sim_violations=len(sim.violations),
         post_colony_s=post,
     )
