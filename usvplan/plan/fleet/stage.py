@@ -8,7 +8,9 @@ behind :class:`FollowerStage`, chosen by ``FleetParams.followers``:
   arc-smoothed on its own, on the tick clock (:mod:`usvplan.plan.fleet.grid_fleet`);
 - ``track``: followers as heading-relative offsets of the leader's smoothed
   track, falling in on its wake through narrows, on a schedule at top speed
-  (:mod:`usvplan.plan.fleet.track_followers`, :mod:`usvplan.plan.fleet.schedule`).
+  (:mod:`usvplan.plan.fleet.track_followers`, :mod:`usvplan.plan.fleet.schedule`);
+  where rigid slots on that one clock cannot hold, each follower a time gap
+  behind on its own (:mod:`usvplan.plan.fleet.time_gap`).
 
 :mod:`usvplan.plan.fleet.orchestrate` runs the colony before and the checks after either.
 """

@@ -6,25 +6,26 @@ would back into the leader), each follower keeps its *path* (its slot where
 the water has room, the leader's track where it has not) but sails it on its
 own clock, a time gap behind its place in the formation:
 
-- the vessels are timed one after another, leader first, then the followers
-  in file order (:func:`usvplan.plan.fleet.track_followers._wake_distances`),
-  each against the whole timed voyage of every vessel before it;
-- for each leg ``i`` of a follower's path, ``free_i`` is the latest time a
-  vessel ahead comes within the planned separation of it (:func:`free_after_s`
-  of :data:`LEG_SAMPLES` points along it: the planned separation's margin over
-  the minimum covers the points between); a vessel at rest at its end keeps
-  the water round it for ever. A follower may start the leg from ``i`` to
-  ``i + 1`` only after ``free_i``, so it
-  waits on its track before the narrows or the hairpin until the vessels ahead
-  have cleared it; at a station it then stays clear of every vessel ahead for
-  the rest of the voyage (it can always wait there: no deadlock);
-- it arrives at station ``i`` no earlier than its place in the formation
-  (the common schedule, :func:`usvplan.plan.fleet.schedule.schedule_stations`) and no
-  earlier than its own top speed and turn rate allow (:func:`retime`);
-- where a follower has fallen behind its place and sails freely again, the
-  leader eases off: it waits, at the station it has reached by then, for as
-  long as the follower lags (:func:`time_gap_motion`), so the fleet re-forms
-  after the narrows instead of sailing on strung out.
+- the vessels are timed one after another, leader first on the common
+  schedule (:func:`usvplan.plan.fleet.schedule.schedule_stations`), then the
+  followers in file order, each against the whole timed voyage of every
+  vessel before it (vessels behind give way);
+- leg by leg a follower sets off as soon as the leg keeps the planned
+  separation from every vessel ahead at every moment (:func:`clear_while`,
+  exact: both move linearly between breakpoints) and the leg's end stays clear
+  of them for the rest of the voyage (:func:`free_after_s`, exact on every
+  leg of theirs; a vessel at rest at its end keeps the water round it for
+  ever), so it can always wait where it arrives: no deadlock. Else it sails
+  the leg slower, or sets off later, and at last waits until the whole leg
+  is clear for good (:func:`leg_free_s`): so it waits on its track before a
+  neck or a hairpin until the vessels ahead have cleared it (:func:`retime`);
+- it arrives nowhere earlier than its place in the formation (the common
+  schedule) nor than its own top speed and turn rate allow;
+- where a follower has fallen behind its place for good and sails freely
+  again, the leader eases off: it waits, at the first station clear of the
+  follower's way (:func:`_wait_for`), for as long as the follower lags, so
+  the fleet re-forms after the narrows instead of sailing on strung out; a
+  wait that does not bring the fleet together is undone (:func:`time_gap_motion`).
 
 Positions between stations are linear in time, so :func:`common_ticks` puts
 every vessel on one clock (the union of their station times) for the exact
