@@ -195,3 +195,22 @@ def test_round_a_u_turn_the_first_to_arrive_of_the_candidates_is_taken(u_turn):
     assert cands["single file"]["arrival_s"] == min(held)
     assert _arrival_s(plan) <= 1.15 * _route_at_top_speed_s(u_turn, plan)
     assert simulate_fleet(u_turn, plan).ok
+
+
+def test_the_leader_waits_for_a_follower_that_fell_behind_so_the_fleet_re_forms():
+    # the leader sails east at 1 m/s; its follower, 30 m behind and 20 m to the side,
+    # zigzags on part of its way (longer than the leader's) and falls behind its place
+    from usvplan.plan.fleet.time_gap import common_ticks, time_gap_motion
+
+    x = np.arange(0.0, 410.0, 10.0)
+    lead = np.stack([x, np.zeros_like(x)], axis=1)
+    fol = np.stack([x - 30.0, np.full_like(x, -20.0)], axis=1)
+    fol[5:11, 1] += [0.0, 15.0, -15.0, 15.0, -15.0, 0.0]
+    got = time_gap_motion(np.stack([lead, fol]), x / 1.0, [1.0, 1.0], 1.5, 10.0, [0], 30.0)
+    lag = got[1].arrive_s - got[0].arrive_s
+    assert lag.max() > 30.0  # it fell behind ...
+    assert np.all(lag[15:] <= 0.5)  # ... and is back in its place after the leader waited
+    waited = got[0].depart_s - got[0].arrive_s
+    assert waited.max() == pytest.approx(lag.max(), abs=1.0)
+    pos, _ = common_ticks(got)
+    assert np.hypot(*(pos[0] - pos[1]).T).min() >= 10.0
