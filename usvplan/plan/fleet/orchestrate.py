@@ -42,6 +42,7 @@ from usvplan.plan.fleet.stage import FleetContext, FleetMotion, FollowerStage
 from usvplan.plan.fleet.track_followers import plan_file_followers, plan_track_followers
 from usvplan.plan.formation import formation_to_dict
 from usvplan.plan.params import AcoParams, FleetParams
+from usvplan.plan.safety.simulate import simulate_fleet
 from usvplan.stages import StageClock
 from usvplan.types import Cell, FleetMetrics, FleetPlan, Formation, Grid, IterationRecord
 
@@ -195,8 +196,9 @@ def _motion(ctx: FleetContext) -> FleetMotion:
     track cannot keep the rules (a vessel ahead resting for good on a
     follower's way). The candidates then are the whole fleet single file a
     time gap behind and the paper's grid followers; of those that pass the
-    safety gate the plan takes the one that arrives first, then the one with
-    the larger least separation, then clearance (:func:`_choose`), and says so.
+    safety gate the plan takes one that flies without a simulated violation,
+    the first to arrive, then the one with the larger least separation, then
+    clearance (:func:`_choose`), and says so.
     """
     kind = ctx.fleet.followers
     try:
@@ -217,10 +219,28 @@ CANDIDATES: dict[str, FollowerStage] = {
 """The strategies tried, in order, where track followers cannot hold."""
 
 
+def _simulated_violations(ctx: FleetContext, motion: FleetMotion) -> int:
+    """How many rules a candidate breaks flown by unicycles (:func:`simulate_fleet`).
+
+    Waits and stops on tiny cells can be sharper than a unicycle tracks.
+    """
+    tracks = plan_tracks(ctx.grid, motion, ctx.names, ctx.speeds_mps)
+    metrics = FleetMetrics(0.0, 0, 0, 0.0, None, 0.0, 0.0, 0.0, 0.0)
+    resolved = {"spacing_m": ctx.setup.spacing_m,
+                "min_separation_m": ctx.setup.sep_cells * ctx.setup.cell_m,
+                "heading_rad": [float(h) for h in motion.headings_rad]}  # fmt: skip
+    plan = FleetPlan(ctx.formation, tracks, metrics, (), {"resolved": resolved}, 0)
+    return len(simulate_fleet(ctx.grid, plan).violations)
+
+
 def _choose(ctx: FleetContext, failed: PlanningError | SafetyError) -> FleetMotion:
-    """The candidate with the crew's best figures: arrival, then separation, then clearance."""
+    """The candidate with the crew's best figures.
+
+    First those that fly without a simulated violation, then the first to
+    arrive, then the larger least separation, then clearance.
+    """
     figures: dict[str, dict[str, object]] = {}
-    best: tuple[tuple[float, float, float], str, FleetMotion] | None = None
+    best: tuple[tuple[float, float, float, float], str, FleetMotion] | None = None
     for name, stage in CANDIDATES.items():
         try:
             motion = stage(ctx)
@@ -231,8 +251,10 @@ def _choose(ctx: FleetContext, failed: PlanningError | SafetyError) -> FleetMoti
         arrival = max(float(t.t_s[-1]) for t in motion.timed)
         sep = safety.min_separation_m if safety.min_separation_m is not None else math.inf
         clear = clearance_m(ctx.grid, safety.min_clearance_m, motion.timed)
-        figures[name] = {"arrival_s": arrival, "min_separation_m": sep, "min_clearance_m": clear}
-        key = (arrival, -sep, -clear)
+        flown = _simulated_violations(ctx, motion)
+        figures[name] = {"arrival_s": arrival, "min_separation_m": sep, "min_clearance_m": clear,
+                         "simulated_violations": flown}  # fmt: skip
+        key = (float(flown > 0), arrival, -sep, -clear)
         if best is None or key < best[0]:
             best = (key, name, motion)
     if best is None:

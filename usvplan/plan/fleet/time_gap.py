@@ -53,7 +53,7 @@ LEG_SAMPLES = 4
 TRIES = 8
 """Slower legs and later departures a follower tries on a leg (a quarter of the leg's time
 apart) before it waits for the whole leg to clear for good."""
-SLACK_SHARE = 0.5
+SLACK_SHARE = 0.1
 """On the move a follower may come this share of the separation margin inside the planned
 separation (the synchronous stations keep it exactly; a time gap shifts them a hair)."""
 _CHUNK = 64
