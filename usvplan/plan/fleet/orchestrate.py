@@ -203,13 +203,20 @@ def _motion(ctx: FleetContext) -> FleetMotion:
     kind = ctx.fleet.followers
     try:
         motion = FOLLOWER_STAGES[kind](ctx)
-        if "rigid_slots_failed" in motion.resolved:  # a time gap behind: checked here too
-            gate(ctx.grid, motion, ctx.setup)
-        return motion
-    except (PlanningError, SafetyError) as exc:
+        if "rigid_slots_failed" not in motion.resolved:
+            return motion
+        # a time gap behind: it must pass the gate and fly clean, else it is one candidate
+        gate(ctx.grid, motion, ctx.setup)
+        flown = _simulated_violations(ctx, motion)
+        if flown == 0:
+            return motion
+        exc: PlanningError | SafetyError = SafetyError(
+            f"followers a time gap behind break {flown} rule(s) flown by unicycles")
+        return _choose(ctx, exc, {"time gap": motion})
+    except (PlanningError, SafetyError) as err:
         if kind != "track":
             raise
-        return _choose(ctx, exc)
+        return _choose(ctx, err)
 
 
 CANDIDATES: dict[str, FollowerStage] = {
@@ -233,15 +240,19 @@ def _simulated_violations(ctx: FleetContext, motion: FleetMotion) -> int:
     return len(simulate_fleet(ctx.grid, plan).violations)
 
 
-def _choose(ctx: FleetContext, failed: PlanningError | SafetyError) -> FleetMotion:
+def _choose(ctx: FleetContext, failed: PlanningError | SafetyError,
+            tried: dict[str, FleetMotion] | None = None) -> FleetMotion:  # fmt: skip
     """The candidate with the crew's best figures.
 
     First those that fly without a simulated violation, then the first to
-    arrive, then the larger least separation, then clearance.
+    arrive, then the larger least separation, then clearance. ``tried`` are
+    motions already planned (the time gap's), compared with the others.
     """
     figures: dict[str, dict[str, object]] = {}
     best: tuple[tuple[float, float, float, float], str, FleetMotion] | None = None
-    for name, stage in CANDIDATES.items():
+    stages: dict[str, FollowerStage] = {
+        **{k: (lambda _, m=m: m) for k, m in (tried or {}).items()}, **CANDIDATES}
+    for name, stage in stages.items():
         try:
             motion = stage(ctx)
             safety = gate(ctx.grid, motion, ctx.setup)
