@@ -137,11 +137,15 @@ def clear_while(a: _F, b: _F, go: float, arrive: float,
     linearly, so the closest approach is found in closed form.
     """
     for tv, xy in ahead:
-        inner = tv[(tv > go) & (tv < arrive)]
-        t = np.concatenate([[go], inner, [arrive]])
+        lo = int(np.searchsorted(tv, go, side="right"))
+        hi = int(np.searchsorted(tv, arrive, side="left"))
+        t = np.concatenate([[go], tv[lo:hi], [arrive]])
         f = (t - go) / (arrive - go) if arrive > go else np.zeros(t.shape[0])
         me = a + f[:, None] * (b - a)
-        them = np.stack([np.interp(t, tv, xy[:, 0]), np.interp(t, tv, xy[:, 1])], axis=1)
+        # the others' positions: their breakpoints inside, interpolated at the ends
+        k0, k1 = max(lo - 1, 0), min(hi + 1, tv.shape[0])
+        tw, xw = tv[k0:k1], xy[k0:k1]
+        them = np.stack([np.interp(t, tw, xw[:, 0]), np.interp(t, tw, xw[:, 1])], axis=1)
         d0 = (me - them)[:-1]
         w = (me - them)[1:] - d0
         ww = np.einsum("ij,ij->i", w, w)
