@@ -84,7 +84,6 @@ from usvplan.plan.fleet.time_gap import (
     lag_stretches,
     time_gap_motion,
 )
-from usvplan.plan.fleet.timing import TimedTrack
 from usvplan.plan.formation import slot_offsets, slot_offsets_rc
 from usvplan.plan.moves import count_turns, path_length_cells
 from usvplan.plan.safety.checks import point_clearances_cells, segment_clearances_cells
@@ -643,7 +642,7 @@ def _station_index(voyage: Voyage, t_s: _F) -> _F:
 
 def _time_gap_motion(ctx: FleetContext, st: _Stations, headings: _F, pos: _F, slots: _F,
                      share: _F, forming: NDArray[np.bool_], t_nom: _F,
-                     failed: str) -> tuple[FleetMotion, tuple[TimedTrack, ...]]:  # fmt: skip
+                     failed: str) -> FleetMotion:  # fmt: skip
     """The followers on their paths ``pos``, a time gap behind (:mod:`.time_gap`)."""
     setup = ctx.setup
     order = [int(f) for f in np.argsort(_wake_distances(ctx), kind="stable")]
@@ -689,9 +688,8 @@ def _time_gap_motion(ctx: FleetContext, st: _Stations, headings: _F, pos: _F, sl
         "leader_waits_s": [[float(lead.arrive_s[i]), float(lead.depart_s[i])]
                            for i in np.flatnonzero(waits)],  # fmt: skip
     }
-    motion = FleetMotion(timed, cells, ticks, np.asarray(tick_headings), err, (), (), (),
-                         resolved)  # fmt: skip
-    return motion, timed
+    return FleetMotion(timed, cells, ticks, np.asarray(tick_headings), err, (), (), (),
+                       resolved)  # fmt: skip
 
 
 def plan_file_followers(ctx: FleetContext) -> FleetMotion:
@@ -749,7 +747,7 @@ def plan_track_followers(ctx: FleetContext, *, single_file: bool = False) -> Fle
         t_s = schedule_stations(pos, ctx.speeds_mps, ctx.fleet.max_turn_rate_rad_s)
         if failed is not None:
             try:
-                gapped, _ = _time_gap_motion(ctx, st, headings, pos, slots, share, forming, t_s,
+                gapped = _time_gap_motion(ctx, st, headings, pos, slots, share, forming, t_s,
                                              failed)  # fmt: skip
             except PlanningError as exc:
                 raise PlanningError(f"formation {ctx.formation.name!r}: followers a time gap "
