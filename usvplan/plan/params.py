@@ -221,10 +221,24 @@ class FleetParams:
     track_clearance_cells : float
         A smoothed track passing closer than this (cells) to an obstacle cell is
         stepped back to less smoothing (the raw tick motion keeps half a cell).
+        A plan keeps at least the simulated boat's tracking error, up to 0.3
+        cells (:func:`usvplan.plan.fleet.margins.with_tracking_clearance`): at
+        0.1 cells of a 1 m grid the boat grounded on the classic 20x20 ACO map.
+    separation_allowance_m : float or None
+        Track followers keep every two vessels this much (metres) farther apart
+        than ``min_separation_m``, room for both boats' tracking error; None
+        (default): twice the error of the simulated boat measured round the bends
+        the schedule plans at the fleet's planned speed
+        (:func:`usvplan.plan.fleet.margins.separation_allowance`). Never less
+        than ``separation_margin_cells``.
+    speed_margin : float
+        In (0, 1]: plans use at most this share of each vessel's top speed
+        through the water (track followers and the lone vessel), so a boat
+        sailing the plan has speed in hand to regain the clock.
     followers : {"track", "paper"}
         ``track`` (default): followers hold their heading-relative slot along
         the leader's smoothed track, fall in on its wake where the water is too
-        narrow, and the fleet sails on a schedule at top speed
+        narrow, and the fleet sails on a schedule at the planned speed
         (:mod:`usvplan.plan.fleet.track_followers`, :mod:`usvplan.plan.fleet.schedule`).
         ``paper``: the paper's grid followers, tick by tick, on the tick clock
         (:mod:`usvplan.plan.fleet.grid_fleet`), as Tables 4-6 are reproduced.
@@ -248,6 +262,8 @@ class FleetParams:
     separation_margin_cells: float = 0.15
     track_clearance_cells: float = 0.1
     followers: FollowerKind = "track"
+    separation_allowance_m: float | None = None
+    speed_margin: float = 0.9
 
     def __post_init__(self) -> None:
         positive = ("spacing_m", "spacing_cells", "cruise_speed_mps", "arc_spacing_m",
@@ -256,6 +272,12 @@ class FleetParams:
             value = getattr(self, name)
             if value is not None and not (math.isfinite(value) and value > 0):
                 raise ParameterError(f"{name} {value!r} must be a positive number")
+        if self.separation_allowance_m is not None and not (
+            math.isfinite(self.separation_allowance_m) and self.separation_allowance_m >= 0
+        ):
+            raise ParameterError(
+                f"separation_allowance_m {self.separation_allowance_m!r} must be >= 0"
+            )
         if self.min_separation_m is not None and not (
             math.isfinite(self.min_separation_m) and self.min_separation_m >= 0
         ):
@@ -264,6 +286,10 @@ class FleetParams:
             value = getattr(self, name)
             if not (math.isfinite(value) and 0 <= value <= 0.3):
                 raise ParameterError(f"{name} {value!r} must be in [0, 0.3] cells")
+        if not (math.isfinite(self.speed_margin) and 0.0 < self.speed_margin <= 1.0):
+            raise ParameterError(
+                f"speed_margin {self.speed_margin!r} must be in (0, 1] (a share of the top speed)"
+            )
         if self.followers not in ("track", "paper"):
             raise ParameterError(f"followers {self.followers!r} is not 'track' or 'paper'")
         if self.frame not in ("heading", "chart"):

@@ -37,6 +37,8 @@ from usvplan.plan.current import fleet_water_speed_mps, water_of
 from usvplan.plan.fleet.checks import clearance_m, formation_figures, gate, plan_tracks
 from usvplan.plan.fleet.followers import follower_index_of
 from usvplan.plan.fleet.grid_fleet import followers_for, plan_grid_followers
+from usvplan.plan.fleet.ground_speed import Flow
+from usvplan.plan.fleet.margins import with_tracking_clearance
 from usvplan.plan.fleet.setup import FleetSetup, resolve_setup, validate_endpoints
 from usvplan.plan.fleet.stage import FleetContext, FleetMotion, FollowerStage
 from usvplan.plan.fleet.track_followers import plan_file_followers, plan_track_followers
@@ -113,6 +115,9 @@ def plan_fleet(
     clock = StageClock()
     with clock.stage("colony"):
         labels = validate_endpoints(grid, start, goal)
+        asked = fleet
+        if fleet.followers == "track":  # issue 19; the paper's tick clock is slow (Tables 4-6)
+            fleet = with_tracking_clearance(fleet, formation, float(grid.cell_size_m))
         setup = resolve_setup(grid, formation, start, goal, fleet)
         rng = np.random.default_rng(rng)
         aco = aco.for_vessels(formation.size)
@@ -144,8 +149,10 @@ def plan_fleet(
         "start_cell": [start.row, start.col],
         "goal_cell": [goal.row, goal.col],
         "aco": aco.as_dict(),
-        "fleet_params": asdict(fleet),
-        "resolved": _resolved(setup, motion),
+        "fleet_params": asdict(asked),
+        "resolved": {**_resolved(setup, motion),
+                     "track_clearance_cells": fleet.track_clearance_cells,
+                     "speed_margin": fleet.speed_margin},
     }
     return FleetPlan(
         formation=formation,
@@ -192,31 +199,36 @@ def _colony(
 def _motion(ctx: FleetContext) -> FleetMotion:
     """The follower strategy's motion; where track followers cannot hold, the best candidate.
 
-    Track followers fail only where even a time gap behind on the leader's
-    track cannot keep the rules (a vessel ahead resting for good on a
-    follower's way). The candidates then are the whole fleet single file a
-    time gap behind and the paper's grid followers; of those that pass the
-    safety gate the plan takes one that flies without a simulated violation,
-    the first to arrive, then the one with the larger least separation, then
-    clearance (:func:`_choose`), and says so.
+    Track followers in rigid slots on one clock first; where they cannot keep
+    the separation allowance, with the plain margin (issue 19); then each
+    follower a time gap behind (:mod:`usvplan.plan.fleet.time_gap`), which must
+    pass the gate and fly clean. Only where that fails too are the candidates
+    compared (:func:`_choose`): the whole fleet single file a time gap behind
+    and the paper's grid followers (not in a current), and the plan says so.
     """
     kind = ctx.fleet.followers
+    if kind != "track":
+        return FOLLOWER_STAGES[kind](ctx)
     try:
-        motion = FOLLOWER_STAGES[kind](ctx)
-        if "rigid_slots_failed" not in motion.resolved:
-            return motion
-        # a time gap behind: it must pass the gate and fly clean, else it is one candidate
+        return plan_track_followers(ctx, time_gap=False)
+    except PlanningError as exc:
+        eased = ctx.setup.relaxed(ctx.fleet.separation_margin_cells, str(exc))
+        if eased is not None:  # track followers keeping the plain margin (issue 19)
+            LOG.info("track followers cannot keep the separation allowance (%s)", exc)
+            try:
+                return plan_track_followers(replace(ctx, setup=eased), time_gap=False)
+            except PlanningError:
+                pass
+    try:
+        motion = FOLLOWER_STAGES[kind](ctx)  # a time gap behind where rigid slots fail
         gate(ctx.grid, motion, ctx.setup)
-        flown = _simulated_violations(ctx, motion)
-        if flown == 0:
-            return motion
-        exc: PlanningError | SafetyError = SafetyError(
-            f"followers a time gap behind break {flown} rule(s) flown by unicycles")
-        return _choose(ctx, exc, {"time gap": motion})
     except (PlanningError, SafetyError) as err:
-        if kind != "track":
-            raise
         return _choose(ctx, err)
+    flown = _simulated_violations(ctx, motion)
+    if flown == 0:
+        return motion
+    failed = SafetyError(f"followers a time gap behind break {flown} rule(s) flown by unicycles")
+    return _choose(ctx, failed, {"time gap": motion})
 
 
 CANDIDATES: dict[str, FollowerStage] = {
@@ -252,6 +264,8 @@ def _choose(ctx: FleetContext, failed: PlanningError | SafetyError,
     best: tuple[tuple[float, float, float, float], str, FleetMotion] | None = None
     stages: dict[str, FollowerStage] = {
         **{k: (lambda _, m=m: m) for k, m in (tried or {}).items()}, **CANDIDATES}
+    if Flow.of_grid(ctx.grid) is not None:  # no paper fleet in a current
+        stages.pop("paper")
     for name, stage in stages.items():
         try:
             motion = stage(ctx)

@@ -41,6 +41,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from usvplan.errors import PlanningError
+from usvplan.plan.fleet.ground_speed import Flow
 from usvplan.plan.fleet.schedule import schedule_stations
 
 _F = NDArray[np.float64]
@@ -246,7 +247,7 @@ def _leader(xy_m: _F, t_s: _F, waits_s: _F) -> Voyage:
 
 def time_gap_motion(pos_m: _F, t_s: _F, speeds_mps: list[float], max_turn_rate_rad_s: float,
                     need_m: float, order: list[int], room_m: float,
-                    slack_m: float = 0.0) -> list[Voyage]:  # fmt: skip
+                    slack_m: float = 0.0, flow: Flow | None = None) -> list[Voyage]:  # fmt: skip
     """Every vessel's voyage (leader first) with the followers a time gap behind.
 
     Parameters
@@ -256,7 +257,7 @@ def time_gap_motion(pos_m: _F, t_s: _F, speeds_mps: list[float], max_turn_rate_r
     t_s : (n,) float
         The common schedule of the stations (the formation's places).
     speeds_mps : list of float
-        Top speeds, leader first.
+        Planned speeds through the water, leader first.
     max_turn_rate_rad_s : float
         The vessels' top turn rate.
     need_m : float
@@ -267,6 +268,8 @@ def time_gap_motion(pos_m: _F, t_s: _F, speeds_mps: list[float], max_turn_rate_r
         How far the leader keeps from a lagging follower's way when it waits for it.
     slack_m : float
         How far inside ``need_m`` a follower may come on the move (:func:`retime`).
+    flow : Flow, optional
+        The current: each leg's least time is at the vessel's ground speed in it.
 
     Raises
     ------
@@ -274,7 +277,8 @@ def time_gap_motion(pos_m: _F, t_s: _F, speeds_mps: list[float], max_turn_rate_r
         A follower can never pass (a vessel ahead rests on its way).
     """
     nv, n = pos_m.shape[:2]
-    legs = [np.diff(schedule_stations(pos_m[v][None], [speeds_mps[v]], max_turn_rate_rad_s))
+    legs = [np.diff(schedule_stations(pos_m[v][None], [speeds_mps[v]], max_turn_rate_rad_s,
+                                      flow=flow))
             for v in range(nv)]  # fmt: skip
     waits = np.zeros(n)
     best: tuple[float, _F] | None = None

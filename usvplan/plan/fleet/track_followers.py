@@ -74,6 +74,7 @@ from usvplan.errors import PlanningError
 from usvplan.frames import cells_to_xy_m, xy_m_to_cells, xy_m_to_grid_f
 from usvplan.plan.current import fleet_water_speed_mps
 from usvplan.plan.fleet.grid_fleet import end_cells
+from usvplan.plan.fleet.ground_speed import Flow
 from usvplan.plan.fleet.schedule import schedule_stations, stretches_over, timed_tracks
 from usvplan.plan.fleet.stage import FleetContext, FleetMotion
 from usvplan.plan.fleet.time_gap import (
@@ -641,18 +642,19 @@ def _station_index(voyage: Voyage, t_s: _F) -> _F:
 
 
 def _time_gap_motion(ctx: FleetContext, st: _Stations, headings: _F, pos: _F, slots: _F,
-                     share: _F, forming: NDArray[np.bool_], t_nom: _F,
-                     failed: str) -> FleetMotion:  # fmt: skip
+                     share: _F, forming: NDArray[np.bool_], t_nom: _F, failed: str,
+                     planned: list[float], flow: Flow | None) -> FleetMotion:  # fmt: skip
     """The followers on their paths ``pos``, a time gap behind (:mod:`.time_gap`)."""
     setup = ctx.setup
     order = [int(f) for f in np.argsort(_wake_distances(ctx), kind="stable")]
-    voyages = time_gap_motion(pos, t_nom, ctx.speeds_mps, ctx.fleet.max_turn_rate_rad_s,
+    voyages = time_gap_motion(pos, t_nom, planned, ctx.fleet.max_turn_rate_rad_s,
                               setup.plan_sep_cells * setup.cell_m, order,
                               setup.spacing_m + setup.plan_sep_cells * setup.cell_m,
                               SLACK_SHARE * ctx.fleet.separation_margin_cells * setup.cell_m,
-                              )  # fmt: skip
+                              flow)  # fmt: skip
     tick_pos, ticks = common_ticks(voyages)
-    timed = timed_tracks(ctx.names, tick_pos, ticks, ctx.speeds_mps, tol_m=0.01 * setup.cell_m)
+    timed = timed_tracks(ctx.names, tick_pos, ticks, ctx.speeds_mps, tol_m=0.01 * setup.cell_m,
+                         flow=flow, water_speeds_mps=planned)  # fmt: skip
     lead = voyages[0]
     lead_idx = _station_index(lead, ticks)
     tick_slots = _at_index(lead_idx, slots)  # (k, F, 2)
@@ -701,12 +703,14 @@ def plan_file_followers(ctx: FleetContext) -> FleetMotion:
     return plan_track_followers(ctx, single_file=True)
 
 
-def plan_track_followers(ctx: FleetContext, *, single_file: bool = False) -> FleetMotion:
+def plan_track_followers(ctx: FleetContext, *, single_file: bool = False,
+                         time_gap: bool = True) -> FleetMotion:  # fmt: skip
     """The fleet as offsets of the leader's smoothed track, on a schedule at top speed.
 
     Where rigid slots on the common clock cannot hold, the followers sail their
-    paths a time gap behind (:mod:`usvplan.plan.fleet.time_gap`);
-    ``single_file`` puts them on the leader's track all the way so.
+    paths a time gap behind (:mod:`usvplan.plan.fleet.time_gap`; without
+    ``time_gap`` the stage raises instead); ``single_file`` puts them on the
+    leader's track all the way so.
 
     Raises
     ------
@@ -733,6 +737,8 @@ def plan_track_followers(ctx: FleetContext, *, single_file: bool = False) -> Fle
                     raise PlanningError("single file the whole way, a time gap behind")
                 pos, slots, share, forming = follower_stations(ctx, st, headings)
             except PlanningError as exc:
+                if not (time_gap or single_file):
+                    raise
                 if not single_file:
                     LOG.info("rigid slots cannot hold (%s); the followers sail a time gap "
                              "behind where they go single file", exc)  # fmt: skip
@@ -744,25 +750,34 @@ def plan_track_followers(ctx: FleetContext, *, single_file: bool = False) -> Fle
             share = np.zeros((0, st.s_m.shape[0]))
             forming = np.zeros(share.shape, dtype=bool)
     with ctx.clock.stage("schedule"):
-        t_s = schedule_stations(pos, ctx.speeds_mps, ctx.fleet.max_turn_rate_rad_s)
+        planned = [ctx.fleet.speed_margin * u for u in ctx.speeds_mps]  # FleetParams.speed_margin
+        flow = Flow.of_grid(ctx.grid)  # None in still water
+        t_s = schedule_stations(pos, planned, ctx.fleet.max_turn_rate_rad_s, flow=flow)
         if failed is not None:
             try:
                 gapped = _time_gap_motion(ctx, st, headings, pos, slots, share, forming, t_s,
-                                             failed)  # fmt: skip
+                                          failed, planned, flow)  # fmt: skip
             except PlanningError as exc:
                 raise PlanningError(f"formation {ctx.formation.name!r}: followers a time gap "
                                     f"behind do not hold either: {exc}") from exc
         else:
-            timed = timed_tracks(ctx.names, pos, t_s, ctx.speeds_mps, tol_m=0.01 * setup.cell_m)
+            timed = timed_tracks(ctx.names, pos, t_s, ctx.speeds_mps, tol_m=0.01 * setup.cell_m,
+                                 flow=flow, water_speeds_mps=planned)  # fmt: skip
     nv = pos.shape[0]
     raw_len = path_length_cells(ctx.leader_rc) * setup.cell_m
     lengths = (raw_len, *(float(np.hypot(*np.diff(p, axis=0).T).sum()) for p in pos[1:]))
+    common: dict[str, object] = {
+        "followers": "track",
+        "leader_route": route.level,
+        "planned_speed_mps": dict(zip(ctx.names, planned, strict=True)),  # issue 19
+    }
+    if setup.allowance is not None:  # issue 19: room for the boats' tracking error
+        common["separation_allowance"] = setup.allowance.as_dict()
+        common["planned_separation_m"] = setup.plan_sep_cells * setup.cell_m
     if failed is not None:
         return replace(gapped, turns=tuple(route.turns for _ in range(nv)),
                        turns_raw=tuple(count_turns(ctx.leader_rc) for _ in range(nv)),
-                       length_raw_m=lengths,
-                       resolved={"followers": "track", "leader_route": route.level,
-                                 **gapped.resolved})  # fmt: skip
+                       length_raw_m=lengths, resolved={**common, **gapped.resolved})  # fmt: skip
     gap = pos[1:].transpose(1, 0, 2) - slots  # (n, F, 2)
     err = np.hypot(gap[..., 0], gap[..., 1])
     cells = np.stack([xy_m_to_cells(pos[v], ctx.grid.rows, setup.cell_m) for v in range(nv)],
@@ -771,6 +786,7 @@ def plan_track_followers(ctx: FleetContext, *, single_file: bool = False) -> Fle
     resolved: dict[str, object] = {
         "followers": "track",
         "leader_route": route.level,
+        "planned_speed_mps": common["planned_speed_mps"],
         "single_file_s": {
             ctx.names[f + 1]: stretches_over(t_s, share[f] <= SINGLE_FILE_LIMIT + 1e-9)
             for f in range(nv - 1)
@@ -778,6 +794,9 @@ def plan_track_followers(ctx: FleetContext, *, single_file: bool = False) -> Fle
         "formation_error_max_off_single_file_m": _error_off_single_file_m(
             st, share, err, _fall_in_m(ctx, st.s_m), forming),
     }
+    if setup.allowance is not None:  # issue 19: room for the boats' tracking error
+        resolved["separation_allowance"] = common["separation_allowance"]
+        resolved["planned_separation_m"] = common["planned_separation_m"]
     return FleetMotion(
         timed=timed,
         cells_rc=cells,
