@@ -214,3 +214,17 @@ def test_the_leader_waits_for_a_follower_that_fell_behind_so_the_fleet_re_forms(
     assert waited.max() == pytest.approx(lag.max(), abs=1.0)
     pos, _ = common_ticks(got)
     assert np.hypot(*(pos[0] - pos[1]).T).min() >= 10.0
+
+
+def test_in_a_current_the_followers_sail_a_time_gap_behind_too(sound):
+    # before issue 20 a fleet whose track followers could not hold in a current had no
+    # plan at all (no paper fleet in a current); the time gap sails on ground speeds
+    from dataclasses import replace
+
+    cur = np.zeros((sound.rows, sound.cols, 2), np.float32)
+    cur[..., 0] = 0.3  # 0.3 m/s east everywhere
+    cur[sound.occupancy] = np.nan
+    grid = replace(sound, current_mps=cur)
+    plan = _plan(grid)
+    assert plan.parameters["resolved"]["follower_strategy"] == "time gap"
+    assert simulate_fleet(grid, plan).ok
