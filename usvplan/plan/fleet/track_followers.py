@@ -658,7 +658,8 @@ def _time_gap_motion(ctx: FleetContext, st: _Stations, headings: _F, pos: _F, sl
     lead = voyages[0]
     lead_idx = _station_index(lead, ticks)
     tick_slots = _at_index(lead_idx, slots)  # (k, F, 2)
-    tick_headings = _at_index(lead_idx, np.unwrap(headings)[:, None])[:, 0]
+    turned = _at_index(lead_idx, np.unwrap(headings)[:, None])[:, 0]
+    tick_headings = np.angle(np.exp(1j * turned))  # back in (-pi, pi]
     gap = tick_pos[1:].transpose(1, 0, 2) - tick_slots
     err = np.hypot(gap[..., 0], gap[..., 1])
     reach = _fall_in_m(ctx, st.s_m)
