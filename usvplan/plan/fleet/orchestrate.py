@@ -11,8 +11,11 @@ them in a :class:`~usvplan.stages.StageClock` (``FleetPlan.stage_times_s``):
    enters the pheromone (eq. 12) when ``follower_feedback`` is on.
 2. ``smoothing``, ``followers``, ``schedule``: the follower strategy named by
    ``FleetParams.followers`` (one interface, :mod:`usvplan.plan.fleet.stage`):
-   ``track`` (default; :mod:`usvplan.plan.fleet.track_followers`) or ``paper``
-   (:mod:`usvplan.plan.fleet.grid_fleet`).
+   ``track`` (default; :mod:`usvplan.plan.fleet.track_followers`, a time gap behind
+   where rigid slots cannot hold, :mod:`usvplan.plan.fleet.time_gap`) or ``paper``
+   (:mod:`usvplan.plan.fleet.grid_fleet`). Where track followers cannot hold even
+   so, the candidates (single file the whole way, the paper's) are compared by the
+   crew's figures (:func:`_choose`), never the paper's taken silently.
 3. ``checks``: the exact safety gate and the plan's tracks and metrics
    (:mod:`usvplan.plan.fleet.checks`).
 """
@@ -20,6 +23,7 @@ them in a :class:`~usvplan.stages.StageClock` (``FleetPlan.stage_times_s``):
 from __future__ import annotations
 
 import logging
+import math
 import time
 from collections.abc import Callable
 from dataclasses import asdict, replace
@@ -27,7 +31,7 @@ from dataclasses import asdict, replace
 import numpy as np
 from numpy.typing import NDArray
 
-from usvplan.errors import ParameterError, PlanningError
+from usvplan.errors import ParameterError, PlanningError, SafetyError
 from usvplan.plan.colony.lfaco import AcoResult, plan_leader
 from usvplan.plan.current import fleet_water_speed_mps, water_of
 from usvplan.plan.fleet.checks import clearance_m, formation_figures, gate, plan_tracks
@@ -37,9 +41,10 @@ from usvplan.plan.fleet.ground_speed import Flow
 from usvplan.plan.fleet.margins import with_tracking_clearance
 from usvplan.plan.fleet.setup import FleetSetup, resolve_setup, validate_endpoints
 from usvplan.plan.fleet.stage import FleetContext, FleetMotion, FollowerStage
-from usvplan.plan.fleet.track_followers import plan_track_followers
+from usvplan.plan.fleet.track_followers import plan_file_followers, plan_track_followers
 from usvplan.plan.formation import formation_to_dict
 from usvplan.plan.params import AcoParams, FleetParams
+from usvplan.plan.safety.simulate import simulate_fleet
 from usvplan.stages import StageClock
 from usvplan.types import Cell, FleetMetrics, FleetPlan, Formation, Grid, IterationRecord
 
@@ -192,29 +197,100 @@ def _colony(
 
 
 def _motion(ctx: FleetContext) -> FleetMotion:
-    """The follower strategy's motion; where track followers cannot hold, the paper's.
+    """The follower strategy's motion; where track followers cannot hold, the best candidate.
 
-    Track followers fail only where even single file on the leader's track
-    would come too near land or another vessel (a passage narrower than the
-    file); the paper's grid followers may still wait and pass one at a time.
+    Track followers in rigid slots on one clock first; where they cannot keep
+    the separation allowance, with the plain margin (issue 19); then each
+    follower a time gap behind (:mod:`usvplan.plan.fleet.time_gap`), which must
+    pass the gate and fly clean. Only where that fails too are the candidates
+    compared (:func:`_choose`): the whole fleet single file a time gap behind
+    and the paper's grid followers (not in a current), and the plan says so.
     """
     kind = ctx.fleet.followers
-    try:
+    if kind != "track":
         return FOLLOWER_STAGES[kind](ctx)
+    try:
+        return plan_track_followers(ctx, time_gap=False)
     except PlanningError as exc:
-        if kind != "track" or Flow.of_grid(ctx.grid) is not None:  # no paper fleet in a current
-            raise
         eased = ctx.setup.relaxed(ctx.fleet.separation_margin_cells, str(exc))
         if eased is not None:  # track followers keeping the plain margin (issue 19)
             LOG.info("track followers cannot keep the separation allowance (%s)", exc)
             try:
-                return FOLLOWER_STAGES[kind](replace(ctx, setup=eased))
+                return plan_track_followers(replace(ctx, setup=eased), time_gap=False)
             except PlanningError:
                 pass
-        LOG.info("track followers cannot hold (%s); using the paper's grid followers", exc)
-        motion = plan_grid_followers(ctx)
-        resolved = {**motion.resolved, "followers": "paper", "track_followers_failed": str(exc)}
-        return replace(motion, resolved=resolved)
+    try:
+        motion = FOLLOWER_STAGES[kind](ctx)  # a time gap behind where rigid slots fail
+        gate(ctx.grid, motion, ctx.setup)
+    except (PlanningError, SafetyError) as err:
+        return _choose(ctx, err)
+    flown = _simulated_violations(ctx, motion)
+    if flown == 0:
+        return motion
+    failed = SafetyError(f"followers a time gap behind break {flown} rule(s) flown by unicycles")
+    return _choose(ctx, failed, {"time gap": motion})
+
+
+CANDIDATES: dict[str, FollowerStage] = {
+    "single file": plan_file_followers,
+    "paper": plan_grid_followers,
+}
+"""The strategies tried, in order, where track followers cannot hold."""
+
+
+def _simulated_violations(ctx: FleetContext, motion: FleetMotion) -> int:
+    """How many rules a candidate breaks flown by unicycles (:func:`simulate_fleet`).
+
+    Waits and stops on tiny cells can be sharper than a unicycle tracks.
+    """
+    tracks = plan_tracks(ctx.grid, motion, ctx.names, ctx.speeds_mps)
+    metrics = FleetMetrics(0.0, 0, 0, 0.0, None, 0.0, 0.0, 0.0, 0.0)
+    resolved = {"spacing_m": ctx.setup.spacing_m,
+                "min_separation_m": ctx.setup.sep_cells * ctx.setup.cell_m,
+                "heading_rad": [float(h) for h in motion.headings_rad]}  # fmt: skip
+    plan = FleetPlan(ctx.formation, tracks, metrics, (), {"resolved": resolved}, 0)
+    return len(simulate_fleet(ctx.grid, plan).violations)
+
+
+def _choose(ctx: FleetContext, failed: PlanningError | SafetyError,
+            tried: dict[str, FleetMotion] | None = None) -> FleetMotion:  # fmt: skip
+    """The candidate with the crew's best figures.
+
+    First those that fly without a simulated violation, then the first to
+    arrive, then the larger least separation, then clearance. ``tried`` are
+    motions already planned (the time gap's), compared with the others.
+    """
+    figures: dict[str, dict[str, object]] = {}
+    best: tuple[tuple[float, float, float, float], str, FleetMotion] | None = None
+    stages: dict[str, FollowerStage] = {
+        **{k: (lambda _, m=m: m) for k, m in (tried or {}).items()}, **CANDIDATES}
+    if Flow.of_grid(ctx.grid) is not None:  # no paper fleet in a current
+        stages.pop("paper")
+    for name, stage in stages.items():
+        try:
+            motion = stage(ctx)
+            safety = gate(ctx.grid, motion, ctx.setup)
+        except (PlanningError, SafetyError) as exc:
+            figures[name] = {"failed": str(exc)}
+            continue
+        arrival = max(float(t.t_s[-1]) for t in motion.timed)
+        sep = safety.min_separation_m if safety.min_separation_m is not None else math.inf
+        clear = clearance_m(ctx.grid, safety.min_clearance_m, motion.timed)
+        flown = _simulated_violations(ctx, motion)
+        figures[name] = {"arrival_s": arrival, "min_separation_m": sep, "min_clearance_m": clear,
+                         "simulated_violations": flown}  # fmt: skip
+        key = (float(flown > 0), arrival, -sep, -clear)
+        if best is None or key < best[0]:
+            best = (key, name, motion)
+    if best is None:
+        raise PlanningError(f"{failed}; and no other follower strategy holds: "
+                            + "; ".join(f"{k}: {v['failed']}" for k, v in figures.items()))
+    _, name, motion = best
+    LOG.warning("track followers cannot hold (%s); using %s followers, the first to arrive of %s",
+                failed, name, ", ".join(figures))  # fmt: skip
+    resolved = {**motion.resolved, "follower_strategy": name,
+                "track_followers_failed": str(failed), "strategy_candidates": figures}
+    return replace(motion, resolved=resolved)
 
 
 def _resolved(setup: FleetSetup, motion: FleetMotion) -> dict[str, object]:
