@@ -25,6 +25,12 @@ is wide enough for the formation and turns only where the grown banks do:
    on the grown obstacles, which contain the real ones, so every clearance the
    smoothing keeps holds on the chart too.
 
+All of it runs in a **corridor** (issue 23): the block of chart cells
+(:func:`route_window`) round the colony's path, wide enough that every fine cell the
+least-cost path or the smoothing can reach, and every obstacle within the half-width of
+one, lies in it; the result is that of the whole chart, at a cost that grows with the
+route's length, not with the chart's area.
+
 Growing by the whole half-width costs length where the route bends (about the
 half-width times the angle turned: 2.5 % on a winding channel at 20 m spacing),
 so the largest share of it in :data:`GROWTH_SHARES` is taken whose route kept
@@ -37,7 +43,7 @@ bank is near).
 from __future__ import annotations
 
 import math
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -64,6 +70,54 @@ TURN_ALLOWANCE_RAD = math.radians(10.0)
 """Heading change allowed beyond :data:`TURN_RATIO` (a nearly straight plain route may
 pass an island's corner that a formation must step round)."""
 _FINE_CLEARANCE = 0.05  # the taut string's band on the fine grid, fine cells
+WINDOW_SLACK_CELLS = 3
+"""Chart cells the corridor's window reaches beyond the corridor and the growth it needs."""
+
+
+@dataclass(frozen=True, slots=True)
+class Window:
+    """A block of chart cells, rows ``r0:r1`` and columns ``c0:c1`` (ends excluded)."""
+
+    r0: int
+    r1: int
+    c0: int
+    c1: int
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """(rows, cols) of the block."""
+        return self.r1 - self.r0, self.c1 - self.c0
+
+    @property
+    def slices(self) -> tuple[slice, slice]:
+        """The block as an index of a chart-sized array."""
+        return slice(self.r0, self.r1), slice(self.c0, self.c1)
+
+    def offset_m(self, rows: int, cell_m: float) -> NDArray[np.float64]:
+        """Plane metres to add to a point of the block's own frame for the chart's frame."""
+        return np.array([self.c0 * cell_m, (rows - self.r1) * cell_m], dtype=np.float64)
+
+
+def route_window(shape: tuple[int, int], leader_rc: NDArray[np.int64],
+                 half_cells: float) -> Window:  # fmt: skip
+    """The chart cells the fine grid of :func:`grown_obstacles` needs, for a path and half-width.
+
+    The least-cost path keeps within ``half_cells + CORRIDOR_CELLS`` of the colony's
+    cells and the smoothing within that path's bounding box; whether a fine cell there
+    is tight depends on the obstacles within ``half_cells`` (plus a fine cell) of it.
+    So the bounding box of the colony's cells grown by ``2 half_cells + CORRIDOR_CELLS``
+    (plus :data:`WINDOW_SLACK_CELLS`) holds every cell any of them looks at.
+
+    Examples
+    --------
+    >>> route_window((100, 200), np.array([[50, 10], [52, 90]]), 1.0)
+    Window(r0=43, r1=60, c0=3, c1=98)
+    """
+    rc = np.asarray(leader_rc, dtype=np.int64).reshape(-1, 2)
+    margin = int(math.ceil(2.0 * half_cells + CORRIDOR_CELLS)) + WINDOW_SLACK_CELLS
+    lo = np.maximum(rc.min(axis=0) - margin, 0)
+    hi = np.minimum(rc.max(axis=0) + margin + 1, shape)
+    return Window(int(lo[0]), int(hi[0]), int(lo[1]), int(hi[1]))
 
 
 def fine_factor(half_cells: float) -> int:
@@ -148,7 +202,8 @@ def grown_obstacles(occupancy: NDArray[np.bool_], leader_rc: NDArray[np.int64],
     """
     occ = np.kron(np.asarray(occupancy, dtype=np.uint8), np.ones((k, k), np.uint8)) > 0
     cells = np.asarray(leader_rc, dtype=np.int64) * k + k // 2
-    dist = distance_transform_edt(~occ)
+    # (with no obstacle at all the transform measures to a phantom one off the corner)
+    dist = distance_transform_edt(~occ) if occ.any() else np.full(occ.shape, np.inf)
     ring = ~occ & (dist <= 1.5)
     tight = ~occ & (dist < k * half_cells + 1.0)  # a free fine cell keeps about the half-width
     on_path = np.zeros_like(occ)
@@ -167,14 +222,15 @@ def grown_obstacles(occupancy: NDArray[np.bool_], leader_rc: NDArray[np.int64],
     return None if path is None else (grown, path)
 
 
-def _fine_grid(grid: Grid, occupancy: NDArray[np.bool_], k: int) -> Grid:
-    """A grid of the fine obstacle cells in the chart's plane frame (same origin, cells / k).
+def _fine_grid(grid: Grid, occupancy: NDArray[np.bool_], k: int, window: Window) -> Grid:
+    """A grid of the fine obstacle cells of ``window`` (its own plane frame, cells / k).
 
-    The chart's current, if any, is repeated onto the fine cells.
+    The chart's current there, if any, is repeated onto the fine cells.
     """
     current = None
     if grid.current_mps is not None:
-        current = np.repeat(np.repeat(np.asarray(grid.current_mps), k, axis=0), k, axis=1)
+        block = np.asarray(grid.current_mps)[window.slices]
+        current = np.repeat(np.repeat(block, k, axis=0), k, axis=1)
         current = np.where(occupancy[..., None], np.float32(0.0), current)
     return Grid(occupancy, occupancy.astype(np.float32), np.zeros_like(occupancy),
                 grid.cell_size_m / k, None, 1.0, 0.0, None, grid.source_name,
@@ -214,6 +270,7 @@ def formation_route(grid: Grid, leader_rc: NDArray[np.int64], half_width_m: floa
         None when no share gives one.
     """
     need_m = fleet.track_clearance_cells * grid.cell_size_m
+    cells = np.asarray(leader_rc, dtype=np.int64)
     turn_budget = TURN_RATIO * heading_change_rad(plain.xy_m) + TURN_ALLOWANCE_RAD
     fine_fleet = replace(fleet, track_clearance_cells=_FINE_CLEARANCE)
     obstacles = obstacle_grid(grid)
@@ -222,13 +279,16 @@ def formation_route(grid: Grid, leader_rc: NDArray[np.int64], half_width_m: floa
         if half_cells <= 0:
             return None
         k = fine_factor(half_cells)
-        got = grown_obstacles(grid.occupancy, leader_rc, half_cells, k)
+        window = route_window(grid.occupancy.shape, cells, half_cells)
+        got = grown_obstacles(grid.occupancy[window.slices],
+                              cells - [window.r0, window.c0], half_cells, k)  # fmt: skip
         if got is None:
             continue
         grown, path = got
         path = _corners(path)
-        route = leader_route(_fine_grid(grid, grown, k), path, fine_fleet,
-                             water_speed_mps=water_speed_mps)  # fmt: skip
+        fine = leader_route(_fine_grid(grid, grown, k, window), path, fine_fleet,
+                            water_speed_mps=water_speed_mps)  # fmt: skip
+        route = replace(fine, xy_m=fine.xy_m + window.offset_m(grid.rows, grid.cell_size_m))
         if route.time_s is not None and plain.time_s is not None:
             too_long = route.time_s > max_ratio * plain.time_s
         else:
