@@ -95,12 +95,16 @@ class FenceOutcome:
         Vertices of the unsimplified outline of the route's water (0 if unknown).
     max_items : int
         The fence items the boats store, that the fence was fitted to.
+    traced_cells : int
+        Chart cells upsampled to trace every outline, together: the work, which grows
+        with the route's length, not the chart's area (a debug stat, not in ``summary.json``).
     """
 
     fence: Fence | None
     reason: str | None = None
     outline_vertices: int = 0
     max_items: int = MAX_FENCE_ITEMS
+    traced_cells: int = 0
 
     def record(self) -> dict[str, object]:
         """The ``fence`` entry of ``summary.json`` (plain JSON types)."""

@@ -41,6 +41,11 @@ missions are written without one (:class:`FenceOutcome`). A route that does not
 lie in one connected water region is a :class:`SafetyError`, not a fence that
 does not fit.
 
+Every outline is traced in a window of the chart round the legs it holds (the legs'
+bounding box grown by the corridor), upsampled there only: the region is cut to the
+corridor, so it lies in the window whole and the outline is the whole chart's, at a
+cost that grows with the route's length, not the chart's area (issue 23).
+
 "Water" is the chart's water before the clearance was added (``land_fraction``
 below the expansion rate, or a free cell), so the fence lets a vessel use the
 clearance band but not cross land.
@@ -108,12 +113,36 @@ class _Canvas:
     s: int
     corridor_m: float
     margin_m: float
-    water_up: NDArray[np.uint8]
+    water: NDArray[np.bool_]
     frame: GeoFrame
+    traced: list[int]  # chart cells upsampled so far (one counter, shared)
 
 
-def _route_mask(canvas: _Canvas, lines: Sequence[NDArray[np.float64]]) -> NDArray[np.uint8]:
+@dataclass(frozen=True, slots=True)
+class _Mask:
+    """An upsampled mask of a window of the chart; ``(x0, y0)`` its top-left, upsampled pixels."""
+
+    mask: NDArray[np.uint8]
+    x0: int
+    y0: int
+
+
+def _window(canvas: _Canvas, cr: NDArray[np.float64]) -> tuple[slice, slice]:
+    """Chart cells (rows, cols) within the corridor (and two cells) of points ``(col_f, row_f)``."""
+    grid = canvas.grid
+    reach = canvas.corridor_m / grid.cell_size_m + 2.0
+    lo = np.floor(cr.min(axis=0) - reach).astype(np.int64)
+    hi = np.ceil(cr.max(axis=0) + reach).astype(np.int64) + 1
+    c0, r0 = max(int(lo[0]), 0), max(int(lo[1]), 0)
+    c1, r1 = min(int(hi[0]), grid.cols), min(int(hi[1]), grid.rows)
+    return slice(r0, max(r1, r0 + 1)), slice(c0, max(c1, c0 + 1))
+
+
+def _route_mask(canvas: _Canvas, lines: Sequence[NDArray[np.float64]]) -> _Mask:
     """Upsampled mask of the water component the lines lie in, cut to the corridor.
+
+    Only the window of :func:`_window` round the lines is upsampled: every pixel within
+    the corridor of a line lies in it, and so does the component (it is cut to the corridor).
 
     Raises
     ------
@@ -121,18 +150,24 @@ def _route_mask(canvas: _Canvas, lines: Sequence[NDArray[np.float64]]) -> NDArra
         When the lines' points lie in more than one such component.
     """
     grid, s = canvas.grid, canvas.s
-    height, width = canvas.water_up.shape
-    route = np.zeros((height, width), dtype=np.uint8)
+    height, width = grid.rows * s, grid.cols * s
+    grid_f = [xy_m_to_grid_f(line, grid.rows, grid.cell_size_m) for line in lines]
+    rows, cols = _window(canvas, np.vstack(grid_f))
+    x0, y0 = cols.start * s, rows.start * s
+    water_up = np.kron(canvas.water[rows, cols].astype(np.uint8), np.ones((s, s), np.uint8))
+    canvas.traced[0] += water_up.size // (s * s)
+    route = np.zeros(water_up.shape, dtype=np.uint8)
     seeds: list[tuple[int, int]] = []
-    for line in lines:
-        cr = xy_m_to_grid_f(line, grid.rows, grid.cell_size_m) * s - 0.5
-        fixed = np.round(cr * 16).astype(np.int32).reshape(-1, 1, 2)
-        cv2.polylines(route, [fixed], False, 1, thickness=1, lineType=cv2.LINE_8, shift=4)
+    for line_f in grid_f:
+        cr = line_f * s - 0.5
+        fixed = np.round(cr * 16).astype(np.int32).reshape(-1, 1, 2) - [16 * x0, 16 * y0]
+        cv2.polylines(route, [fixed.astype(np.int32)], False, 1, thickness=1,
+                      lineType=cv2.LINE_8, shift=4)  # fmt: skip
         for x, y in np.round(cr).astype(int):
-            seeds.append((int(np.clip(y, 0, height - 1)), int(np.clip(x, 0, width - 1))))
+            seeds.append((int(np.clip(y, 0, height - 1)) - y0, int(np.clip(x, 0, width - 1)) - x0))
     corridor_px = canvas.corridor_m / grid.cell_size_m * s
     dist = cv2.distanceTransform((1 - route).astype(np.uint8), cv2.DIST_L2, 5)
-    region = (canvas.water_up.astype(bool) & (dist <= corridor_px)).astype(np.uint8)
+    region = (water_up.astype(bool) & (dist <= corridor_px)).astype(np.uint8)
     _, labels = cv2.connectedComponents(region, connectivity=4)
     seed_labels = {int(labels[r, c]) for r, c in seeds} - {0}
     if len(seed_labels) != 1:
@@ -140,13 +175,17 @@ def _route_mask(canvas: _Canvas, lines: Sequence[NDArray[np.float64]]) -> NDArra
             "the route's waypoints do not lie in one connected water region of the chart "
             f"({len(seed_labels)} regions); no fence can hold them", vertices=False)
     mask: NDArray[np.uint8] = np.asarray(labels == seed_labels.pop(), dtype=np.uint8)
-    return mask
+    return _Mask(mask, x0, y0)
 
 
-def _outline(mask: NDArray[np.uint8]) -> tuple[NDArray[np.int32], list[NDArray[np.int32]]]:
-    """The outer contour of a mask's largest region and the contours of its holes."""
-    contours, hierarchy = cv2.findContours(mask, cv2.RETR_CCOMP, cv2.CHAIN_APPROX_SIMPLE)
-    outlines = [np.asarray(c, dtype=np.int32) for c in contours]
+def _outline(found: _Mask) -> tuple[NDArray[np.int32], list[NDArray[np.int32]]]:
+    """The outer contour of a mask's largest region and the contours of its holes.
+
+    The contours are in the whole chart's upsampled pixels.
+    """
+    contours, hierarchy = cv2.findContours(found.mask, cv2.RETR_CCOMP, cv2.CHAIN_APPROX_SIMPLE)
+    shift = np.array([found.x0, found.y0], dtype=np.int32)
+    outlines = [np.asarray(c, dtype=np.int32) + shift for c in contours]
     outer = [i for i in range(len(outlines)) if hierarchy[0][i][3] == -1]
     top = max(outer, key=lambda i: cv2.contourArea(outlines[i]))
     holes = [outlines[i] for i in range(len(outlines)) if hierarchy[0][i][3] == top]
@@ -260,7 +299,7 @@ def _inclusions(canvas: _Canvas, outer: NDArray[np.int32], names: Sequence[str],
 def _islands(canvas: _Canvas, holes: Sequence[NDArray[np.int32]], names: Sequence[str],
              lines: Sequence[NDArray[np.float64]], budget: int) -> list[FencePolygon]:
     """Exclusion polygons of the islands, nearest the route first, within ``budget`` items."""
-    water = _water(canvas.grid)
+    water = canvas.water
     points = np.vstack([line for line in lines if len(line)])
     found = []
     for k, hole in enumerate(holes):
@@ -286,8 +325,11 @@ def _islands(canvas: _Canvas, holes: Sequence[NDArray[np.int32]], names: Sequenc
 
 
 def _build(grid: Grid, tracks: Sequence[Track], margin_m: float, corridor_m: float | None,
-           max_items: int) -> tuple[Fence, int]:
-    """The fence (module steps 1-3) and the raw outline's vertex count; raises _NoFit."""
+           max_items: int, traced: list[int] | None = None) -> tuple[Fence, int]:
+    """The fence (module steps 1-3) and the raw outline's vertex count; raises _NoFit.
+
+    ``traced[0]`` is raised by the chart cells upsampled to trace outlines.
+    """
     if grid.georef is None:
         raise ChartError(f"grid from {grid.source_name} has no geo-reference: no fence")
     if not tracks:
@@ -297,9 +339,8 @@ def _build(grid: Grid, tracks: Sequence[Track], margin_m: float, corridor_m: flo
     corridor = corridor_m if corridor_m is not None else max(
         50.0, 4 * grid.cell_size_m, 4 * margin_m)
     s = _upsample_factor(grid)
-    water_up = np.asarray(
-        np.kron(_water(grid).astype(np.uint8), np.ones((s, s), dtype=np.uint8)), dtype=np.uint8)
-    canvas = _Canvas(grid, s, corridor, margin_m, water_up, GeoFrame.for_grid(grid))
+    canvas = _Canvas(grid, s, corridor, margin_m, _water(grid), GeoFrame.for_grid(grid),
+                     [0] if traced is None else traced)
     names = [t.name for t in tracks]
     lines = track_polylines_xy(tracks)
     try:
@@ -387,19 +428,20 @@ def fit_fence(
     SafetyError
         When the route does not lie in one connected water region (it crosses land).
     """
+    traced = [0]
     try:
-        fence, raw = _build(grid, tracks, margin_m, None, max_items)
+        fence, raw = _build(grid, tracks, margin_m, None, max_items, traced)
     except _NoFit as exc:
         reason = f"no geofence within the boats' limits holds the route: {exc.problem}"
         LOG.warning("missions written without a geofence: %s", reason)
-        return FenceOutcome(None, reason, exc.outline_vertices, max_items)
+        return FenceOutcome(None, reason, exc.outline_vertices, max_items, traced[0])
     LOG.info("fence: %d inclusion and %d exclusion polygon(s), %d items (outline %d vertices)",
              len(fence.inclusions), len(fence.polygons) - len(fence.inclusions), fence.items,
              raw)
     if fence.needs_inclusion_union:
         LOG.warning("the geofence has %d inclusion polygons along the route: set FENCE_OPTIONS "
                     "bit 1 (union of inclusion areas) on the boats", len(fence.inclusions))
-    return FenceOutcome(fence, None, raw, max_items)
+    return FenceOutcome(fence, None, raw, max_items, traced[0])
 
 
 def _is_island(contour: NDArray[np.int32], s: int, water: NDArray[np.bool_]) -> bool:
@@ -407,9 +449,13 @@ def _is_island(contour: NDArray[np.int32], s: int, water: NDArray[np.bool_]) -> 
     area_cells = cv2.contourArea(contour) / (s * s)
     if area_cells < 1.0:
         return False
-    hole = np.zeros((water.shape[0] * s, water.shape[1] * s), dtype=np.uint8)
-    cv2.fillPoly(hole, [contour], 1)
-    land_up = np.kron((~water).astype(np.uint8), np.ones((s, s), dtype=np.uint8))
+    # only the cells of the contour's bounding box (upsampled pixels x, y, width, height)
+    x, y, w, h = cv2.boundingRect(contour)
+    c0, r0 = x // s, y // s
+    c1, r1 = min(-(-(x + w) // s), water.shape[1]), min(-(-(y + h) // s), water.shape[0])
+    land_up = np.kron((~water[r0:r1, c0:c1]).astype(np.uint8), np.ones((s, s), dtype=np.uint8))
+    hole = np.zeros(land_up.shape, dtype=np.uint8)
+    cv2.fillPoly(hole, [contour - np.array([c0 * s, r0 * s], dtype=np.int32)], 1)
     inside = hole.astype(bool)
     return bool(land_up[inside].mean() >= 0.5) if inside.any() else False
 

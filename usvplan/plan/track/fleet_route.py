@@ -98,6 +98,22 @@ class Window:
         return np.array([self.c0 * cell_m, (rows - self.r1) * cell_m], dtype=np.float64)
 
 
+@dataclass(slots=True)
+class CorridorWork:
+    """What :func:`formation_route` allocated at fine resolution (a debug stat, issue 23).
+
+    Attributes
+    ----------
+    fine_cells : int
+        Fine cells of every fine grid built, all shares tried together.
+    grids : int
+        Fine grids built (one a share of :data:`GROWTH_SHARES` tried).
+    """
+
+    fine_cells: int = 0
+    grids: int = 0
+
+
 def route_window(shape: tuple[int, int], leader_rc: NDArray[np.int64],
                  half_cells: float) -> Window:  # fmt: skip
     """The chart cells the fine grid of :func:`grown_obstacles` needs, for a path and half-width.
@@ -239,7 +255,8 @@ def _fine_grid(grid: Grid, occupancy: NDArray[np.bool_], k: int, window: Window)
 
 def formation_route(grid: Grid, leader_rc: NDArray[np.int64], half_width_m: float,
                     fleet: FleetParams, plain: LeaderRoute, *, max_ratio: float = 1.015,
-                    water_speed_mps: float | None = None) -> LeaderRoute | None:  # fmt: skip
+                    water_speed_mps: float | None = None,
+                    work: CorridorWork | None = None) -> LeaderRoute | None:  # fmt: skip
     """The leader's route pulled taut around the obstacles grown by (a share of) the half-width.
 
     Parameters
@@ -260,6 +277,8 @@ def formation_route(grid: Grid, leader_rc: NDArray[np.int64], half_width_m: floa
         The leader's planned speed through the water. With it and a current on the
         grid (``plain.time_s`` set) the route is smoothed for time and may take at
         most ``max_ratio`` times as long as ``plain`` instead (issue 19).
+    work : CorridorWork, optional
+        Counts the fine cells allocated (it grows with the route, not the chart).
 
     Returns
     -------
@@ -282,6 +301,9 @@ def formation_route(grid: Grid, leader_rc: NDArray[np.int64], half_width_m: floa
         window = route_window(grid.occupancy.shape, cells, half_cells)
         got = grown_obstacles(grid.occupancy[window.slices],
                               cells - [window.r0, window.c0], half_cells, k)  # fmt: skip
+        if work is not None:
+            work.fine_cells += window.shape[0] * window.shape[1] * k * k
+            work.grids += 1
         if got is None:
             continue
         grown, path = got
