@@ -8,6 +8,7 @@ fine cells, the chart cells the fence traces) must be too, and so must its resul
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from export_fixtures import CELL_M, make_grid, make_track
 
 from usvplan.export.missions.fence_build import fit_fence
@@ -81,3 +82,33 @@ def test_fence_traces_the_same_pixels_on_a_larger_chart():
     assert small.traced_cells > 0
     assert big.traced_cells == small.traced_cells
     # (the outline itself is traced finer on a smaller chart: _upsample_factor)
+
+
+def _brute_clearance_m(grid, xy: np.ndarray) -> float:
+    """Least distance from every leg to every land square, no index (grid units, then metres)."""
+    from usvplan.frames import xy_m_to_grid_f
+    from usvplan.plan.safety.square_distance import segment_square_distances
+
+    pts = xy_m_to_grid_f(xy, grid.rows, grid.cell_size_m)
+    rr, cc = np.nonzero(grid.land_fraction >= grid.expansion_rate)
+    corners = np.stack([cc, rr], axis=1).astype(np.float64)
+    best = np.inf
+    for a, b in zip(pts[:-1], pts[1:], strict=True):
+        best = min(best, float(segment_square_distances(a, b, corners).min()))
+    return best * grid.cell_size_m
+
+
+def test_clearance_is_exact_when_the_nearest_land_is_beyond_the_index_block():
+    from usvplan.plan.safety.checks import min_clearance_m
+
+    occ = np.zeros((200, 220), dtype=bool)
+    occ[0, :] = True  # the only land: far above a track in the lake's south
+    occ[150:152, 30:32] = True  # a rock near the second track
+    grid = make_grid(occupancy=occ)
+    rows = grid.rows
+    far = np.array([[(20.3 + i) * CELL_M, (rows - 190.7) * CELL_M] for i in range(0, 150, 30)])
+    near = np.array([[25.2 * CELL_M, (rows - 148.4) * CELL_M], [40.0 * CELL_M,
+                     (rows - 160.1) * CELL_M]])  # fmt: skip
+    for xy in (far, near):
+        # (the exact search cuts long legs in pieces: the last digit may differ)
+        assert min_clearance_m(grid, xy) == pytest.approx(_brute_clearance_m(grid, xy), rel=1e-12)

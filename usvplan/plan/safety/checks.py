@@ -192,20 +192,41 @@ def min_clearance_m(grid: Grid, track_xy_m: ArrayLike) -> float:
     0.5
     """
     xy = _as_track(track_xy_m, "track_xy_m")
-    return _LandIndex.of(grid).clearance_m(grid, xy)
+    return _LandIndex.of(grid, [xy]).clearance_m(grid, xy)
+
+
+_INDEX_REACH_CELLS = 16  # the nearest-land map covers the tracks' cells and this much round
 
 
 @dataclass(frozen=True, slots=True)
 class _LandIndex:
-    """Raw land cells and, for every cell, the nearest land cell (a Euclidean distance map)."""
+    """Raw land cells and, for the cells round some tracks, the nearest land cell.
+
+    The nearest-land map (a Euclidean feature transform) only gives each vertex an
+    upper bound on the clearance, which the exact search then lowers, looking at the
+    land squares within it; any land square's distance is such a bound. So the map is
+    made on the block of cells round the tracks' vertices (issue 23: its cost grows
+    with the route, not the chart) and the answer is the same; only when that block
+    holds no land is it made over the whole chart.
+    """
 
     land: NDArray[np.bool_]
     near_r: NDArray[np.int64]
     near_c: NDArray[np.int64]
+    r0: int = 0
+    c0: int = 0
 
     @staticmethod
-    def of(grid: Grid) -> _LandIndex:
+    def of(grid: Grid, tracks: Sequence[NDArray[np.float64]] = ()) -> _LandIndex:
         land = _land_mask(grid)
+        if tracks:
+            cells = np.vstack([_vertex_cells(grid, xy) for xy in tracks])
+            lo = np.maximum(cells.min(axis=0) - _INDEX_REACH_CELLS, 0)
+            hi = np.minimum(cells.max(axis=0) + _INDEX_REACH_CELLS + 1, land.shape)
+            block = land[lo[0]:hi[0], lo[1]:hi[1]]
+            if block.any():
+                _, (near_r, near_c) = ndimage.distance_transform_edt(~block, return_indices=True)
+                return _LandIndex(land, near_r + lo[0], near_c + lo[1], int(lo[0]), int(lo[1]))
         if not land.any():
             empty = np.zeros((0, 0), dtype=np.int64)
             return _LandIndex(land, empty, empty)
@@ -217,17 +238,25 @@ class _LandIndex:
         land = self.land
         if self.near_r.size == 0:
             return math.inf
-        rows, cols = land.shape
         pts = xy_m_to_grid_f(xy, grid.rows, grid.cell_size_m)  # (col_f, row_f)
         # upper bound: each vertex's distance to the land cell nearest to its cell's centre
-        vr = np.clip(np.floor(pts[:, 1]).astype(np.int64), 0, rows - 1)
-        vc = np.clip(np.floor(pts[:, 0]).astype(np.int64), 0, cols - 1)
+        # (in the map's block, which holds every vertex cell of the tracks it was made for)
+        vr, vc = _vertex_cells(grid, xy).T
+        vr, vc = vr - self.r0, vc - self.c0
         near = np.stack([self.near_c[vr, vc], self.near_r[vr, vc]], axis=1).astype(np.float64)
         gap = np.maximum(np.maximum(near - pts, pts - (near + 1.0)), 0.0)
         bound = float(np.hypot(gap[:, 0], gap[:, 1]).min())
         p0, p1 = _pieces(pts, _PIECE_CELLS)
         bound, _ = pieces_bound(land, p0, p1, bound)
         return max(bound, 0.0) * grid.cell_size_m
+
+
+def _vertex_cells(grid: Grid, xy: NDArray[np.float64]) -> NDArray[np.int64]:
+    """The (row, col) of the cell of every vertex, clipped to the grid."""
+    pts = xy_m_to_grid_f(xy, grid.rows, grid.cell_size_m)
+    vr = np.clip(np.floor(pts[:, 1]).astype(np.int64), 0, grid.rows - 1)
+    vc = np.clip(np.floor(pts[:, 0]).astype(np.int64), 0, grid.cols - 1)
+    return np.stack([vr, vc], axis=1)
 
 
 _PIECE_CELLS = 8.0  # long legs are searched in pieces this long (grid units)
@@ -467,7 +496,7 @@ def check_fleet(grid: Grid, tracks: Sequence[TimedPath], min_separation_m: float
     for tr in tracks:
         _check_timed(tr)
         check_track_clear(grid, tr.xy_m, tr.name)
-    index = _LandIndex.of(grid)
+    index = _LandIndex.of(grid, [np.asarray(tr.xy_m, dtype=np.float64) for tr in tracks])
     clearance = min(
         (index.clearance_m(grid, np.asarray(tr.xy_m, dtype=np.float64)) for tr in tracks),
         default=math.inf,
