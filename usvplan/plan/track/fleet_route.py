@@ -198,9 +198,10 @@ def grown_obstacles(occupancy: NDArray[np.bool_], leader_rc: NDArray[np.int64],
     Parameters
     ----------
     occupancy : (rows, cols) bool
-        The chart's obstacle cells.
+        The chart's obstacle cells, or a block of them that holds everything the
+        path and its growth reach (:func:`route_window`).
     leader_rc : (n, 2) int
-        The colony's cell path (row, col).
+        The colony's cell path (row, col) in ``occupancy``.
     half_cells : float
         The formation's half-width, chart cells.
     k : int
@@ -222,6 +223,7 @@ def grown_obstacles(occupancy: NDArray[np.bool_], leader_rc: NDArray[np.int64],
     dist = distance_transform_edt(~occ) if occ.any() else np.full(occ.shape, np.inf)
     ring = ~occ & (dist <= 1.5)
     tight = ~occ & (dist < k * half_cells + 1.0)  # a free fine cell keeps about the half-width
+    del dist  # the one float array at fine resolution besides the path's cost
     on_path = np.zeros_like(occ)
     on_path[cells[:, 0], cells[:, 1]] = True
     corridor = _near(on_path, k * (half_cells + CORRIDOR_CELLS)) & ~occ & ~ring
@@ -299,8 +301,8 @@ def formation_route(grid: Grid, leader_rc: NDArray[np.int64], half_width_m: floa
             return None
         k = fine_factor(half_cells)
         window = route_window(grid.occupancy.shape, cells, half_cells)
-        got = grown_obstacles(grid.occupancy[window.slices],
-                              cells - [window.r0, window.c0], half_cells, k)  # fmt: skip
+        local = cells - np.array([window.r0, window.c0], dtype=np.int64)
+        got = grown_obstacles(grid.occupancy[window.slices], local, half_cells, k)
         if work is not None:
             work.fine_cells += window.shape[0] * window.shape[1] * k * k
             work.grids += 1
