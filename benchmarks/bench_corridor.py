@@ -48,6 +48,7 @@ CELL_M = 25.0
 WIDTH_CELLS = 8.0
 ROUTE_SERIES = ((600, 40), (1200, 40), (2400, 40))
 AREA_SERIES = ((600, 300), (600, 600))
+NOTES = "<!-- notes: kept when the tables are written again -->"
 POST_COLONY = ("smoothing", "followers", "schedule", "checks", "fence", "missions",
                "simulate", "check")  # fmt: skip
 
@@ -156,7 +157,10 @@ def main(argv: list[str] | None = None) -> int:
                           f"colony {got.stages.get('colony', 0):5.1f} s  post-colony "
                           f"{_post(got):5.1f} s  peak {got.peak_mb:6.0f} MB", flush=True)
     lines = _report(results, charts, fleets, list(trees), args)
-    args.out.write_text("\n".join(lines) + "\n")
+    notes = ""  # a hand-written part below the marker is kept
+    if args.out.exists() and NOTES in args.out.read_text():
+        notes = args.out.read_text().split(NOTES, 1)[1]
+    args.out.write_text("\n".join(lines) + "\n\n" + NOTES + notes)
     print(f"wrote {args.out}")
     return 0
 
