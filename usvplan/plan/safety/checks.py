@@ -128,15 +128,22 @@ def _clearances(occupancy: NDArray[np.bool_], p0: NDArray[np.float64],
         return out
     half = 0.5 * np.hypot(*(b - a).T)
     k = int(math.ceil(float(half.max()) + reach_cells)) + 1
-    pad = np.pad(occ, k, constant_values=True)
     mid = 0.5 * (a + b)
     col = np.floor(mid[:, 0]).astype(np.int64)
     row = np.floor(mid[:, 1]).astype(np.int64)
     inside = (col >= 0) & (col < occ.shape[1]) & (row >= 0) & (row < occ.shape[0])
     out[~inside] = 0.0  # a midpoint off the grid is on the grid's edge or beyond it
     idx = np.flatnonzero(inside)
+    if idx.size == 0:
+        return out
     near = out[idx]
-    clearances_near(pad, k, a[idx], b[idx], row[idx], col[idx], near, points)
+    # only the block within k cells of the midpoints (issue 23), off-grid cells obstacles
+    r0, c0 = int(row[idx].min()) - k, int(col[idx].min()) - k
+    r1, c1 = int(row[idx].max()) + k + 1, int(col[idx].max()) + k + 1
+    block = np.ones((r1 - r0, c1 - c0), dtype=bool)
+    gr, gc = slice(max(r0, 0), min(r1, occ.shape[0])), slice(max(c0, 0), min(c1, occ.shape[1]))
+    block[gr.start - r0:gr.stop - r0, gc.start - c0:gc.stop - c0] = occ[gr, gc]
+    clearances_near(block, k, a[idx], b[idx], row[idx], col[idx], near, points, r0, c0)
     out[idx] = near
     return out
 

@@ -79,10 +79,11 @@ def segment_square_distances(p0: NDArray[np.float64], p1: NDArray[np.float64],
 @kernel
 def clearances_near(pad: NDArray[np.bool_], k: int, p0: NDArray[np.float64],
                     p1: NDArray[np.float64], row: NDArray[np.int64], col: NDArray[np.int64],
-                    out: NDArray[np.float64], points: bool) -> None:  # fmt: skip
+                    out: NDArray[np.float64], points: bool, r0: int, c0: int) -> None:  # fmt: skip
     """Lower ``out[j]`` to segment j's distance to every obstacle square within ``k`` cells.
 
-    ``pad`` is the occupancy padded by ``k`` obstacle cells on every side;
+    ``pad`` is a block of the occupancy whose cell ``[0, 0]`` is the grid's ``(r0, c0)``,
+    cells off the grid obstacles, holding every cell within ``k`` of the midpoints;
     ``(row[j], col[j])`` the (on-grid) cell of segment j's midpoint. With
     ``points`` the segments have zero length and only their ends' gaps count
     (the same numbers: a corner of the square is never nearer than the gap).
@@ -92,7 +93,7 @@ def clearances_near(pad: NDArray[np.bool_], k: int, p0: NDArray[np.float64],
             r = row[j] + dr
             for dc in range(-k, k + 1):
                 c = col[j] + dc
-                if not pad[r + k, c + k]:
+                if not pad[r - r0, c - c0]:
                     continue
                 if points:
                     d = _end_gap(p0[j, 0], p0[j, 1], float(c), float(r))
