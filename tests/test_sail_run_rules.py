@@ -70,7 +70,9 @@ def test_boats_steered_together_hold_on_separation(run_dir):
         modes = [b.view().mode for b in boats]
     assert outcome.status == "held"
     assert outcome.holds[0].rule == "separation"
-    assert outcome.holds[0].vessel == "leader+follower1"
+    # the boat set east is one of the pair (which neighbour it reaches first depends on how far
+    # it drifted while the fleet armed, and that on the machine's load)
+    assert "follower1" in outcome.holds[0].vessel.split("+")
     assert modes == [MODE_LOITER] * 3
 
 
