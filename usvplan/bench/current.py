@@ -41,6 +41,7 @@ from scipy.sparse.csgraph import dijkstra
 
 from usvplan.bench.reach import EAST, VESSEL_MPS, WEST, reach_grid
 from usvplan.errors import UsvplanError
+from usvplan.plan.current import fleet_water_speed_mps
 from usvplan.plan.fleet.ground_speed import Flow, leg_water_speeds
 from usvplan.plan.fleet.orchestrate import plan_fleet
 from usvplan.plan.formation import formation_by_name
@@ -182,8 +183,30 @@ def _formation(name: str) -> Formation:
     )  # fmt: skip
 
 
+def planned_water_mps(plan: FleetPlan | None, formation: Formation, fleet: FleetParams) -> float:
+    """The speed through the water a plan was made for: its leader's planned speed, m/s.
+
+    The schedule sails every vessel at ``speed_margin`` of its top speed through the
+    water (issue 19, item 4), and :func:`usvplan.plan.fleet.margins.with_tracking_clearance`
+    may lower that margin; the reference must be timed at the same speed, or a plan at
+    0.9 of the top speed is compared with a route sailed flat out.
+    """
+    resolved = {} if plan is None else plan.parameters.get("resolved", {})
+    speeds = resolved.get("planned_speed_mps") if isinstance(resolved, dict) else None
+    if isinstance(speeds, dict) and speeds:
+        return float(min(speeds.values()))
+    margin = resolved.get("speed_margin") if isinstance(resolved, dict) else None
+    if isinstance(margin, int | float):
+        fleet = dataclasses.replace(fleet, speed_margin=float(margin))
+    return fleet_water_speed_mps(formation, fleet)
+
+
 def _sailed(plan: FleetPlan, grid: Grid) -> tuple[float, float]:
-    """The leader's simulated arrival in the grid's current (s) and the worst water need ratio."""
+    """The leader's simulated arrival in the grid's current (s) and the worst water need ratio.
+
+    The ratio is each leg's need through the water over its vessel's *planned* speed
+    (``resolved.planned_speed_mps``; the top speed times the speed margin).
+    """
     from usvplan.plan.safety.simulate import simulate_fleet
 
     planned = plan.tracks[0].waypoints[-1].t_s
@@ -192,34 +215,47 @@ def _sailed(plan: FleetPlan, grid: Grid) -> tuple[float, float]:
     d = np.hypot(*(sim.traces[0].xy_m - [end.xy.x_m, end.xy.y_m]).T)
     arrival = float(sim.t_s[np.argmax(d < 1.0)]) if (d < 1.0).any() else math.inf
     flow = Flow.of_grid(grid)
+    resolved = plan.parameters.get("resolved", {})
+    speeds = resolved.get("planned_speed_mps", {}) if isinstance(resolved, dict) else {}
+    margin = resolved.get("speed_margin", 1.0) if isinstance(resolved, dict) else 1.0
     worst = 0.0
     if flow is not None:
         for tr in plan.tracks:
             xy = np.array([[w.xy.x_m, w.xy.y_m] for w in tr.waypoints])
             t = np.array([w.t_s for w in tr.waypoints])
+            speed = float(speeds.get(tr.name, float(margin) * tr.max_speed_mps))
             worst = max(worst, float(leg_water_speeds(xy, t, flow).water_mps.max(initial=0.0))
-                        / tr.max_speed_mps)  # fmt: skip
+                        / speed)  # fmt: skip
     return arrival, worst
 
 
 def run_case(fleet_name: str, upstream: bool, seed: int, aco: AcoParams) -> list[CurrentRow]:
-    """Every planner's row on one case (picklable task)."""
+    """Every planner's row on one case (picklable task).
+
+    The lattice routes are timed at the plan's planned speed through the water
+    (:func:`planned_water_mps`), the speed the plan itself sails at.
+    """
     grid = reach_grid()
     still = reach_grid(current=False)
     start, goal = (EAST, WEST) if upstream else (WEST, EAST)
     case = f"{fleet_name}, {'upstream' if upstream else 'downstream'}"
-    ref = lattice_routes(grid, start, goal, VESSEL_MPS)
+    formation = _formation(fleet_name)
+    fleet = FleetParams(spacing_m=SPACING_M) if formation.followers else FleetParams()
+    plans: list[tuple[str, FleetPlan | None, str]] = []
+    for label, chart in (("plan", grid), ("plan ignoring the current", still)):
+        try:
+            plans.append((label, plan_fleet(chart, formation, start, goal, aco=aco, fleet=fleet,
+                                            rng=seed), ""))  # fmt: skip
+        except UsvplanError as exc:
+            plans.append((label, None, str(exc)))
+    ref = lattice_routes(grid, start, goal, planned_water_mps(plans[0][1], formation, fleet))
     rows = [CurrentRow(case, "reference (lattice, fastest)", ref.reference_s, 1.0, None, None,
                        None),
             CurrentRow(case, "shortest route (lattice)", ref.shortest_s,
                        ref.shortest_s / ref.reference_s, None, None, None)]  # fmt: skip
-    formation = _formation(fleet_name)
-    fleet = FleetParams(spacing_m=SPACING_M) if formation.followers else FleetParams()
-    for label, chart in (("plan", grid), ("plan ignoring the current", still)):
-        try:
-            plan = plan_fleet(chart, formation, start, goal, aco=aco, fleet=fleet, rng=seed)
-        except UsvplanError as exc:
-            rows.append(CurrentRow(case, label, math.nan, math.nan, None, None, None, str(exc)))
+    for label, plan, note in plans:
+        if plan is None:
+            rows.append(CurrentRow(case, label, math.nan, math.nan, None, None, None, note))
             continue
         arrival, worst = _sailed(plan, grid)
         planned = plan.tracks[0].waypoints[-1].t_s
