@@ -97,6 +97,9 @@ def water_speed_needed_mps(
 #: a dynamic programme over chords still ends, and larger than any real time index.
 BLOCKED_COST_PER_CELL = 1e9
 
+#: Pieces per cell of length a chord is timed in (:func:`chord_cost`).
+CHORD_PIECES_PER_CELL = 4
+
 
 @dataclass(frozen=True, slots=True)
 class Water:
@@ -196,18 +199,51 @@ def ground_speed(u: float, v: float, east: float, north: float, speed: float) ->
 
 
 @kernel
+def current_bilinear(
+    current: NDArray[np.float64], col_f: float, row_f: float
+) -> tuple[float, float]:
+    """The current ``(u, v)`` at grid point ``(col_f, row_f)``, bilinear between cell centres.
+
+    The sampler of :func:`usvplan.plan.safety.flow_field.current_at` (which the schedule,
+    the check simulation and the simulated boat sail in) in grid coordinates: cell
+    ``(r, c)`` holds its current at ``(c + 1/2, r + 1/2)``, held beyond the outer centres;
+    obstacle cells carry zero, so the flow tapers across the last half cell before a bank.
+    (Kept here because the planner's ground may not import its safety layer.)
+    """
+    rows = current.shape[0]
+    cols = current.shape[1]
+    fc = min(max(col_f - 0.5, 0.0), cols - 1.0)
+    fr = min(max(row_f - 0.5, 0.0), rows - 1.0)
+    c0 = min(int(math.floor(fc)), max(cols - 2, 0))
+    r0 = min(int(math.floor(fr)), max(rows - 2, 0))
+    c1 = min(c0 + 1, cols - 1)
+    r1 = min(r0 + 1, rows - 1)
+    a = fc - c0
+    b = fr - r0
+    w00 = (1.0 - a) * (1.0 - b)
+    w01 = a * (1.0 - b)
+    w10 = (1.0 - a) * b
+    w11 = a * b
+    u = (w00 * current[r0, c0, 0] + w01 * current[r0, c1, 0] + w10 * current[r1, c0, 0]
+         + w11 * current[r1, c1, 0])
+    v = (w00 * current[r0, c0, 1] + w01 * current[r0, c1, 1] + w10 * current[r1, c0, 1]
+         + w11 * current[r1, c1, 1])
+    return u, v
+
+
+@kernel
 def chord_cost(
     current: NDArray[np.float64], speed: float, c0: float, r0: float, c1: float, r1: float
 ) -> float:
     """Time index (still-water cells) of the chord between grid points ``(col_f, row_f)``.
 
-    The chord is cut into ``2 ceil(length)`` equal pieces (at least 2), each timed in the
-    current of the cell under its midpoint, so between two neighbouring cell centres it is
-    exactly the move of :func:`usvplan.plan.colony.costs.move_costs` (half in each cell). A
-    chord the vessel cannot make good costs :data:`BLOCKED_COST_PER_CELL` per cell of length.
+    The chord is cut into ``CHORD_PIECES_PER_CELL ceil(length)`` equal pieces (at least
+    that many), each timed in the current at its midpoint, bilinear between the cell
+    centres (:func:`current_bilinear`): the water the schedule's clock and the check
+    simulation sail in, so pruning, the taut string and the smoothing minimise the time
+    the plan will take, down to the slack water in the last half cell by a bank. A chord
+    the vessel cannot make good costs :data:`BLOCKED_COST_PER_CELL` per cell of length.
     """
-    rows = current.shape[0]
-    cols = current.shape[1]
     dc = c1 - c0
     dr = r1 - r0
     length = math.sqrt(dc * dc + dr * dr)
@@ -215,18 +251,15 @@ def chord_cost(
         return 0.0
     east = dc / length
     north = -dr / length
-    n = 2 * int(math.ceil(length - 1e-9))
-    if n < 2:
-        n = 2
+    n = CHORD_PIECES_PER_CELL * int(math.ceil(length - 1e-9))
+    if n < CHORD_PIECES_PER_CELL:
+        n = CHORD_PIECES_PER_CELL
     piece = length / n
     total = 0.0
     for i in range(n):
         t = (i + 0.5) / n
-        row = int(math.floor(r0 + t * dr))
-        col = int(math.floor(c0 + t * dc))
-        row = min(max(row, 0), rows - 1)
-        col = min(max(col, 0), cols - 1)
-        g = ground_speed(current[row, col, 0], current[row, col, 1], east, north, speed)
+        u, v = current_bilinear(current, c0 + t * dc, r0 + t * dr)
+        g = ground_speed(u, v, east, north, speed)
         if not math.isfinite(g):
             return BLOCKED_COST_PER_CELL * length
         total += piece * speed / g

@@ -28,6 +28,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from usvplan.frames import cells_to_xy_m
+from usvplan.plan.colony.refine import refine_in_corridor
 from usvplan.plan.current import Water, flowing_water, track_time_s
 from usvplan.plan.moves import count_turns
 from usvplan.plan.params import FleetParams
@@ -35,6 +36,7 @@ from usvplan.plan.safety.checks import min_clearance_m
 from usvplan.plan.track.clearance import MAX_CLEARANCE_CELLS, prune_with_clearance
 from usvplan.plan.track.prune import timing_keep_mask, tpoa_prune
 from usvplan.plan.track.smooth import smooth_cells, smooth_track
+from usvplan.plan.track.taut import descend_for_time
 from usvplan.types import Grid
 
 LOG = logging.getLogger(__name__)
@@ -93,7 +95,16 @@ def _candidate(grid: Grid, cells: NDArray[np.int64], level: str, fleet: FleetPar
             arc_spacing_m=fleet.arc_spacing_m, pruning="shortest", tighten=True,
             clearance_cells=band, water=water,
         )  # fmt: skip
-        return np.asarray(smoothed.track_xy_m, dtype=np.float64), smoothed.turns
+        if water is None:
+            return np.asarray(smoothed.track_xy_m, dtype=np.float64), smoothed.turns
+        # in a current: off the taut string into the slack water where that is faster
+        bent = smooth_track(occ, grid.rows, cell_m,
+                            descend_for_time(occ, grid.rows, cell_m, smoothed.input_xy_m,
+                                             water, clearance_cells=band),
+                            lam=fleet.lam, arc_spacing_m=fleet.arc_spacing_m,
+                            clearance_cells=band)  # fmt: skip
+        pick = min((smoothed, bent), key=lambda t: track_time_s(water, grid.rows, t.track_xy_m))
+        return np.asarray(pick.track_xy_m, dtype=np.float64), pick.turns
     if water is None:
         kept = prune_with_clearance(occ, cells, clearance_cells=band)
     else:  # the same pruning, taking no shortcut that is slower in the current
@@ -138,10 +149,19 @@ def leader_route(grid: Grid, leader_rc: NDArray[np.int64], fleet: FleetParams, *
         time_s = None if water is None else track_time_s(water, grid.rows, xy)
         return LeaderRoute(xy, turns, level, time_s)
 
+    paths = [cells]
+    if water is not None and fleet.smooth:  # the colony's path refined for time (issue 19)
+        refined = refine_in_corridor(np.asarray(grid.occupancy, dtype=bool), cells, water)
+        if refined is not None:
+            paths.append(refined)
     for level in LEVELS[:-1] if fleet.smooth else ():
-        xy, turns = _candidate(grid, cells, level, fleet, water)
-        if min_clearance_m(obstacles, xy) >= need_m - 1e-9:
-            return route(xy, turns, level)
+        held = []
+        for path in paths:
+            xy, turns = _candidate(grid, path, level, fleet, water)
+            if min_clearance_m(obstacles, xy) >= need_m - 1e-9:
+                held.append(route(xy, turns, level))
+        if held:  # in still water the one path; in a current the faster
+            return min(held, key=lambda r: r.time_s if r.time_s is not None else 0.0)
         LOG.debug("leader route at level %r grazes an obstacle; stepping back", level)
     xy, turns = _candidate(grid, cells, "raw", fleet, water)
     return route(xy, turns, "raw")

@@ -265,3 +265,89 @@ def tighten_polyline(
         if not drop_in_sight(plain, i):
             i += 1
     return np.array(pts).reshape(-1, 2), np.array(src, dtype=np.int64)
+
+
+DESCENT_SPACING_CELLS = 2.0
+"""Before the time descent, legs are cut into pieces at most this long, so a leg along a
+bank can bend toward its slack water."""
+DESCENT_STEPS_CELLS = (1.0, 0.5, 0.25, 0.125, 0.0625)
+"""Step sizes of the time descent, cells, largest first."""
+_DIRS = np.array([(1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0.0, -1.0)]
+                 + [(s * 0.5**0.5, t * 0.5**0.5) for s in (1, -1) for t in (1, -1)])
+
+
+def _densified(xy: NDArray[np.float64], step_m: float) -> NDArray[np.float64]:
+    out = [xy[0]]
+    for a, b in zip(xy[:-1], xy[1:], strict=True):
+        n = max(1, int(np.ceil(float(np.hypot(*(b - a))) / step_m - 1e-9)))
+        out.extend(a + (b - a) * (k / n) for k in range(1, n + 1))
+    return np.array(out)
+
+
+def descend_for_time(
+    occupancy: NDArray[np.bool_], rows: int, cell_size_m: float, points_xy_m: ArrayLike,
+    water: Water, *, clearance_cells: float = 0.0, max_sweeps: int = 6,
+) -> NDArray[np.float64]:  # fmt: skip
+    """A clear polyline's inner vertices moved, one at a time, wherever the time falls.
+
+    In a current the least-time track is not taut: upstream it keeps to the slack water
+    by a bank (the current tapers across the last half cell,
+    :func:`usvplan.plan.current.current_bilinear`), where the taut string, which only
+    shortens, leaves a leg on the cell centres. Here the legs are cut into pieces of
+    :data:`DESCENT_SPACING_CELLS`, then each inner vertex steps by each of
+    :data:`DESCENT_STEPS_CELLS` in eight directions while that makes its two legs
+    faster (:func:`usvplan.plan.current.chord_cost`) and keeps them clear by
+    ``clearance_cells`` (:func:`usvplan.plan.moves.band_clear`): a coordinate descent
+    on the travel time. Last, every vertex whose neighbours see each other and whose
+    drop is not slower is dropped. Ends and repeated points (waits) stay.
+
+    Returns
+    -------
+    (k, 2) float
+        The polyline, plane metres, never slower than the input by its time index.
+    """
+    occ = np.ascontiguousarray(occupancy, dtype=np.bool_)
+    s = float(cell_size_m)
+    cur = np.ascontiguousarray(water.current_mps, dtype=np.float64)
+    speed = float(water.water_speed_mps)
+    half = float(clearance_cells)
+    xy = np.asarray(points_xy_m, dtype=np.float64).reshape(-1, 2)
+    if len(xy) < 2 or np.any(np.all(xy[1:] == xy[:-1], axis=1)):
+        return xy.copy()  # waits: leave the timing alone
+    pts = _densified(xy, DESCENT_SPACING_CELLS * s)
+
+    def leg(p: NDArray[np.float64], q: NDArray[np.float64]) -> float:
+        return float(chord_cost(cur, speed, p[0] / s, rows - p[1] / s, q[0] / s,
+                                rows - q[1] / s))  # fmt: skip
+
+    def clear(a: NDArray[np.float64], v: NDArray[np.float64], b: NDArray[np.float64]) -> bool:
+        return bool(_legs_clear(occ, rows, s, half, a[0], a[1], v[0], v[1], b[0], b[1]))
+
+    for step in DESCENT_STEPS_CELLS:
+        moves = _DIRS * (step * s)
+        for _ in range(max_sweeps):
+            moved = False
+            for i in range(1, len(pts) - 1):
+                a, b = pts[i - 1], pts[i + 1]
+                best_t = leg(a, pts[i]) + leg(pts[i], b)
+                best = None
+                for d in moves:
+                    v = pts[i] + d
+                    t = leg(a, v) + leg(v, b)
+                    if t < best_t - 1e-9 * (1.0 + best_t) and clear(a, v, b):
+                        best_t, best = t, v
+                if best is not None:
+                    pts[i] = best
+                    moved = True
+            if not moved:
+                break
+    out = [p for p in pts]
+    i = 1
+    while i < len(out) - 1:
+        a, v, b = out[i - 1], out[i], out[i + 1]
+        if (band_clear(occ, a[0] / s, rows - a[1] / s, b[0] / s, rows - b[1] / s, half)
+                and leg(a, b) <= leg(a, v) + leg(v, b)):  # fmt: skip
+            del out[i]
+        else:
+            i += 1
+    return np.array(out)
