@@ -5,15 +5,16 @@ into a wide arm at 1.4 m/s and a narrow one at 0.35 m/s, 1.0 m/s mid-channel
 elsewhere, slower near the banks; vessels making 1.8 m/s through the water),
 upstream and downstream, one vessel and a triangle:
 
-- **reference**: the fastest route on a fine lattice (points every half cell, 16
-  moves: the 8 neighbours and the 8 knight moves), each move's time the sum over
-  quarter-cell pieces of length over the ground speed there
+- **reference**: the fastest route on a fine lattice (points every quarter cell, 32
+  moves: the 8 neighbours, the 8 knight moves and the 16 moves by (1, 3) and (2, 3)),
+  at the plan's planned speed through the water (:func:`planned_water_mps`), each
+  move's time the sum over four pieces of length over the ground speed there
   (:func:`usvplan.plan.current.ground_speed_mps`, the current sampled as the
   planner does, :mod:`usvplan.plan.safety.flow_field`), moves that touch an
   obstacle cell or cannot stem the current left out; Dijkstra
   (:func:`scipy.sparse.csgraph.dijkstra`);
-- **shortest**: the shortest route on the same lattice, sailed flat out through
-  the water in the current (its time from the same move times);
+- **shortest**: the shortest route on the same lattice, sailed at the same speed
+  through the water in the current (its time from the same move times);
 - **plan**: ``plan_fleet`` on the grid with its current, then sailed by the plan's
   check simulation in the same current (:func:`usvplan.plan.safety.simulate.simulate_fleet`);
 - **ignores current**: ``plan_fleet`` on the same grid without its current, sailed
@@ -56,11 +57,13 @@ SECTION_TITLE = "## Currents: a reach with an island (issue 19)"
 TARGET_SINGLE = 1.05
 TARGET_LEADER = 1.10
 TARGET_CLOCK = 0.02
-LATTICE_PER_CELL = 2
+LATTICE_PER_CELL = 4
 PIECES = 4
 SPACING_M = 20.0
 _MOVES = np.array([(1, 0), (0, 1), (-1, 0), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1),
-                   (1, 2), (2, 1), (-1, 2), (-2, 1), (1, -2), (2, -1), (-1, -2), (-2, -1)],
+                   (1, 2), (2, 1), (-1, 2), (-2, 1), (1, -2), (2, -1), (-1, -2), (-2, -1)]
+                  + [(a * i, b * j) for a, b in ((1, 3), (3, 1), (2, 3), (3, 2))
+                     for i in (1, -1) for j in (1, -1)],
                   dtype=np.int64)  # fmt: skip
 
 
@@ -342,16 +345,23 @@ def verdicts(rows: Sequence[CurrentRow]) -> list[str]:
 
 
 _READING = (
-    "Reading: the plan's clock is its ground-speed schedule "
-    "(`usvplan.plan.fleet.ground_speed`), so the simulated boat arrives when the plan says, "
-    "upstream and downstream, and no leg asks any vessel for more than its speed through the "
-    "water; a plan that ignores the current is wrong by half its time upstream and asks for "
-    "more than the vessel can make. The time against the reference is the route's: the "
-    "time-optimal colony (issue 19 item 2) should take the slow arm upstream and the fast one "
-    "downstream; a ratio below 1 is the lattice's coarseness (16 directions, half-cell "
-    "points), not a plan faster than possible. A fleet is timed by its slowest-needed vessel "
+    "Reading: every plan sails at its planned speed through the water, the speed margin "
+    "(`--speed-margin`, default 0.9) of the top speed: 1.62 m/s here, and the lattice "
+    "routes are timed at that same speed (timed at the 1.8 m/s top speed instead, the "
+    "reference was 13 % faster upstream than any plan could be). The plan's clock is its "
+    "ground-speed schedule (`usvplan.plan.fleet.ground_speed`), so the simulated boat "
+    "arrives when the plan says, and no leg asks any vessel for more than its planned speed "
+    "through the water; a plan that ignores the current is wrong by half its time upstream "
+    "and asks for more than the vessel can make. The time against the reference is the "
+    "route's: the colony takes the slow arm upstream and the fast one downstream, its path "
+    "is refined for time in a corridor round it (`usvplan.plan.colony.refine`) and pulled "
+    "off the taut string into the slack water by the banks, where the current tapers "
+    "(`usvplan.plan.track.taut.descend_for_time`). A ratio below 1 is the lattice's "
+    "coarseness (32 directions, quarter-cell points: it cannot bend as gently as the "
+    "plan), not a plan faster than possible. A fleet is timed by its slowest-needed vessel "
     "on every stretch, each in its own current on its own track, so a triangle's leader "
-    "arrives later than a lone vessel.\n"
+    "arrives later than a lone vessel, most downstream, where the followers beside it sail "
+    "in slower water than the leader in mid-arm.\n"
 )
 
 
@@ -363,10 +373,13 @@ def _report(rows: Sequence[CurrentRow], seeds: int) -> str:
         f"{SECTION_TITLE}\n\n"
         f"`usvplan bench --suite current --seeds {seeds}`: the drawn 1.4 km reach of "
         "`usvplan.bench.reach` (wide arm 1.4 m/s, narrow arm 0.35 m/s, 1.0 m/s mid-channel, a "
-        "bank profile), vessels making 1.8 m/s through the water, triangle at 20 m spacing. "
+        f"bank profile), vessels making {VESSEL_MPS} m/s through the water (planned at "
+        f"{FleetParams().speed_margin:g} of it, {FleetParams().speed_margin * VESSEL_MPS:.2f} "
+        "m/s), triangle at 20 m spacing. "
         "Time: the leader's arrival sailed by the plan's check simulation in the current "
         "(the lattice routes: their own time in the current); x reference: over the fastest "
-        "route on a half-cell lattice with 16 moves (Dijkstra, time costs); clock error: "
+        "route on a quarter-cell lattice with 32 moves at the planned speed through the water "
+        "(Dijkstra, time costs); clock error: "
         "planned arrival against simulated; the worst leg's need through the water over the "
         f"planned speed, every vessel. Targets: <= {TARGET_SINGLE}x the reference for one "
         f"vessel, <= {TARGET_LEADER}x for the leader, clock within {100 * TARGET_CLOCK:.0f} %, "

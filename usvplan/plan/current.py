@@ -97,8 +97,9 @@ def water_speed_needed_mps(
 #: a dynamic programme over chords still ends, and larger than any real time index.
 BLOCKED_COST_PER_CELL = 1e9
 
-#: Pieces per cell of length a chord is timed in (:func:`chord_cost`).
-CHORD_PIECES_PER_CELL = 4
+#: 3-point Gauss-Legendre nodes on [0, 1] and weights (:func:`chord_cost`).
+_GAUSS_X = np.array([0.5 - 0.5 * math.sqrt(0.6), 0.5, 0.5 + 0.5 * math.sqrt(0.6)])
+_GAUSS_W = np.array([5.0 / 18.0, 8.0 / 18.0, 5.0 / 18.0])
 
 
 @dataclass(frozen=True, slots=True)
@@ -232,17 +233,43 @@ def current_bilinear(
 
 
 @kernel
+def _next_crossing(p0: float, dp: float, k: int) -> float:
+    """The chord parameter where coordinate ``p0 + t dp`` meets the centre line ``k + 1/2``."""
+    return (k + 0.5 - p0) / dp
+
+
+@kernel
+def _piece_cost(
+    current: NDArray[np.float64], speed: float, c0: float, r0: float, dc: float, dr: float,
+    east: float, north: float, length: float, ta: float, tb: float,
+) -> float:  # fmt: skip
+    """Time index of the chord's part ``[ta, tb]`` (3-point Gauss-Legendre); inf if blocked."""
+    total = 0.0
+    for k in range(3):
+        t = ta + (tb - ta) * _GAUSS_X[k]
+        u, v = current_bilinear(current, c0 + t * dc, r0 + t * dr)
+        g = ground_speed(u, v, east, north, speed)
+        if not math.isfinite(g):
+            return math.inf
+        total += _GAUSS_W[k] * speed / g
+    return total * (tb - ta) * length
+
+
+@kernel
 def chord_cost(
     current: NDArray[np.float64], speed: float, c0: float, r0: float, c1: float, r1: float
 ) -> float:
     """Time index (still-water cells) of the chord between grid points ``(col_f, row_f)``.
 
-    The chord is cut into ``CHORD_PIECES_PER_CELL ceil(length)`` equal pieces (at least
-    that many), each timed in the current at its midpoint, bilinear between the cell
-    centres (:func:`current_bilinear`): the water the schedule's clock and the check
-    simulation sail in, so pruning, the taut string and the smoothing minimise the time
-    the plan will take, down to the slack water in the last half cell by a bank. A chord
-    the vessel cannot make good costs :data:`BLOCKED_COST_PER_CELL` per cell of length.
+    The chord is timed in the current bilinear between the cell centres
+    (:func:`current_bilinear`), the water the schedule's clock and the check simulation
+    sail in, so pruning, the taut string and the smoothing minimise the time the plan
+    will take, down to the slack water in the last half cell by a bank. It is cut where
+    it crosses the lines through the cell centres (the bilinear patches' edges) and each
+    part integrated by 3-point Gauss-Legendre: splitting a straight chord at a cell
+    centre gives the same parts, so a pruned path's time is the sum of its legs' and no
+    collinear vertex is kept for the quadrature's sake. A chord the vessel cannot make
+    good costs :data:`BLOCKED_COST_PER_CELL` per cell of length.
     """
     dc = c1 - c0
     dr = r1 - r0
@@ -251,18 +278,33 @@ def chord_cost(
         return 0.0
     east = dc / length
     north = -dr / length
-    n = CHORD_PIECES_PER_CELL * int(math.ceil(length - 1e-9))
-    if n < CHORD_PIECES_PER_CELL:
-        n = CHORD_PIECES_PER_CELL
-    piece = length / n
+    # the next centre line each coordinate meets, walking from t = 0
+    if dc > 0:
+        kc = int(math.floor(c0 - 0.5)) + 1
+    else:
+        kc = int(math.ceil(c0 - 0.5)) - 1
+    if dr > 0:
+        kr = int(math.floor(r0 - 0.5)) + 1
+    else:
+        kr = int(math.ceil(r0 - 0.5)) - 1
+    tc = _next_crossing(c0, dc, kc) if dc != 0.0 else 2.0
+    tr = _next_crossing(r0, dr, kr) if dr != 0.0 else 2.0
     total = 0.0
-    for i in range(n):
-        t = (i + 0.5) / n
-        u, v = current_bilinear(current, c0 + t * dc, r0 + t * dr)
-        g = ground_speed(u, v, east, north, speed)
-        if not math.isfinite(g):
-            return BLOCKED_COST_PER_CELL * length
-        total += piece * speed / g
+    ta = 0.0
+    while ta < 1.0:
+        tb = min(tc, tr, 1.0)
+        if tb > ta:
+            part = _piece_cost(current, speed, c0, r0, dc, dr, east, north, length, ta, tb)
+            if not math.isfinite(part):
+                return BLOCKED_COST_PER_CELL * length
+            total += part
+        if tb == tc:
+            kc += 1 if dc > 0 else -1
+            tc = _next_crossing(c0, dc, kc)
+        if tb == tr:
+            kr += 1 if dr > 0 else -1
+            tr = _next_crossing(r0, dr, kr)
+        ta = tb
     return total
 
 

@@ -41,6 +41,8 @@ from usvplan.plan.jit import kernel
 from usvplan.plan.moves import band_clear, segment_clear_f
 
 _NO_CURRENT = np.zeros((1, 1, 2), dtype=np.float64)  # still water: same kernel types
+# The kernels below compile chord_cost in (bilinear current since issue 19's time descent);
+# numba's disk cache is keyed on this file, so a change to chord_cost must touch this file.
 _TIME_TOL = 1e-9
 
 
@@ -157,8 +159,9 @@ def _shortest_kernel(
                 work[0] += 1
             if b == a + 1 or band_clear(occupancy, ca, ra, cb, rb, half):
                 misses = 0
-                if use_water:
+                if use_water:  # ties (to rounding) go to the longer leg: no collinear vertex
                     through = dist[a] + chord_cost(current, speed, ca, ra, cb, rb)
+                    through += _TIME_TOL * (1.0 + through)
                 else:
                     through = dist[a] + math.hypot(cb - ca, rb - ra)
                 if through < dist[b]:
