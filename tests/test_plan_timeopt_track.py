@@ -111,3 +111,25 @@ def test_a_triangle_goes_up_the_slow_arm() -> None:
     plan = plan_fleet(grid, tri, EAST, WEST, aco=AcoParams(ants=12, iterations=12),
                       fleet=FleetParams(spacing_m=30.0), rng=1)  # fmt: skip
     assert _arm_of_track(grid, np.asarray(plan.tracks[0].track_xy_m)) == "south"
+
+
+def test_time_descent_moves_an_upstream_leg_into_the_slack_water_by_the_bank() -> None:
+    from usvplan.plan.moves import first_blocked_segment
+    from usvplan.plan.track.taut import descend_for_time
+
+    grid = banked_channel()
+    occ = np.zeros((ROWS, COLS), dtype=bool)
+    occ[0] = True  # the north bank: land, no current, so the flow tapers across row 1's top half
+    current = np.array(grid.current_mps)
+    current[0] = 0.0
+    water = water_of(dataclasses.replace(grid, occupancy=occ, current_mps=current), VESSEL_MPS)
+    assert water is not None
+    y_row1 = (ROWS - 1.5) * CELL_M
+    leg = np.array([[25.5 * CELL_M, y_row1], [5.5 * CELL_M, y_row1]])  # upstream on row 1
+    got = descend_for_time(occ, ROWS, CELL_M, leg, water, clearance_cells=0.1)
+    assert track_time_s(water, ROWS, got) < 0.95 * track_time_s(water, ROWS, leg)  # 8 % faster
+    assert len(got) <= 5  # the pieces it bent merged again where they line up
+    assert (got[1:-1, 1] > y_row1 + 0.25 * CELL_M).all()  # up into the taper
+    grid_f = np.column_stack([got[:, 0] / CELL_M, ROWS - got[:, 1] / CELL_M])
+    assert first_blocked_segment(occ, grid_f, clearance_cells=0.1) is None
+    assert got[0].tolist() == leg[0].tolist() and got[-1].tolist() == leg[-1].tolist()

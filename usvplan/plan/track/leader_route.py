@@ -12,6 +12,11 @@ In a current (issue 19) every stage minimises travel time instead of length at t
 planned speed through the water (:class:`usvplan.plan.current.Water`): pruning and the taut
 string take no shortcut that is slower in the current, and the smoothing keeps the
 fastest candidate, so the colony's time-optimal path is not smoothed back to the shortest.
+Two more candidates compete on time there: the colony's path refined for time in a
+corridor round it (:func:`usvplan.plan.colony.refine.refine_in_corridor`), and each taut
+track moved off the taut string into the slack water by the banks
+(:func:`usvplan.plan.track.taut.descend_for_time`); the fastest that keeps the clearance
+is taken.
 
 The result is checked exactly (:func:`usvplan.plan.safety.checks.min_clearance_m`
 against the obstacle cells): the band test is exact between cell centres but
@@ -103,7 +108,12 @@ def _candidate(grid: Grid, cells: NDArray[np.int64], level: str, fleet: FleetPar
                                              water, clearance_cells=band),
                             lam=fleet.lam, arc_spacing_m=fleet.arc_spacing_m,
                             clearance_cells=band)  # fmt: skip
-        pick = min((smoothed, bent), key=lambda t: track_time_s(water, grid.rows, t.track_xy_m))
+        pick = smoothed
+        if (track_time_s(water, grid.rows, bent.track_xy_m)
+                < track_time_s(water, grid.rows, smoothed.track_xy_m)
+                and min_clearance_m(obstacle_grid(grid), bent.track_xy_m)
+                >= fleet.track_clearance_cells * cell_m - 1e-9):  # fmt: skip
+            pick = bent  # else the taut track, so one grazing bend does not cost the level
         return np.asarray(pick.track_xy_m, dtype=np.float64), pick.turns
     if water is None:
         kept = prune_with_clearance(occ, cells, clearance_cells=band)

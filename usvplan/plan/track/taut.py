@@ -346,7 +346,7 @@ def descend_for_time(
     while i < len(out) - 1:
         a, v, b = out[i - 1], out[i], out[i + 1]
         if (band_clear(occ, a[0] / s, rows - a[1] / s, b[0] / s, rows - b[1] / s, half)
-                and leg(a, b) <= leg(a, v) + leg(v, b)):  # fmt: skip
+                and leg(a, b) <= (leg(a, v) + leg(v, b)) * (1.0 + 1e-9)):  # fmt: skip
             del out[i]
         else:
             i += 1
