@@ -360,8 +360,10 @@ _READING = (
     "coarseness (32 directions, quarter-cell points: it cannot bend as gently as the "
     "plan), not a plan faster than possible. A fleet is timed by its slowest-needed vessel "
     "on every stretch, each in its own current on its own track, so a triangle's leader "
-    "arrives later than a lone vessel, most downstream, where the followers beside it sail "
-    "in slower water than the leader in mid-arm.\n"
+    "arrives later than a lone vessel: upstream its followers stand out from the bank into "
+    "faster water; downstream the formation's route runs straight down the wide arm by the "
+    "island, and the follower on the island side sails in the slack water there (the "
+    "leader's route is chosen for the leader's time, not the fleet's).\n"
 )
 
 
