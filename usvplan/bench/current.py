@@ -5,15 +5,16 @@ into a wide arm at 1.4 m/s and a narrow one at 0.35 m/s, 1.0 m/s mid-channel
 elsewhere, slower near the banks; vessels making 1.8 m/s through the water),
 upstream and downstream, one vessel and a triangle:
 
-- **reference**: the fastest route on a fine lattice (points every half cell, 16
-  moves: the 8 neighbours and the 8 knight moves), each move's time the sum over
-  quarter-cell pieces of length over the ground speed there
+- **reference**: the fastest route on a fine lattice (points every quarter cell, 32
+  moves: the 8 neighbours, the 8 knight moves and the 16 moves by (1, 3) and (2, 3)),
+  at the plan's planned speed through the water (:func:`planned_water_mps`), each
+  move's time the sum over four pieces of length over the ground speed there
   (:func:`usvplan.plan.current.ground_speed_mps`, the current sampled as the
   planner does, :mod:`usvplan.plan.safety.flow_field`), moves that touch an
   obstacle cell or cannot stem the current left out; Dijkstra
   (:func:`scipy.sparse.csgraph.dijkstra`);
-- **shortest**: the shortest route on the same lattice, sailed flat out through
-  the water in the current (its time from the same move times);
+- **shortest**: the shortest route on the same lattice, sailed at the same speed
+  through the water in the current (its time from the same move times);
 - **plan**: ``plan_fleet`` on the grid with its current, then sailed by the plan's
   check simulation in the same current (:func:`usvplan.plan.safety.simulate.simulate_fleet`);
 - **ignores current**: ``plan_fleet`` on the same grid without its current, sailed
@@ -41,6 +42,7 @@ from scipy.sparse.csgraph import dijkstra
 
 from usvplan.bench.reach import EAST, VESSEL_MPS, WEST, reach_grid
 from usvplan.errors import UsvplanError
+from usvplan.plan.current import fleet_water_speed_mps
 from usvplan.plan.fleet.ground_speed import Flow, leg_water_speeds
 from usvplan.plan.fleet.orchestrate import plan_fleet
 from usvplan.plan.formation import formation_by_name
@@ -55,11 +57,13 @@ SECTION_TITLE = "## Currents: a reach with an island (issue 19)"
 TARGET_SINGLE = 1.05
 TARGET_LEADER = 1.10
 TARGET_CLOCK = 0.02
-LATTICE_PER_CELL = 2
+LATTICE_PER_CELL = 4
 PIECES = 4
 SPACING_M = 20.0
 _MOVES = np.array([(1, 0), (0, 1), (-1, 0), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1),
-                   (1, 2), (2, 1), (-1, 2), (-2, 1), (1, -2), (2, -1), (-1, -2), (-2, -1)],
+                   (1, 2), (2, 1), (-1, 2), (-2, 1), (1, -2), (2, -1), (-1, -2), (-2, -1)]
+                  + [(a * i, b * j) for a, b in ((1, 3), (3, 1), (2, 3), (3, 2))
+                     for i in (1, -1) for j in (1, -1)],
                   dtype=np.int64)  # fmt: skip
 
 
@@ -182,8 +186,30 @@ def _formation(name: str) -> Formation:
     )  # fmt: skip
 
 
+def planned_water_mps(plan: FleetPlan | None, formation: Formation, fleet: FleetParams) -> float:
+    """The speed through the water a plan was made for: its leader's planned speed, m/s.
+
+    The schedule sails every vessel at ``speed_margin`` of its top speed through the
+    water (issue 19, item 4), and :func:`usvplan.plan.fleet.margins.with_tracking_clearance`
+    may lower that margin; the reference must be timed at the same speed, or a plan at
+    0.9 of the top speed is compared with a route sailed flat out.
+    """
+    resolved = {} if plan is None else plan.parameters.get("resolved", {})
+    speeds = resolved.get("planned_speed_mps") if isinstance(resolved, dict) else None
+    if isinstance(speeds, dict) and speeds:
+        return float(min(speeds.values()))
+    margin = resolved.get("speed_margin") if isinstance(resolved, dict) else None
+    if isinstance(margin, int | float):
+        fleet = dataclasses.replace(fleet, speed_margin=float(margin))
+    return fleet_water_speed_mps(formation, fleet)
+
+
 def _sailed(plan: FleetPlan, grid: Grid) -> tuple[float, float]:
-    """The leader's simulated arrival in the grid's current (s) and the worst water need ratio."""
+    """The leader's simulated arrival in the grid's current (s) and the worst water need ratio.
+
+    The ratio is each leg's need through the water over its vessel's *planned* speed
+    (``resolved.planned_speed_mps``; the top speed times the speed margin).
+    """
     from usvplan.plan.safety.simulate import simulate_fleet
 
     planned = plan.tracks[0].waypoints[-1].t_s
@@ -192,34 +218,47 @@ def _sailed(plan: FleetPlan, grid: Grid) -> tuple[float, float]:
     d = np.hypot(*(sim.traces[0].xy_m - [end.xy.x_m, end.xy.y_m]).T)
     arrival = float(sim.t_s[np.argmax(d < 1.0)]) if (d < 1.0).any() else math.inf
     flow = Flow.of_grid(grid)
+    resolved = plan.parameters.get("resolved", {})
+    speeds = resolved.get("planned_speed_mps", {}) if isinstance(resolved, dict) else {}
+    margin = resolved.get("speed_margin", 1.0) if isinstance(resolved, dict) else 1.0
     worst = 0.0
     if flow is not None:
         for tr in plan.tracks:
             xy = np.array([[w.xy.x_m, w.xy.y_m] for w in tr.waypoints])
             t = np.array([w.t_s for w in tr.waypoints])
+            speed = float(speeds.get(tr.name, float(margin) * tr.max_speed_mps))
             worst = max(worst, float(leg_water_speeds(xy, t, flow).water_mps.max(initial=0.0))
-                        / tr.max_speed_mps)  # fmt: skip
+                        / speed)  # fmt: skip
     return arrival, worst
 
 
 def run_case(fleet_name: str, upstream: bool, seed: int, aco: AcoParams) -> list[CurrentRow]:
-    """Every planner's row on one case (picklable task)."""
+    """Every planner's row on one case (picklable task).
+
+    The lattice routes are timed at the plan's planned speed through the water
+    (:func:`planned_water_mps`), the speed the plan itself sails at.
+    """
     grid = reach_grid()
     still = reach_grid(current=False)
     start, goal = (EAST, WEST) if upstream else (WEST, EAST)
     case = f"{fleet_name}, {'upstream' if upstream else 'downstream'}"
-    ref = lattice_routes(grid, start, goal, VESSEL_MPS)
+    formation = _formation(fleet_name)
+    fleet = FleetParams(spacing_m=SPACING_M) if formation.followers else FleetParams()
+    plans: list[tuple[str, FleetPlan | None, str]] = []
+    for label, chart in (("plan", grid), ("plan ignoring the current", still)):
+        try:
+            plans.append((label, plan_fleet(chart, formation, start, goal, aco=aco, fleet=fleet,
+                                            rng=seed), ""))  # fmt: skip
+        except UsvplanError as exc:
+            plans.append((label, None, str(exc)))
+    ref = lattice_routes(grid, start, goal, planned_water_mps(plans[0][1], formation, fleet))
     rows = [CurrentRow(case, "reference (lattice, fastest)", ref.reference_s, 1.0, None, None,
                        None),
             CurrentRow(case, "shortest route (lattice)", ref.shortest_s,
                        ref.shortest_s / ref.reference_s, None, None, None)]  # fmt: skip
-    formation = _formation(fleet_name)
-    fleet = FleetParams(spacing_m=SPACING_M) if formation.followers else FleetParams()
-    for label, chart in (("plan", grid), ("plan ignoring the current", still)):
-        try:
-            plan = plan_fleet(chart, formation, start, goal, aco=aco, fleet=fleet, rng=seed)
-        except UsvplanError as exc:
-            rows.append(CurrentRow(case, label, math.nan, math.nan, None, None, None, str(exc)))
+    for label, plan, note in plans:
+        if plan is None:
+            rows.append(CurrentRow(case, label, math.nan, math.nan, None, None, None, note))
             continue
         arrival, worst = _sailed(plan, grid)
         planned = plan.tracks[0].waypoints[-1].t_s
@@ -306,16 +345,25 @@ def verdicts(rows: Sequence[CurrentRow]) -> list[str]:
 
 
 _READING = (
-    "Reading: the plan's clock is its ground-speed schedule "
-    "(`usvplan.plan.fleet.ground_speed`), so the simulated boat arrives when the plan says, "
-    "upstream and downstream, and no leg asks any vessel for more than its speed through the "
-    "water; a plan that ignores the current is wrong by half its time upstream and asks for "
-    "more than the vessel can make. The time against the reference is the route's: the "
-    "time-optimal colony (issue 19 item 2) should take the slow arm upstream and the fast one "
-    "downstream; a ratio below 1 is the lattice's coarseness (16 directions, half-cell "
-    "points), not a plan faster than possible. A fleet is timed by its slowest-needed vessel "
+    "Reading: every plan sails at its planned speed through the water, the speed margin "
+    "(`--speed-margin`, default 0.9) of the top speed: 1.62 m/s here, and the lattice "
+    "routes are timed at that same speed (timed at the 1.8 m/s top speed instead, the "
+    "reference was 13 % faster upstream than any plan could be). The plan's clock is its "
+    "ground-speed schedule (`usvplan.plan.fleet.ground_speed`), so the simulated boat "
+    "arrives when the plan says, and no leg asks any vessel for more than its planned speed "
+    "through the water; a plan that ignores the current is wrong by half its time upstream "
+    "and asks for more than the vessel can make. The time against the reference is the "
+    "route's: the colony takes the slow arm upstream and the fast one downstream, its path "
+    "is refined for time in a corridor round it (`usvplan.plan.colony.refine`) and pulled "
+    "off the taut string into the slack water by the banks, where the current tapers "
+    "(`usvplan.plan.track.taut.descend_for_time`). A ratio below 1 is the lattice's "
+    "coarseness (32 directions, quarter-cell points: it cannot bend as gently as the "
+    "plan), not a plan faster than possible. A fleet is timed by its slowest-needed vessel "
     "on every stretch, each in its own current on its own track, so a triangle's leader "
-    "arrives later than a lone vessel.\n"
+    "arrives later than a lone vessel: upstream its followers stand out from the bank into "
+    "faster water; downstream the formation's route runs straight down the wide arm by the "
+    "island, and the follower on the island side sails in the slack water there (the "
+    "leader's route is chosen for the leader's time, not the fleet's).\n"
 )
 
 
@@ -327,10 +375,13 @@ def _report(rows: Sequence[CurrentRow], seeds: int) -> str:
         f"{SECTION_TITLE}\n\n"
         f"`usvplan bench --suite current --seeds {seeds}`: the drawn 1.4 km reach of "
         "`usvplan.bench.reach` (wide arm 1.4 m/s, narrow arm 0.35 m/s, 1.0 m/s mid-channel, a "
-        "bank profile), vessels making 1.8 m/s through the water, triangle at 20 m spacing. "
+        f"bank profile), vessels making {VESSEL_MPS} m/s through the water (planned at "
+        f"{FleetParams().speed_margin:g} of it, {FleetParams().speed_margin * VESSEL_MPS:.2f} "
+        "m/s), triangle at 20 m spacing. "
         "Time: the leader's arrival sailed by the plan's check simulation in the current "
         "(the lattice routes: their own time in the current); x reference: over the fastest "
-        "route on a half-cell lattice with 16 moves (Dijkstra, time costs); clock error: "
+        "route on a quarter-cell lattice with 32 moves at the planned speed through the water "
+        "(Dijkstra, time costs); clock error: "
         "planned arrival against simulated; the worst leg's need through the water over the "
         f"planned speed, every vessel. Targets: <= {TARGET_SINGLE}x the reference for one "
         f"vessel, <= {TARGET_LEADER}x for the leader, clock within {100 * TARGET_CLOCK:.0f} %, "
