@@ -205,11 +205,11 @@ def current_bilinear(
 ) -> tuple[float, float]:
     """The current ``(u, v)`` at grid point ``(col_f, row_f)``, bilinear between cell centres.
 
-    The sampler of :func:`usvplan.plan.safety.flow_field.current_at` (which the schedule,
-    the check simulation and the simulated boat sail in) in grid coordinates: cell
-    ``(r, c)`` holds its current at ``(c + 1/2, r + 1/2)``, held beyond the outer centres;
-    obstacle cells carry zero, so the flow tapers across the last half cell before a bank.
-    (Kept here because the planner's ground may not import its safety layer.)
+    The one sampler of the current: :func:`usvplan.plan.safety.flow_field.current_at`
+    (which the schedule, the check simulation and the simulated boat sail in) calls it at
+    plane points. Cell ``(r, c)`` holds its current at ``(c + 1/2, r + 1/2)``, held beyond
+    the outer centres; obstacle cells carry zero, so the flow tapers across the last half
+    cell before a bank.
     """
     rows = current.shape[0]
     cols = current.shape[1]

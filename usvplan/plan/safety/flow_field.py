@@ -12,38 +12,22 @@ so the flow tapers to zero across the last half cell before a bank.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from usvplan.plan.current import current_bilinear
 from usvplan.plan.jit import kernel
 from usvplan.types import Grid
 
 
 @kernel
 def current_at(cur: NDArray[np.float64], x: float, y: float, cell: float) -> tuple[float, float]:
-    """The current ``(u east, v north)`` m/s at plane point ``(x, y)`` m (bilinear)."""
-    rows, cols = cur.shape[0], cur.shape[1]
-    fc = min(max(x / cell - 0.5, 0.0), cols - 1.0)
-    fr = min(max(rows - y / cell - 0.5, 0.0), rows - 1.0)
-    c0 = min(int(math.floor(fc)), max(cols - 2, 0))
-    r0 = min(int(math.floor(fr)), max(rows - 2, 0))
-    c1 = min(c0 + 1, cols - 1)
-    r1 = min(r0 + 1, rows - 1)
-    a = fc - c0
-    b = fr - r0
-    out_u = 0.0
-    out_v = 0.0
-    for k in range(2):
-        top = (1.0 - a) * cur[r0, c0, k] + a * cur[r0, c1, k]
-        bot = (1.0 - a) * cur[r1, c0, k] + a * cur[r1, c1, k]
-        val = (1.0 - b) * top + b * bot
-        if k == 0:
-            out_u = val
-        else:
-            out_v = val
-    return out_u, out_v
+    """The current ``(u east, v north)`` m/s at plane point ``(x, y)`` m (bilinear).
+
+    :func:`usvplan.plan.current.current_bilinear` at the point's grid coordinates, so the
+    planner's time costs and every sailing stage sample the same water.
+    """
+    return current_bilinear(cur, x / cell, cur.shape[0] - y / cell)
 
 
 @kernel
