@@ -4,7 +4,9 @@ Prints one line once its link is open (the connection a ground station uses,
 e.g. ``udpout:127.0.0.1:14551`` for ``usvplan upload``/``run``), then runs
 until Ctrl-C (or SIGTERM), which ends it cleanly with exit 0. ``-v`` logs its
 mode changes. ``--signing-key FILE`` makes it sign and reject unsigned packets,
-as ArduPilot with a key does; it says at the end how many it ignored. Bad
+as ArduPilot with a key does; it says at the end how many it ignored.
+``--refuse-message-interval`` and ``--reboot-after-s S`` (or SIGUSR1) play an
+autopilot that takes only REQUEST_DATA_STREAM and one that reboots. Bad
 options (and a bad key file): one line, exit 2.
 """
 
@@ -99,6 +101,15 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     pilot.add_argument("--mission-done-loiter", action="store_true",
                        help="loiter after the last item (MIS_DONE_BEHAVE 1) instead of "
                        "stopping and drifting (0, the default)")
+    faults = p.add_argument_group("faults (to test a ground station)")
+    faults.add_argument("--refuse-message-interval", action="store_true",
+                        help="answer MAV_CMD_SET_MESSAGE_INTERVAL with UNSUPPORTED and stream "
+                        "at --stream-hz unless asked with REQUEST_DATA_STREAM (an older or "
+                        "other autopilot)")
+    faults.add_argument("--reboot-after-s", type=non_negative_float, default=None, metavar="S",
+                        help="reboot once, S simulated seconds after first armed: silent for "
+                        "a second, then its clock (time_boot_ms) starts again, disarmed in "
+                        "HOLD, the mission kept. SIGUSR1 reboots it at any time")
     p.set_defaults(run=run)
 
 
@@ -117,6 +128,8 @@ def _config(args: argparse.Namespace) -> SimBoatConfig:
         cruise_speed_mps=args.cruise_speed_mps, wp_radius_m=args.wp_radius_m,
         loiter_radius_m=args.loiter_radius_m, mission_done_loiter=args.mission_done_loiter,
         max_wall_step_s=args.max_wall_step_s, signing_key=args.signing_key,
+        refuse_message_interval=args.refuse_message_interval,
+        reboot_after_s=args.reboot_after_s,
     )
 
 
@@ -138,6 +151,7 @@ def run(args: argparse.Namespace) -> int:
         stop.set()
 
     previous = signal.signal(signal.SIGTERM, on_term)
+    previous_usr1 = signal.signal(signal.SIGUSR1, lambda signum, frame: boat.reboot())
     thread = threading.Thread(target=serve, name="sim-boat", daemon=True)
     thread.start()
     try:
@@ -157,6 +171,7 @@ def run(args: argparse.Namespace) -> int:
         stop.set()
         thread.join(timeout=5.0)
         signal.signal(signal.SIGTERM, previous)
+        signal.signal(signal.SIGUSR1, previous_usr1)
     print(f"usvplan sim-boat {config.name}: stopped at t = {boat.t_s:.1f} s (simulated)",
           flush=True)
     if boat.signing.enabled:

@@ -19,12 +19,10 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 
-from usvplan.sail.link import VesselState
+from usvplan.sail.link import REBOOT_MS, VesselState
 
 __all__ = ["REBOOT_MS", "FixGate", "GateNote"]
 
-REBOOT_MS = 5000
-"""A ``time_boot_ms`` this far behind the last good fix is a vessel that rebooted."""
 
 Plane = Callable[[float, float], tuple[float, float]]
 

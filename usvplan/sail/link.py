@@ -18,6 +18,23 @@ reader thread owns the receive side:
 
 Sends from the reader thread and from the caller are serialised by a lock.
 
+**Rates.** Every message type's arrival times are kept (the last
+:data:`RATE_WINDOW` of each), so :meth:`VesselLink.rates_hz` says what the
+vessel really sends; :meth:`VesselLink.request_data_streams` asks for rates the
+older way (REQUEST_DATA_STREAM), for autopilots that refuse
+MAV_CMD_SET_MESSAGE_INTERVAL.
+
+**Reboots.** A GLOBAL_POSITION_INT whose ``time_boot_ms`` is more than
+:data:`REBOOT_MS` behind the last one is a vessel that rebooted: its clock is
+made continuous (``VesselState.time_boot_ms`` is the vessel's time since it was
+first heard, on its own clock: the new clock plus an offset that carries on
+from the last sample before the reboot at the rate the clock ran), so the plan
+clock mapped through it (:mod:`usvplan.sail.voyage_state`) keeps its place;
+``VesselState.reboots`` counts them and ``resume_seq`` is the mission item it
+was heading for before it rebooted. :meth:`VesselLink.check_mission` reads the
+mission back (and uploads it) while the reader thread runs, every packet
+still handled.
+
 With a ``signing_key`` every packet sent is signed (MAVLink 2 signing), and
 once the vessel signs its unsigned packets are ignored and counted
 (:class:`usvplan.export.missions.signing.LinkSigning`, role "station");
@@ -38,7 +55,12 @@ from typing import Any
 from pymavlink.dialects.v20 import ardupilotmega as mavlink2
 
 from usvplan.export.missions.signing import LinkSigning, signing_hint
-from usvplan.export.missions.upload import open_link, wait_vehicle_heartbeat
+from usvplan.export.missions.upload import (
+    VesselFiles,
+    open_link,
+    transfer_on_link,
+    wait_vehicle_heartbeat,
+)
 
 LOG = logging.getLogger(__name__)
 
@@ -48,6 +70,10 @@ __all__ = [
     "MAV_CMD_DO_SET_MODE",
     "MAV_CMD_MISSION_START",
     "MAV_CMD_SET_MESSAGE_INTERVAL",
+    "MAV_CMD_DO_SET_MISSION_CURRENT",
+    "MAV_DATA_STREAM_EXTENDED_STATUS",
+    "MAV_DATA_STREAM_POSITION",
+    "REBOOT_MS",
     "MAV_MODE_FLAG_CUSTOM_MODE_ENABLED",
     "MODE_AUTO",
     "MODE_HOLD",
@@ -64,6 +90,14 @@ MAV_CMD_DO_SET_MODE = 176
 MAV_CMD_MISSION_START = 300
 MAV_CMD_DO_CHANGE_SPEED = 178
 MAV_CMD_SET_MESSAGE_INTERVAL = 511
+MAV_CMD_DO_SET_MISSION_CURRENT = 224
+#: REQUEST_DATA_STREAM groups (ArduPilot: POSITION has GLOBAL_POSITION_INT,
+#: EXTENDED_STATUS has GPS_RAW_INT and MISSION_CURRENT).
+MAV_DATA_STREAM_EXTENDED_STATUS = 2
+MAV_DATA_STREAM_POSITION = 6
+REBOOT_MS = 5000
+"""A ``time_boot_ms`` this far behind the last one is a vessel that rebooted."""
+RATE_WINDOW = 64
 MAV_MODE_FLAG_CUSTOM_MODE_ENABLED = 1
 MAV_MODE_FLAG_SAFETY_ARMED = 128
 MAV_RESULT_ACCEPTED = 0
@@ -130,6 +164,8 @@ class VesselState:
     mission_seq: int | None = None
     reached_seq: int | None = None
     clock: tuple[tuple[float, int], ...] = field(default=())
+    reboots: int = 0
+    resume_seq: int | None = None
 
     @property
     def speed_mps(self) -> float:
@@ -186,6 +222,11 @@ class VesselLink:
         self.target: tuple[int, int] | None = None
         self._state = VesselState()
         self._clock: deque[tuple[float, int]] = deque(maxlen=64)
+        self._boot_offset_ms = 0
+        self._last_raw_ms: int | None = None
+        self._seq_at_position: int | None = None
+        self._arrivals: dict[str, deque[float]] = {}
+        self._recv_lock = threading.Lock()
         self._lock = threading.Lock()
         self._send_lock = threading.Lock()
         self._acks: dict[int, int] = {}
@@ -244,16 +285,16 @@ class VesselLink:
                 self._send(lambda mav: mav.heartbeat_send(
                     MAV_TYPE_GCS, mavlink2.MAV_AUTOPILOT_INVALID, 0, 0, 0))
                 next_beat = now + 1.0
-            try:
-                msg = self._link.recv_match(blocking=True, timeout=0.05)
-            except (OSError, ValueError) as exc:  # a closed socket while stopping
-                if not self._stop.is_set():
-                    LOG.warning("%s: link read failed: %s", self.name, exc)
-                    self._stop.wait(0.1)
-                continue
-            if msg is None:
-                continue
-            self._handle(msg, time.monotonic())
+            with self._recv_lock:  # check_mission reads (and handles) meanwhile
+                try:
+                    msg = self._link.recv_match(blocking=True, timeout=0.05)
+                except (OSError, ValueError) as exc:  # a closed socket while stopping
+                    if not self._stop.is_set():
+                        LOG.warning("%s: link read failed: %s", self.name, exc)
+                        self._stop.wait(0.1)
+                    continue
+                if msg is not None:
+                    self._handle(msg, time.monotonic())
 
     def _handle(self, msg: Any, now: float) -> None:
         if self._on_packet is not None:
@@ -264,6 +305,10 @@ class VesselLink:
             return
         kind = msg.get_type()
         with self._lock:
+            arrivals = self._arrivals.get(kind)
+            if arrivals is None:
+                arrivals = self._arrivals[kind] = deque(maxlen=RATE_WINDOW)
+            arrivals.append(now)
             s = self._state
             if kind == "HEARTBEAT" and msg.type != MAV_TYPE_GCS:
                 s = replace(s, heartbeat_s=now, custom_mode=int(msg.custom_mode),
@@ -271,11 +316,14 @@ class VesselLink:
             elif kind == "GPS_RAW_INT":
                 s = replace(s, fix_type=int(msg.fix_type))
             elif kind == "GLOBAL_POSITION_INT":
-                self._clock.append((now, int(msg.time_boot_ms)))
+                s = self._reboot_check(s, int(msg.time_boot_ms), now)
+                boot_ms = int(msg.time_boot_ms) + self._boot_offset_ms
+                self._clock.append((now, boot_ms))
+                self._seq_at_position = s.mission_seq
                 s = replace(s, lat_deg=msg.lat * 1e-7, lon_deg=msg.lon * 1e-7,
                              vx_mps=msg.vx * 0.01, vy_mps=msg.vy * 0.01,
                              heading_deg=None if msg.hdg == 65535 else msg.hdg * 0.01,
-                             time_boot_ms=int(msg.time_boot_ms), position_s=now,
+                             time_boot_ms=boot_ms, position_s=now,
                              clock=tuple(self._clock))
             elif kind == "MISSION_CURRENT":
                 s = replace(s, mission_seq=int(msg.seq))
@@ -285,6 +333,54 @@ class VesselLink:
                 self._acks[int(msg.command)] = int(msg.result)
                 self._ack_ready.notify_all()
             self._state = s
+
+    def _reboot_check(self, s: VesselState, raw_ms: int, now: float) -> VesselState:
+        """``s`` counting a reboot when ``raw_ms`` went back; the clock made continuous."""
+        last = self._last_raw_ms
+        self._last_raw_ms = raw_ms
+        if last is None or raw_ms >= last - REBOOT_MS or not self._clock:
+            return s
+        (w0, b0), (w1, b1) = self._clock[0], self._clock[-1]
+        rate = (b1 - b0) / (w1 - w0) if w1 > w0 else 1000.0  # vessel ms per wall s
+        self._boot_offset_ms = round(b1 + rate * (now - w1)) - raw_ms
+        LOG.warning("%s: rebooted (time_boot_ms went from %d to %d ms)", self.name, last, raw_ms)
+        return replace(s, reboots=s.reboots + 1, resume_seq=self._seq_at_position)
+
+    def rates_hz(self, since_s: float) -> dict[str, float]:
+        """Each message type's rate (Hz) from the arrivals after monotonic ``since_s``.
+
+        ``(n - 1) / span`` over the ``n`` arrivals since then (0 for one or none).
+        """
+        out: dict[str, float] = {}
+        with self._lock:
+            for kind, times in self._arrivals.items():
+                seen = [t for t in times if t >= since_s]
+                span = seen[-1] - seen[0] if len(seen) > 1 else 0.0
+                out[kind] = (len(seen) - 1) / span if span > 0 else 0.0
+        return out
+
+    def request_data_streams(self, streams: tuple[int, ...], rate_hz: float) -> None:
+        """REQUEST_DATA_STREAM for each stream at ``rate_hz`` (whole Hz, at least 1)."""
+        if self.target is None:
+            raise RuntimeError(f"{self.name}: no vehicle heartbeat yet")
+        system, component = self.target
+        rate = max(1, math.ceil(rate_hz - 1e-9))
+        for stream in streams:
+            self._send(lambda mav, k=stream: mav.request_data_stream_send(
+                system, component, k, rate, 1))
+
+    def check_mission(self, files: VesselFiles, *, upload: bool, timeout_s: float,
+                      retries: int) -> str | None:
+        """Read back (``upload``: upload first) and compare the mission; None when it holds it.
+
+        Runs while the reader thread is started: the reader waits, and every packet
+        the transfer reads is handled (states, ACKs, the voyage log) as the reader would.
+        """
+        if self.target is None:
+            raise RuntimeError(f"{self.name}: no vehicle heartbeat yet")
+        with self._recv_lock:
+            return transfer_on_link(_Borrowed(self), self.target, files, send=upload,
+                                    timeout_s=timeout_s, retries=retries)
 
     def state(self) -> VesselState:
         """A snapshot of what the vessel last reported."""
@@ -341,3 +437,57 @@ class VesselLink:
             except OSError:
                 pass
             self._link = None
+
+
+class _LockedMav:
+    """A pymavlink ``MAVLink`` whose ``*_send`` methods take the link's send lock."""
+
+    def __init__(self, mav: Any, lock: threading.Lock) -> None:
+        self._mav, self._lock = mav, lock
+
+    def __getattr__(self, name: str) -> Any:
+        attr = getattr(self._mav, name)
+        if not (callable(attr) and name.endswith("_send")):
+            return attr
+
+        def locked(*args: Any, **kwargs: Any) -> Any:
+            with self._lock:
+                return attr(*args, **kwargs)
+
+        return locked
+
+
+class _Borrowed:
+    """The link's connection lent to a mission transfer while the reader waits.
+
+    ``recv_match`` reads everything, hands each packet to the link as the reader
+    would (and sends the 1 Hz ground-station heartbeat), and returns the first of
+    the types asked for.
+    """
+
+    def __init__(self, link: VesselLink) -> None:
+        self._owner = link
+        self.mav = _LockedMav(link.raw.mav, link._send_lock)
+        self._next_beat = 0.0
+
+    def recv_match(self, type: Any = None, blocking: bool = False,  # noqa: A002 - pymavlink's
+                   timeout: float | None = None) -> Any:
+        """As pymavlink's: the next message of ``type`` (a name or list), or None."""
+        owner = self._owner
+        wanted = None if type is None else ({type} if isinstance(type, str) else set(type))
+        deadline = time.monotonic() + (timeout or 0.0)
+        while True:
+            now = time.monotonic()
+            if now >= self._next_beat:
+                owner._send(lambda mav: mav.heartbeat_send(
+                    MAV_TYPE_GCS, mavlink2.MAV_AUTOPILOT_INVALID, 0, 0, 0))
+                self._next_beat = now + 1.0
+            left = deadline - now
+            msg = owner.raw.recv_match(blocking=blocking and left > 0,
+                                       timeout=min(max(left, 0.0), 0.05))
+            if msg is not None:
+                owner._handle(msg, time.monotonic())
+                if wanted is None or msg.get_type() in wanted:
+                    return msg
+            elif not blocking or time.monotonic() >= deadline:
+                return None

@@ -74,6 +74,10 @@ class SimBoatConfig:
     times seconds of the simulated clock unless said otherwise. ``signing_key`` is a
     key file (:func:`usvplan.export.missions.signing.read_signing_key`): the boat
     signs and rejects unsigned packets, as ArduPilot with a key does.
+    ``refuse_message_interval``: MAV_CMD_SET_MESSAGE_INTERVAL is answered
+    MAV_RESULT_UNSUPPORTED (an autopilot that takes only REQUEST_DATA_STREAM);
+    ``reboot_after_s``: the boat reboots once, this many simulated seconds after it
+    was first armed (its clock starts again, disarmed in HOLD, mission kept).
     """
 
     connect: str = "udpin:127.0.0.1:0"
@@ -98,6 +102,8 @@ class SimBoatConfig:
     mission_done_loiter: bool = False
     max_wall_step_s: float = 0.25
     signing_key: Path | None = None
+    refuse_message_interval: bool = False
+    reboot_after_s: float | None = None
 
     def __post_init__(self) -> None:
         _check_connect(self.connect)
@@ -124,6 +130,9 @@ class SimBoatConfig:
                     and abs(lon) <= 180):
                 raise ParameterError(f"start {lat},{lon} is not a position (|lat| <= 89, "
                                      "|lon| <= 180)")
+        if self.reboot_after_s is not None and not (
+                math.isfinite(self.reboot_after_s) and self.reboot_after_s >= 0):
+            raise ParameterError(f"reboot-after-s must be >= 0, got {self.reboot_after_s}")
         if self.step_s > 1.0:
             raise ParameterError(f"step-s must be at most 1 s, got {self.step_s}")
 

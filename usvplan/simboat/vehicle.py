@@ -43,6 +43,15 @@ streams, AUTOPILOT_VERSION, HOME_POSITION), REQUEST_AUTOPILOT_CAPABILITIES
 MAV_RESULT_UNSUPPORTED. A refused command is MAV_RESULT_FAILED (or DENIED for a
 bad parameter), as on ArduPilot, with the reason as STATUSTEXT.
 
+Streams: SET_MESSAGE_INTERVAL retimes one message (``refuse_message_interval``:
+UNSUPPORTED, as an autopilot that only knows data streams), REQUEST_DATA_STREAM
+a group, as ArduPilot groups them (EXTENDED_STATUS, POSITION, EXTRA2, ALL).
+
+Reboot (:meth:`SimBoat.reboot`, or once ``reboot_after_s`` simulated seconds
+after first armed): silent for :data:`REBOOT_SILENT_S` wall seconds, then
+``time_boot_ms`` starts again from 0, disarmed in HOLD, its mission kept but
+not started, the default stream rates, the fix ``fix_delay_s`` later.
+
 The public face, with the fleet helper, is :mod:`usvplan.simboat.launch`.
 """
 
@@ -72,8 +81,12 @@ from usvplan.simboat.missions import MissionServer
 from usvplan.simboat.pilot import MODE_NAMES, MODE_RTL, Autopilot
 from usvplan.simboat.telemetry import (
     MSG_AUTOPILOT_VERSION,
+    MSG_GLOBAL_POSITION_INT,
+    MSG_GPS_RAW_INT,
     MSG_HOME_POSITION,
     MSG_MISSION_CURRENT,
+    MSG_SYS_STATUS,
+    MSG_VFR_HUD,
     STREAMS,
     BoatView,
     send_autopilot_version,
@@ -88,6 +101,14 @@ LOG = logging.getLogger(__name__)
 __all__ = ["SimBoat"]
 
 ANNOUNCE_EVERY_S = 10.0
+REBOOT_SILENT_S = 1.0
+"""Wall seconds a rebooting boat neither sends nor hears anything."""
+#: REQUEST_DATA_STREAM's stream ids and the messages ArduPilot Rover puts in them
+#: (GCS_Mavlink.cpp: EXTENDED_STATUS has SYS_STATUS, MISSION_CURRENT, GPS_RAW_INT;
+#: POSITION GLOBAL_POSITION_INT; EXTRA2 VFR_HUD); MAV_DATA_STREAM_ALL (0) is every one.
+_DATA_STREAMS = {2: (MSG_SYS_STATUS, MSG_MISSION_CURRENT, MSG_GPS_RAW_INT),
+                 6: (MSG_GLOBAL_POSITION_INT,), 11: (MSG_VFR_HUD,)}
+_MAX_STREAM_HZ = 50.0
 LAG_CHECK_EVERY_S = 10.0
 HEARTBEAT_EVERY_S = 1.0
 _LOOP_WAIT_S = 0.01
@@ -136,6 +157,9 @@ class SimBoat:
                 *self._plane.to_latlon_deg(x, y)))
         self._fix_at_s = math.inf
         self._ever_armed = False
+        self._armed_at_s: float | None = None
+        self._reboot_asked = threading.Event()
+        self.reboots = 0
         self._last_demand: Demand | None = None
         self._pilot = Autopilot(self._limits, config.settings(), self._plane)
         self._view: BoatView = self._make_view()  # refreshed below, once placed
@@ -166,6 +190,10 @@ class SimBoat:
     def signing(self) -> LinkSigning:
         """The link's signing: whether it signs, and what it accepted and ignored."""
         return self._signing
+
+    def reboot(self) -> None:
+        """Reboot the boat at its next loop turn (thread- and signal-safe)."""
+        self._reboot_asked.set()
 
     def view(self) -> BoatView:
         """The boat as it was at the end of the last loop turn (thread-safe)."""
@@ -201,6 +229,9 @@ class SimBoat:
         wall = time.monotonic()
         links.next_lag_check_s = wall + LAG_CHECK_EVERY_S
         while not stop.is_set():
+            if self._reboot_due():
+                self._reboot(link, links, stop)
+                wall = time.monotonic()
             msg = link.recv_match(blocking=True, timeout=_LOOP_WAIT_S)
             while msg is not None:
                 self._on_message(msg, missions, links)
@@ -219,6 +250,40 @@ class SimBoat:
                 links.next_lag_check_s = now + LAG_CHECK_EVERY_S
             missions.tick(now)
             self._send_due(now, links)
+
+    def _reboot_due(self) -> bool:
+        after = self.config.reboot_after_s
+        if self._reboot_asked.is_set():
+            return True
+        return (after is not None and self.reboots == 0 and self._armed_at_s is not None
+                and self.t_s - self._armed_at_s >= after)
+
+    def _reboot(self, link: Any, links: _Links, stop: threading.Event) -> None:
+        """A reboot: silent for a while, then the clock from 0, disarmed in HOLD.
+
+        As ArduPilot: the mission (stored) and a signing key survive, the message
+        intervals asked for do not, the mission restarts from its first item unless
+        told otherwise (DO_SET_MISSION_CURRENT), and the GPS needs its fix again.
+        """
+        self._reboot_asked.clear()
+        self.reboots += 1
+        LOG.warning("sim-boat %s: rebooting at t = %.1f s", self.config.name, self.t_s)
+        stop.wait(REBOOT_SILENT_S)
+        while link.recv_match(blocking=False) is not None:
+            pass  # what came in while it was down is lost
+        old = self._pilot
+        self._pilot = Autopilot(self._limits, self.config.settings(), self._plane)
+        self._pilot.home_xy = old.home_xy
+        if self._state is not None:
+            self._state = replace(self._state, speed_mps=0.0)
+        self._pilot.load_mission(old.mission, self._state)
+        self._steps, self._budget_s = 0, 0.0
+        self._last_demand = None
+        self._fix_at_s = self.config.fix_delay_s if self._state is not None else math.inf
+        links.intervals_s = {m: 1.0 / self.config.stream_hz for m in STREAMS}
+        links.next_due_s.clear()
+        links.next_heartbeat_s = links.next_announce_s = 0.0
+        self._refresh_view()
 
     def _check_lag(self, links: _Links) -> None:
         """Warn when the loop could not keep up with the time scale (it dropped wall time)."""
@@ -307,6 +372,9 @@ class SimBoat:
         elif kind == "MISSION_SET_CURRENT":
             self._pilot.set_current(int(msg.seq), self._state)
             self._flush_events(links)
+        elif kind == "REQUEST_DATA_STREAM":
+            self._request_stream(int(msg.req_stream_id), int(msg.req_message_rate),
+                                 int(msg.start_stop), links)
         elif kind == "SETUP_SIGNING":
             signs = self._signing.install(bytes(msg.secret_key), int(msg.initial_timestamp))
             LOG.info("sim-boat %s: SETUP_SIGNING: signing %s", self.config.name,
@@ -324,6 +392,8 @@ class SimBoat:
             result = pilot.arm(p[0] == 1, has_fix=self._has_fix(),
                                here_xy=None if state is None else (state.x_m, state.y_m))
             self._ever_armed = self._ever_armed or pilot.armed
+            if pilot.armed and self._armed_at_s is None:
+                self._armed_at_s = self.t_s
             return result
         if command == mavlink2.MAV_CMD_DO_SET_MODE:
             return self._set_mode(int(p[0]), int(p[1]))
@@ -337,6 +407,8 @@ class SimBoat:
             ok = pilot.set_current(int(p[0]), state)
             return ("ACCEPTED", "") if ok else ("FAILED", f"no mission item {int(p[0])}")
         if command == mavlink2.MAV_CMD_SET_MESSAGE_INTERVAL:
+            if self.config.refuse_message_interval:
+                return "UNSUPPORTED", ""
             return self._set_interval(int(p[0]), p[1], links)
         if command in (mavlink2.MAV_CMD_REQUEST_MESSAGE,
                        mavlink2.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES):
@@ -364,6 +436,16 @@ class SimBoat:
             links.intervals_s[msg_id] = interval_us / 1e6
         links.next_due_s[msg_id] = 0.0
         return "ACCEPTED", ""
+
+    def _request_stream(self, stream: int, rate_hz: int, start: int, links: _Links) -> None:
+        """REQUEST_DATA_STREAM (no answer), as ArduPilot: stop at 0, else ``rate_hz`` Hz."""
+        if start and rate_hz <= 0:
+            return  # ArduPilot ignores a start without a rate
+        chosen = ([m for ms in _DATA_STREAMS.values() for m in ms] if stream == 0
+                  else list(_DATA_STREAMS.get(stream, ())))
+        for msg_id in chosen:
+            links.intervals_s[msg_id] = 1.0 / min(rate_hz, _MAX_STREAM_HZ) if start else 0.0
+            links.next_due_s[msg_id] = 0.0
 
     def _send_requested(self, msg_id: int) -> tuple[str, str]:
         if msg_id == MSG_AUTOPILOT_VERSION:
