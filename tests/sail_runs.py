@@ -17,7 +17,7 @@ import cv2
 import numpy as np
 
 from usvplan.cli.main import main
-from usvplan.simboat.launch import SimBoat, SimBoatConfig
+from usvplan.simboat.launch import SimBoat, SimBoatConfig, run_current_grid
 
 ROOT = Path(__file__).resolve().parents[1]
 NAMES = ("leader", "follower1", "follower2")
@@ -57,9 +57,14 @@ def tiny_triangle_run(base: Path) -> Path:
 
 
 @contextlib.contextmanager
-def sim_boats(configs: Sequence[dict[str, Any]], **common: Any
+def sim_boats(configs: Sequence[dict[str, Any]], *, run_dir: Path | None = None, **common: Any
               ) -> Iterator[tuple[list[str], list[SimBoat], list[threading.Event]]]:
-    """Start one SimBoat thread per config (each with its own stop event)."""
+    """Start one SimBoat thread per config (each with its own stop event).
+
+    With ``run_dir``, the boats sail in that run's current (if it was planned in one).
+    """
+    if run_dir is not None and "current_grid" not in common:
+        common = {**common, "current_grid": run_current_grid(run_dir)}
     boats, stops, threads = [], [], []
     for k, cfg in enumerate(configs):
         boat = SimBoat(SimBoatConfig(**({"connect": "udpin:127.0.0.1:0", "sysid": k + 1,

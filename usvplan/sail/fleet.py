@@ -117,6 +117,27 @@ class Fleet:
                 self.note("warning", f"{link.name}: does not sign its packets (no key on it?): "
                           "they are accepted unsigned; see usvplan upload --setup-signing")
 
+    def recheck_mission(self, name: str, *, upload: bool, timeout_s: float, retries: int
+                        ) -> str | None:
+        """Check one vessel's mission again while sailing (after a reboot); None when it holds it.
+
+        Read back and compared; when it differs and ``upload``, uploaded and read back.
+        """
+        link = self.links[name]
+        files = self.plan.files[name]
+        problem = link.check_mission(files, upload=False, timeout_s=timeout_s, retries=retries)
+        verb = "read back"
+        if problem is not None and upload:
+            self.note("warning", f"{name}: mission check failed: {problem}; uploading it again")
+            problem = link.check_mission(files, upload=True, timeout_s=timeout_s,
+                                         retries=retries)
+            verb = "uploaded and read back"
+        if problem is None:
+            self.note("info", f"{name}: mission {verb} again, identical to the run folder")
+        else:
+            self.note("warning", f"{name}: mission check failed: {problem}")
+        return problem
+
     def signing_lines(self) -> list[str]:
         """One line per signed link: what was signed, ignored and accepted ([] without a key)."""
         return [line for k in self.links.values() if (line := k.signing_line()) is not None]
@@ -128,13 +149,16 @@ class Fleet:
 
     def command_all(self, command: int, params: tuple[float, ...], *,
                     names: Sequence[str] | None = None, timeout_s: float = 1.0,
-                    retries: int = 3) -> dict[str, CommandResult]:
-        """Send one command to every vessel (or ``names``) at once; every ACK logged."""
+                    retries: int = 3, warn: bool = True) -> dict[str, CommandResult]:
+        """Send one command to every vessel (or ``names``) at once; every ACK logged.
+
+        ``warn``: a command not accepted is also a warning on stderr.
+        """
         chosen = [self.links[n] for n in (names if names is not None else self.links)]
         results = list(self._pool.map(
             lambda k: k.command(command, params, timeout_s=timeout_s, retries=retries), chosen))
         for r in results:
-            self.record(r)
+            self.record(r, warn=warn)
         return {r.vessel: r for r in results}
 
     def set_mode_all(self, mode: int, *, names: Sequence[str] | None = None
@@ -144,12 +168,12 @@ class Fleet:
                                 (float(MAV_MODE_FLAG_CUSTOM_MODE_ENABLED), float(mode)),
                                 names=names)
 
-    def record(self, r: CommandResult) -> None:
-        """Log a command and its ACK in the voyage log."""
+    def record(self, r: CommandResult, *, warn: bool = True) -> None:
+        """Log a command and its ACK in the voyage log (and warn when not accepted)."""
         if self.log is not None:
             self.log.command(r.vessel, r.command, command_name(r.command), r.params, r.result,
                              result_name(r.result), r.attempts)
-        if not r.ok:
+        if warn and not r.ok:
             LOG.warning("%s", r.line())
 
     def note(self, level: str, message: str) -> None:

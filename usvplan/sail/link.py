@@ -366,8 +366,10 @@ class VesselLink:
         system, component = self.target
         rate = max(1, math.ceil(rate_hz - 1e-9))
         for stream in streams:
-            self._send(lambda mav, k=stream: mav.request_data_stream_send(
-                system, component, k, rate, 1))
+            def ask(mav: Any, k: int = stream) -> None:
+                mav.request_data_stream_send(system, component, k, rate, 1)
+
+            self._send(ask)
 
     def check_mission(self, files: VesselFiles, *, upload: bool, timeout_s: float,
                       retries: int) -> str | None:

@@ -5,8 +5,11 @@ Sequence (:func:`run_voyage`):
 1. reach every vessel and check its mission (:class:`usvplan.sail.fleet.Fleet`);
    nothing but heartbeats is sent before every vessel answered;
 2. ask for GLOBAL_POSITION_INT, GPS_RAW_INT and MISSION_CURRENT at
-   ``message_rate_hz`` (MAV_CMD_SET_MESSAGE_INTERVAL), wait for a 3D GPS fix on
-   every vessel, arm all (each acknowledged), then MAV_CMD_DO_SET_MODE AUTO and
+   ``message_rate_hz`` (MAV_CMD_SET_MESSAGE_INTERVAL, or REQUEST_DATA_STREAM where
+   that is refused: :mod:`usvplan.sail.stream_rates`), wait for a 3D GPS fix on
+   every vessel, measure and report the rates each sends (one line a vessel; a
+   position slower than ``min_position_hz`` stops the start), arm all (each
+   acknowledged), then MAV_CMD_DO_SET_MODE AUTO and
    MAV_CMD_MISSION_START (0, 0: the whole mission) to all at once, then each its
    first leg's speed (entering AUTO sets Rover's default WP_SPEED until the
    mission's first DO_CHANGE_SPEED item). Each vessel's plan time is its own
@@ -31,7 +34,10 @@ Sequence (:func:`run_voyage`):
    others no plan time; a vessel heard again while held but not in LOITER (its
    LOITER was lost with its link) is told LOITER again. An
    operator away from the terminal resumes or ends the voyage with
-   ``usvplan run RUN --command resume|end`` (:mod:`usvplan.sail.command_socket`);
+   ``usvplan run RUN --command resume|end`` (:mod:`usvplan.sail.command_socket`).
+   A vessel that rebooted holds the fleet until its mission was checked again
+   and it is armed at its mission item (:mod:`usvplan.sail.reboots`); no resume
+   before that;
 5. the voyage ends when every vessel reached its last waypoint: all are put in
    LOITER (acknowledged) before it returns. Ctrl-C and any error also put every
    vessel in LOITER before the exception goes on, so ``run`` never leaves the
@@ -62,23 +68,27 @@ from usvplan.sail.fleet import Fleet
 from usvplan.sail.link import (
     MAV_CMD_COMPONENT_ARM_DISARM,
     MAV_CMD_MISSION_START,
-    MAV_CMD_SET_MESSAGE_INTERVAL,
     MODE_AUTO,
     MODE_LOITER,
     VesselState,
 )
 from usvplan.sail.live_table import LiveTable
 from usvplan.sail.plan_clock import scheduled_formation_errors_m
+from usvplan.sail.reboots import RebootWatch
 from usvplan.sail.rules import Hold, RuleLimits
 from usvplan.sail.run_folder import VoyagePlan
+from usvplan.sail.stream_rates import (
+    MIN_POSITION_HZ,
+    ask_rates,
+    measure_rates,
+    require_position_rate,
+)
 from usvplan.sail.voyage_log import Tap, VoyageLog, voyage_file_name
 from usvplan.sail.voyage_state import VoyageTracker
 
 LOG = logging.getLogger(__name__)
 
 __all__ = ["ResumePolicy", "RunOptions", "VoyageOutcome", "run_voyage"]
-
-_STREAMS = (("GLOBAL_POSITION_INT", 33), ("GPS_RAW_INT", 24), ("MISSION_CURRENT", 42))
 
 
 @dataclass(frozen=True, slots=True)
@@ -143,6 +153,8 @@ class RunOptions:
     resume: ResumePolicy = field(default_factory=ResumePolicy)
     off_track_m: float | None = None
     message_rate_hz: float = 5.0
+    min_position_hz: float = MIN_POSITION_HZ  # slower: the start is refused
+    rate_window_s: float = 1.5  # wall seconds over which the rates are measured
     control_hz: float = 10.0
     mission_timeout_s: float = 1.5
     mission_retries: int = 3
@@ -240,15 +252,19 @@ class _Voyage:
                                      enforce=options.enforce_rules)
         self.holds: list[Hold] = []
         self.moving = False
+        self.reboots = RebootWatch(fleet, options.upload, options.mission_timeout_s,
+                                   options.mission_retries)
 
     # --- start ----------------------------------------------------------------------------
 
     def start(self) -> None:
         fleet, o = self.fleet, self.options
-        interval_us = 1e6 / o.message_rate_hz
-        for _, msg_id in _STREAMS:
-            fleet.command_all(MAV_CMD_SET_MESSAGE_INTERVAL, (float(msg_id), interval_us))
+        how = ask_rates(fleet, o.message_rate_hz)
         self._wait_fix()
+        rates = measure_rates(fleet, how, o.rate_window_s)
+        for measured in rates:
+            self.say("info", measured.line())
+        require_position_rate(rates, o.min_position_hz)
         fleet.require(fleet.command_all(MAV_CMD_COMPONENT_ARM_DISARM, (1.0,)), "arming")
         self.moving = True
         sent = time.monotonic()
@@ -302,8 +318,9 @@ class _Voyage:
             if step.done:
                 self.hold_all("end", "mission complete")
                 return "complete"
-            if step.hold is not None:
-                if not self._held(step.hold):
+            hold = step.hold or self.reboots.hold(states)
+            if hold is not None:
+                if not self._held(hold):
                     return "held"
                 continue
             for name, speed in step.speed_commands.items():
@@ -341,12 +358,16 @@ class _Voyage:
                 wanted = self.stdin.take()
             if wanted == "end":
                 return self._end_at(hold, "voyage ended at the hold by the operator")
-            if wanted == "resume":
+            ready = self.reboots.settle(self._states(), self.say)
+            if wanted == "resume" and not ready:
+                self.say("warning", "resume refused: " + ", ".join(
+                    self.reboots.pending(self._states())) + " not ready again after a reboot")
+            elif wanted == "resume":
                 break
             time.sleep(0.1)
             self._keep_holding()
             now = time.monotonic()
-            if (policy.kind == "auto-after" and now - since >= policy.after_s
+            if (policy.kind == "auto-after" and now - since >= policy.after_s and ready
                     and self.tracker.broken(self._states(), now) is None):
                 break
         self.log.hold("resume", hold.rule, hold.vessel, "resumed")

@@ -46,7 +46,7 @@ from usvplan.simboat.telemetry import BoatView
 from usvplan.simboat.vehicle import SimBoat
 
 __all__ = ["BoatView", "SimBoat", "SimBoatConfig", "SimFleet", "config_to_args",
-           "start_fleet_sims"]
+           "run_current_grid", "start_fleet_sims"]
 
 #: The line a ``usvplan sim-boat`` process prints first (and flushes) once its link is open.
 READY_PATTERN = re.compile(r"ground station: (\S+)")
@@ -71,6 +71,26 @@ class SimFleet(tuple[str, ...]):
         return fleet
 
 
+def run_current_grid(run_dir: str | os.PathLike[str]) -> str | None:
+    """The run folder's ``grid.npz`` when it carries a current (None for still water).
+
+    A plan made in a current (``usvplan plan --current``) is timed for it: sim-boats
+    sailing that run are given it (``--current-grid``), so they sail the water the plan
+    was made for.
+
+    Raises
+    ------
+    InputFileError
+        ``RUN/grid.npz`` is missing or not a grid.
+    """
+    from usvplan.chart.store import load_grid
+    from usvplan.plan.safety.flow_field import grid_current
+
+    path = os.path.join(os.fspath(run_dir), "grid.npz")
+    grid = load_grid(path)
+    return path if grid.georef is not None and grid_current(grid) is not None else None
+
+
 def _configs(n: int, per_boat: Sequence[Mapping[str, Any]] | None, config: Mapping[str, Any]
              ) -> list[SimBoatConfig]:
     if n < 1:
@@ -88,7 +108,9 @@ def _configs(n: int, per_boat: Sequence[Mapping[str, Any]] | None, config: Mappi
 @contextlib.contextmanager
 def start_fleet_sims(n: int, *, processes: bool = False,
                      per_boat: Sequence[Mapping[str, Any]] | None = None,
-                     ready_timeout_s: float = 20.0, **config: Any) -> Iterator[SimFleet]:
+                     ready_timeout_s: float = 20.0,
+                     run_dir: str | os.PathLike[str] | None = None,
+                     **config: Any) -> Iterator[SimFleet]:
     """Start ``n`` sim-boats on free localhost UDP ports; stop them on leaving the block.
 
     Parameters
@@ -102,6 +124,9 @@ def start_fleet_sims(n: int, *, processes: bool = False,
         :class:`SimBoatConfig` fields for boat k (override ``config``).
     ready_timeout_s : float, optional
         Wall seconds to wait for every boat's link to open.
+    run_dir : path, optional
+        The run the boats will sail: its current, if it was planned in one, flows
+        for every boat (:func:`run_current_grid`; ``current_grid`` overrides).
     **config
         :class:`SimBoatConfig` fields for every boat (``time_scale``, ``current_mps``...).
 
@@ -110,6 +135,8 @@ def start_fleet_sims(n: int, *, processes: bool = False,
     SimFleet
         The ground-station connection strings (``udpout:127.0.0.1:PORT``), in order.
     """
+    if run_dir is not None and "current_grid" not in config:
+        config = {**config, "current_grid": run_current_grid(run_dir)}
     configs = _configs(n, per_boat, config)
     if processes:
         with _process_fleet(configs, ready_timeout_s) as fleet:
