@@ -16,7 +16,6 @@ from __future__ import annotations
 import dataclasses
 import math
 import shutil
-import time
 
 import numpy as np
 import pytest
@@ -52,7 +51,7 @@ def test_refused_message_interval_falls_back_to_data_streams_and_reports_rates(r
         links = dict(zip(NAMES, connections, strict=True))
         thread, result = in_thread(plan, links, opts(ResumePolicy("end")))
         wait_for(lambda: [b.view().mode for b in boats] == [MODE_AUTO] * 3)
-        assert send_command(run_dir, "end").startswith("ok")
+        wait_for(lambda: send_command(run_dir, "end").startswith("ok"), 20.0)  # once sailing
         thread.join(timeout=30)
         modes = [b.view().mode for b in boats]
     assert "error" not in result, result

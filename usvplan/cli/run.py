@@ -7,7 +7,8 @@ first), starts the fleet together, keeps it on the plan's clock, holds it on a
 broken safety rule, and logs the voyage to ``RUN/voyage-YYYYmmdd-HHMMSS.mcap``.
 Exit 0 when every vessel completed its mission; 1 when the voyage ended at a
 hold (``--resume end``, nobody to answer it, ``--command end``) or a safety
-check stopped it before the start; 2 for bad input (nothing sent); 130 after
+check stopped it before the start (a vessel without its mission, its fix, or a
+position stream of at least 2 Hz); 2 for bad input (nothing sent); 130 after
 Ctrl-C or SIGTERM (every vessel put in LOITER first).
 
 ``usvplan run RUN --command resume|end|status`` talks to the voyage of RUN
@@ -74,7 +75,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
                    "elsewhere), end (end the voyage, fleet in LOITER, exit 1) or auto-after:S "
                    "(resume S s after the hold once no rule is broken)")
     p.add_argument("--rate", type=positive_float, default=5.0, metavar="HZ",
-                   help="telemetry rate asked of every vessel, Hz (default 5)")
+                   help="telemetry rate asked of every vessel, Hz (default 5; with "
+                   "SET_MESSAGE_INTERVAL, or REQUEST_DATA_STREAM where that is refused). The "
+                   "rates each vessel really sends are measured and reported; a position "
+                   "slower than 2 Hz stops the start (exit 1, nothing armed)")
     p.add_argument("--timeout", type=positive_float, default=1.5, metavar="S",
                    help="mission protocol answer timeout, seconds (default 1.5)")
     p.add_argument("--retries", type=non_negative_int, default=3, metavar="N",
