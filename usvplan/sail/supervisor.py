@@ -6,7 +6,7 @@ Sequence (:func:`run_voyage`):
    nothing but heartbeats is sent before every vessel answered;
 2. ask for GLOBAL_POSITION_INT, GPS_RAW_INT and MISSION_CURRENT at
    ``message_rate_hz`` (MAV_CMD_SET_MESSAGE_INTERVAL, or REQUEST_DATA_STREAM where
-   that is refused: :mod:`usvplan.sail.stream_rates`), wait for a 3D GPS fix on
+   that is refused: :meth:`usvplan.sail.fleet.Fleet.ask_rates`), wait for a 3D GPS fix on
    every vessel, measure and report the rates each sends (one line a vessel; a
    position slower than ``min_position_hz`` stops the start), arm all (each
    acknowledged), then MAV_CMD_DO_SET_MODE AUTO and
@@ -64,7 +64,7 @@ from usvplan.export.palette import vessel_rgb
 from usvplan.sail.command_socket import CommandBox, CommandServer
 from usvplan.sail.control import SpeedLaw
 from usvplan.sail.fix_gate import FixGate
-from usvplan.sail.fleet import Fleet
+from usvplan.sail.fleet import MIN_POSITION_HZ, Fleet, require_position_rate
 from usvplan.sail.link import (
     MAV_CMD_COMPONENT_ARM_DISARM,
     MAV_CMD_MISSION_START,
@@ -77,12 +77,6 @@ from usvplan.sail.plan_clock import scheduled_formation_errors_m
 from usvplan.sail.reboots import RebootWatch
 from usvplan.sail.rules import Hold, RuleLimits
 from usvplan.sail.run_folder import VoyagePlan
-from usvplan.sail.stream_rates import (
-    MIN_POSITION_HZ,
-    ask_rates,
-    measure_rates,
-    require_position_rate,
-)
 from usvplan.sail.voyage_log import Tap, VoyageLog, voyage_file_name
 from usvplan.sail.voyage_state import VoyageTracker
 
@@ -259,9 +253,9 @@ class _Voyage:
 
     def start(self) -> None:
         fleet, o = self.fleet, self.options
-        how = ask_rates(fleet, o.message_rate_hz)
+        how = fleet.ask_rates(o.message_rate_hz)
         self._wait_fix()
-        rates = measure_rates(fleet, how, o.rate_window_s)
+        rates = fleet.measure_rates(how, o.rate_window_s)
         for measured in rates:
             self.say("info", measured.line())
         require_position_rate(rates, o.min_position_hz)
