@@ -155,3 +155,36 @@ def test_sim_boats_for_a_run_sail_in_its_current(run_dir, tmp_path):
         view = boat.view()
     east_m = (view.lon_deg - start.lon_deg) * 111320.0 * math.cos(math.radians(start.lat_deg))
     assert east_m == pytest.approx(0.3 * view.t_s, rel=0.1)  # drifting in HOLD with the plan's
+
+
+# --- the sim-boat command line --------------------------------------------------------------------
+
+def test_sim_boat_process_refuses_intervals_and_reboots_on_sigusr1():
+    import signal
+
+    from pymavlink import mavutil
+
+    with start_fleet_sims(1, processes=True, time_scale=10.0, start=(30.5, 114.3),
+                          refuse_message_interval=True) as fleet:
+        gcs = mavutil.mavlink_connection(fleet[0], source_system=255)
+        try:
+            gcs.mav.heartbeat_send(6, 8, 0, 0, 0)
+            gcs.mav.command_long_send(1, 1, 511, 0, 33, 1e5, 0, 0, 0, 0, 0)
+            ack = gcs.recv_match(type="COMMAND_ACK", blocking=True, timeout=5)
+            assert ack is not None and ack.result == mavlink2.MAV_RESULT_UNSUPPORTED
+            first = gcs.recv_match(type="GLOBAL_POSITION_INT", blocking=True, timeout=5)
+            wait_for(lambda: (m := gcs.recv_match(type="GLOBAL_POSITION_INT", blocking=True,
+                                                 timeout=1)) is not None
+                     and m.time_boot_ms > first.time_boot_ms + 10_000, 10.0)
+            fleet.processes[0].send_signal(signal.SIGUSR1)
+            wait_for(lambda: (m := gcs.recv_match(type="GLOBAL_POSITION_INT", blocking=True,
+                                                 timeout=1)) is not None
+                     and m.time_boot_ms < 5_000, 10.0)  # its clock started again
+        finally:
+            gcs.close()
+
+
+def test_sim_boat_bad_reboot_time_is_exit_2_naming_it(run_cli):
+    result = run_cli("sim-boat", "--connect", "udpin:127.0.0.1:0", "--reboot-after-s", "-1")
+    assert result.code == 2
+    assert "--reboot-after-s" in result.err.strip().splitlines()[-1], result.err
