@@ -238,11 +238,19 @@ class Fleet:
                 how[name] = f"asked {rate_hz:g} Hz with SET_MESSAGE_INTERVAL"
         return how
 
-    def measure_rates(self, how: Mapping[str, str], window_s: float) -> list[StreamRates]:
-        """The rates every vessel sends, measured over the next ``window_s`` wall seconds."""
-        since = time.monotonic()
-        time.sleep(window_s)
-        return [StreamRates(name, how.get(name, ""), link.rates_hz(since))
+    def measure_rates(self, how: Mapping[str, str], since_s: float, *, samples: int = 5,
+                      max_wait_s: float = 3.0) -> list[StreamRates]:
+        """The rates every vessel sends, from what came after monotonic ``since_s``.
+
+        Waits until every vessel sent ``samples`` positions since then, or ``max_wait_s``
+        wall seconds from now (a slow vessel: its rate from the few that came).
+        """
+        deadline = time.monotonic() + max_wait_s
+        while time.monotonic() < deadline and any(
+                k.arrivals_since("GLOBAL_POSITION_INT", since_s) < samples
+                for k in self.links.values()):
+            time.sleep(0.05)
+        return [StreamRates(name, how.get(name, ""), link.rates_hz(since_s))
                 for name, link in self.links.items()]
 
     def set_mode_all(self, mode: int, *, names: Sequence[str] | None = None

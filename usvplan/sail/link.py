@@ -359,6 +359,11 @@ class VesselLink:
                 out[kind] = (len(seen) - 1) / span if span > 0 else 0.0
         return out
 
+    def arrivals_since(self, kind: str, since_s: float) -> int:
+        """How many ``kind`` messages came after monotonic ``since_s`` (of the last kept)."""
+        with self._lock:
+            return sum(1 for t in self._arrivals.get(kind, ()) if t >= since_s)
+
     def request_data_streams(self, streams: tuple[int, ...], rate_hz: float) -> None:
         """REQUEST_DATA_STREAM for each stream at ``rate_hz`` (whole Hz, at least 1)."""
         if self.target is None:

@@ -148,7 +148,7 @@ class RunOptions:
     off_track_m: float | None = None
     message_rate_hz: float = 5.0
     min_position_hz: float = MIN_POSITION_HZ  # slower: the start is refused
-    rate_window_s: float = 1.5  # wall seconds over which the rates are measured
+    rate_window_s: float = 3.0  # most wall seconds spent measuring rates after the fix
     control_hz: float = 10.0
     mission_timeout_s: float = 1.5
     mission_retries: int = 3
@@ -254,8 +254,9 @@ class _Voyage:
     def start(self) -> None:
         fleet, o = self.fleet, self.options
         how = fleet.ask_rates(o.message_rate_hz)
+        asked = time.monotonic() + 0.1  # a REQUEST_DATA_STREAM has no answer: let it act
         self._wait_fix()
-        rates = fleet.measure_rates(how, o.rate_window_s)
+        rates = fleet.measure_rates(how, asked, max_wait_s=o.rate_window_s)
         for measured in rates:
             self.say("info", measured.line())
         require_position_rate(rates, o.min_position_hz)
