@@ -84,14 +84,11 @@ class RebootWatch:
         if s.fix_type < 3:
             say("info", f"{name}: waiting for its 3D GPS fix after its reboot")
             return
-        steps = []
-        if s.resume_seq is not None and s.resume_seq > 0:
-            steps.append(("mission item", MAV_CMD_DO_SET_MISSION_CURRENT,
-                          (float(s.resume_seq),)))
-        for what, command, params in steps:
-            r = fleet.command_all(command, params, names=[name])[name]
+        if s.resume_seq is not None and s.resume_seq > 0:  # else it starts at the top
+            r = fleet.command_all(MAV_CMD_DO_SET_MISSION_CURRENT, (float(s.resume_seq),),
+                                  names=[name])[name]
             if not r.ok:
-                say("warning", f"{name}: {what} after its reboot refused: {r.line()}")
+                say("warning", f"{name}: mission item after its reboot refused: {r.line()}")
                 return
         loiter = fleet.set_mode_all(MODE_LOITER, names=[name])[name]
         armed = fleet.command_all(MAV_CMD_COMPONENT_ARM_DISARM, (1.0,), names=[name])[name]
