@@ -34,7 +34,6 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 from usvplan.errors import ParameterError, SafetyError
-from usvplan.export.missions.upload import transfer_on_link
 from usvplan.sail.link import (
     MAV_CMD_DO_SET_MODE,
     MAV_CMD_SET_MESSAGE_INTERVAL,
@@ -153,9 +152,8 @@ class Fleet:
             When a vessel does not hold the run folder's mission (the fleet is not started).
         """
         def one(link: VesselLink) -> str | None:
-            assert link.target is not None
-            return transfer_on_link(link.raw, link.target, self.plan.files[link.name],
-                                    send=upload, timeout_s=timeout_s, retries=retries)
+            return link.check_mission(self.plan.files[link.name], upload=upload,
+                                      timeout_s=timeout_s, retries=retries)
 
         problems = list(self._pool.map(one, self.links.values()))
         for link, problem in zip(self.links.values(), problems, strict=True):

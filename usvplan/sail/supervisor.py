@@ -6,7 +6,8 @@ Sequence (:func:`run_voyage`):
    nothing but heartbeats is sent before every vessel answered;
 2. ask for GLOBAL_POSITION_INT, GPS_RAW_INT and MISSION_CURRENT at
    ``message_rate_hz`` (MAV_CMD_SET_MESSAGE_INTERVAL, or REQUEST_DATA_STREAM where
-   that is refused: :meth:`usvplan.sail.fleet.Fleet.ask_rates`), wait for a 3D GPS fix on
+   that is refused: :meth:`usvplan.sail.fleet.Fleet.ask_rates`; asked before the
+   missions are checked, so they are measured meanwhile), wait for a 3D GPS fix on
    every vessel, measure and report the rates each sends (one line a vessel; a
    position slower than ``min_position_hz`` stops the start), arm all (each
    acknowledged), then MAV_CMD_DO_SET_MODE AUTO and
@@ -251,12 +252,11 @@ class _Voyage:
 
     # --- start ----------------------------------------------------------------------------
 
-    def start(self) -> None:
+    def start(self, how: Mapping[str, str], asked: float) -> None:
+        """Start the fleet; the rates were asked (``how``) before monotonic ``asked``."""
         fleet, o = self.fleet, self.options
-        how = fleet.ask_rates(o.message_rate_hz)
-        asked = time.monotonic() + 0.1  # a REQUEST_DATA_STREAM has no answer: let it act
         self._wait_fix()
-        rates = fleet.measure_rates(how, asked, max_wait_s=o.rate_window_s)
+        rates = fleet.measure_rates(how, asked, samples=3, max_wait_s=o.rate_window_s)
         for measured in rates:
             self.say("info", measured.line())
         require_position_rate(rates, o.min_position_hz)
@@ -466,14 +466,17 @@ def run_voyage(plan: VoyagePlan, connections: Mapping[str, str], options: RunOpt
             sink.append(log)
             fleet.log = log
             log.tap = options.tap  # the live view, or None
+            fleet.start()
+            # the rates are asked first, so they are measured while the missions are checked
+            how = fleet.ask_rates(options.message_rate_hz)
+            asked = time.monotonic() + 0.1  # REQUEST_DATA_STREAM has no answer: let it act
             fleet.check_missions(upload=options.upload, timeout_s=options.mission_timeout_s,
                                  retries=options.mission_retries)
-            fleet.start()
             voyage = _Voyage(plan, fleet, log, options, out, stdin, commands)
             if options.resume.kind == "operator" and voyage.stdin.closed.wait(0.05):
                 voyage.say("warning", _NOBODY)
             try:
-                voyage.start()
+                voyage.start(how, asked)
                 commands.set_state("sailing")
                 status = voyage.sail()
             except BaseException as exc:
