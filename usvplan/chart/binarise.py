@@ -130,34 +130,138 @@ def binarise(
     Returns
     -------
     Binarisation
+
+    Notes
+    -----
+    The whole image at once; :mod:`usvplan.chart.strips` runs the same steps
+    (:func:`pixel_rule`, then :func:`water_window`) in row strips for large charts.
     """
-    rgb, opaque = _to_rgb8(image)
+    rule = pixel_rule(image, water_colours=water_colours, land_colours=land_colours)
+    window = water_window(image, rule, speck_px=speck_px, thin_water_px=thin_water_px)
+    assert window is not None  # without a room limit the fill always succeeds
+    water, unknown = window
+    unknown_share = float(unknown.mean())
+    log.debug(
+        "binarised as %s: water colours %s, land colours %s, %.1f %% overprint",
+        rule.palette, rule.water_colours, rule.land_colours, 100 * unknown_share,
+    )
+    return Binarisation(water, rule.palette, rule.water_colours, rule.land_colours, unknown_share)
+
+
+@dataclass(frozen=True, slots=True)
+class PixelRule:
+    """What the whole image's colours decide: the class of every colour bin or grey level.
+
+    Attributes
+    ----------
+    palette : {"colour", "greyscale"}
+        Which classifier ran.
+    lut : (32768,) or (256,) uint8
+        LAND, WATER or UNKNOWN for each 15-bit colour bin (colour) or grey level (greyscale).
+    water_colours, land_colours : tuple of RGB
+        The dominant colours (or grey levels as RGB) called water and land.
+    """
+
+    palette: Palette
+    lut: NDArray[np.uint8] = field(repr=False)
+    water_colours: tuple[RGB, ...]
+    land_colours: tuple[RGB, ...]
+
+
+#: Pixels a strip of the colour-histogram pass covers (its uint16 bin index stays small).
+_PASS_PX = 1 << 22
+
+
+def pixel_rule(
+    image: NDArray[np.uint8] | NDArray[np.uint16],
+    *,
+    water_colours: Sequence[RGB] | None = None,
+    land_colours: Sequence[RGB] | None = None,
+) -> PixelRule:
+    """The colour (or grey-level) classes of a chart, from histograms built strip by strip."""
     named = bool(water_colours) or bool(land_colours)
-    if _is_grey(rgb) and not named:
-        classes, water_c, land_c = _classify_grey(rgb[:, :, 0])
-        palette: Palette = "greyscale"
+    step = max(1, _PASS_PX // max(1, image.shape[1]))
+    strips = range(0, image.shape[0], step)
+    if _is_grey(image) and not named:
+        hist = np.zeros(256, dtype=np.float64)
+        for r0 in strips:
+            grey = _grey_channel(image[r0 : r0 + step])
+            hist += np.bincount(grey.ravel(), minlength=256)
+        lut, water_c, land_c = _grey_lut(hist)
+        return PixelRule("greyscale", lut, tuple(water_c), tuple(land_c))
+    counts = np.zeros(_LEVELS**3, dtype=np.int64)
+    for r0 in strips:
+        rgb, _ = _to_rgb8(image[r0 : r0 + step])
+        # OpenCV's histogram is ~2x faster than bincount; a strip's float32 counts are exact
+        hist: Any = cv2.calcHist([_bin_index(rgb)], [0], None, [_LEVELS**3], [0, _LEVELS**3])
+        counts += np.rint(np.asarray(hist, dtype=np.float64).ravel()).astype(np.int64)
+    lut, water_c, land_c = _colour_lut(counts, water_colours or (), land_colours or ())
+    return PixelRule("colour", lut, tuple(water_c), tuple(land_c))
+
+
+def classify(rows: NDArray[np.uint8] | NDArray[np.uint16], rule: PixelRule) -> NDArray[np.uint8]:
+    """LAND, WATER or UNKNOWN for each pixel of ``rows`` (any run of image rows) by ``rule``."""
+    if rule.palette == "greyscale":
+        classes: NDArray[np.uint8] = rule.lut.take(_grey_channel(rows))
+        opaque = _opaque(rows)
     else:
-        classes, water_c, land_c = _classify_colour(rgb, water_colours or (), land_colours or ())
-        palette = "colour"
+        rgb, opaque = _to_rgb8(rows)
+        classes = rule.lut.take(_bin_index(rgb))
     if opaque is not None:
         classes[~opaque] = LAND
+    return classes
+
+
+def thin_reach_px(rule: PixelRule, thin_water_px: int = 3) -> int:
+    """Rows beyond which the overprint opening of :func:`water_window` cannot see."""
+    if thin_water_px <= 0:
+        return 0
+    return (2 if rule.palette == "greyscale" else 1) * 2 * (thin_water_px - 1)
+
+
+def speck_reach_px(speck_px: int = 8) -> int:
+    """Rows beyond which the speck removal of :func:`water_window` cannot see.
+
+    Per class: a speck spans at most ``speck_px`` rows, its touch test one more,
+    and the opening that finds it ``2 (k - 1)``; water then land.
+    """
+    if speck_px <= 0:
+        return 0
+    size = math.isqrt(speck_px) + 1
+    return 2 * (speck_px + 2 + 2 * (size - 1))
+
+
+def water_window(
+    rows: NDArray[np.uint8] | NDArray[np.uint16],
+    rule: PixelRule,
+    *,
+    speck_px: int = 8,
+    thin_water_px: int = 3,
+    room: NDArray[np.float64] | None = None,
+) -> tuple[NDArray[np.bool_], NDArray[np.bool_]] | None:
+    """Water and overprint (unknown) masks of a run of image rows classified by ``rule``.
+
+    ``room`` (one value a row) bounds how far an overprint pixel of that row may lie from
+    its nearest known pixel for the fill to be the one the whole image would give (a
+    strip's cut edges); None when any distance would break it, so the caller widens
+    the strip. Without ``room`` the rows are the whole image.
+    """
+    classes = classify(rows, rule)
     if thin_water_px > 0:
         classes = _drop_thin(classes, WATER, thin_water_px)
-        if palette == "greyscale":
+        if rule.palette == "greyscale":
             # grey ink blended over water reads as land grey: thin "land" is overprint too
             classes = _drop_thin(classes, LAND, thin_water_px)
     unknown = classes == UNKNOWN
-    unknown_share = float(unknown.mean())
     if unknown.any():
-        classes = _fill_unknown(classes)
+        filled = _fill_unknown(classes, room)
+        if filled is None:
+            return None
+        classes = filled
     water = classes == WATER
     if speck_px > 0:
         water = _remove_specks(water, speck_px)
-    log.debug(
-        "binarised as %s: water colours %s, land colours %s, %.1f %% overprint",
-        palette, water_c, land_c, 100 * unknown_share,
-    )
-    return Binarisation(water, palette, tuple(water_c), tuple(land_c), unknown_share)
+    return water, unknown
 
 
 # --- preparation --------------------------------------------------------------------------------
@@ -184,12 +288,29 @@ def _to_rgb8(
     return rgb, opaque
 
 
-def _is_grey(rgb: NDArray[np.uint8]) -> bool:
+def _is_grey(image: NDArray[np.uint8] | NDArray[np.uint16]) -> bool:
     """Whether (nearly) every pixel has equal channels: fewer than 1 % show colour."""
-    step = max(1, int(np.sqrt(rgb.shape[0] * rgb.shape[1] / 250_000)))
-    sample = rgb[::step, ::step].astype(np.int16)
+    step = max(1, int(np.sqrt(image.shape[0] * image.shape[1] / 250_000)))
+    rgb, _ = _to_rgb8(image[::step, ::step])
+    sample = rgb.astype(np.int16)
     spread = sample.max(axis=2) - sample.min(axis=2)
     return bool((spread > 16).mean() < 0.01)
+
+
+def _grey_channel(rows: NDArray[np.uint8] | NDArray[np.uint16]) -> NDArray[np.uint8]:
+    """The 8-bit grey level (the red channel of colour pixels) of each pixel."""
+    image8 = (rows >> 8).astype(np.uint8) if rows.dtype == np.uint16 else rows
+    grey: NDArray[np.uint8] = image8 if image8.ndim == 2 else image8[:, :, 0]
+    return grey
+
+
+def _opaque(rows: NDArray[np.uint8] | NDArray[np.uint16]) -> NDArray[np.bool_] | None:
+    """Where the alpha channel is at least half (None without alpha or when all are)."""
+    if rows.ndim == 2 or rows.shape[2] != 4:
+        return None
+    half = 128 << 8 if rows.dtype == np.uint16 else 128
+    opaque: NDArray[np.bool_] = rows[:, :, 3] >= half
+    return None if opaque.all() else opaque
 
 
 # --- colour charts ------------------------------------------------------------------------------
@@ -286,14 +407,10 @@ def _dominant_bins(counts: NDArray[np.int64], lab: NDArray[np.float32]) -> list[
     return picked
 
 
-def _classify_colour(
-    rgb: NDArray[np.uint8], water_named: Sequence[RGB], land_named: Sequence[RGB]
+def _colour_lut(
+    counts: NDArray[np.int64], water_named: Sequence[RGB], land_named: Sequence[RGB]
 ) -> tuple[NDArray[np.uint8], list[RGB], list[RGB]]:
-    """Per-pixel class (LAND, WATER, UNKNOWN) of a colour chart, via a per-bin lookup."""
-    index = _bin_index(rgb)
-    # OpenCV's histogram is ~2x faster than bincount; float32 counts only rank colours
-    hist: Any = cv2.calcHist([index], [0], None, [_LEVELS**3], [0, _LEVELS**3])
-    counts = np.rint(np.asarray(hist, dtype=np.float64).ravel()).astype(np.int64)
+    """The class (LAND, WATER, UNKNOWN) of every colour bin, from the chart's bin counts."""
     colours = _bin_colours()
     lab = _lab(colours)
     centres: list[RGB] = []
@@ -334,7 +451,7 @@ def _classify_colour(
                     lut[bin_index] = LAND
     water_c = [c for c, k in zip(centres, classes, strict=True) if k == WATER]
     land_c = [c for c, k in zip(centres, classes, strict=True) if k == LAND]
-    return lut.take(index), water_c, land_c
+    return lut, water_c, land_c
 
 
 # --- greyscale charts ---------------------------------------------------------------------------
@@ -352,9 +469,8 @@ def _otsu(hist: NDArray[np.float64]) -> int:
     return int(np.argmax(between))
 
 
-def _classify_grey(grey: NDArray[np.uint8]) -> tuple[NDArray[np.uint8], list[RGB], list[RGB]]:
-    """Per-pixel class of a greyscale chart (Otsu; dark overprint as ink when it is)."""
-    hist = np.bincount(grey.ravel(), minlength=256).astype(np.float64)
+def _grey_lut(hist: NDArray[np.float64]) -> tuple[NDArray[np.uint8], list[RGB], list[RGB]]:
+    """The class of every grey level (Otsu; dark overprint as ink when it is)."""
     ink_below = 64
     rest = hist.copy()
     rest[:ink_below] = 0
@@ -368,6 +484,7 @@ def _classify_grey(grey: NDArray[np.uint8]) -> tuple[NDArray[np.uint8], list[RGB
             light_mean = (light * levels[t + 1 :]).sum() / light.sum()
             mid_mean = (mid * levels[: t + 1]).sum() / mid.sum()
             three_level = light_mean - mid_mean >= 40
+    grey = np.arange(256)
     if three_level:
         classes = np.where(grey > t, WATER, LAND).astype(np.uint8)
         classes[grey < ink_below] = UNKNOWN
@@ -399,20 +516,36 @@ def _drop_thin(classes: NDArray[np.uint8], kind: int, size: int) -> NDArray[np.u
     return out
 
 
-def _fill_unknown(classes: NDArray[np.uint8]) -> NDArray[np.uint8]:
+def _fill_unknown(
+    classes: NDArray[np.uint8], room: NDArray[np.float64] | None = None
+) -> NDArray[np.uint8] | None:
     """Give each UNKNOWN pixel the class of the nearest known (water or land) pixel.
 
     One distance transform labels every pixel with its nearest known pixel
     (5x5 chamfer metric, within 2 % of Euclidean); OpenCV numbers the known
     pixels in raster order, so a label indexes the known classes in that order.
+    With ``room`` (a bound a row), None when an unknown pixel's nearest known pixel
+    is not nearer than its row's bound: the chamfer distance of a path is at least
+    the rows it crosses, so within the bound no pixel beyond a strip's cut competes,
+    and both passes of the transform compare the same values as on the whole image.
     """
     unknown = classes == UNKNOWN
     known = classes[~unknown]  # raster order
     if known.size == 0:
-        return np.full_like(classes, LAND)
-    _, labels = cv2.distanceTransformWithLabels(
+        unbounded = room is None or not bool(np.isfinite(room).any())
+        return np.full_like(classes, LAND) if unbounded else None
+    dist, labels = cv2.distanceTransformWithLabels(
         unknown.view(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_5, labelType=cv2.DIST_LABEL_PIXEL
     )
+    if room is not None:
+        rows = np.flatnonzero(unknown.any(axis=1))
+        limit = room[rows]
+        bounded = np.isfinite(limit)
+        if bounded.any():
+            rows, limit = rows[bounded], limit[bounded]
+            nearest = np.where(unknown[rows], dist[rows], 0.0).max(axis=1)
+            if not bool((nearest < limit).all()):
+                return None
     out = classes.copy()
     out[unknown] = known[labels[unknown] - 1]
     return out

@@ -151,34 +151,72 @@ def area_fractions(mask: NDArray[np.bool_], layout: CellLayout) -> NDArray[np.fl
         their in-chart part only.
     """
     height, width = mask.shape
-    table: NDArray[Any] = cv2.integral(
-        np.ascontiguousarray(mask, dtype=np.uint8), sdepth=cv2.CV_32S
-    )
-    xs = np.minimum(np.arange(layout.cols + 1) * layout.cell_px_x, width)
-    ys = np.minimum(np.arange(layout.rows + 1) * layout.cell_px_y, height)
-    xs[-1], ys[-1] = width, height
-    covered_to = _bilinear(table, ys, xs)  # (rows+1, cols+1) areas of [0, x) x [0, y)
-    covered = covered_to[1:, 1:] - covered_to[:-1, 1:] - covered_to[1:, :-1] + covered_to[:-1, :-1]
-    area = np.outer(np.diff(ys), np.diff(xs))
-    fractions: NDArray[np.float64] = np.clip(covered / area, 0.0, 1.0)
-    return fractions
+    sums = AreaSums(layout, width, height)
+    sums.add(mask, 0)
+    return sums.fractions()
 
 
-def _bilinear(
-    table: NDArray[Any], ys: NDArray[np.float64], xs: NDArray[np.float64]
-) -> NDArray[np.float64]:
-    """Bilinear reads of a summed-area table at every (y, x) of two edge lists."""
-    iy = np.minimum(np.floor(ys).astype(np.int64), table.shape[0] - 2)
-    ix = np.minimum(np.floor(xs).astype(np.int64), table.shape[1] - 2)
-    fy, fx = (ys - iy)[:, None], (xs - ix)[None, :]
-    t00 = table[iy[:, None], ix[None, :]].astype(np.float64)
-    t01 = table[iy[:, None], ix[None, :] + 1].astype(np.float64)
-    t10 = table[iy[:, None] + 1, ix[None, :]].astype(np.float64)
-    t11 = table[iy[:, None] + 1, ix[None, :] + 1].astype(np.float64)
-    out: NDArray[np.float64] = (
-        t00 * (1 - fy) * (1 - fx) + t01 * (1 - fy) * fx + t10 * fy * (1 - fx) + t11 * fy * fx
-    )
-    return out
+class AreaSums:
+    """:func:`area_fractions` fed a run of mask rows at a time, top to bottom.
+
+    Only the summed-area table's entries at the rows and columns that the cell
+    edges' bilinear reads touch are kept, in int64, so the memory is that of the
+    cells and the result is the same for any split of the rows.
+    """
+
+    def __init__(self, layout: CellLayout, width: int, height: int) -> None:
+        xs = np.minimum(np.arange(layout.cols + 1) * layout.cell_px_x, width)
+        ys = np.minimum(np.arange(layout.rows + 1) * layout.cell_px_y, height)
+        xs[-1], ys[-1] = width, height
+        self._xs, self._ys, self._height = xs, ys, height
+        iy = np.minimum(np.floor(ys).astype(np.int64), height - 1)
+        ix = np.minimum(np.floor(xs).astype(np.int64), width - 1)
+        self._iy, self._ix = iy, ix
+        self._rows = np.unique(np.concatenate([iy, iy + 1]))  # table rows read
+        self._cols = np.unique(np.concatenate([ix, ix + 1]))  # table columns read
+        self._table = np.zeros((self._rows.size, self._cols.size), dtype=np.int64)
+        self._carry = np.zeros(self._cols.size, dtype=np.int64)  # table row at self._next
+        self._next = 0
+
+    def add(self, rows: NDArray[np.bool_], top: int) -> None:
+        """Count mask ``rows``, which start at chart row ``top`` (the next unseen row)."""
+        if top != self._next:
+            raise ValueError(f"rows must come in order: got row {top}, expected {self._next}")
+        local: NDArray[Any] = cv2.integral(
+            np.ascontiguousarray(rows, dtype=np.uint8), sdepth=cv2.CV_32S
+        )
+        bottom = top + rows.shape[0]
+        at_cols = local[:, self._cols].astype(np.int64)
+        lo, hi = np.searchsorted(self._rows, [top, bottom + 1])
+        wanted = self._rows[lo:hi]
+        self._table[lo:hi] = self._carry + at_cols[wanted - top]
+        self._carry = self._carry + at_cols[-1]
+        self._next = bottom
+
+    def fractions(self) -> NDArray[np.float64]:
+        """The share of each cell covered, once every row has been added."""
+        if self._next != self._height:
+            raise ValueError(f"only {self._next} of {self._height} rows were added")
+        ys, xs, iy, ix = self._ys, self._xs, self._iy, self._ix
+        ry = np.searchsorted(self._rows, iy)[:, None]
+        ry1 = np.searchsorted(self._rows, iy + 1)[:, None]
+        cx = np.searchsorted(self._cols, ix)[None, :]
+        cx1 = np.searchsorted(self._cols, ix + 1)[None, :]
+        fy, fx = (ys - iy)[:, None], (xs - ix)[None, :]
+        table = self._table
+        t00 = table[ry, cx].astype(np.float64)
+        t01 = table[ry, cx1].astype(np.float64)
+        t10 = table[ry1, cx].astype(np.float64)
+        t11 = table[ry1, cx1].astype(np.float64)
+        covered_to: NDArray[np.float64] = (
+            t00 * (1 - fy) * (1 - fx) + t01 * (1 - fy) * fx + t10 * fy * (1 - fx) + t11 * fy * fx
+        )  # (rows+1, cols+1) areas of [0, x) x [0, y)
+        covered = (
+            covered_to[1:, 1:] - covered_to[:-1, 1:] - covered_to[1:, :-1] + covered_to[:-1, :-1]
+        )
+        area = np.outer(np.diff(ys), np.diff(xs))
+        fractions: NDArray[np.float64] = np.clip(covered / area, 0.0, 1.0)
+        return fractions
 
 
 def apply_rate(land_share: NDArray[np.float64], expansion_rate: float) -> NDArray[np.bool_]:

@@ -20,7 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from usvplan.chart import read
-from usvplan.chart.binarise import RGB, binarise
+from usvplan.chart.binarise import RGB
 from usvplan.chart.current.spec import CurrentSpec
 from usvplan.chart.gis.depth import check_defaults_deep
 from usvplan.chart.gis.sources import (
@@ -32,6 +32,7 @@ from usvplan.chart.gis.sources import (
     source_kind,
 )
 from usvplan.chart.grid import CellLayout, build_cells, water_regions
+from usvplan.chart.strips import Progress, image_cells
 from usvplan.chart.result import (
     IngestResult,
     check_corners,
@@ -64,6 +65,7 @@ def ingest_chart(
     max_megapixels: float = 200.0,
     gis: GisOptions | None = None,
     current: CurrentSpec | None = None,
+    progress: Progress | None = None,
 ) -> IngestResult:
     """Turn a chart image or text grid into an occupancy grid.
 
@@ -105,6 +107,9 @@ def ingest_chart(
     current : CurrentSpec, optional
         A current to keep in the grid (a file, uniform, or an estimate;
         :mod:`usvplan.chart.current`), laid on the finished cells.
+    progress : callable, optional
+        Called with (rows done, rows in all) as a chart image's strips are binarised
+        (:mod:`usvplan.chart.strips`).
 
     Returns
     -------
@@ -140,6 +145,7 @@ def ingest_chart(
             water_colours=water_colours,
             land_colours=land_colours,
             max_megapixels=max_megapixels,
+            progress=progress,
         )
     else:
         if world_file is not None:
@@ -189,6 +195,7 @@ def _ingest_image(
     water_colours: Sequence[RGB] | None,
     land_colours: Sequence[RGB] | None,
     max_megapixels: float,
+    progress: Progress | None = None,
 ) -> IngestResult:
     """A chart image or text grid (the parameters of :func:`ingest_chart`)."""
     chart = read.read_chart_file(path)
@@ -221,20 +228,23 @@ def _ingest_image(
     layout, cell_size_m = layout_cells(
         chart.path, width, height, pixel_w_m, pixel_h_m, cell_px, cell_m
     )
-    binary = binarise(image, water_colours=water_colours, land_colours=land_colours)
-    if not binary.water.any():
-        raise ChartError(
-            f"{chart.path}: no water found (every pixel reads as land); name the water colour "
-            "with --water-colour"
-        )
-    cells = build_cells(
-        ~binary.water,
+    pixels = image_cells(
+        image,
         layout,
         expansion_rate=expansion_rate,
         clearance_m=clearance_m,
         pixel_w_m=pixel_w_m,
         pixel_h_m=pixel_h_m,
+        water_colours=water_colours,
+        land_colours=land_colours,
+        progress=progress,
     )
+    if pixels.water_px == 0:
+        raise ChartError(
+            f"{chart.path}: no water found (every pixel reads as land); name the water colour "
+            "with --water-colour"
+        )
+    cells = pixels.cells
     check_free(chart.path, cells.occupancy, expansion_rate, clearance_m)
     georef = None
     if transform is not None:
@@ -263,10 +273,10 @@ def _ingest_image(
         cell_px_y=layout.cell_px_y,
         cell_size_m=cell_size_m,
         water_fraction=float((~grid.occupancy).mean()),
-        pixel_water_fraction=float(binary.water.mean()),
+        pixel_water_fraction=pixels.water_px / pixels.total_px,
         water_regions=regions.count,
         largest_region_share=regions.largest_share,
-        palette=binary.palette,
+        palette=pixels.palette,
         georef_source=source,
         image_size_px=(width, height),
         thumbnail=_thumbnail(image),
