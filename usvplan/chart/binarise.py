@@ -183,11 +183,11 @@ def pixel_rule(
     step = max(1, _PASS_PX // max(1, image.shape[1]))
     strips = range(0, image.shape[0], step)
     if _is_grey(image) and not named:
-        hist = np.zeros(256, dtype=np.float64)
+        levels = np.zeros(256, dtype=np.float64)
         for r0 in strips:
             grey = _grey_channel(image[r0 : r0 + step])
-            hist += np.bincount(grey.ravel(), minlength=256)
-        lut, water_c, land_c = _grey_lut(hist)
+            levels += np.bincount(grey.ravel(), minlength=256)
+        lut, water_c, land_c = _grey_lut(levels)
         return PixelRule("greyscale", lut, tuple(water_c), tuple(land_c))
     counts = np.zeros(_LEVELS**3, dtype=np.int64)
     for r0 in strips:
@@ -299,7 +299,7 @@ def _is_grey(image: NDArray[np.uint8] | NDArray[np.uint16]) -> bool:
 
 def _grey_channel(rows: NDArray[np.uint8] | NDArray[np.uint16]) -> NDArray[np.uint8]:
     """The 8-bit grey level (the red channel of colour pixels) of each pixel."""
-    image8 = (rows >> 8).astype(np.uint8) if rows.dtype == np.uint16 else rows
+    image8: NDArray[Any] = (rows >> 8).astype(np.uint8) if rows.dtype == np.uint16 else rows
     grey: NDArray[np.uint8] = image8 if image8.ndim == 2 else image8[:, :, 0]
     return grey
 

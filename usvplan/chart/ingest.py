@@ -32,7 +32,6 @@ from usvplan.chart.gis.sources import (
     source_kind,
 )
 from usvplan.chart.grid import CellLayout, build_cells, water_regions
-from usvplan.chart.strips import Progress, image_cells
 from usvplan.chart.result import (
     IngestResult,
     check_corners,
@@ -40,6 +39,7 @@ from usvplan.chart.result import (
     layout_cells,
     with_defaults,
 )
+from usvplan.chart.strips import Progress, image_cells
 from usvplan.errors import ChartError, ParameterError
 from usvplan.frames import WGS84, affine_scale, parse_crs, pixel_size_m
 from usvplan.types import Affine6, ChartSource, GeoRef, Grid
@@ -215,6 +215,7 @@ def _ingest_image(
             transform, source = geotiff.transform, "GeoTIFF tags"
             if geotiff.epsg is not None:
                 parse = crs_checked(f"EPSG:{geotiff.epsg}")
+    chart = dataclasses.replace(chart, data=b"")  # decoded: the file's bytes may go
     if transform is not None:
         check_corners(chart.path, source, parse, transform, width, height)
         pixel_w_m, pixel_h_m = pixel_size_m(parse, transform, width / 2.0, height / 2.0)
@@ -397,14 +398,14 @@ def _ingest_text(chart: read.ChartFile, expansion_rate: float, clearance_m: floa
 def _thumbnail(image: NDArray[np.uint8] | NDArray[np.uint16]) -> NDArray[np.uint8]:
     """The chart as 8-bit RGB, at most PREVIEW_MAX_PX a side."""
     img: NDArray[Any] = (image >> 8).astype(np.uint8) if image.dtype == np.uint16 else image
+    height, width = img.shape[:2]
+    scale = min(1.0, PREVIEW_MAX_PX / max(height, width))
+    if scale < 1.0:  # shrink first: each channel is averaged alone, so grey and alpha wait
+        size = (max(1, round(width * scale)), max(1, round(height * scale)))
+        img = cv2.resize(img, size, interpolation=cv2.INTER_AREA)
     if img.ndim == 2:
         img = np.repeat(img[:, :, None], 3, axis=2)
     elif img.shape[2] == 4:
         img = np.ascontiguousarray(img[:, :, :3])
-    height, width = img.shape[:2]
-    scale = min(1.0, PREVIEW_MAX_PX / max(height, width))
-    if scale < 1.0:
-        size = (max(1, round(width * scale)), max(1, round(height * scale)))
-        img = cv2.resize(img, size, interpolation=cv2.INTER_AREA)
     return np.ascontiguousarray(img, dtype=np.uint8)
 

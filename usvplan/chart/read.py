@@ -355,14 +355,25 @@ def decode_image(
         elif channels == 2:  # grey + alpha: expand to RGBA
             grey, alpha = image[:, :, 0], image[:, :, 1]
             image = np.dstack([grey, grey, grey, alpha])
-        elif channels == 3:
-            image = cv2.cvtColor(image, cv2.COLOR_BGR2RGB)
-        elif channels == 4:
-            image = cv2.cvtColor(image, cv2.COLOR_BGRA2RGBA)
+        elif channels in (3, 4):
+            _bgr_to_rgb_in_place(image)
         else:
             raise InputFileError(path, f"{channels} colour channels are not supported")
     pixels: Any = np.ascontiguousarray(image)
     return pixels, header
+
+
+#: Rows swapped from BGR to RGB at a time (a strip's copy stays small on large charts).
+_SWAP_ROWS = 512
+
+
+def _bgr_to_rgb_in_place(image: NDArray[Any]) -> None:
+    """Swap blue and red of a (H, W, 3|4) image in place, a strip of rows at a time."""
+    for r0 in range(0, image.shape[0], _SWAP_ROWS):
+        strip = image[r0 : r0 + _SWAP_ROWS]
+        blue = strip[:, :, 0].copy()
+        strip[:, :, 0] = strip[:, :, 2]
+        strip[:, :, 2] = blue
 
 
 @contextlib.contextmanager

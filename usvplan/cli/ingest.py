@@ -89,6 +89,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
         help="refuse images and rasters whose header claims more million pixels, and vector "
         "charts of more million cells (default: 200)",
     )
+    parser.add_argument("--quiet", "-q", action="store_true", help="no progress bar")
     _add_gis_options(parser)
     add_current_options(parser, replaces=False)
     parser.set_defaults(run=run)
@@ -206,32 +207,35 @@ def run(args: argparse.Namespace) -> int:
     from usvplan.chart.ingest import ingest_chart
     from usvplan.chart.preview import preview_png, render_preview
     from usvplan.chart.store import grid_to_bytes
+    from usvplan.cli.progress import RowProgress
 
     water = [parse_colour(c) for c in args.water_colour] if args.water_colour else None
     land = [parse_colour(c) for c in args.land_colour] if args.land_colour else None
     current = current_spec(args)  # bad combinations are refused before the chart is read
-    result = ingest_chart(
-        args.chart,
-        cell_px=args.cell_px,
-        cell_m=args.cell_m,
-        expansion_rate=args.expansion_rate,
-        clearance_m=args.clearance_m,
-        world_file=args.world_file,
-        bounds=args.bounds,
-        crs=args.crs,
-        water_colours=water,
-        land_colours=land,
-        max_megapixels=args.max_megapixels,
-        gis=GisOptions(
-            layer=args.layer,
-            polygons=args.polygons,
-            water_values=args.water_values,
-            depth=args.depth,
-            draft_m=args.draft_m,
-            under_keel_m=args.under_keel_m,
-        ),
-        current=current,
-    )
+    with RowProgress(enabled=not args.quiet) as rows:
+        result = ingest_chart(
+            args.chart,
+            cell_px=args.cell_px,
+            cell_m=args.cell_m,
+            expansion_rate=args.expansion_rate,
+            clearance_m=args.clearance_m,
+            world_file=args.world_file,
+            bounds=args.bounds,
+            crs=args.crs,
+            water_colours=water,
+            land_colours=land,
+            max_megapixels=args.max_megapixels,
+            gis=GisOptions(
+                layer=args.layer,
+                polygons=args.polygons,
+                water_values=args.water_values,
+                depth=args.depth,
+                draft_m=args.draft_m,
+                under_keel_m=args.under_keel_m,
+            ),
+            current=current,
+            progress=rows.update,
+        )
     grid_path, preview_path = output_paths(args.chart, args.output)
     grid_bytes = grid_to_bytes(result.grid)
     cell_px = None
