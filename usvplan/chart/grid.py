@@ -172,9 +172,11 @@ class AreaSums:
         iy = np.minimum(np.floor(ys).astype(np.int64), height - 1)
         ix = np.minimum(np.floor(xs).astype(np.int64), width - 1)
         self._iy, self._ix = iy, ix
-        self._rows = np.unique(np.concatenate([iy, iy + 1]))  # table rows read
-        self._cols = np.unique(np.concatenate([ix, ix + 1]))  # table columns read
-        self._table = np.zeros((self._rows.size, self._cols.size), dtype=np.int64)
+        # table rows and columns read; the far one only where its weight is not 0 (whole
+        # pixel edges), since 0 times any count adds exactly nothing
+        self._rows = np.unique(np.concatenate([iy, iy[ys > iy] + 1]))
+        self._cols = np.unique(np.concatenate([ix, ix[xs > ix] + 1]))
+        self._table = np.zeros((self._rows.size, self._cols.size), dtype=np.int64)  # cells x 8 B
         self._carry = np.zeros(self._cols.size, dtype=np.int64)  # table row at self._next
         self._next = 0
 
@@ -203,7 +205,11 @@ class AreaSums:
         cx = np.searchsorted(self._cols, ix)[None, :]
         cx1 = np.searchsorted(self._cols, ix + 1)[None, :]
         fy, fx = (ys - iy)[:, None], (xs - ix)[None, :]
-        table = self._table
+        # a zero row and column stand in for the entries not kept (weight 0)
+        table = np.zeros((self._rows.size + 1, self._cols.size + 1), dtype=np.int64)
+        table[:-1, :-1] = self._table
+        ry1 = np.where(fy > 0, ry1, self._rows.size)
+        cx1 = np.where(fx > 0, cx1, self._cols.size)
         t00 = table[ry, cx].astype(np.float64)
         t01 = table[ry, cx1].astype(np.float64)
         t10 = table[ry1, cx].astype(np.float64)
