@@ -91,3 +91,41 @@ def test_ingest_writes_the_same_grid_in_strips(tmp_path, monkeypatch):
     assert grid_to_bytes(stripped.grid) == grid_to_bytes(whole.grid)
     assert stripped.pixel_water_fraction == whole.pixel_water_fraction
     assert seen == [64, 128, 192, 256, 320, 384, 400]
+
+
+def _claimed_png(path, width, height):
+    """A PNG whose header claims ``width`` x ``height`` px (refused before decoding)."""
+    import struct
+    import zlib
+
+    ok, data = cv2.imencode(".png", np.zeros((4, 4, 3), np.uint8))
+    body = struct.pack(">II", width, height) + bytes(data[24:29])
+    ihdr = b"IHDR" + body
+    raw = bytes(data[:8]) + struct.pack(">I", 13) + ihdr + struct.pack(">I", zlib.crc32(ihdr))
+    path.write_bytes(raw + bytes(data[33:]))
+    return path
+
+
+def test_a_chart_over_the_megapixel_limit_is_refused_with_its_size_and_the_fix(tmp_path, capsys):
+    from usvplan.cli.main import main
+
+    chart = _claimed_png(tmp_path / "reach.png", 20000, 20000)
+    assert main(["ingest", str(chart), "-o", str(tmp_path / "g.grid.npz")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1
+    assert "20000x20000 px = 400 megapixels" in err and "raise --max-megapixels" in err
+    assert not (tmp_path / "g.grid.npz").exists()
+
+
+def test_a_chart_that_would_not_fit_in_memory_is_refused(tmp_path, capsys, monkeypatch):
+    import usvplan.chart.read as read
+    from usvplan.cli.main import main
+
+    monkeypatch.setattr(read, "physical_memory_bytes", lambda: 2 * 10**9)
+    chart = _claimed_png(tmp_path / "reach.png", 20000, 20000)
+    argv = ["ingest", str(chart), "--max-megapixels", "500", "-o", str(tmp_path / "g.grid.npz")]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1
+    assert "400 megapixels" in err and "3.7 GB" in err and "2.0 GB of memory" in err
+    assert "crop or split the chart" in err

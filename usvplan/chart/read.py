@@ -324,6 +324,15 @@ def decode_image(
             f"megapixels, over the {max_megapixels:g} megapixel limit (raise --max-megapixels "
             "or crop the chart)",
         )
+    needed, memory = decode_bytes(header), physical_memory_bytes()
+    if memory is not None and needed > memory:
+        raise InputFileError(
+            path,
+            f"image is {header.width_px}x{header.height_px} px = {header.megapixels:.0f} "
+            f"megapixels: decoding it takes about {needed / 1e9:.1f} GB, more than this "
+            f"machine's {memory / 1e9:.1f} GB of memory (crop or split the chart, or give a "
+            "GeoTIFF raster with --water-values)",
+        )
     if header.format == "jpeg" and b"\xff\xd9" not in chart.data[-4096:]:
         raise InputFileError(path, "truncated JPEG (no end-of-image marker); re-export the chart")
     if header.format == "png" and b"IEND" not in chart.data[-1024:]:
@@ -374,6 +383,25 @@ def _bgr_to_rgb_in_place(image: NDArray[Any]) -> None:
         blue = strip[:, :, 0].copy()
         strip[:, :, 0] = strip[:, :, 2]
         strip[:, :, 2] = blue
+
+
+#: Bytes a pixel while an image decodes: the decoder's buffer and the array of up to
+#: 4 channels (8 bit) it fills; the strips of :mod:`usvplan.chart.strips` add a few hundred MB.
+DECODE_BYTES_PER_PIXEL = 8
+_STRIPS_BYTES = 512 * 2**20
+
+
+def decode_bytes(header: ImageHeader) -> int:
+    """About the memory that decoding and binarising an image of this size takes, in bytes."""
+    return header.width_px * header.height_px * DECODE_BYTES_PER_PIXEL + _STRIPS_BYTES
+
+
+def physical_memory_bytes() -> int | None:
+    """This machine's physical memory in bytes (None where the system does not say)."""
+    try:
+        return int(os.sysconf("SC_PHYS_PAGES")) * int(os.sysconf("SC_PAGE_SIZE"))
+    except (AttributeError, ValueError, OSError):
+        return None
 
 
 @contextlib.contextmanager
