@@ -63,6 +63,17 @@ def test_a_wide_overprint_patch_widens_the_strip():
     _same(_strips(image, layout, 0.0, 8).cells, whole)
 
 
+@pytest.mark.parametrize("pixel_m", [(1.0, 1.0), (2.0, 3.0)])
+def test_build_cells_in_strips_equals_one_strip(pixel_m):
+    # a GIS raster's or text grid's land mask: the clearance grows in windows past each strip
+    rng = np.random.default_rng(8)
+    land = cv2.dilate((rng.random((150, 130)) < 0.01).view(np.uint8), np.ones((5, 5), np.uint8))
+    land = land.astype(bool)
+    layout = cell_layout(130, 150, 3.3, 3.3 * pixel_m[0] / pixel_m[1])
+    kw = dict(expansion_rate=0.05, clearance_m=7.0, pixel_w_m=pixel_m[0], pixel_h_m=pixel_m[1])
+    _same(build_cells(land, layout, strip_rows=6, **kw), build_cells(land, layout, **kw))
+
+
 def test_area_sums_in_any_split_equal_the_whole_mask():
     rng = np.random.default_rng(3)
     mask = rng.random((97, 83)) < 0.4
@@ -76,7 +87,7 @@ def test_area_sums_in_any_split_equal_the_whole_mask():
 
 
 def test_ingest_writes_the_same_grid_in_strips(tmp_path, monkeypatch):
-    import usvplan.chart.strips as strips
+    import usvplan.chart.grid as grid
     from usvplan.chart.ingest import ingest_chart
     from usvplan.chart.store import grid_to_bytes
 
@@ -84,7 +95,7 @@ def test_ingest_writes_the_same_grid_in_strips(tmp_path, monkeypatch):
     path = tmp_path / "river.png"
     cv2.imwrite(str(path), image[:, :, ::-1])
     whole = ingest_chart(path, cell_px=3.0, clearance_m=4.0)
-    monkeypatch.setattr(strips, "STRIP_PIXELS", 400 * 16)  # 64 rows a strip (the floor)
+    monkeypatch.setattr(grid, "STRIP_PIXELS", 400 * 16)  # 64 rows a strip (the floor)
     seen = []
     stripped = ingest_chart(path, cell_px=3.0, clearance_m=4.0,
                             progress=lambda d, n: seen.append(d))

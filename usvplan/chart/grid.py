@@ -261,6 +261,17 @@ def water_regions(occupancy: NDArray[np.bool_]) -> WaterRegions:
     return WaterRegions(int(count - 1), float(sizes.max() / total), labels.astype(np.int32))
 
 
+#: Pixels of a strip's rows when cells are formed strip by strip (the clearance's reach adds).
+STRIP_PIXELS = 1 << 23
+
+
+def clearance_reach_px(clearance_m: float, pixel_w_m: float, pixel_h_m: float) -> int:
+    """Rows beyond which land cannot grow into a pixel by ``clearance_m`` metres."""
+    if clearance_m <= 0:
+        return 0
+    return math.ceil(clearance_m / min(pixel_w_m, pixel_h_m, 0.5 * (pixel_w_m + pixel_h_m))) + 2
+
+
 def build_cells(
     land: NDArray[np.bool_],
     layout: CellLayout,
@@ -269,6 +280,7 @@ def build_cells(
     clearance_m: float,
     pixel_w_m: float,
     pixel_h_m: float,
+    strip_rows: int | None = None,
 ) -> CellArrays:
     """All per-cell arrays of a chart: land share, occupancy and T^h.
 
@@ -284,6 +296,10 @@ def build_cells(
         Land grows by this many metres before aggregation.
     pixel_w_m, pixel_h_m : float
         Pixel ground size along x and y in metres.
+    strip_rows : int, optional
+        Rows grown and counted at a time (default: :data:`STRIP_PIXELS` over the width);
+        each strip grows in a window reaching past it by the clearance, so the cells are
+        the same for any strip size while the distance transform's memory is a strip's.
 
     Returns
     -------
@@ -292,10 +308,19 @@ def build_cells(
     """
     if not (math.isfinite(clearance_m) and clearance_m >= 0):
         raise ParameterError(f"clearance {clearance_m} m is negative; give --clearance-m >= 0")
-    land_share = area_fractions(land, layout)
-    if clearance_m > 0:
-        grown_share = area_fractions(grow_land(land, clearance_m, pixel_w_m, pixel_h_m), layout)
-    else:
-        grown_share = land_share
+    height, width = land.shape
+    rows = strip_rows or max(64, STRIP_PIXELS // max(1, width))
+    reach = clearance_reach_px(clearance_m, pixel_w_m, pixel_h_m)
+    land_sums = AreaSums(layout, width, height)
+    grown_sums = AreaSums(layout, width, height)
+    for top in range(0, height, rows):
+        bottom = min(height, top + rows)
+        land_sums.add(land[top:bottom], top)
+        if clearance_m > 0:
+            w0, w1 = max(0, top - reach), min(height, bottom + reach)
+            grown = grow_land(land[w0:w1], clearance_m, pixel_w_m, pixel_h_m)
+            grown_sums.add(grown[top - w0 : bottom - w0], top)
+    land_share = land_sums.fractions()
+    grown_share = grown_sums.fractions() if clearance_m > 0 else land_share
     occupancy = apply_rate(grown_share, expansion_rate)
     return CellArrays(occupancy, land_share.astype(np.float32), coordination_cells(occupancy))

@@ -397,7 +397,7 @@ def decode_bytes(header: ImageHeader) -> int:
 
 
 def physical_memory_bytes() -> int | None:
-    """This machine's physical memory in bytes (None where the system does not say)."""
+    """Physical memory of the machine in bytes (None where the system does not say)."""
     try:
         return int(os.sysconf("SC_PHYS_PAGES")) * int(os.sysconf("SC_PAGE_SIZE"))
     except (AttributeError, ValueError, OSError):

@@ -12,20 +12,20 @@ past it by every step's reach, and its rows go into the cells' summed areas
 The windows make the result the whole image's, bit for bit: the overprint opening,
 speck removal and clearance growth look a bounded number of rows away
 (:func:`~usvplan.chart.binarise.thin_reach_px`, :func:`speck_reach_px`,
-:func:`clearance_reach_px`); the overprint fill looks as far as the nearest known
-pixel, so a window whose fill would need to see past its edges is widened and run
-again (:func:`~usvplan.chart.binarise.water_window`).
+:func:`~usvplan.chart.grid.clearance_reach_px`); the overprint fill looks as far as
+the nearest known pixel, so a window whose fill would need to see past its edges is
+widened and run again (:func:`~usvplan.chart.binarise.water_window`).
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
 
+from usvplan.chart import grid
 from usvplan.chart.binarise import (
     RGB,
     Palette,
@@ -40,12 +40,11 @@ from usvplan.chart.grid import (
     CellArrays,
     CellLayout,
     apply_rate,
+    clearance_reach_px,
     coordination_cells,
     grow_land,
 )
 
-#: Pixels of a strip's core rows (the window adds its reach above and below).
-STRIP_PIXELS = 1 << 23
 #: Rows the overprint fill may look past a strip before the window is widened.
 _FILL_ROOM_ROWS = 64
 
@@ -77,13 +76,6 @@ class ImageCells:
     total_px: int
 
 
-def clearance_reach_px(clearance_m: float, pixel_w_m: float, pixel_h_m: float) -> int:
-    """Rows beyond which land cannot grow into a pixel by ``clearance_m`` metres."""
-    if clearance_m <= 0:
-        return 0
-    return math.ceil(clearance_m / min(pixel_w_m, pixel_h_m, 0.5 * (pixel_w_m + pixel_h_m))) + 2
-
-
 def image_cells(
     image: NDArray[np.uint8] | NDArray[np.uint16],
     layout: CellLayout,
@@ -110,12 +102,13 @@ def image_cells(
     water_colours, land_colours : sequence of RGB, optional
         As :func:`usvplan.chart.binarise.binarise`.
     strip_rows : int, optional
-        Core rows a strip (default: :data:`STRIP_PIXELS` over the width, at least 64).
+        Core rows a strip (default: :data:`~usvplan.chart.grid.STRIP_PIXELS` over the width,
+        at least 64).
     progress : callable, optional
         Called with (rows done, rows in all) after each strip.
     """
     height, width = image.shape[:2]
-    rows = strip_rows or max(64, STRIP_PIXELS // max(1, width))
+    rows = strip_rows or max(64, grid.STRIP_PIXELS // max(1, width))
     rule = pixel_rule(image, water_colours=water_colours, land_colours=land_colours)
     before = thin_reach_px(rule)
     grow = clearance_reach_px(clearance_m, pixel_w_m, pixel_h_m)
@@ -176,4 +169,4 @@ def _fill_room(
     return room
 
 
-__all__ = ["ImageCells", "PixelRule", "clearance_reach_px", "image_cells"]
+__all__ = ["ImageCells", "PixelRule", "image_cells"]
