@@ -32,7 +32,7 @@ from numpy.typing import NDArray
 
 from usvplan.chart.gis import cellframe, depth
 from usvplan.chart.gis.overlay import area_share
-from usvplan.chart.gis.raster import read_band, water_from_classes
+from usvplan.chart.gis.raster import MaskRule, present_values, read_band, read_masks
 from usvplan.chart.gis.sources import CellOptions, GisOptions, file_sha256
 from usvplan.chart.gis.vector import gis_module, read_polygons
 from usvplan.chart.grid import (
@@ -50,7 +50,7 @@ from usvplan.chart.result import (
     layout_cells,
     with_defaults,
 )
-from usvplan.errors import ChartError, ParameterError
+from usvplan.errors import ChartError, InputFileError, ParameterError
 from usvplan.frames import WGS84, affine_scale, pixel_size_m
 from usvplan.types import ChartSource, GeoRef, Grid
 
@@ -203,8 +203,15 @@ def ingest_raster(path: Path, options: GisOptions, cells: CellOptions) -> Ingest
             "survey (give --draft-m D)"
         )
     expansion_rate, clearance_m = cells.expansion_rate, cells.clearance_m
-    band = read_band(path, max_megapixels=cells.max_megapixels, what="chart")
-    header = band.header
+    survey = bool(not options.water_values)
+    if survey:
+        assert rule is not None
+        depth_rule = rule
+        rules: list[MaskRule] = [lambda v: ~np.isfinite(v), lambda v: depth.bad_mask(v, depth_rule)]
+    else:
+        wanted = np.asarray(options.water_values, dtype=np.float64)
+        rules = [lambda v: ~np.isin(v, wanted)]
+    header, masks = read_masks(path, rules, max_megapixels=cells.max_megapixels, what="chart")
     assert header.crs is not None
     crs = cellframe.crs_name(cellframe.checked_crs(header.crs, f"{path}: raster CRS"))
     width, height = header.width_px, header.height_px
@@ -213,11 +220,13 @@ def ingest_raster(path: Path, options: GisOptions, cells: CellOptions) -> Ingest
     layout, size_m = layout_cells(
         path, width, height, pixel_w_m, pixel_h_m, cells.cell_px, cells.cell_m
     )
-    survey = bool(not options.water_values)
-    if survey:
-        land: NDArray[np.bool_] = ~np.isfinite(band.values)
-    else:
-        land = ~water_from_classes(band, options.water_values, path)
+    land = masks[0]
+    if not survey and land.all():
+        shown = ", ".join(f"{v:g}" for v in present_values(path)) or "none"
+        values = ",".join(f"{v:g}" for v in options.water_values)
+        raise InputFileError(
+            path, f"no pixel has a --water-values value ({values}); values present: {shown}"
+        )
     if land.all():
         raise ChartError(f"{path}: no water: every pixel is nodata or land")
     arrays = build_cells(
@@ -248,7 +257,7 @@ def ingest_raster(path: Path, options: GisOptions, cells: CellOptions) -> Ingest
     if survey:
         assert rule is not None
         bad = build_cells(
-            depth.bad_mask(band.values, rule),
+            masks[1],
             layout,
             expansion_rate=expansion_rate,
             clearance_m=clearance_m,

@@ -16,9 +16,10 @@ transform) is refused: its pixels have no place on the globe.
 from __future__ import annotations
 
 import warnings
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -129,6 +130,17 @@ def read_band(path: Path, *, max_megapixels: float, what: str) -> RasterBand:
         Unreadable, not geo-referenced, empty, or too large.
     """
     rasterio = gis_module("rasterio")
+    header = _checked_header(path, max_megapixels=max_megapixels, what=what)
+    try:
+        with rasterio.open(path) as src:
+            band = src.read(1, masked=True)
+    except rasterio.errors.RasterioIOError as exc:
+        raise InputFileError(path, f"{what}: cannot read band 1 ({exc})") from None
+    return RasterBand(header, _as_values(band))
+
+
+def _checked_header(path: Path, *, max_megapixels: float, what: str) -> RasterHeader:
+    """The header, refused when not geo-referenced or over the size limit."""
     header = read_header(path)
     if not header.georeferenced:
         raise InputFileError(
@@ -141,33 +153,62 @@ def read_band(path: Path, *, max_megapixels: float, what: str) -> RasterBand:
             path, f"{what}: {header.width_px}x{header.height_px} px is {megapixels:.1f} million "
             f"pixels, over --max-megapixels {max_megapixels:g}",
         )
-    try:
-        with rasterio.open(path) as src:
-            band = src.read(1, masked=True)
-    except rasterio.errors.RasterioIOError as exc:
-        raise InputFileError(path, f"{what}: cannot read band 1 ({exc})") from None
-    values = np.ma.filled(band.astype(np.float64), np.nan)
-    values[~np.isfinite(values)] = np.nan
-    return RasterBand(header, values)
+    return header
 
 
-def water_from_classes(
-    band: RasterBand, water_values: Sequence[float], path: Path
-) -> NDArray[np.bool_]:
-    """Water pixels of a class raster: band values in ``water_values`` (nodata is land).
+#: Pixels of a window read at a time by :func:`read_masks`.
+WINDOW_PIXELS = 1 << 22
+
+MaskRule = Callable[[NDArray[np.float64]], NDArray[np.bool_]]
+
+
+def read_masks(
+    path: Path, rules: Sequence[MaskRule], *, max_megapixels: float, what: str
+) -> tuple[RasterHeader, list[NDArray[np.bool_]]]:
+    """Masks of band 1 by ``rules``, read a window of rows at a time (memory: the masks).
+
+    Each rule sees a window's values as :func:`read_band` gives them (float64, NaN at
+    nodata and non-finite values) and returns its pixels' mask.
 
     Raises
     ------
     InputFileError
-        When no pixel holds one of the water values.
+        Unreadable, not geo-referenced, empty, or too large.
     """
-    water: NDArray[np.bool_] = np.isin(band.values, np.asarray(water_values, dtype=np.float64))
-    if not water.any():
-        present = np.unique(band.values[np.isfinite(band.values)])[:10]
-        shown = ", ".join(f"{v:g}" for v in present) or "none"
-        wanted = ",".join(f"{v:g}" for v in water_values)
-        raise InputFileError(
-            path, f"no pixel has a --water-values value ({wanted}); values present: {shown}"
-        )
-    return water
+    rasterio = gis_module("rasterio")
+    window_of = gis_module("rasterio.windows").Window
+    header = _checked_header(path, max_megapixels=max_megapixels, what=what)
+    width, height = header.width_px, header.height_px
+    masks = [np.empty((height, width), dtype=bool) for _ in rules]
+    step = max(1, WINDOW_PIXELS // max(1, width))
+    try:
+        with rasterio.open(path) as src:
+            for top in range(0, height, step):
+                window = window_of(0, top, width, min(step, height - top))
+                values = _as_values(src.read(1, masked=True, window=window))
+                for mask, rule in zip(masks, rules, strict=True):
+                    mask[top : top + values.shape[0]] = rule(values)
+    except rasterio.errors.RasterioIOError as exc:
+        raise InputFileError(path, f"{what}: cannot read band 1 ({exc})") from None
+    return header, masks
 
+
+def present_values(path: Path, limit: int = 10) -> NDArray[np.float64]:
+    """The smallest ``limit`` distinct finite values of band 1, read a window at a time."""
+    rasterio = gis_module("rasterio")
+    window_of = gis_module("rasterio.windows").Window
+    found = np.empty(0, dtype=np.float64)
+    with rasterio.open(path) as src:
+        step = max(1, WINDOW_PIXELS // max(1, src.width))
+        for top in range(0, src.height, step):
+            window = window_of(0, top, src.width, min(step, src.height - top))
+            values = _as_values(src.read(1, masked=True, window=window))
+            found = np.unique(np.concatenate([found, values[np.isfinite(values)]]))[:limit]
+    return found
+
+
+def _as_values(band: Any) -> NDArray[np.float64]:
+    """A masked band read as float64, NaN at nodata and non-finite values."""
+    values: NDArray[np.float64] = np.ma.filled(band.astype(np.float64), np.nan)
+    values[~np.isfinite(values)] = np.nan
+    return values
