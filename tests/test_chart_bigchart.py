@@ -144,7 +144,8 @@ def test_a_chart_that_would_not_fit_in_memory_is_refused(tmp_path, capsys, monke
 
 def test_strips_of_sixteen_bit_grey_pixels():
     image, _ = grey_chart(300)
-    grey16 = (image[:, :, 0].astype(np.uint16) * 257) if image.ndim == 3 else image * 257
+    grey = image[:, :, 0] if image.ndim == 3 else image
+    grey16 = grey.astype(np.uint16) * 257
     layout = cell_layout(300, 300, 2.0, 2.0)
     _, whole = _whole(grey16, layout, 5.0)
     _same(_strips(grey16, layout, 5.0, 9).cells, whole)
