@@ -104,13 +104,13 @@ def test_ingest_writes_the_same_grid_in_strips(tmp_path, monkeypatch):
     assert seen == [64, 128, 192, 256, 320, 384, 400]
 
 
-def _claimed_png(path, width, height):
+def _claimed_png(path, width, height, depth=8):
     """A PNG whose header claims ``width`` x ``height`` px (refused before decoding)."""
     import struct
     import zlib
 
     ok, data = cv2.imencode(".png", np.zeros((4, 4, 3), np.uint8))
-    body = struct.pack(">II", width, height) + bytes(data[24:29])
+    body = struct.pack(">II", width, height) + bytes([depth]) + bytes(data[25:29])
     ihdr = b"IHDR" + body
     raw = bytes(data[:8]) + struct.pack(">I", 13) + ihdr + struct.pack(">I", zlib.crc32(ihdr))
     path.write_bytes(raw + bytes(data[33:]))
@@ -133,7 +133,7 @@ def test_a_chart_that_would_not_fit_in_memory_is_refused(tmp_path, capsys, monke
     from usvplan.cli.main import main
 
     monkeypatch.setattr(read, "physical_memory_bytes", lambda: 2 * 10**9)
-    chart = _claimed_png(tmp_path / "reach.png", 20000, 20000)
+    chart = _claimed_png(tmp_path / "reach.png", 20000, 20000, depth=16)  # decoded whole
     argv = ["ingest", str(chart), "--max-megapixels", "500", "-o", str(tmp_path / "g.grid.npz")]
     assert main(argv) == 2
     err = capsys.readouterr().err.strip()

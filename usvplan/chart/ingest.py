@@ -32,6 +32,7 @@ from usvplan.chart.gis.sources import (
     source_kind,
 )
 from usvplan.chart.grid import CellLayout, build_cells, water_regions
+from usvplan.chart.pngrows import PngRows
 from usvplan.chart.result import (
     IngestResult,
     check_corners,
@@ -206,7 +207,7 @@ def _ingest_image(
             )
         return _ingest_text(chart, expansion_rate, clearance_m)
     parse = crs_checked(crs)
-    image, header = read.decode_image(chart, max_megapixels=max_megapixels)
+    image, header = read.open_image(chart, max_megapixels=max_megapixels)
     height, width = image.shape[:2]
     transform, source = _pixel_transform(chart.path, world_file, bounds, crs, width, height)
     if transform is None and header.format == "tiff":
@@ -280,7 +281,8 @@ def _ingest_image(
         palette=pixels.palette,
         georef_source=source,
         image_size_px=(width, height),
-        thumbnail=_thumbnail(image),
+        thumbnail=(image.thumbnail(PREVIEW_MAX_PX) if isinstance(image, PngRows)
+                   else _thumbnail(image)),
     )
 
 

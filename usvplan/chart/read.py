@@ -32,6 +32,7 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
+from usvplan.chart.pngrows import PngRows, open_rows
 from usvplan.errors import InputFileError, ParameterError
 from usvplan.fileio import existing_input
 from usvplan.frames import world_file_to_affine
@@ -287,6 +288,48 @@ def read_geotiff(path: Path, data: bytes) -> GeoTiffRef | None:
 # --- image decoding -----------------------------------------------------------------------------
 
 
+#: PNGs over this many megapixels are read a strip of rows at a time (:mod:`pngrows`).
+STREAM_MEGAPIXELS = 50.0
+
+
+def open_image(
+    chart: ChartFile, *, max_megapixels: float = 200.0
+) -> tuple[NDArray[np.uint8] | NDArray[np.uint16] | PngRows, ImageHeader]:
+    """:func:`decode_image`, or for a PNG over :data:`STREAM_MEGAPIXELS` its rows on demand.
+
+    The rows (:class:`~usvplan.chart.pngrows.PngRows`) slice as the decoded array would;
+    PNGs that reader does not take (16 bit, palette, interlaced, transparency) decode whole.
+    """
+    header = _checked_header(chart, max_megapixels)
+    if header.format == "png" and header.megapixels > STREAM_MEGAPIXELS:
+        rows = open_rows(chart.path, chart.data)
+        if rows is not None:
+            return rows, header
+    return decode_image(chart, max_megapixels=max_megapixels)
+
+
+def _checked_header(chart: ChartFile, max_megapixels: float) -> ImageHeader:
+    """The image header, refused when zero-size, over the limit or the file is cut short."""
+    path = chart.path
+    header = probe_image_size(path, chart.data)
+    if header.width_px == 0 or header.height_px == 0:
+        raise InputFileError(
+            path, f"zero-size image ({header.width_px}x{header.height_px} px); give a real chart"
+        )
+    if header.megapixels > max_megapixels:
+        raise InputFileError(
+            path,
+            f"image is {header.width_px}x{header.height_px} px = {header.megapixels:.0f} "
+            f"megapixels, over the {max_megapixels:g} megapixel limit (raise --max-megapixels "
+            "or crop the chart)",
+        )
+    if header.format == "jpeg" and b"\xff\xd9" not in chart.data[-4096:]:
+        raise InputFileError(path, "truncated JPEG (no end-of-image marker); re-export the chart")
+    if header.format == "png" and b"IEND" not in chart.data[-1024:]:
+        raise InputFileError(path, "truncated PNG (no IEND chunk); re-export the chart")
+    return header
+
+
 def decode_image(
     chart: ChartFile, *, max_megapixels: float = 200.0
 ) -> tuple[NDArray[np.uint8] | NDArray[np.uint16], ImageHeader]:
@@ -312,18 +355,7 @@ def decode_image(
         Not an image, zero-size, over the limit, truncated or corrupt.
     """
     path = chart.path
-    header = probe_image_size(path, chart.data)
-    if header.width_px == 0 or header.height_px == 0:
-        raise InputFileError(
-            path, f"zero-size image ({header.width_px}x{header.height_px} px); give a real chart"
-        )
-    if header.megapixels > max_megapixels:
-        raise InputFileError(
-            path,
-            f"image is {header.width_px}x{header.height_px} px = {header.megapixels:.0f} "
-            f"megapixels, over the {max_megapixels:g} megapixel limit (raise --max-megapixels "
-            "or crop the chart)",
-        )
+    header = _checked_header(chart, max_megapixels)
     needed, memory = decode_bytes(header), physical_memory_bytes()
     if memory is not None and needed > memory:
         raise InputFileError(
@@ -333,10 +365,6 @@ def decode_image(
             f"machine's {memory / 1e9:.1f} GB of memory (crop or split the chart, or give a "
             "GeoTIFF raster with --water-values)",
         )
-    if header.format == "jpeg" and b"\xff\xd9" not in chart.data[-4096:]:
-        raise InputFileError(path, "truncated JPEG (no end-of-image marker); re-export the chart")
-    if header.format == "png" and b"IEND" not in chart.data[-1024:]:
-        raise InputFileError(path, "truncated PNG (no IEND chunk); re-export the chart")
     buffer = np.frombuffer(chart.data, dtype=np.uint8)
     try:
         with _quiet_c_stderr():

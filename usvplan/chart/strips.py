@@ -21,6 +21,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -44,6 +45,7 @@ from usvplan.chart.grid import (
     coordination_cells,
     grow_land,
 )
+from usvplan.chart.pngrows import PngRows
 
 #: Rows the overprint fill may look past a strip before the window is widened.
 _FILL_ROOM_ROWS = 64
@@ -77,7 +79,7 @@ class ImageCells:
 
 
 def image_cells(
-    image: NDArray[np.uint8] | NDArray[np.uint16],
+    image: NDArray[np.uint8] | NDArray[np.uint16] | PngRows,
     layout: CellLayout,
     *,
     expansion_rate: float,
@@ -93,8 +95,8 @@ def image_cells(
 
     Parameters
     ----------
-    image : (H, W) or (H, W, 3|4) uint8 or uint16
-        The decoded chart (image frame, RGB order).
+    image : (H, W) or (H, W, 3|4) uint8 or uint16, or PngRows
+        The decoded chart (image frame, RGB order), or a large PNG's rows on demand.
     layout : CellLayout
         The cell tiling.
     expansion_rate, clearance_m, pixel_w_m, pixel_h_m : float
@@ -109,7 +111,8 @@ def image_cells(
     """
     height, width = image.shape[:2]
     rows = strip_rows or max(64, grid.STRIP_PIXELS // max(1, width))
-    rule = pixel_rule(image, water_colours=water_colours, land_colours=land_colours)
+    pixels: Any = image  # an array, or rows that slice like one
+    rule = pixel_rule(pixels, water_colours=water_colours, land_colours=land_colours)
     before = thin_reach_px(rule)
     grow = clearance_reach_px(clearance_m, pixel_w_m, pixel_h_m)
     after = speck_reach_px() + grow
@@ -123,7 +126,7 @@ def image_cells(
             reach = before + room_rows + after
             w0, w1 = max(0, top - reach), min(height, bottom + reach)
             room = _fill_room(w0, w1, height, top - after, bottom + after, before)
-            found = water_window(image[w0:w1], rule, room=room)
+            found = water_window(pixels[w0:w1], rule, room=room)
             if found is not None:
                 break
             room_rows *= 2  # an overprint patch wider than the room: widen and run again

@@ -1,0 +1,111 @@
+"""Large PNGs read a strip of rows at a time (issue 23 item 3): the pixels OpenCV decodes."""
+
+import struct
+import zlib
+
+import cv2
+import numpy as np
+import pytest
+from chart_synth import atlas_chart
+
+import usvplan.chart.read as read
+from usvplan.chart.pngrows import open_rows
+
+
+def _filtered(rows: np.ndarray, bpp: int, kinds: list[int]) -> bytes:
+    """Scanlines with the given filter type each (ISO/IEC 15948, 9.2), written out directly."""
+    out = bytearray()
+    prev = np.zeros(rows.shape[1], np.int32)
+    for r, line in enumerate(rows.astype(np.int32)):
+        kind = kinds[r % len(kinds)]
+        left = np.concatenate([np.zeros(bpp, np.int32), line[:-bpp]])
+        upleft = np.concatenate([np.zeros(bpp, np.int32), prev[:-bpp]])
+        if kind == 0:
+            f = line
+        elif kind == 1:
+            f = line - left
+        elif kind == 2:
+            f = line - prev
+        elif kind == 3:
+            f = line - (left + prev) // 2
+        else:
+            p = left + prev - upleft
+            pa, pb, pc = abs(p - left), abs(p - prev), abs(p - upleft)
+            pred = np.where((pa <= pb) & (pa <= pc), left, np.where(pb <= pc, prev, upleft))
+            f = line - pred
+        out += bytes([kind]) + (f & 255).astype(np.uint8).tobytes()
+        prev = line
+    return bytes(out)
+
+
+def _png(image: np.ndarray, kinds: list[int], idat_parts: int = 3) -> bytes:
+    height, width = image.shape[:2]
+    channels = 1 if image.ndim == 2 else image.shape[2]
+    colour = {1: 0, 3: 2, 4: 6}[channels]
+
+    def chunk(name: bytes, body: bytes) -> bytes:
+        crc = struct.pack(">I", zlib.crc32(name + body))
+        return struct.pack(">I", len(body)) + name + body + crc
+
+    data = zlib.compress(_filtered(image.reshape(height, -1), channels, kinds), 6)
+    cut = [len(data) * k // idat_parts for k in range(idat_parts + 1)]
+    idat = b"".join(chunk(b"IDAT", data[a:b]) for a, b in zip(cut, cut[1:], strict=False))
+    ihdr = struct.pack(">IIBBBBB", width, height, 8, colour, 0, 0, 0)
+    return b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + idat + chunk(b"IEND", b"")
+
+
+@pytest.mark.parametrize("channels", [1, 3, 4])
+def test_rows_decode_every_filter_type_as_opencv_does(tmp_path, channels):
+    rgb, _ = atlas_chart(160)
+    rng = np.random.default_rng(2)
+    image = rgb[:, :, 0].copy() if channels == 1 else rgb
+    if channels == 4:
+        image = np.dstack([rgb, rng.integers(0, 256, rgb.shape[:2], dtype=np.uint8)])
+    image = image.copy()
+    image[::9] = rng.integers(0, 256, image[::9].shape, dtype=np.uint8)  # noise rows
+    data = _png(image, kinds=[0, 1, 2, 3, 4, 4, 3, 1])
+    decoded = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_UNCHANGED)
+    assert np.array_equal(decoded[..., ::-1] if channels == 3 else (
+        cv2.cvtColor(decoded, cv2.COLOR_BGRA2RGBA) if channels == 4 else decoded), image)
+    rows = open_rows(tmp_path / "c.png", data)
+    assert rows.shape == image.shape
+    assert np.array_equal(np.concatenate([rows[a : a + 11] for a in range(0, 160, 11)]), image)
+    assert np.array_equal(rows[3:50], image[3:50])  # rows let go: read again from the top
+    assert np.array_equal(rows[::7, ::5], image[::7, ::5])
+
+
+def test_a_large_png_is_read_in_rows_and_gives_the_grid_of_the_whole_decode(tmp_path, monkeypatch):
+    from usvplan.chart.ingest import ingest_chart
+    from usvplan.chart.store import grid_to_bytes
+
+    image, _ = atlas_chart(300)
+    path = tmp_path / "river.png"
+    cv2.imwrite(str(path), image[:, :, ::-1])
+    whole = ingest_chart(path, cell_px=2.5, clearance_m=4.0)
+    monkeypatch.setattr(read, "STREAM_MEGAPIXELS", 0.01)
+    import usvplan.chart.grid as grid
+
+    monkeypatch.setattr(grid, "STRIP_PIXELS", 300 * 20)
+    opened = []
+    real = read.open_rows
+    monkeypatch.setattr(read, "open_rows", lambda *a: opened.append(1) or real(*a))
+    rows = ingest_chart(path, cell_px=2.5, clearance_m=4.0)
+    assert opened and grid_to_bytes(rows.grid) == grid_to_bytes(whole.grid)
+    assert rows.thumbnail.shape == whole.thumbnail.shape == (300, 300, 3)
+
+
+def test_pngs_the_row_reader_does_not_take_decode_whole(tmp_path):
+    image = np.zeros((20, 30, 3), np.uint8)
+    ok, data = cv2.imencode(".png", image.astype(np.uint16))  # 16 bit
+    assert open_rows(tmp_path / "a.png", bytes(data)) is None
+
+
+def test_a_corrupt_row_stream_is_one_input_error(tmp_path):
+    from usvplan.errors import InputFileError
+
+    data = bytearray(_png(np.zeros((40, 50, 3), np.uint8), kinds=[0]))
+    at = data.index(b"IDAT") + 8
+    data[at : at + 12] = b"\xff" * 12  # the zlib stream is broken
+    rows = open_rows(tmp_path / "bad.png", bytes(data))
+    with pytest.raises(InputFileError, match="corrupt PNG"):
+        rows[0:40]
