@@ -6,7 +6,7 @@ import zlib
 import cv2
 import numpy as np
 import pytest
-from chart_synth import atlas_chart
+from chart_synth import atlas_chart, grey_chart
 
 import usvplan.chart.read as read
 from usvplan.chart.pngrows import open_rows
@@ -74,13 +74,16 @@ def test_rows_decode_every_filter_type_as_opencv_does(tmp_path, channels):
     assert np.array_equal(rows[::7, ::5], image[::7, ::5])
 
 
-def test_a_large_png_is_read_in_rows_and_gives_the_grid_of_the_whole_decode(tmp_path, monkeypatch):
+@pytest.mark.parametrize("chart", [atlas_chart, grey_chart])
+def test_a_large_png_is_read_in_rows_and_gives_the_grid_of_the_whole_decode(
+    tmp_path, monkeypatch, chart
+):
     from usvplan.chart.ingest import ingest_chart
     from usvplan.chart.store import grid_to_bytes
 
-    image, _ = atlas_chart(300)
+    image, _ = chart(300)
     path = tmp_path / "river.png"
-    cv2.imwrite(str(path), image[:, :, ::-1])
+    cv2.imwrite(str(path), image[:, :, ::-1] if image.ndim == 3 else image)
     whole = ingest_chart(path, cell_px=2.5, clearance_m=4.0)
     monkeypatch.setattr(read, "STREAM_MEGAPIXELS", 0.01)
     import usvplan.chart.grid as grid

@@ -178,23 +178,37 @@ def pixel_rule(
     water_colours: Sequence[RGB] | None = None,
     land_colours: Sequence[RGB] | None = None,
 ) -> PixelRule:
-    """The colour (or grey-level) classes of a chart, from histograms built strip by strip."""
+    """The colour (or grey-level) classes of a chart, from histograms built strip by strip.
+
+    ``image`` may also be rows decoded on demand (:class:`~usvplan.chart.pngrows.PngRows`):
+    then the grey test's sample and both histograms come from one pass over the rows.
+    """
     named = bool(water_colours) or bool(land_colours)
-    step = max(1, _PASS_PX // max(1, image.shape[1]))
-    strips = range(0, image.shape[0], step)
-    if _is_grey(image) and not named:
-        levels = np.zeros(256, dtype=np.float64)
-        for r0 in strips:
-            grey = _grey_channel(image[r0 : r0 + step])
-            levels += np.bincount(grey.ravel(), minlength=256)
+    height, width = image.shape[:2]
+    step = max(1, _PASS_PX // max(1, width))
+    one_pass = not isinstance(image, np.ndarray)
+    grey: bool | None = None if one_pass else _is_grey(image) and not named
+    every = _grey_step(height, width)
+    sample: list[Any] = []
+    levels = np.zeros(256, dtype=np.float64)
+    counts = np.zeros(_LEVELS**3, dtype=np.int64)
+    for r0 in range(0, height, step):
+        rows = image[r0 : r0 + step]
+        if one_pass:
+            sample.append(rows[(-r0) % every :: every, ::every])
+        if grey is not False:
+            levels += np.bincount(_grey_channel(rows).ravel(), minlength=256)
+        if grey is not True:
+            rgb, _ = _to_rgb8(rows)
+            # OpenCV's histogram is ~2x faster than bincount; a strip's float32 counts are exact
+            hist: Any = cv2.calcHist([_bin_index(rgb)], [0], None, [_LEVELS**3], [0, _LEVELS**3])
+            counts += np.rint(np.asarray(hist, dtype=np.float64).ravel()).astype(np.int64)
+    if grey is None:
+        pixels: Any = np.concatenate(sample, axis=0)
+        grey = _is_grey_sample(pixels) and not named
+    if grey:
         lut, water_c, land_c = _grey_lut(levels)
         return PixelRule("greyscale", lut, tuple(water_c), tuple(land_c))
-    counts = np.zeros(_LEVELS**3, dtype=np.int64)
-    for r0 in strips:
-        rgb, _ = _to_rgb8(image[r0 : r0 + step])
-        # OpenCV's histogram is ~2x faster than bincount; a strip's float32 counts are exact
-        hist: Any = cv2.calcHist([_bin_index(rgb)], [0], None, [_LEVELS**3], [0, _LEVELS**3])
-        counts += np.rint(np.asarray(hist, dtype=np.float64).ravel()).astype(np.int64)
     lut, water_c, land_c = _colour_lut(counts, water_colours or (), land_colours or ())
     return PixelRule("colour", lut, tuple(water_c), tuple(land_c))
 
@@ -288,10 +302,20 @@ def _to_rgb8(
     return rgb, opaque
 
 
+def _grey_step(height: int, width: int) -> int:
+    """The grey test samples every this many rows and columns (about 250 000 pixels)."""
+    return max(1, int(np.sqrt(height * width / 250_000)))
+
+
 def _is_grey(image: NDArray[np.uint8] | NDArray[np.uint16]) -> bool:
     """Whether (nearly) every pixel has equal channels: fewer than 1 % show colour."""
-    step = max(1, int(np.sqrt(image.shape[0] * image.shape[1] / 250_000)))
-    rgb, _ = _to_rgb8(image[::step, ::step])
+    step = _grey_step(image.shape[0], image.shape[1])
+    return _is_grey_sample(image[::step, ::step])
+
+
+def _is_grey_sample(pixels: NDArray[np.uint8] | NDArray[np.uint16]) -> bool:
+    """:func:`_is_grey` of a sample of the chart's pixels."""
+    rgb, _ = _to_rgb8(pixels)
     sample = rgb.astype(np.int16)
     spread = sample.max(axis=2) - sample.min(axis=2)
     return bool((spread > 16).mean() < 0.01)
