@@ -195,7 +195,7 @@ def pixel_rule(
     for r0 in range(0, height, step):
         rows = image[r0 : r0 + step]
         if one_pass:
-            sample.append(rows[(-r0) % every :: every, ::every])
+            sample.append(rows[(-r0) % every :: every, ::every].copy())  # not a view: frees rows
         if grey is not False:
             levels += np.bincount(_grey_channel(rows).ravel(), minlength=256)
         if grey is not True:
