@@ -40,7 +40,8 @@ def test_strips_give_the_whole_image_cells(chart, rows):
     stripped = _strips(image, layout, 6.0, rows, progress=lambda d, n: done.append((d, n)))
     _same(stripped.cells, whole)
     assert stripped.water_px == int(water.sum())
-    assert done[-1] == (360, 360) and len(done) == -(-360 // rows)
+    # the histogram pass (rows of 4 Mpx: one step here), then the strips, over 2 x 360 rows
+    assert done[0] == (360, 720) and done[-1] == (720, 720) and len(done) == 1 + -(-360 // rows)
 
 
 def test_strips_with_rectangular_pixels_and_alpha():
@@ -101,7 +102,7 @@ def test_ingest_writes_the_same_grid_in_strips(tmp_path, monkeypatch):
                             progress=lambda d, n: seen.append(d))
     assert grid_to_bytes(stripped.grid) == grid_to_bytes(whole.grid)
     assert stripped.pixel_water_fraction == whole.pixel_water_fraction
-    assert seen == [64, 128, 192, 256, 320, 384, 400]
+    assert seen == [400, 464, 528, 592, 656, 720, 784, 800]
 
 
 def _claimed_png(path, width, height, depth=8):

@@ -22,7 +22,7 @@ from __future__ import annotations
 import logging
 import math
 import re
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
@@ -177,8 +177,11 @@ def pixel_rule(
     *,
     water_colours: Sequence[RGB] | None = None,
     land_colours: Sequence[RGB] | None = None,
+    progress: Callable[[int], None] | None = None,
 ) -> PixelRule:
     """The colour (or grey-level) classes of a chart, from histograms built strip by strip.
+
+    ``progress``, when given, is called with the rows counted so far after each strip.
 
     ``image`` may also be rows decoded on demand (:class:`~usvplan.chart.pngrows.PngRows`):
     then the grey test's sample and both histograms come from one pass over the rows.
@@ -203,6 +206,8 @@ def pixel_rule(
             # OpenCV's histogram is ~2x faster than bincount; a strip's float32 counts are exact
             hist: Any = cv2.calcHist([_bin_index(rgb)], [0], None, [_LEVELS**3], [0, _LEVELS**3])
             counts += np.rint(np.asarray(hist, dtype=np.float64).ravel()).astype(np.int64)
+        if progress is not None:
+            progress(min(height, r0 + step))
     if grey is None:
         pixels: Any = np.concatenate(sample, axis=0)
         grey = _is_grey_sample(pixels) and not named

@@ -109,8 +109,8 @@ def ingest_chart(
         A current to keep in the grid (a file, uniform, or an estimate;
         :mod:`usvplan.chart.current`), laid on the finished cells.
     progress : callable, optional
-        Called with (rows done, rows in all) as a chart image's strips are binarised
-        (:mod:`usvplan.chart.strips`).
+        Called with (rows done, rows in all) as a chart image's rows are counted and its
+        strips binarised (:mod:`usvplan.chart.strips`: every row twice).
 
     Returns
     -------

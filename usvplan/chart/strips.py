@@ -107,12 +107,15 @@ def image_cells(
         Core rows a strip (default: :data:`~usvplan.chart.grid.STRIP_PIXELS` over the width,
         at least 64).
     progress : callable, optional
-        Called with (rows done, rows in all) after each strip.
+        Called with (rows done, rows in all) after each strip; the rows are counted twice,
+        by the histogram pass and by the strips.
     """
     height, width = image.shape[:2]
     rows = strip_rows or max(64, grid.STRIP_PIXELS // max(1, width))
     pixels: Any = image  # an array, or rows that slice like one
-    rule = pixel_rule(pixels, water_colours=water_colours, land_colours=land_colours)
+    counted = None if progress is None else (lambda done: progress(done, 2 * height))
+    rule = pixel_rule(pixels, water_colours=water_colours, land_colours=land_colours,
+                      progress=counted)
     before = thin_reach_px(rule)
     grow = clearance_reach_px(clearance_m, pixel_w_m, pixel_h_m)
     after = speck_reach_px() + grow
@@ -140,7 +143,7 @@ def image_cells(
         water_px += int(np.count_nonzero(water[core]))
         unknown_px += int(np.count_nonzero(unknown[core]))
         if progress is not None:
-            progress(bottom, height)
+            progress(height + bottom, 2 * height)
     land_share = land_sums.fractions()
     grown_share = grown_sums.fractions() if clearance_m > 0 else land_share
     occupancy = apply_rate(grown_share, expansion_rate)

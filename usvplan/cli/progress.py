@@ -41,7 +41,7 @@ class IterationProgress:
 
 
 class RowProgress:
-    """Context manager whose :meth:`update` shows how many chart rows are binarised."""
+    """Context manager whose :meth:`update` shows the chart's two passes over its rows."""
 
     def __init__(self, *, enabled: bool = True) -> None:
         self._bar = tqdm(
