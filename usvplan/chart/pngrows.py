@@ -1,79 +1,45 @@
-"""A large PNG's rows decoded on demand, so a chart never lies whole in memory.
+"""A large PNG's rows decoded on demand (GDAL's PNG driver), so a chart never lies whole in memory.
 
 OpenCV decodes a PNG whole, into its own buffer and then the array it returns (6 bytes a
-pixel of RGB). :class:`PngRows` inflates the image data (ISO/IEC 15948, 10) and undoes
-the scanline filters (9.2: None, Sub, Up, Average, Paeth) itself, keeping only the rows
-asked for last: ``rows[r0:r1]`` is an ``(r1 - r0, W, C)`` uint8 array as
-:func:`usvplan.chart.read.decode_image` would give (RGB order), ``rows[::k, ::k]`` a
-sample. Rows are read in order; asking for rows before those kept starts again at the
-top. Only 8-bit grey, RGB and RGBA without interlacing or a transparency chunk are read
-this way (:func:`open_rows`); other PNGs decode whole.
+pixel of RGB). :class:`PngRows` reads windows of rows through rasterio instead: GDAL's PNG
+driver decodes scanline by scanline with libpng, and restarts at the top when asked for a row
+before the last it decoded, so every row is asked for once, in order, and the rows asked for
+last are kept here to serve the overlap the next strip reaches back over. ``rows[r0:r1]`` is
+an ``(r1 - r0, W, C)`` uint8 array as :func:`usvplan.chart.read.decode_image` would give (RGB
+order; grey + alpha as RGBA), ``rows[::k, ::k]`` a sample. Only 8-bit grey, grey + alpha, RGB
+and RGBA without interlacing or a transparency chunk are read this way (:func:`open_rows`);
+other PNGs (palette, 16 bit, interlaced, colour-keyed) decode whole through OpenCV.
 """
 
 from __future__ import annotations
 
-import math
 import struct
-import zlib
-from collections.abc import Iterator
+import warnings
 from pathlib import Path
 from typing import Any
 
 import cv2
 import numpy as np
-from numba import njit
+import rasterio
 from numpy.typing import NDArray
+from rasterio.errors import NotGeoreferencedWarning, RasterioError
+from rasterio.io import MemoryFile
+from rasterio.windows import Window
 
 from usvplan.errors import InputFileError
 
-_CHANNELS = {0: 1, 2: 3, 6: 4}  # colour type: grey, RGB, RGBA
-_INFLATE_BYTES = 1 << 22
-
-
-@njit(cache=True, nogil=True)
-def _unfilter(raw: NDArray[np.uint8], prev: NDArray[np.uint8], out: NDArray[np.uint8],
-              bpp: int) -> int:  # pragma: no cover - compiled
-    """Undo the filters of ``raw`` scanlines (filter byte first) into ``out``; -1 if bad."""
-    rows, length = raw.shape
-    stride = length - 1
-    for r in range(rows):
-        kind = raw[r, 0]
-        up = prev if r == 0 else out[r - 1]
-        line = out[r]
-        for i in range(stride):
-            x = np.int32(raw[r, i + 1])
-            a = np.int32(line[i - bpp]) if i >= bpp else np.int32(0)
-            b = np.int32(up[i])
-            if kind == 0:
-                v = x
-            elif kind == 1:
-                v = x + a
-            elif kind == 2:
-                v = x + b
-            elif kind == 3:
-                v = x + ((a + b) >> 1)
-            elif kind == 4:
-                c = np.int32(up[i - bpp]) if i >= bpp else np.int32(0)
-                p = a + b - c
-                pa, pb, pc = abs(p - a), abs(p - b), abs(p - c)
-                if pa <= pb and pa <= pc:
-                    v = x + a
-                elif pb <= pc:
-                    v = x + b
-                else:
-                    v = x + c
-            else:
-                return -1
-            line[i] = np.uint8(v & 255)
-    return 0
+_BANDS = {0: 1, 4: 2, 2: 3, 6: 4}  # colour type: grey, grey + alpha, RGB, RGBA
+#: Bytes of rows asked of GDAL at once, and of its block cache (one block is one row).
+_READ_BYTES = 1 << 24
+_CACHE_MB = 32
 
 
 class PngRows:
-    """Rows of a non-interlaced 8-bit grey, RGB or RGBA PNG, decoded as they are asked for."""
+    """Rows of a non-interlaced 8-bit grey (+ alpha), RGB or RGBA PNG, read as asked for."""
 
-    def __init__(self, path: Path, data: bytes, width: int, height: int, channels: int,
-                 idat: list[tuple[int, int]]) -> None:
-        self.path, self._data, self._idat = path, data, idat
+    def __init__(self, path: Path, data: bytes, width: int, height: int, bands: int) -> None:
+        self.path, self._data, self._bands = path, data, bands
+        channels = 4 if bands == 2 else bands
         self.shape: tuple[int, ...] = (height, width) if channels == 1 else (
             height, width, channels)
         self.ndim = len(self.shape)
@@ -81,8 +47,9 @@ class PngRows:
         self._channels = channels
         self._start = 0  # chart row of self._kept[0]
         self._kept: NDArray[np.uint8] = np.empty((0, width * channels), np.uint8)
-        self._rows: Iterator[NDArray[np.uint8]] | None = None
-        self._next = 0  # chart row the decoder gives next
+        self._next = 0  # the row after the last read from the file
+        self._mem: MemoryFile | None = None
+        self._src: Any = None
 
     def __getitem__(self, key: Any) -> NDArray[np.uint8]:
         if isinstance(key, slice) and key.step in (None, 1):
@@ -112,7 +79,7 @@ class PngRows:
             img = img[:, :, :3]
         return np.ascontiguousarray(img, dtype=np.uint8)
 
-    # --- decoding ---------------------------------------------------------------------------
+    # --- reading ----------------------------------------------------------------------------
 
     def _shaped(self, flat: NDArray[np.uint8]) -> NDArray[np.uint8]:
         return flat.reshape((flat.shape[0], *self.shape[1:]))
@@ -131,88 +98,94 @@ class PngRows:
     def _read(self, r0: int, r1: int) -> NDArray[np.uint8]:
         """Rows ``r0`` to ``r1`` (flat: W * channels bytes a row), keeping them for next time.
 
-        The rows kept always run from ``self._start`` to ``self._next``, the decoder's place.
+        The rows kept run from ``self._start`` to ``self._next``. Rows before them are read
+        again (GDAL decodes from the top); rows past them are read on from ``self._next``.
         """
-        if r0 < self._start:  # rows already let go: start again at the top
-            self._rows, self._next, self._start = None, 0, 0
-            self._kept = self._kept[:0]
-        drop = min(r0 - self._start, self._kept.shape[0])
-        kept, start = self._kept[drop:], self._start + drop
-        pieces = [kept]
-        while self._next < r1:
-            top = self._next
-            block = self._decoded()
-            if self._next <= r0:  # wholly before the rows wanted
-                pieces, start = [kept[:0]], self._next
-                continue
-            if top < r0:
-                block, start = block[r0 - top :], r0
-            pieces.append(block)
-        self._kept = np.concatenate(pieces, axis=0) if len(pieces) > 1 else pieces[0]
-        self._start = start
-        return self._kept[r0 - start : r1 - start]
+        if r0 < self._start or r0 > self._next:  # not joined to the rows kept: start afresh
+            self._kept, self._start, self._next = self._kept[:0], r0, r0
+        kept = self._kept[r0 - self._start :]
+        fresh = self._rows(self._next, r1) if r1 > self._next else None
+        if fresh is not None:
+            kept = np.concatenate([kept, fresh], axis=0) if kept.shape[0] else fresh
+            self._next = r1
+        self._kept, self._start = kept, r0
+        return kept[: r1 - r0]
 
-    def _decoded(self) -> NDArray[np.uint8]:
-        """The next block of unfiltered rows (advances ``self._next``)."""
-        if self._rows is None:
-            self._rows = self._blocks()
+    def _rows(self, r0: int, r1: int) -> NDArray[np.uint8]:
+        """Rows ``r0`` to ``r1`` read from the file, pixel-interleaved in RGB(A) order."""
+        height, width = self.shape[:2]
+        out = np.empty((r1 - r0, width, self._channels), np.uint8)
+        step = max(1, _READ_BYTES // max(1, width * self._bands))
         try:
-            block = next(self._rows)
-        except StopIteration:
-            raise InputFileError(self.path, "corrupt PNG: the image data ends early") from None
-        self._next += block.shape[0]
-        return block
+            with rasterio.Env(GDAL_CACHEMAX=_CACHE_MB), warnings.catch_warnings():
+                warnings.simplefilter("ignore", NotGeoreferencedWarning)
+                src = self._dataset()
+                for top in range(r0, r1, step):
+                    n = min(step, r1 - top)
+                    part = out[top - r0 : top - r0 + n]
+                    window = Window(0, top, width, n)
+                    if self._bands == 2:  # grey + alpha: RGBA, as the whole decode gives
+                        pair = src.read(window=window)
+                        part[:, :, :3] = pair[0][:, :, None]
+                        part[:, :, 3] = pair[1]
+                    else:  # GDAL writes the bands straight into the interleaved rows
+                        src.read(window=window, out=np.moveaxis(part, -1, 0))
+        except RasterioError as exc:
+            self.close()
+            raise InputFileError(self.path, f"corrupt PNG image data ({exc})") from None
+        if r1 == height:
+            self.close()
+        return out.reshape(r1 - r0, -1)
 
-    def _blocks(self) -> Iterator[NDArray[np.uint8]]:
-        height = self.shape[0]
-        stride = self.shape[1] * self._channels
-        inflate = zlib.decompressobj()
-        prev = np.zeros(stride, np.uint8)
-        pending = b""
-        done = 0
-        for offset, length in self._idat:
-            todo = self._data[offset : offset + length]
-            while todo:
-                try:  # at most _INFLATE_BYTES out at a time: charts compress 100-fold
-                    pending += inflate.decompress(todo, _INFLATE_BYTES)
-                except zlib.error as exc:
-                    raise InputFileError(self.path, f"corrupt PNG image data ({exc})") from None
-                todo = inflate.unconsumed_tail
-                rows = min(len(pending) // (stride + 1), height - done)
-                if rows == 0:
-                    continue
-                raw = np.frombuffer(pending, np.uint8, rows * (stride + 1)).reshape(rows, -1)
-                out = np.empty((rows, stride), np.uint8)
-                if _unfilter(raw, prev, out, self._channels) != 0:
-                    raise InputFileError(self.path, "corrupt PNG: a scanline has no filter type")
-                pending = pending[rows * (stride + 1) :]
-                prev = out[-1].copy()
-                done += rows
-                yield out
-                if done == height:
-                    return
+    def _dataset(self) -> Any:
+        """The open dataset; kept open so GDAL's decoder carries on from the last row read."""
+        if self._src is None:
+            self._mem = MemoryFile(self._data)
+            self._src = self._mem.open(driver="PNG")
+            if (self._src.height, self._src.width, self._src.count) != (
+                    *self.shape[:2], self._bands):
+                raise InputFileError(self.path, "corrupt PNG (GDAL reads another size)")
+        return self._src
+
+    def close(self) -> None:
+        """Let the dataset go (it opens again when rows are asked for)."""
+        if self._src is not None:
+            self._src.close()
+            self._src = None
+        if self._mem is not None:
+            self._mem.close()
+            self._mem = None
+
+    def __del__(self) -> None:
+        self.close()
 
 
 def open_rows(path: Path, data: bytes) -> PngRows | None:
-    """A PNG's rows read on demand, or None when it is none this reader takes."""
+    """A PNG's rows read on demand, or None when it is none this reader takes.
+
+    Only the header and the chunk names are looked at here; the pixels are GDAL's to decode.
+    """
     try:
-        length, kind = struct.unpack(">I4s", data[8:16])
+        kind = struct.unpack(">4s", data[12:16])[0]
         width, height, depth, colour, _, _, interlace = struct.unpack(">IIBBBBB", data[16:29])
     except struct.error:
         return None
-    if kind != b"IHDR" or depth != 8 or colour not in _CHANNELS or interlace != 0:
+    if kind != b"IHDR" or depth != 8 or colour not in _BANDS or interlace != 0:
         return None
-    idat: list[tuple[int, int]] = []
-    pos = 8
+    if b"tRNS" in _chunk_names(data):
+        return None  # a colour key is transparency OpenCV expands and GDAL does not
+    if width * height == 0:
+        return None
+    return PngRows(path, data, width, height, _BANDS[colour])
+
+
+def _chunk_names(data: bytes) -> list[bytes]:
+    """The PNG's chunk names up to the first image data (tRNS must come before it)."""
+    names, pos = [], 8
     while pos + 8 <= len(data):
         size, name = struct.unpack(">I4s", data[pos : pos + 8])
-        if name == b"tRNS":
-            return None  # a colour key is transparency OpenCV expands; decode whole
-        if name == b"IDAT":
-            idat.append((pos + 8, size))
-        if name == b"IEND":
+        names.append(name)
+        if name in (b"IDAT", b"IEND"):
             break
         pos += 12 + size
-    if not idat or math.prod((width, height)) == 0:
-        return None
-    return PngRows(path, data, width, height, _CHANNELS[colour], idat)
+    return names
