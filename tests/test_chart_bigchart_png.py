@@ -41,7 +41,7 @@ def _filtered(rows: np.ndarray, bpp: int, kinds: list[int]) -> bytes:
 def _png(image: np.ndarray, kinds: list[int], idat_parts: int = 3) -> bytes:
     height, width = image.shape[:2]
     channels = 1 if image.ndim == 2 else image.shape[2]
-    colour = {1: 0, 3: 2, 4: 6}[channels]
+    colour = {1: 0, 2: 4, 3: 2, 4: 6}[channels]
 
     def chunk(name: bytes, body: bytes) -> bytes:
         crc = struct.pack(">I", zlib.crc32(name + body))
@@ -97,10 +97,37 @@ def test_a_large_png_is_read_in_rows_and_gives_the_grid_of_the_whole_decode(
     assert rows.thumbnail.shape == whole.thumbnail.shape == (300, 300, 3)
 
 
+def test_grey_with_alpha_gives_the_rgba_of_the_whole_decode(tmp_path):
+    rng = np.random.default_rng(3)
+    image = rng.integers(0, 256, (70, 45, 2), dtype=np.uint8)
+    data = _png(image, kinds=[0, 1, 2, 3, 4])
+    whole, _ = read.decode_image(read.ChartFile(tmp_path / "ga.png", data, ""))
+    rows = open_rows(tmp_path / "ga.png", data)
+    assert rows.shape == whole.shape == (70, 45, 4)
+    assert np.array_equal(np.concatenate([rows[a : a + 9] for a in range(0, 70, 9)]), whole)
+
+
+def test_overlapping_strips_read_each_row_from_the_file_once(tmp_path, monkeypatch):
+    import usvplan.chart.pngrows as pngrows
+
+    image, _ = atlas_chart(200)
+    data = _png(image, kinds=[4])
+    rows = open_rows(tmp_path / "o.png", data)
+    asked = []
+    real = pngrows.PngRows._rows
+    monkeypatch.setattr(pngrows.PngRows, "_rows",
+                        lambda self, a, b: asked.append((a, b)) or real(self, a, b))
+    for top in range(0, 200, 30):  # each strip reaches 12 rows back over the last
+        assert np.array_equal(rows[max(0, top - 12) : top + 30], image[max(0, top - 12) : top + 30])
+    assert asked == [(a, min(200, a + 30)) for a in range(0, 200, 30)]
+
+
 def test_pngs_the_row_reader_does_not_take_decode_whole(tmp_path):
     image = np.zeros((20, 30, 3), np.uint8)
     ok, data = cv2.imencode(".png", image.astype(np.uint16))  # 16 bit
     assert open_rows(tmp_path / "a.png", bytes(data)) is None
+    ok, data = cv2.imencode(".png", image[:, :, 0], [cv2.IMWRITE_PNG_BILEVEL, 1])  # 1 bit
+    assert open_rows(tmp_path / "b.png", bytes(data)) is None
 
 
 def test_a_corrupt_row_stream_is_one_input_error(tmp_path):
@@ -110,5 +137,6 @@ def test_a_corrupt_row_stream_is_one_input_error(tmp_path):
     at = data.index(b"IDAT") + 8
     data[at : at + 12] = b"\xff" * 12  # the zlib stream is broken
     rows = open_rows(tmp_path / "bad.png", bytes(data))
-    with pytest.raises(InputFileError, match="corrupt PNG"):
+    with pytest.raises(InputFileError, match="corrupt PNG") as caught:
         rows[0:40]
+    assert "\n" not in str(caught.value)

@@ -13,6 +13,8 @@ other PNGs (palette, 16 bit, interlaced, colour-keyed) decode whole through Open
 
 from __future__ import annotations
 
+import importlib
+import importlib.util
 import struct
 import warnings
 from pathlib import Path
@@ -20,11 +22,7 @@ from typing import Any
 
 import cv2
 import numpy as np
-import rasterio
 from numpy.typing import NDArray
-from rasterio.errors import NotGeoreferencedWarning, RasterioError
-from rasterio.io import MemoryFile
-from rasterio.windows import Window
 
 from usvplan.errors import InputFileError
 
@@ -48,7 +46,7 @@ class PngRows:
         self._start = 0  # chart row of self._kept[0]
         self._kept: NDArray[np.uint8] = np.empty((0, width * channels), np.uint8)
         self._next = 0  # the row after the last read from the file
-        self._mem: MemoryFile | None = None
+        self._mem: Any = None  # rasterio's MemoryFile while the dataset is open
         self._src: Any = None
 
     def __getitem__(self, key: Any) -> NDArray[np.uint8]:
@@ -116,9 +114,12 @@ class PngRows:
         height, width = self.shape[:2]
         out = np.empty((r1 - r0, width, self._channels), np.uint8)
         step = max(1, _READ_BYTES // max(1, width * self._bands))
+        rasterio = _rasterio()
+        Window = importlib.import_module("rasterio.windows").Window  # noqa: N806
         try:
-            with rasterio.Env(GDAL_CACHEMAX=_CACHE_MB), warnings.catch_warnings():
-                warnings.simplefilter("ignore", NotGeoreferencedWarning)
+            with rasterio.Env(GDAL_CACHEMAX=_CACHE_MB, CPL_LOG="/dev/null"), \
+                    warnings.catch_warnings():
+                warnings.simplefilter("ignore", rasterio.errors.NotGeoreferencedWarning)
                 src = self._dataset()
                 for top in range(r0, r1, step):
                     n = min(step, r1 - top)
@@ -130,9 +131,11 @@ class PngRows:
                         part[:, :, 3] = pair[1]
                     else:  # GDAL writes the bands straight into the interleaved rows
                         src.read(window=window, out=np.moveaxis(part, -1, 0))
-        except RasterioError as exc:
+        except rasterio.errors.RasterioError as exc:
             self.close()
-            raise InputFileError(self.path, f"corrupt PNG image data ({exc})") from None
+            cause = exc.__cause__ or exc.__context__ or exc  # GDAL's own message comes first
+            detail = " ".join(str(cause).split()) or "GDAL cannot decode it"
+            raise InputFileError(self.path, f"corrupt PNG image data ({detail})") from None
         if r1 == height:
             self.close()
         return out.reshape(r1 - r0, -1)
@@ -140,7 +143,7 @@ class PngRows:
     def _dataset(self) -> Any:
         """The open dataset; kept open so GDAL's decoder carries on from the last row read."""
         if self._src is None:
-            self._mem = MemoryFile(self._data)
+            self._mem = importlib.import_module("rasterio.io").MemoryFile(self._data)
             self._src = self._mem.open(driver="PNG")
             if (self._src.height, self._src.width, self._src.count) != (
                     *self.shape[:2], self._bands):
@@ -160,11 +163,19 @@ class PngRows:
         self.close()
 
 
+def _rasterio() -> Any:
+    """rasterio, imported when first needed: only a large PNG needs GDAL (start-up stays short)."""
+    return importlib.import_module("rasterio")
+
+
 def open_rows(path: Path, data: bytes) -> PngRows | None:
     """A PNG's rows read on demand, or None when it is none this reader takes.
 
     Only the header and the chunk names are looked at here; the pixels are GDAL's to decode.
+    Without rasterio installed every PNG decodes whole.
     """
+    if importlib.util.find_spec("rasterio") is None:
+        return None
     try:
         kind = struct.unpack(">4s", data[12:16])[0]
         width, height, depth, colour, _, _, interlace = struct.unpack(">IIBBBBB", data[16:29])
