@@ -107,6 +107,23 @@ def test_grey_with_alpha_gives_the_rgba_of_the_whole_decode(tmp_path):
     assert np.array_equal(np.concatenate([rows[a : a + 9] for a in range(0, 70, 9)]), whole)
 
 
+def test_a_palette_png_gives_the_rgb_of_the_whole_decode(tmp_path):
+    image = pytest.importorskip("PIL.Image")  # a palette PNG written by Pillow (matplotlib's)
+    rng = np.random.default_rng(4)
+    index = rng.integers(0, 6, (64, 50), dtype=np.uint8)
+    picture = image.fromarray(index, mode="P")
+    colours = [0, 0, 255, 0, 160, 0, 255, 255, 255, 10, 20, 30, 200, 100, 0, 7, 7, 7]
+    picture.putpalette(colours + [99] * (768 - len(colours)))  # 256 entries: 8 bits
+    path = tmp_path / "p.png"
+    picture.save(path, bits=8)
+    data = path.read_bytes()
+    assert data[24:26] == bytes([8, 3])  # 8 bits, colour type 3
+    whole, _ = read.decode_image(read.ChartFile(path, data, ""))
+    rows = open_rows(path, data)
+    assert rows.shape == whole.shape == (64, 50, 3)
+    assert np.array_equal(np.concatenate([rows[a : a + 10] for a in range(0, 64, 10)]), whole)
+
+
 def test_overlapping_strips_read_each_row_from_the_file_once(tmp_path, monkeypatch):
     import usvplan.chart.pngrows as pngrows
 

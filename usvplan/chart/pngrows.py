@@ -6,9 +6,10 @@ driver decodes scanline by scanline with libpng, and restarts at the top when as
 before the last it decoded, so every row is asked for once, in order, and the rows asked for
 last are kept here to serve the overlap the next strip reaches back over. ``rows[r0:r1]`` is
 an ``(r1 - r0, W, C)`` uint8 array as :func:`usvplan.chart.read.decode_image` would give (RGB
-order; grey + alpha as RGBA), ``rows[::k, ::k]`` a sample. Only 8-bit grey, grey + alpha, RGB
-and RGBA without interlacing or a transparency chunk are read this way (:func:`open_rows`);
-other PNGs (palette, 16 bit, interlaced, colour-keyed) decode whole through OpenCV.
+order; grey + alpha as RGBA), ``rows[::k, ::k]`` a sample. Only 8-bit grey, grey + alpha, RGB,
+RGBA and palette PNGs (the colours looked up here from GDAL's colour table) without
+interlacing or a transparency chunk are read this way (:func:`open_rows`); other PNGs (16 or
+fewer than 8 bits, interlaced, with a tRNS chunk) decode whole through OpenCV.
 """
 
 from __future__ import annotations
@@ -26,18 +27,21 @@ from numpy.typing import NDArray
 
 from usvplan.errors import InputFileError
 
-_BANDS = {0: 1, 4: 2, 2: 3, 6: 4}  # colour type: grey, grey + alpha, RGB, RGBA
+_BANDS = {0: 1, 4: 2, 2: 3, 6: 4, 3: 1}  # colour type: grey, grey + alpha, RGB, RGBA, palette
 #: Bytes of rows asked of GDAL at once, and of its block cache (one block is one row).
 _READ_BYTES = 1 << 24
 _CACHE_MB = 32
 
 
 class PngRows:
-    """Rows of a non-interlaced 8-bit grey (+ alpha), RGB or RGBA PNG, read as asked for."""
+    """Rows of a non-interlaced 8-bit grey (+ alpha), RGB(A) or palette PNG, read as asked for."""
 
-    def __init__(self, path: Path, data: bytes, width: int, height: int, bands: int) -> None:
+    def __init__(self, path: Path, data: bytes, width: int, height: int, bands: int,
+                 palette: bool = False) -> None:
         self.path, self._data, self._bands = path, data, bands
-        channels = 4 if bands == 2 else bands
+        channels = 4 if bands == 2 else 3 if palette else bands
+        self._lut: NDArray[np.uint8] | None = None  # a palette's RGB by index, once open
+        self._palette = palette
         self.shape: tuple[int, ...] = (height, width) if channels == 1 else (
             height, width, channels)
         self.ndim = len(self.shape)
@@ -125,7 +129,9 @@ class PngRows:
                     n = min(step, r1 - top)
                     part = out[top - r0 : top - r0 + n]
                     window = Window(0, top, width, n)
-                    if self._bands == 2:  # grey + alpha: RGBA, as the whole decode gives
+                    if self._lut is not None:  # palette: RGB, as the whole decode gives
+                        part[...] = self._lut[src.read(1, window=window)]
+                    elif self._bands == 2:  # grey + alpha: RGBA, as the whole decode gives
                         pair = src.read(window=window)
                         part[:, :, :3] = pair[0][:, :, None]
                         part[:, :, 3] = pair[1]
@@ -148,6 +154,10 @@ class PngRows:
             if (self._src.height, self._src.width, self._src.count) != (
                     *self.shape[:2], self._bands):
                 raise InputFileError(self.path, "corrupt PNG (GDAL reads another size)")
+            if self._palette:  # GDAL gives the indices and the colour table, not the colours
+                self._lut = np.zeros((256, 3), np.uint8)  # indices past the table: black
+                for index, rgba in self._src.colormap(1).items():
+                    self._lut[index] = rgba[:3]
         return self._src
 
     def close(self) -> None:
@@ -187,7 +197,7 @@ def open_rows(path: Path, data: bytes) -> PngRows | None:
         return None  # a colour key is transparency OpenCV expands and GDAL does not
     if width * height == 0:
         return None
-    return PngRows(path, data, width, height, _BANDS[colour])
+    return PngRows(path, data, width, height, _BANDS[colour], palette=colour == 3)
 
 
 def _chunk_names(data: bytes) -> list[bytes]:

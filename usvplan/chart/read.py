@@ -298,7 +298,7 @@ def open_image(
     """:func:`decode_image`, or for a PNG over :data:`STREAM_MEGAPIXELS` its rows on demand.
 
     The rows (:class:`~usvplan.chart.pngrows.PngRows`) slice as the decoded array would;
-    PNGs that reader does not take (16 bit, palette, interlaced, transparency) decode whole.
+    PNGs that reader does not take (16 or under 8 bits, interlaced, tRNS) decode whole.
     """
     header = _checked_header(chart, max_megapixels)
     if header.format == "png" and header.megapixels > STREAM_MEGAPIXELS:
