@@ -151,34 +151,78 @@ def area_fractions(mask: NDArray[np.bool_], layout: CellLayout) -> NDArray[np.fl
         their in-chart part only.
     """
     height, width = mask.shape
-    table: NDArray[Any] = cv2.integral(
-        np.ascontiguousarray(mask, dtype=np.uint8), sdepth=cv2.CV_32S
-    )
-    xs = np.minimum(np.arange(layout.cols + 1) * layout.cell_px_x, width)
-    ys = np.minimum(np.arange(layout.rows + 1) * layout.cell_px_y, height)
-    xs[-1], ys[-1] = width, height
-    covered_to = _bilinear(table, ys, xs)  # (rows+1, cols+1) areas of [0, x) x [0, y)
-    covered = covered_to[1:, 1:] - covered_to[:-1, 1:] - covered_to[1:, :-1] + covered_to[:-1, :-1]
-    area = np.outer(np.diff(ys), np.diff(xs))
-    fractions: NDArray[np.float64] = np.clip(covered / area, 0.0, 1.0)
-    return fractions
+    sums = AreaSums(layout, width, height)
+    sums.add(mask, 0)
+    return sums.fractions()
 
 
-def _bilinear(
-    table: NDArray[Any], ys: NDArray[np.float64], xs: NDArray[np.float64]
-) -> NDArray[np.float64]:
-    """Bilinear reads of a summed-area table at every (y, x) of two edge lists."""
-    iy = np.minimum(np.floor(ys).astype(np.int64), table.shape[0] - 2)
-    ix = np.minimum(np.floor(xs).astype(np.int64), table.shape[1] - 2)
-    fy, fx = (ys - iy)[:, None], (xs - ix)[None, :]
-    t00 = table[iy[:, None], ix[None, :]].astype(np.float64)
-    t01 = table[iy[:, None], ix[None, :] + 1].astype(np.float64)
-    t10 = table[iy[:, None] + 1, ix[None, :]].astype(np.float64)
-    t11 = table[iy[:, None] + 1, ix[None, :] + 1].astype(np.float64)
-    out: NDArray[np.float64] = (
-        t00 * (1 - fy) * (1 - fx) + t01 * (1 - fy) * fx + t10 * fy * (1 - fx) + t11 * fy * fx
-    )
-    return out
+class AreaSums:
+    """:func:`area_fractions` fed a run of mask rows at a time, top to bottom.
+
+    Only the summed-area table's entries at the rows and columns that the cell
+    edges' bilinear reads touch are kept, in int64, so the memory is that of the
+    cells and the result is the same for any split of the rows.
+    """
+
+    def __init__(self, layout: CellLayout, width: int, height: int) -> None:
+        xs = np.minimum(np.arange(layout.cols + 1) * layout.cell_px_x, width)
+        ys = np.minimum(np.arange(layout.rows + 1) * layout.cell_px_y, height)
+        xs[-1], ys[-1] = width, height
+        self._xs, self._ys, self._height = xs, ys, height
+        iy = np.minimum(np.floor(ys).astype(np.int64), height - 1)
+        ix = np.minimum(np.floor(xs).astype(np.int64), width - 1)
+        self._iy, self._ix = iy, ix
+        # table rows and columns read; the far one only where its weight is not 0 (whole
+        # pixel edges), since 0 times any count adds exactly nothing
+        self._rows = np.unique(np.concatenate([iy, iy[ys > iy] + 1]))
+        self._cols = np.unique(np.concatenate([ix, ix[xs > ix] + 1]))
+        self._table = np.zeros((self._rows.size, self._cols.size), dtype=np.int64)  # cells x 8 B
+        self._carry = np.zeros(self._cols.size, dtype=np.int64)  # table row at self._next
+        self._next = 0
+
+    def add(self, rows: NDArray[np.bool_], top: int) -> None:
+        """Count mask ``rows``, which start at chart row ``top`` (the next unseen row)."""
+        if top != self._next:
+            raise ValueError(f"rows must come in order: got row {top}, expected {self._next}")
+        local: NDArray[Any] = cv2.integral(
+            np.ascontiguousarray(rows, dtype=np.uint8), sdepth=cv2.CV_32S
+        )
+        bottom = top + rows.shape[0]
+        at_cols = local[:, self._cols].astype(np.int64)
+        lo, hi = np.searchsorted(self._rows, [top, bottom + 1])
+        wanted = self._rows[lo:hi]
+        self._table[lo:hi] = self._carry + at_cols[wanted - top]
+        self._carry = self._carry + at_cols[-1]
+        self._next = bottom
+
+    def fractions(self) -> NDArray[np.float64]:
+        """The share of each cell covered, once every row has been added."""
+        if self._next != self._height:
+            raise ValueError(f"only {self._next} of {self._height} rows were added")
+        ys, xs, iy, ix = self._ys, self._xs, self._iy, self._ix
+        ry = np.searchsorted(self._rows, iy)[:, None]
+        ry1 = np.searchsorted(self._rows, iy + 1)[:, None]
+        cx = np.searchsorted(self._cols, ix)[None, :]
+        cx1 = np.searchsorted(self._cols, ix + 1)[None, :]
+        fy, fx = (ys - iy)[:, None], (xs - ix)[None, :]
+        # a zero row and column stand in for the entries not kept (weight 0)
+        table = np.zeros((self._rows.size + 1, self._cols.size + 1), dtype=np.int64)
+        table[:-1, :-1] = self._table
+        ry1 = np.where(fy > 0, ry1, self._rows.size)
+        cx1 = np.where(fx > 0, cx1, self._cols.size)
+        t00 = table[ry, cx].astype(np.float64)
+        t01 = table[ry, cx1].astype(np.float64)
+        t10 = table[ry1, cx].astype(np.float64)
+        t11 = table[ry1, cx1].astype(np.float64)
+        covered_to: NDArray[np.float64] = (
+            t00 * (1 - fy) * (1 - fx) + t01 * (1 - fy) * fx + t10 * fy * (1 - fx) + t11 * fy * fx
+        )  # (rows+1, cols+1) areas of [0, x) x [0, y)
+        covered = (
+            covered_to[1:, 1:] - covered_to[:-1, 1:] - covered_to[1:, :-1] + covered_to[:-1, :-1]
+        )
+        area = np.outer(np.diff(ys), np.diff(xs))
+        fractions: NDArray[np.float64] = np.clip(covered / area, 0.0, 1.0)
+        return fractions
 
 
 def apply_rate(land_share: NDArray[np.float64], expansion_rate: float) -> NDArray[np.bool_]:
@@ -217,6 +261,17 @@ def water_regions(occupancy: NDArray[np.bool_]) -> WaterRegions:
     return WaterRegions(int(count - 1), float(sizes.max() / total), labels.astype(np.int32))
 
 
+#: Pixels of a strip's rows when cells are formed strip by strip (the clearance's reach adds).
+STRIP_PIXELS = 1 << 23
+
+
+def clearance_reach_px(clearance_m: float, pixel_w_m: float, pixel_h_m: float) -> int:
+    """Rows beyond which land cannot grow into a pixel by ``clearance_m`` metres."""
+    if clearance_m <= 0:
+        return 0
+    return math.ceil(clearance_m / min(pixel_w_m, pixel_h_m, 0.5 * (pixel_w_m + pixel_h_m))) + 2
+
+
 def build_cells(
     land: NDArray[np.bool_],
     layout: CellLayout,
@@ -225,6 +280,7 @@ def build_cells(
     clearance_m: float,
     pixel_w_m: float,
     pixel_h_m: float,
+    strip_rows: int | None = None,
 ) -> CellArrays:
     """All per-cell arrays of a chart: land share, occupancy and T^h.
 
@@ -240,6 +296,10 @@ def build_cells(
         Land grows by this many metres before aggregation.
     pixel_w_m, pixel_h_m : float
         Pixel ground size along x and y in metres.
+    strip_rows : int, optional
+        Rows grown and counted at a time (default: :data:`STRIP_PIXELS` over the width);
+        each strip grows in a window reaching past it by the clearance, so the cells are
+        the same for any strip size while the distance transform's memory is a strip's.
 
     Returns
     -------
@@ -248,10 +308,19 @@ def build_cells(
     """
     if not (math.isfinite(clearance_m) and clearance_m >= 0):
         raise ParameterError(f"clearance {clearance_m} m is negative; give --clearance-m >= 0")
-    land_share = area_fractions(land, layout)
-    if clearance_m > 0:
-        grown_share = area_fractions(grow_land(land, clearance_m, pixel_w_m, pixel_h_m), layout)
-    else:
-        grown_share = land_share
+    height, width = land.shape
+    rows = strip_rows or max(64, STRIP_PIXELS // max(1, width))
+    reach = clearance_reach_px(clearance_m, pixel_w_m, pixel_h_m)
+    land_sums = AreaSums(layout, width, height)
+    grown_sums = AreaSums(layout, width, height)
+    for top in range(0, height, rows):
+        bottom = min(height, top + rows)
+        land_sums.add(land[top:bottom], top)
+        if clearance_m > 0:
+            w0, w1 = max(0, top - reach), min(height, bottom + reach)
+            grown = grow_land(land[w0:w1], clearance_m, pixel_w_m, pixel_h_m)
+            grown_sums.add(grown[top - w0 : bottom - w0], top)
+    land_share = land_sums.fractions()
+    grown_share = grown_sums.fractions() if clearance_m > 0 else land_share
     occupancy = apply_rate(grown_share, expansion_rate)
     return CellArrays(occupancy, land_share.astype(np.float32), coordination_cells(occupancy))

@@ -20,7 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from usvplan.chart import read
-from usvplan.chart.binarise import RGB, binarise
+from usvplan.chart.binarise import RGB
 from usvplan.chart.current.spec import CurrentSpec
 from usvplan.chart.gis.depth import check_defaults_deep
 from usvplan.chart.gis.sources import (
@@ -32,6 +32,7 @@ from usvplan.chart.gis.sources import (
     source_kind,
 )
 from usvplan.chart.grid import CellLayout, build_cells, water_regions
+from usvplan.chart.pngrows import PngRows
 from usvplan.chart.result import (
     IngestResult,
     check_corners,
@@ -39,6 +40,7 @@ from usvplan.chart.result import (
     layout_cells,
     with_defaults,
 )
+from usvplan.chart.strips import Progress, image_cells
 from usvplan.errors import ChartError, ParameterError
 from usvplan.frames import WGS84, affine_scale, parse_crs, pixel_size_m
 from usvplan.types import Affine6, ChartSource, GeoRef, Grid
@@ -64,6 +66,7 @@ def ingest_chart(
     max_megapixels: float = 200.0,
     gis: GisOptions | None = None,
     current: CurrentSpec | None = None,
+    progress: Progress | None = None,
 ) -> IngestResult:
     """Turn a chart image or text grid into an occupancy grid.
 
@@ -105,6 +108,9 @@ def ingest_chart(
     current : CurrentSpec, optional
         A current to keep in the grid (a file, uniform, or an estimate;
         :mod:`usvplan.chart.current`), laid on the finished cells.
+    progress : callable, optional
+        Called with (rows done, rows in all) as a chart image's rows are counted and its
+        strips binarised (:mod:`usvplan.chart.strips`: every row twice).
 
     Returns
     -------
@@ -140,6 +146,7 @@ def ingest_chart(
             water_colours=water_colours,
             land_colours=land_colours,
             max_megapixels=max_megapixels,
+            progress=progress,
         )
     else:
         if world_file is not None:
@@ -189,6 +196,7 @@ def _ingest_image(
     water_colours: Sequence[RGB] | None,
     land_colours: Sequence[RGB] | None,
     max_megapixels: float,
+    progress: Progress | None = None,
 ) -> IngestResult:
     """A chart image or text grid (the parameters of :func:`ingest_chart`)."""
     chart = read.read_chart_file(path)
@@ -199,7 +207,7 @@ def _ingest_image(
             )
         return _ingest_text(chart, expansion_rate, clearance_m)
     parse = crs_checked(crs)
-    image, header = read.decode_image(chart, max_megapixels=max_megapixels)
+    image, header = read.open_image(chart, max_megapixels=max_megapixels)
     height, width = image.shape[:2]
     transform, source = _pixel_transform(chart.path, world_file, bounds, crs, width, height)
     if transform is None and header.format == "tiff":
@@ -208,6 +216,7 @@ def _ingest_image(
             transform, source = geotiff.transform, "GeoTIFF tags"
             if geotiff.epsg is not None:
                 parse = crs_checked(f"EPSG:{geotiff.epsg}")
+    chart = dataclasses.replace(chart, data=b"")  # decoded: the file's bytes may go
     if transform is not None:
         check_corners(chart.path, source, parse, transform, width, height)
         pixel_w_m, pixel_h_m = pixel_size_m(parse, transform, width / 2.0, height / 2.0)
@@ -221,20 +230,23 @@ def _ingest_image(
     layout, cell_size_m = layout_cells(
         chart.path, width, height, pixel_w_m, pixel_h_m, cell_px, cell_m
     )
-    binary = binarise(image, water_colours=water_colours, land_colours=land_colours)
-    if not binary.water.any():
-        raise ChartError(
-            f"{chart.path}: no water found (every pixel reads as land); name the water colour "
-            "with --water-colour"
-        )
-    cells = build_cells(
-        ~binary.water,
+    pixels = image_cells(
+        image,
         layout,
         expansion_rate=expansion_rate,
         clearance_m=clearance_m,
         pixel_w_m=pixel_w_m,
         pixel_h_m=pixel_h_m,
+        water_colours=water_colours,
+        land_colours=land_colours,
+        progress=progress,
     )
+    if pixels.water_px == 0:
+        raise ChartError(
+            f"{chart.path}: no water found (every pixel reads as land); name the water colour "
+            "with --water-colour"
+        )
+    cells = pixels.cells
     check_free(chart.path, cells.occupancy, expansion_rate, clearance_m)
     georef = None
     if transform is not None:
@@ -263,13 +275,14 @@ def _ingest_image(
         cell_px_y=layout.cell_px_y,
         cell_size_m=cell_size_m,
         water_fraction=float((~grid.occupancy).mean()),
-        pixel_water_fraction=float(binary.water.mean()),
+        pixel_water_fraction=pixels.water_px / pixels.total_px,
         water_regions=regions.count,
         largest_region_share=regions.largest_share,
-        palette=binary.palette,
+        palette=pixels.palette,
         georef_source=source,
         image_size_px=(width, height),
-        thumbnail=_thumbnail(image),
+        thumbnail=(image.thumbnail(PREVIEW_MAX_PX) if isinstance(image, PngRows)
+                   else _thumbnail(image)),
     )
 
 
@@ -387,14 +400,14 @@ def _ingest_text(chart: read.ChartFile, expansion_rate: float, clearance_m: floa
 def _thumbnail(image: NDArray[np.uint8] | NDArray[np.uint16]) -> NDArray[np.uint8]:
     """The chart as 8-bit RGB, at most PREVIEW_MAX_PX a side."""
     img: NDArray[Any] = (image >> 8).astype(np.uint8) if image.dtype == np.uint16 else image
+    height, width = img.shape[:2]
+    scale = min(1.0, PREVIEW_MAX_PX / max(height, width))
+    if scale < 1.0:  # shrink first: each channel is averaged alone, so grey and alpha wait
+        size = (max(1, round(width * scale)), max(1, round(height * scale)))
+        img = cv2.resize(img, size, interpolation=cv2.INTER_AREA)
     if img.ndim == 2:
         img = np.repeat(img[:, :, None], 3, axis=2)
     elif img.shape[2] == 4:
         img = np.ascontiguousarray(img[:, :, :3])
-    height, width = img.shape[:2]
-    scale = min(1.0, PREVIEW_MAX_PX / max(height, width))
-    if scale < 1.0:
-        size = (max(1, round(width * scale)), max(1, round(height * scale)))
-        img = cv2.resize(img, size, interpolation=cv2.INTER_AREA)
     return np.ascontiguousarray(img, dtype=np.uint8)
 

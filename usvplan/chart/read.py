@@ -32,6 +32,7 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
+from usvplan.chart.pngrows import PngRows, open_rows
 from usvplan.errors import InputFileError, ParameterError
 from usvplan.fileio import existing_input
 from usvplan.frames import world_file_to_affine
@@ -287,6 +288,48 @@ def read_geotiff(path: Path, data: bytes) -> GeoTiffRef | None:
 # --- image decoding -----------------------------------------------------------------------------
 
 
+#: PNGs over this many megapixels are read a strip of rows at a time (:mod:`pngrows`).
+STREAM_MEGAPIXELS = 50.0
+
+
+def open_image(
+    chart: ChartFile, *, max_megapixels: float = 200.0
+) -> tuple[NDArray[np.uint8] | NDArray[np.uint16] | PngRows, ImageHeader]:
+    """:func:`decode_image`, or for a PNG over :data:`STREAM_MEGAPIXELS` its rows on demand.
+
+    The rows (:class:`~usvplan.chart.pngrows.PngRows`) slice as the decoded array would;
+    PNGs that reader does not take (16 or under 8 bits, interlaced, tRNS) decode whole.
+    """
+    header = _checked_header(chart, max_megapixels)
+    if header.format == "png" and header.megapixels > STREAM_MEGAPIXELS:
+        rows = open_rows(chart.path, chart.data)
+        if rows is not None:
+            return rows, header
+    return decode_image(chart, max_megapixels=max_megapixels)
+
+
+def _checked_header(chart: ChartFile, max_megapixels: float) -> ImageHeader:
+    """The image header, refused when zero-size, over the limit or the file is cut short."""
+    path = chart.path
+    header = probe_image_size(path, chart.data)
+    if header.width_px == 0 or header.height_px == 0:
+        raise InputFileError(
+            path, f"zero-size image ({header.width_px}x{header.height_px} px); give a real chart"
+        )
+    if header.megapixels > max_megapixels:
+        raise InputFileError(
+            path,
+            f"image is {header.width_px}x{header.height_px} px = {header.megapixels:.0f} "
+            f"megapixels, over the {max_megapixels:g} megapixel limit (raise --max-megapixels "
+            "or crop the chart)",
+        )
+    if header.format == "jpeg" and b"\xff\xd9" not in chart.data[-4096:]:
+        raise InputFileError(path, "truncated JPEG (no end-of-image marker); re-export the chart")
+    if header.format == "png" and b"IEND" not in chart.data[-1024:]:
+        raise InputFileError(path, "truncated PNG (no IEND chunk); re-export the chart")
+    return header
+
+
 def decode_image(
     chart: ChartFile, *, max_megapixels: float = 200.0
 ) -> tuple[NDArray[np.uint8] | NDArray[np.uint16], ImageHeader]:
@@ -312,22 +355,16 @@ def decode_image(
         Not an image, zero-size, over the limit, truncated or corrupt.
     """
     path = chart.path
-    header = probe_image_size(path, chart.data)
-    if header.width_px == 0 or header.height_px == 0:
-        raise InputFileError(
-            path, f"zero-size image ({header.width_px}x{header.height_px} px); give a real chart"
-        )
-    if header.megapixels > max_megapixels:
+    header = _checked_header(chart, max_megapixels)
+    needed, memory = decode_bytes(header), physical_memory_bytes()
+    if memory is not None and needed > memory:
         raise InputFileError(
             path,
             f"image is {header.width_px}x{header.height_px} px = {header.megapixels:.0f} "
-            f"megapixels, over the {max_megapixels:g} megapixel limit (raise --max-megapixels "
-            "or crop the chart)",
+            f"megapixels: decoding it takes about {needed / 1e9:.1f} GB, more than this "
+            f"machine's {memory / 1e9:.1f} GB of memory (crop or split the chart, or give a "
+            "GeoTIFF raster with --water-values)",
         )
-    if header.format == "jpeg" and b"\xff\xd9" not in chart.data[-4096:]:
-        raise InputFileError(path, "truncated JPEG (no end-of-image marker); re-export the chart")
-    if header.format == "png" and b"IEND" not in chart.data[-1024:]:
-        raise InputFileError(path, "truncated PNG (no IEND chunk); re-export the chart")
     buffer = np.frombuffer(chart.data, dtype=np.uint8)
     try:
         with _quiet_c_stderr():
@@ -355,14 +392,44 @@ def decode_image(
         elif channels == 2:  # grey + alpha: expand to RGBA
             grey, alpha = image[:, :, 0], image[:, :, 1]
             image = np.dstack([grey, grey, grey, alpha])
-        elif channels == 3:
-            image = cv2.cvtColor(image, cv2.COLOR_BGR2RGB)
-        elif channels == 4:
-            image = cv2.cvtColor(image, cv2.COLOR_BGRA2RGBA)
+        elif channels in (3, 4):
+            _bgr_to_rgb_in_place(image)
         else:
             raise InputFileError(path, f"{channels} colour channels are not supported")
     pixels: Any = np.ascontiguousarray(image)
     return pixels, header
+
+
+#: Rows swapped from BGR to RGB at a time (a strip's copy stays small on large charts).
+_SWAP_ROWS = 512
+
+
+def _bgr_to_rgb_in_place(image: NDArray[Any]) -> None:
+    """Swap blue and red of a (H, W, 3|4) image in place, a strip of rows at a time."""
+    for r0 in range(0, image.shape[0], _SWAP_ROWS):
+        strip = image[r0 : r0 + _SWAP_ROWS]
+        blue = strip[:, :, 0].copy()
+        strip[:, :, 0] = strip[:, :, 2]
+        strip[:, :, 2] = blue
+
+
+#: Bytes a pixel while an image decodes: the decoder's buffer and the array of up to
+#: 4 channels (8 bit) it fills; the strips of :mod:`usvplan.chart.strips` add a few hundred MB.
+DECODE_BYTES_PER_PIXEL = 8
+_STRIPS_BYTES = 512 * 2**20
+
+
+def decode_bytes(header: ImageHeader) -> int:
+    """About the memory that decoding and binarising an image of this size takes, in bytes."""
+    return header.width_px * header.height_px * DECODE_BYTES_PER_PIXEL + _STRIPS_BYTES
+
+
+def physical_memory_bytes() -> int | None:
+    """Physical memory of the machine in bytes (None where the system does not say)."""
+    try:
+        return int(os.sysconf("SC_PHYS_PAGES")) * int(os.sysconf("SC_PAGE_SIZE"))
+    except (AttributeError, ValueError, OSError):
+        return None
 
 
 @contextlib.contextmanager
