@@ -88,7 +88,7 @@ from usvplan.plan.fleet.time_gap import (
 from usvplan.plan.formation import slot_offsets, slot_offsets_rc
 from usvplan.plan.moves import count_turns, path_length_cells
 from usvplan.plan.safety.checks import point_clearances_cells, segment_clearances_cells
-from usvplan.plan.track.fleet_route import formation_route
+from usvplan.plan.track.fleet_route import formation_route, room_report
 from usvplan.plan.track.leader_route import LeaderRoute, leader_route
 
 LOG = logging.getLogger(__name__)
@@ -722,9 +722,12 @@ def plan_track_followers(ctx: FleetContext, *, single_file: bool = False,
     with ctx.clock.stage("smoothing"):
         water_mps = fleet_water_speed_mps(ctx.formation, ctx.fleet)  # time-optimal in a current
         route = leader_route(ctx.grid, ctx.leader_rc, ctx.fleet, water_speed_mps=water_mps)
+        room: dict[str, object] | None = None
         if ctx.formation.followers:
+            plain = route
             route = formation_route(ctx.grid, ctx.leader_rc, _lateral_m(ctx), ctx.fleet,
                                     route, water_speed_mps=water_mps) or route  # fmt: skip
+            room = room_report(ctx.grid, plain, route, _lateral_m(ctx))  # issue 20: where
         step = STATION_CELLS * setup.cell_m
         if ctx.formation.followers:
             step = min(step, 0.25 * setup.spacing_m)
@@ -770,6 +773,7 @@ def plan_track_followers(ctx: FleetContext, *, single_file: bool = False,
     common: dict[str, object] = {
         "followers": "track",
         "leader_route": route.level,
+        **({} if room is None else {"leader_route_room": room}),
         "planned_speed_mps": dict(zip(ctx.names, planned, strict=True)),  # issue 19
     }
     if setup.allowance is not None:  # issue 19: room for the boats' tracking error
@@ -787,6 +791,7 @@ def plan_track_followers(ctx: FleetContext, *, single_file: bool = False,
     resolved: dict[str, object] = {
         "followers": "track",
         "leader_route": route.level,
+        **({} if room is None else {"leader_route_room": room}),
         "planned_speed_mps": common["planned_speed_mps"],
         "single_file_s": {
             ctx.names[f + 1]: stretches_over(t_s, share[f] <= SINGLE_FILE_LIMIT + 1e-9)

@@ -38,6 +38,14 @@ the taut level, is at most ``max_ratio`` times the plain route's length and
 turns at most :data:`TURN_RATIO` times as much (plus :data:`TURN_ALLOWANCE_RAD`);
 else None, and the caller keeps the plain route (its followers close up where a
 bank is near).
+
+The formation's width comes first, length second (issue 20): a share that made a
+longer route, up to :data:`ROOM_RATIO` times the plain one, is taken instead when
+it gives the formation room (:func:`room_share`: the route's clearance at least
+the half-width) on at least :data:`ROOM_GAIN` more of the voyage; of those within
+:data:`ROOM_TOL` of the most room, the shortest. Where no share buys room the
+route is as short as before (no length without a gain); :func:`room_report` says
+how much longer the leader sails and where.
 """
 
 from __future__ import annotations
@@ -50,8 +58,9 @@ from numpy.typing import NDArray
 from scipy.ndimage import distance_transform_edt
 from skimage.graph import MCP_Geometric
 
+from usvplan.frames import xy_m_to_grid_f
 from usvplan.plan.params import FleetParams
-from usvplan.plan.safety.checks import min_clearance_m
+from usvplan.plan.safety.checks import min_clearance_m, point_clearances_cells
 from usvplan.plan.track.leader_route import LeaderRoute, leader_route, obstacle_grid
 from usvplan.plan.track.smooth import heading_change_rad
 from usvplan.types import Grid
@@ -69,6 +78,14 @@ TURN_RATIO = 1.3
 TURN_ALLOWANCE_RAD = math.radians(10.0)
 """Heading change allowed beyond :data:`TURN_RATIO` (a nearly straight plain route may
 pass an island's corner that a formation must step round)."""
+ROOM_RATIO = 1.05
+"""A route that buys the formation room may be this many times the plain one (issue 20)."""
+ROOM_GAIN = 0.05
+"""Share of the voyage more with room that a longer route must buy."""
+ROOM_TOL = 0.01
+"""Routes within this share of the most room count as roomy; the shortest of them wins."""
+ROOM_STEP_CELLS = 0.5
+"""Spacing of the points where :func:`room_share` measures the clearance, chart cells."""
 _FINE_CLEARANCE = 0.05  # the taut string's band on the fine grid, fine cells
 WINDOW_SLACK_CELLS = 3
 """Chart cells the corridor's window reaches beyond the corridor and the growth it needs."""
@@ -287,18 +304,21 @@ def formation_route(grid: Grid, leader_rc: NDArray[np.int64], half_width_m: floa
     LeaderRoute or None
         The route for the largest share of :data:`GROWTH_SHARES` that is taut,
         keeps the track clearance on the chart and is short enough (level
-        ``"taut, formation width"``, or ``"taut, NN % of the formation width"``);
-        None when no share gives one.
+        ``"taut, formation width"``, or ``"taut, NN % of the formation width"``),
+        or a longer one that buys room (:func:`_roomiest`); None when no share
+        gives one.
     """
     need_m = fleet.track_clearance_cells * grid.cell_size_m
     cells = np.asarray(leader_rc, dtype=np.int64)
     turn_budget = TURN_RATIO * heading_change_rad(plain.xy_m) + TURN_ALLOWANCE_RAD
     fine_fleet = replace(fleet, track_clearance_cells=_FINE_CLEARANCE)
     obstacles = obstacle_grid(grid)
+    longer: list[tuple[float, LeaderRoute]] = []  # (ratio, route): shares over max_ratio
+    chosen: tuple[float, LeaderRoute] | None = None
     for share in GROWTH_SHARES:
         half_cells = share * half_width_m / grid.cell_size_m
         if half_cells <= 0:
-            return None
+            break
         k = fine_factor(half_cells)
         window = route_window(grid.occupancy.shape, cells, half_cells)
         local = cells - np.array([window.r0, window.c0], dtype=np.int64)
@@ -314,14 +334,97 @@ def formation_route(grid: Grid, leader_rc: NDArray[np.int64], half_width_m: floa
                             water_speed_mps=water_speed_mps)  # fmt: skip
         route = replace(fine, xy_m=fine.xy_m + window.offset_m(grid.rows, grid.cell_size_m))
         if route.time_s is not None and plain.time_s is not None:
-            too_long = route.time_s > max_ratio * plain.time_s
+            ratio = route.time_s / plain.time_s
         else:
-            too_long = route.length_m > max_ratio * plain.length_m
-        if (route.level != "taut" or too_long
+            ratio = route.length_m / plain.length_m
+        if (route.level != "taut" or ratio > max(max_ratio, ROOM_RATIO)
                 or heading_change_rad(route.xy_m) > turn_budget
                 or min_clearance_m(obstacles, route.xy_m) < need_m):  # fmt: skip
             continue
         level = "taut, formation width" if share == 1.0 else \
             f"taut, {share:.0%} of the formation width"  # fmt: skip
-        return LeaderRoute(route.xy_m, route.turns, level, route.time_s)
-    return None
+        found = LeaderRoute(route.xy_m, route.turns, level, route.time_s)
+        if ratio <= max_ratio:
+            chosen = (ratio, found)
+            break
+        longer.append((ratio, found))
+    return _roomiest(grid, half_width_m, plain, chosen, longer)
+
+
+def room_share(grid: Grid, xy_m: NDArray[np.float64], half_width_m: float) -> float:
+    """Share of a route's length whose clearance from the obstacle cells is at least the half-width.
+
+    There a formation centred on the route fits whichever way it faces (the
+    half-width already holds the slot's margin). Measured at points every
+    :data:`ROOM_STEP_CELLS` of a cell along the route.
+    """
+    pts = _along(xy_m, ROOM_STEP_CELLS * grid.cell_size_m)[1]
+    half_cells = half_width_m / grid.cell_size_m
+    got = point_clearances_cells(grid.occupancy, xy_m_to_grid_f(pts, grid.rows, grid.cell_size_m),
+                                 reach_cells=half_cells + 0.5)  # fmt: skip
+    return float(np.mean(got >= half_cells - 1e-9))
+
+
+def _along(xy_m: NDArray[np.float64], step_m: float
+           ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:  # fmt: skip
+    """Arc lengths and points of a polyline every ``step_m`` (its ends included)."""
+    xy = np.asarray(xy_m, dtype=np.float64).reshape(-1, 2)
+    s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(xy, axis=0).T))])
+    n = max(int(math.ceil(s[-1] / step_m)), 1) + 1
+    at = np.linspace(0.0, float(s[-1]), n)
+    return at, np.stack([np.interp(at, s, xy[:, 0]), np.interp(at, s, xy[:, 1])], axis=1)
+
+
+def _roomiest(grid: Grid, half_width_m: float, plain: LeaderRoute,
+              chosen: tuple[float, LeaderRoute] | None,
+              longer: list[tuple[float, LeaderRoute]]) -> LeaderRoute | None:  # fmt: skip
+    """The route to sail: ``chosen`` (within the plain budget) unless a longer one buys room.
+
+    A candidate of ``longer`` (up to :data:`ROOM_RATIO`) replaces it when it has
+    room (:func:`room_share`) on at least :data:`ROOM_GAIN` more of the voyage;
+    then, of those within :data:`ROOM_TOL` of the most room, the shortest.
+    """
+    if not longer:
+        return None if chosen is None else chosen[1]
+    base = plain if chosen is None else chosen[1]
+    base_room = room_share(grid, base.xy_m, half_width_m)
+    rooms = [(room_share(grid, r.xy_m, half_width_m), ratio, r) for ratio, r in longer]
+    best = max(room for room, _, _ in rooms)
+    if best < base_room + ROOM_GAIN:
+        return None if chosen is None else chosen[1]
+    return min((c for c in rooms if c[0] >= best - ROOM_TOL), key=lambda c: c[1])[2]
+
+
+def room_report(grid: Grid, plain: LeaderRoute, route: LeaderRoute,
+                half_width_m: float) -> dict[str, object]:
+    """How much longer the formation's route is than the plain one, where, and the room bought.
+
+    Returns
+    -------
+    dict
+        ``length_ratio`` (route ÷ plain), ``extra_m``, ``room_share`` and
+        ``room_share_plain`` (:func:`room_share`), and ``stretches``: the reaches
+        of the route more than a quarter of the half-width off the plain route,
+        each ``{"from_m", "to_m"}`` along the route, ``x_m`` (its ends' x) and
+        ``offset_max_m``.
+    """
+    s, pts = _along(route.xy_m, ROOM_STEP_CELLS * grid.cell_size_m)
+    ref = _along(plain.xy_m, 0.25 * ROOM_STEP_CELLS * grid.cell_size_m)[1]
+    off = np.empty(pts.shape[0])
+    for i in range(0, pts.shape[0], 256):  # nearest point of the dense plain route, in blocks
+        d = pts[i:i + 256, None, :] - ref[None, :, :]
+        off[i:i + 256] = np.sqrt((d * d).sum(axis=2).min(axis=1))
+    away = off > 0.25 * half_width_m
+    stretches = []
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], away.astype(np.int8), [0]])))
+    for a, b in zip(edges[0::2], edges[1::2], strict=True):
+        stretches.append({"from_m": round(float(s[a]), 1), "to_m": round(float(s[b - 1]), 1),
+                          "x_m": [round(float(pts[a, 0]), 1), round(float(pts[b - 1, 0]), 1)],
+                          "offset_max_m": round(float(off[a:b].max()), 1)})  # fmt: skip
+    return {
+        "length_ratio": round(route.length_m / plain.length_m, 4),
+        "extra_m": round(route.length_m - plain.length_m, 1),
+        "room_share": round(room_share(grid, route.xy_m, half_width_m), 3),
+        "room_share_plain": round(room_share(grid, plain.xy_m, half_width_m), 3),
+        "stretches": stretches,
+    }
