@@ -235,6 +235,12 @@ class FleetParams:
         In (0, 1]: plans use at most this share of each vessel's top speed
         through the water (track followers and the lone vessel), so a boat
         sailing the plan has speed in hand to regain the clock.
+    formation_room_ratio : float or None
+        At least 1: the formation leader's route may be up to this many times the
+        plain route's length where that buys the formation room (issue 20,
+        :func:`usvplan.plan.track.fleet_route.formation_route`; 1.05 the issue's
+        allowance); None (default): no longer than before (1.5 %), since every
+        per cent of length costs about as much arrival time.
     followers : {"track", "paper"}
         ``track`` (default): followers hold their heading-relative slot along
         the leader's smoothed track, fall in on its wake where the water is too
@@ -264,6 +270,7 @@ class FleetParams:
     followers: FollowerKind = "track"
     separation_allowance_m: float | None = None
     speed_margin: float = 0.9
+    formation_room_ratio: float | None = None
 
     def __post_init__(self) -> None:
         positive = ("spacing_m", "spacing_cells", "cruise_speed_mps", "arc_spacing_m",
@@ -286,6 +293,9 @@ class FleetParams:
             value = getattr(self, name)
             if not (math.isfinite(value) and 0 <= value <= 0.3):
                 raise ParameterError(f"{name} {value!r} must be in [0, 0.3] cells")
+        room = self.formation_room_ratio
+        if room is not None and not (math.isfinite(room) and room >= 1.0):
+            raise ValueError(f"formation_room_ratio {room!r} must be at least 1 (or None)")
         if not (math.isfinite(self.speed_margin) and 0.0 < self.speed_margin <= 1.0):
             raise ParameterError(
                 f"speed_margin {self.speed_margin!r} must be in (0, 1] (a share of the top speed)"

@@ -725,8 +725,9 @@ def plan_track_followers(ctx: FleetContext, *, single_file: bool = False,
         room: dict[str, object] | None = None
         if ctx.formation.followers:
             plain = route
-            route = formation_route(ctx.grid, ctx.leader_rc, _lateral_m(ctx), ctx.fleet,
-                                    route, water_speed_mps=water_mps) or route  # fmt: skip
+            route = formation_route(ctx.grid, ctx.leader_rc, _lateral_m(ctx), ctx.fleet, route,
+                                    room_ratio=ctx.fleet.formation_room_ratio,
+                                    water_speed_mps=water_mps) or route  # fmt: skip
             room = room_report(ctx.grid, plain, route, _lateral_m(ctx))  # issue 20: where
         step = STATION_CELLS * setup.cell_m
         if ctx.formation.followers:

@@ -40,7 +40,7 @@ else None, and the caller keeps the plain route (its followers close up where a
 bank is near).
 
 The formation's width comes first, length second (issue 20): a share that made a
-longer route, up to :data:`ROOM_RATIO` times the plain one, is taken instead when
+longer route, up to ``room_ratio`` (:data:`ROOM_RATIO`) times the plain one, is taken instead when
 it gives the formation room (:func:`room_share`: the route's clearance at least
 the half-width) on at least :data:`ROOM_GAIN` more of the voyage; of those within
 :data:`ROOM_TOL` of the most room, the shortest. Where no share buys room the
@@ -79,7 +79,8 @@ TURN_ALLOWANCE_RAD = math.radians(10.0)
 """Heading change allowed beyond :data:`TURN_RATIO` (a nearly straight plain route may
 pass an island's corner that a formation must step round)."""
 ROOM_RATIO = 1.05
-"""A route that buys the formation room may be this many times the plain one (issue 20)."""
+"""Issue 20's allowance: a route that buys the formation room may be this many times the
+plain one (``FleetParams.formation_room_ratio``; off by default, see the benchmarks)."""
 ROOM_GAIN = 0.05
 """Share of the voyage more with room that a longer route must buy."""
 ROOM_TOL = 0.01
@@ -274,7 +275,7 @@ def _fine_grid(grid: Grid, occupancy: NDArray[np.bool_], k: int, window: Window)
 
 def formation_route(grid: Grid, leader_rc: NDArray[np.int64], half_width_m: float,
                     fleet: FleetParams, plain: LeaderRoute, *, max_ratio: float = 1.015,
-                    water_speed_mps: float | None = None,
+                    room_ratio: float | None = None, water_speed_mps: float | None = None,
                     work: CorridorWork | None = None) -> LeaderRoute | None:  # fmt: skip
     """The leader's route pulled taut around the obstacles grown by (a share of) the half-width.
 
@@ -292,6 +293,9 @@ def formation_route(grid: Grid, leader_rc: NDArray[np.int64], half_width_m: floa
         The route smoothed at the plain track clearance (the length reference).
     max_ratio : float
         The route may be at most this many times longer than ``plain``.
+    room_ratio : float, optional
+        Or up to this many times (above ``max_ratio``; :data:`ROOM_RATIO` the
+        issue's allowance) where that buys the formation room (:func:`_roomiest`).
     water_speed_mps : float, optional
         The leader's planned speed through the water. With it and a current on the
         grid (``plain.time_s`` set) the route is smoothed for time and may take at
@@ -337,7 +341,7 @@ def formation_route(grid: Grid, leader_rc: NDArray[np.int64], half_width_m: floa
             ratio = route.time_s / plain.time_s
         else:
             ratio = route.length_m / plain.length_m
-        if (route.level != "taut" or ratio > max(max_ratio, ROOM_RATIO)
+        if (route.level != "taut" or ratio > max(max_ratio, room_ratio or 0.0)
                 or heading_change_rad(route.xy_m) > turn_budget
                 or min_clearance_m(obstacles, route.xy_m) < need_m):  # fmt: skip
             continue

@@ -1,0 +1,87 @@
+"""Issue 20, item 2: the leader's route leaves room for the formation where the water has it.
+
+On the wide S-bend (:func:`usvplan.bench.narrows.s_bend_grid`) a lone vessel hugs
+the inside of each bend; with the route held within 1.5 % of the plain one the
+leader still did, and the follower on that side was pressed off its slot (mean
+formation error 0.09-0.105 of the spacing). With ``formation_room_ratio`` the
+route may be up to 5 % longer where that buys the formation room: the width
+first, the length second.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from usvplan.bench.narrows import (
+    S_BEND_SPACING_M,
+    SOUND_SPACING_M,
+    s_bend_grid,
+    sound_grid,
+)
+from usvplan.export.summary import summary_document
+from usvplan.plan.fleet.orchestrate import plan_fleet
+from usvplan.plan.formation import formation_by_name
+from usvplan.plan.params import AcoParams, FleetParams
+from usvplan.plan.safety.simulate import simulate_fleet
+
+ROOMY = 1.05
+"""The issue's allowance over a lone vessel's route."""
+
+
+def _plans(grid, spacing_m, room, seed=0):
+    fleet = FleetParams(spacing_m=spacing_m, formation_room_ratio=room)
+    ends = grid.default_start, grid.default_goal
+    tri = plan_fleet(grid, formation_by_name("triangle"), *ends, aco=AcoParams(), fleet=fleet,
+                     rng=seed)  # fmt: skip
+    lone = plan_fleet(grid, formation_by_name("single"), *ends, aco=AcoParams(), fleet=fleet,
+                      rng=seed)  # fmt: skip
+    return tri, lone
+
+
+@pytest.fixture(scope="module")
+def s_bend():
+    grid = s_bend_grid()
+    return grid, *_plans(grid, S_BEND_SPACING_M, ROOMY)
+
+
+def test_round_the_wide_bend_the_triangle_keeps_its_shape(s_bend):
+    grid, plan, lone = s_bend
+    spacing = float(plan.parameters["resolved"]["spacing_m"])
+    assert plan.metrics.formation_error_mean_m <= 0.05 * spacing
+    assert plan.metrics.out_of_formation_share <= 0.01
+    assert plan.parameters["resolved"]["formation_error_max_off_single_file_m"] <= 0.1 * spacing
+    assert plan.tracks[0].length_m <= ROOMY * lone.tracks[0].length_m
+    assert simulate_fleet(grid, plan).ok
+
+
+def test_summary_json_says_how_much_longer_and_where(s_bend):
+    grid, plan, lone = s_bend
+    room = summary_document(grid, plan)["parameters"]["resolved"]["leader_route_room"]
+    assert room["length_ratio"] <= ROOMY
+    assert room["extra_m"] > 0
+    assert room["room_share"] >= 0.95 > room["room_share_plain"]
+    assert room["stretches"]  # the bends, where the route keeps off the inside bank
+    for stretch in room["stretches"]:
+        assert 0.0 <= stretch["from_m"] <= stretch["to_m"] <= plan.tracks[0].length_m + 1e-6
+        assert stretch["offset_max_m"] > 0
+
+
+def test_by_default_the_route_is_no_longer_than_before():
+    grid = s_bend_grid()
+    plan, _ = _plans(grid, S_BEND_SPACING_M, None)
+    resolved = plan.parameters["resolved"]
+    assert resolved["leader_route"] == "taut, 50% of the formation width"
+    assert resolved["leader_route_room"]["length_ratio"] <= 1.015
+
+
+def test_in_the_sound_the_room_on_the_reaches_keeps_the_fleet_in_formation_longer():
+    grid = sound_grid()
+    plan, lone = _plans(grid, SOUND_SPACING_M, ROOMY)
+    assert plan.metrics.out_of_formation_share < 0.3  # 0.35 with the route within 1.5 %
+    assert plan.tracks[0].length_m <= ROOMY * lone.tracks[0].length_m
+    assert simulate_fleet(grid, plan).ok
+
+
+def test_a_room_ratio_below_one_is_refused():
+    with pytest.raises(ValueError, match="formation_room_ratio"):
+        FleetParams(formation_room_ratio=0.9)
