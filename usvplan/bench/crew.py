@@ -13,8 +13,10 @@ lone vessel (``--fleet single``), then measures
 - formation error mean and max over the spacing, the max outside the planned
   single-file stretches (their blends and the forming up at the start
   included, ``formation_error_max_off_single_file_m``; track followers only),
-  the share of the voyage out of formation and the single-file stretches
-  (where: the leader's x range);
+  the share of the voyage out of formation, the share out of formation where
+  the water had room for the formation's width (issue 20,
+  ``out_of_formation_share_with_room``: 0 is what a crew expects) and the
+  single-file stretches (where: the leader's x range);
 - the simulated violations (:func:`usvplan.plan.safety.simulate.simulate_fleet`),
   which must stay 0, and the planner's post-colony seconds.
 
@@ -29,7 +31,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Iterable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -64,10 +66,14 @@ class CrewCase:
     seed: int
     ends: tuple[Cell, Cell] | None = None
     spacing_m: float | None = None
+    room_ratio: float | None = None
+    """``FleetParams.formation_room_ratio`` (issue 20): None, the route within 1.5 %."""
 
     @property
     def label(self) -> str:
         """A short name for the table."""
+        if self.room_ratio is not None:
+            return f"{replace(self, room_ratio=None).label}, route up to {self.room_ratio:g}x"
         where = "" if self.ends is None else " upper arm"
         if self.chart in NARROWS_CHARTS:
             return NARROWS_CHARTS[self.chart][0]
@@ -94,6 +100,7 @@ class CrewFigures:
     follower_turning: float | None = None
     lone_turn_deg: float | None = None
     out_share: float | None = None
+    out_share_room: float | None = None
     single_file: str = ""
     sim_violations: int = 0
     separation_ratio: float | None = None
@@ -142,7 +149,8 @@ def crew_task(case: CrewCase) -> CrewFigures:
     start, goal = case.ends or (grid.default_start, grid.default_goal)
     assert start is not None and goal is not None
     aco = AcoParams()
-    fleet = FleetParams(followers=case.followers, spacing_m=case.spacing_m)  # type: ignore[arg-type]
+    fleet = FleetParams(followers=case.followers, spacing_m=case.spacing_m,  # type: ignore[arg-type]
+                        formation_room_ratio=case.room_ratio)  # fmt: skip
     tri = formation_by_name("triangle")
     try:
         plan = plan_fleet(grid, tri, start, goal, aco=aco, fleet=fleet, rng=case.seed)
@@ -178,6 +186,7 @@ def crew_task(case: CrewCase) -> CrewFigures:
         error_max=m.formation_error_max_m / spacing,
         error_max_off_single=None if off is None else float(off) / spacing,
         out_share=m.out_of_formation_share,
+        out_share_room=resolved.get("out_of_formation_share_with_room"),
         single_file="; ".join(filter(None, [str(resolved.get("follower_strategy", "")),
                                             _stretches(plan)])),  # issue 20: which strategy
         sim_violations=len(sim.violations),
@@ -253,9 +262,10 @@ def crew_table(figures: Sequence[CrewFigures]) -> list[str]:
         "turning ratio | heading change leader / lone, deg | follower ÷ leader turning | "
         "formation error mean ÷ spacing | "
         "max ÷ spacing | max ÷ spacing off single file | share out of formation | "
+        "out of formation where the water had room | "
         "sim violations | separation ÷ min | sim separation m | post-colony s | "
         "single file (first seed) |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     keys: list[tuple[str, str]] = []
     for f in figures:
@@ -271,6 +281,7 @@ def crew_table(figures: Sequence[CrewFigures]) -> list[str]:
             f"{_med(f.follower_turning for f in ok)} | "
             f"{_med(f.error_mean for f in ok)} | {_med(f.error_max for f in ok)} | "
             f"{_med(f.error_max_off_single for f in ok)} | {_med(f.out_share for f in ok)} | "
+            f"{_med(f.out_share_room for f in ok)} | "
             f"{sum(f.sim_violations for f in ok)} | {_min(f.separation_ratio for f in ok)} | "
             f"{_min(f.sim_separation_m for f in ok)} | {_med(f.post_colony_s for f in ok)} | "
             f"{(ok[0].single_file or 'none') if ok else '-'} |"

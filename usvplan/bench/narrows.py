@@ -1,4 +1,4 @@
-"""Two charts drawn in code for issue 20: a sound with narrows and sharp bends, a wide S-bend.
+"""Charts drawn in code for issue 20: a sound with narrows, a wide S-bend, a delta, an estuary.
 
 - :func:`sound_grid`: a sound of 120 m cells (46 x 32) whose channel runs east,
   turns back north-west round a headland (a bend of about 140°), then east
@@ -35,7 +35,16 @@
   small island (12 m) in its first bend; a triangle at 14 m spacing is about
   20 m wide and has room all the way.
 
-Both carry their default start and goal and no geo-reference.
+- :func:`delta_grid`: a braided delta of 10 m cells: a river 46 cells wide
+  running east, split by three staggered rows of long islands into channels
+  4-9 cells (40-90 m) wide that rejoin between the rows; a triangle at 25 m
+  spacing is about 36 m wide with its margin, so it fits the wider channels
+  and the reaches between the rows, not the narrowest.
+- :func:`estuary_grid`: an estuary at coarse cells (100 m): a river mouth
+  widening from 6 to 22 cells towards the sea, with four islands in it; a
+  triangle at 150 m spacing.
+
+All carry their default start and goal and no geo-reference.
 """
 
 from __future__ import annotations
@@ -112,8 +121,60 @@ def s_bend_grid() -> Grid:
                  on_line(cols - 5))  # fmt: skip
 
 
+DELTA_CELL_M = 10.0
+DELTA_SPACING_M = 25.0
+_DELTA_ISLANDS = (  # (col, row, half-length, half-width) cells, three staggered rows
+    (40, 14, 14, 2.5), (40, 30, 14, 3.0), (40, 44, 12, 2.0),
+    (85, 8, 12, 2.0), (85, 22, 15, 3.0), (85, 37, 13, 2.5),
+    (130, 15, 13, 3.0), (130, 29, 12, 2.0), (130, 42, 10, 2.0),
+)
+ESTUARY_CELL_M = 100.0
+ESTUARY_SPACING_M = 150.0
+_ESTUARY_ISLANDS = ((30, 22, 2.5, 1.5), (45, 15, 3.0, 1.8), (47, 29, 3.5, 2.0), (62, 22, 4.0, 2.5))
+
+
+Island = tuple[float, float, float, float]
+"""An elliptical island: (col, row, half-length, half-width), cells."""
+
+
+def _islands(r: NDArray[np.float64], c: NDArray[np.float64],
+             islands: tuple[Island, ...]) -> NDArray[np.bool_]:  # fmt: skip
+    """Cells inside any of the elliptical islands ``(col, row, half-length, half-width)``."""
+    land = np.zeros(r.shape, dtype=bool)
+    for col, row, a, b in islands:
+        land |= ((c - col) / a) ** 2 + ((r - row) / b) ** 2 <= 1.0
+    return land
+
+
+def delta_grid() -> Grid:
+    """The braided delta: three staggered rows of islands in a river 46 cells wide (10 m)."""
+    rows, cols = 56, 170
+    r, c = np.mgrid[0:rows, 0:cols].astype(np.float64)
+    centre = 27.0 + 3.0 * np.sin(2.0 * np.pi * c / 170.0)
+    water = (np.abs(r - centre) <= 23.0) & ~_islands(r, c, _DELTA_ISLANDS)
+    water[:, :1] = False
+    water[:, -1:] = False
+    return _grid(water, DELTA_CELL_M, "braided delta (synthetic)", Cell(27, 4), Cell(27, cols - 5))
+
+
+def estuary_grid() -> Grid:
+    """The estuary with four islands at coarse cells (100 m), widening towards the sea (east)."""
+    rows, cols = 44, 84
+    r, c = np.mgrid[0:rows, 0:cols].astype(np.float64)
+    centre = 22.0 + 4.0 * np.sin(2.0 * np.pi * c / 60.0)
+    half = 3.0 + 8.0 * np.clip(c / (cols - 10.0), 0.0, 1.0)
+    water = (np.abs(r - centre) <= half) & ~_islands(r, c, _ESTUARY_ISLANDS)
+    water[:, :1] = False
+    water[:, -1:] = False
+    goal_row = int(round(22.0 + 4.0 * np.sin(2.0 * np.pi * (cols - 4) / 60.0)))
+    return _grid(water, ESTUARY_CELL_M, "estuary with islands at coarse cells (synthetic)",
+                 Cell(22, 3), Cell(goal_row, cols - 4))  # fmt: skip
+
+
 NARROWS_CHARTS: dict[str, tuple[str, Callable[[], Grid], float]] = {
     "sound": ("sound with narrows and two sharp bends", sound_grid, SOUND_SPACING_M),
     "s-bend": ("wide S-bend with a small island", s_bend_grid, S_BEND_SPACING_M),
+    "delta": ("braided delta", delta_grid, DELTA_SPACING_M),
+    "estuary": ("estuary with islands at coarse cells", estuary_grid, ESTUARY_SPACING_M),
 }
 """The crew bench's cases of these charts by name: (label, grid, triangle spacing m)."""

@@ -45,6 +45,7 @@ from usvplan.plan.fleet.track_followers import plan_file_followers, plan_track_f
 from usvplan.plan.formation import formation_to_dict
 from usvplan.plan.params import AcoParams, FleetParams
 from usvplan.plan.safety.simulate import simulate_fleet
+from usvplan.plan.track.clearance import room_mask
 from usvplan.stages import StageClock
 from usvplan.types import Cell, FleetMetrics, FleetPlan, Formation, Grid, IterationRecord
 
@@ -151,6 +152,7 @@ def plan_fleet(
         "aco": aco.as_dict(),
         "fleet_params": asdict(asked),
         "resolved": {**_resolved(setup, motion),
+                     "out_of_formation_share_with_room": _out_share_with_room(ctx, motion),
                      "track_clearance_cells": fleet.track_clearance_cells,
                      "speed_margin": fleet.speed_margin},
     }
@@ -306,6 +308,26 @@ def _resolved(setup: FleetSetup, motion: FleetMotion) -> dict[str, object]:
         **motion.resolved,
         "heading_rad": [float(h) for h in motion.headings_rad],
     }
+
+
+def _out_share_with_room(ctx: FleetContext, motion: FleetMotion) -> float:
+    """Share of the voyage out of formation where the water had room for it (issue 20).
+
+    As ``out_of_formation_share`` (follower ticks off their slot by more than the
+    tolerance, over all follower ticks), counting only the ticks where the
+    leader's cell has room for the formation's width
+    (:func:`usvplan.plan.track.clearance.room_mask`). 0 is what a crew expects.
+    """
+    err = motion.formation_error_m
+    followers = ctx.formation.followers
+    if err.size == 0 or not followers:
+        return 0.0
+    side = max(abs(s.distance * math.sin(s.angle_rad)) for s in followers)
+    roomy = room_mask(ctx.grid.occupancy, side * ctx.setup.spacing_m / ctx.setup.cell_m)
+    lead = np.asarray(motion.cells_rc, dtype=np.int64)[:, 0]
+    has_room = roomy[lead[:, 0], lead[:, 1]]
+    out = err.reshape(err.shape[0], -1) > ctx.setup.tolerance_m
+    return float(np.mean(out & has_room[:, None]))
 
 
 def _seed_of(rng: np.random.Generator) -> int:

@@ -22,6 +22,7 @@ import math
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from scipy.ndimage import distance_transform_edt
 
 from usvplan.plan.track.prune import tpoa_prune
 
@@ -70,3 +71,30 @@ def prune_with_clearance(
             f"clearance_cells {clearance_cells} must be in [0, {MAX_CLEARANCE_CELLS:.3f}]"
         )
     return tpoa_prune(occupancy, cells_rc, must_keep=must_keep, clearance_cells=clearance_cells)
+
+
+def room_mask(occupancy: NDArray[np.bool_], half_cells: float) -> NDArray[np.bool_]:
+    """Cells where the water has room for a formation ``half_cells`` wide to either side.
+
+    A cell has room when some point within ``half_cells`` of its centre is at
+    least ``half_cells`` from every obstacle square (centre-to-centre distance
+    less half a cell): a formation that wide fits there, centred near the cell,
+    whichever way it faces (issue 20's "where the water had room").
+
+    Examples
+    --------
+    >>> occ = np.ones((9, 12), dtype=bool); occ[2:7, 1:11] = False  # 5 cells of water
+    >>> int(room_mask(occ, 2.0).sum())  # 4 cells wide: all 50 water cells but the 12 in corners
+    38
+    >>> bool(room_mask(occ, 3.0).any())  # 6 cells wide do not fit in 5
+    False
+    """
+    occ = np.asarray(occupancy, dtype=bool)
+    if not occ.any():
+        return np.ones(occ.shape, dtype=bool)
+    pad = np.pad(occ, 1, constant_values=True)  # off the chart counts as obstacle
+    dist = distance_transform_edt(~pad)[1:-1, 1:-1] - 0.5
+    centres = dist >= half_cells - 1e-9
+    if not centres.any():
+        return np.zeros(occ.shape, dtype=bool)
+    return np.asarray(distance_transform_edt(~centres) <= half_cells + 1e-9, dtype=bool) & ~occ
