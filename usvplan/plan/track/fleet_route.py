@@ -40,7 +40,8 @@ else None, and the caller keeps the plain route (its followers close up where a
 bank is near).
 
 The formation's width comes first, length second (issue 20): a share that made a
-longer route, up to ``room_ratio`` (:data:`ROOM_RATIO`) times the plain one, is taken instead when
+longer route, up to ``room_ratio`` (:data:`ROOM_RATIO`) times the plain one and turning
+up to :data:`ROOM_TURN_RAD` more, is taken instead when
 it gives the formation room (:func:`room_share`: the route's clearance at least
 the half-width) on at least :data:`ROOM_GAIN` more of the voyage; of those within
 :data:`ROOM_TOL` of the most room, the shortest. Where no share buys room the
@@ -81,6 +82,9 @@ pass an island's corner that a formation must step round)."""
 ROOM_RATIO = 1.05
 """Issue 20's allowance: a route that buys the formation room may be this many times the
 plain one (``FleetParams.formation_room_ratio``; off by default, see the benchmarks)."""
+ROOM_TURN_RAD = math.radians(25.0)
+"""Heading change a route that buys room may add beyond the plain budget (threading a
+delta's islands at the formation's width turns more than a lone vessel's straight line)."""
 ROOM_GAIN = 0.05
 """Share of the voyage more with room that a longer route must buy."""
 ROOM_TOL = 0.01
@@ -295,7 +299,8 @@ def formation_route(grid: Grid, leader_rc: NDArray[np.int64], half_width_m: floa
         The route may be at most this many times longer than ``plain``.
     room_ratio : float, optional
         Or up to this many times (above ``max_ratio``; :data:`ROOM_RATIO` the
-        issue's allowance) where that buys the formation room (:func:`_roomiest`).
+        issue's allowance), and turning up to :data:`ROOM_TURN_RAD` more, where
+        that buys the formation room (:func:`_roomiest`).
     water_speed_mps : float, optional
         The leader's planned speed through the water. With it and a current on the
         grid (``plain.time_s`` set) the route is smoothed for time and may take at
@@ -341,14 +346,16 @@ def formation_route(grid: Grid, leader_rc: NDArray[np.int64], half_width_m: floa
             ratio = route.time_s / plain.time_s
         else:
             ratio = route.length_m / plain.length_m
+        turn = heading_change_rad(route.xy_m)
+        roomy = room_ratio is not None  # beyond today's limits only if it buys room
         if (route.level != "taut" or ratio > max(max_ratio, room_ratio or 0.0)
-                or heading_change_rad(route.xy_m) > turn_budget
+                or turn > turn_budget + (ROOM_TURN_RAD if roomy else 0.0)
                 or min_clearance_m(obstacles, route.xy_m) < need_m):  # fmt: skip
             continue
         level = "taut, formation width" if share == 1.0 else \
             f"taut, {share:.0%} of the formation width"  # fmt: skip
         found = LeaderRoute(route.xy_m, route.turns, level, route.time_s)
-        if ratio <= max_ratio:
+        if ratio <= max_ratio and turn <= turn_budget:
             chosen = (ratio, found)
             break
         longer.append((ratio, found))
