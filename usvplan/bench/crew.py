@@ -46,6 +46,7 @@ from usvplan.plan.fleet.orchestrate import plan_fleet
 from usvplan.plan.formation import formation_by_name
 from usvplan.plan.params import AcoParams, FleetParams
 from usvplan.plan.safety.simulate import simulate_fleet
+from usvplan.plan.track.fleet_route import ROOM_RATIO
 from usvplan.plan.track.smooth import heading_change_rad
 from usvplan.types import Cell, FleetPlan, Grid
 
@@ -217,13 +218,17 @@ def crew_cases(seeds: Sequence[int]) -> list[Task]:
 
 
 def narrows_cases(seeds: Sequence[int]) -> list[Task]:
-    """Issue 20's cases: the sound and the wide S-bend (:mod:`usvplan.bench.narrows`).
+    """Issue 20's cases: sound, S-bend, delta and estuary (:mod:`usvplan.bench.narrows`).
 
-    Both strategies, each chart at the triangle spacing it is drawn for.
+    Both strategies, each chart at the triangle spacing it is drawn for; the track
+    followers also with the leader's route allowed :data:`ROOM_RATIO` for room
+    (``formation_room_ratio``), and so the winding channel of :func:`crew_cases`.
     """
-    cases = [CrewCase(chart, followers, seed, spacing_m=NARROWS_CHARTS[chart][2])
-             for followers in ("track", "paper") for chart in NARROWS_CHARTS
-             for seed in seeds]  # fmt: skip
+    cases = [CrewCase(chart, followers, seed, spacing_m=NARROWS_CHARTS[chart][2], room_ratio=room)
+             for followers, room in (("track", None), ("track", ROOM_RATIO), ("paper", None))
+             for chart in NARROWS_CHARTS for seed in seeds]  # fmt: skip
+    cases += [CrewCase("winding", "track", seed, spacing_m=20.0, room_ratio=ROOM_RATIO)
+              for seed in seeds]  # fmt: skip
     return [(crew_task, (c,)) for c in cases]
 
 

@@ -93,8 +93,10 @@ def room_mask(occupancy: NDArray[np.bool_], half_cells: float) -> NDArray[np.boo
     if not occ.any():
         return np.ones(occ.shape, dtype=bool)
     pad = np.pad(occ, 1, constant_values=True)  # off the chart counts as obstacle
-    dist = distance_transform_edt(~pad)[1:-1, 1:-1] - 0.5
-    centres = dist >= half_cells - 1e-9
+    dist = np.asarray(distance_transform_edt(~pad), dtype=np.float64)[1:-1, 1:-1] - 0.5
+    centres: NDArray[np.bool_] = dist >= half_cells - 1e-9
     if not centres.any():
         return np.zeros(occ.shape, dtype=bool)
-    return np.asarray(distance_transform_edt(~centres) <= half_cells + 1e-9, dtype=bool) & ~occ
+    near = np.asarray(distance_transform_edt(~centres), dtype=np.float64) <= half_cells + 1e-9
+    out: NDArray[np.bool_] = near & ~occ
+    return out
