@@ -13,8 +13,10 @@ from __future__ import annotations
 import pytest
 
 from usvplan.bench.narrows import (
+    DELTA_SPACING_M,
     S_BEND_SPACING_M,
     SOUND_SPACING_M,
+    delta_grid,
     s_bend_grid,
     sound_grid,
 )
@@ -85,3 +87,23 @@ def test_in_the_sound_the_room_on_the_reaches_keeps_the_fleet_in_formation_longe
 def test_a_room_ratio_below_one_is_refused():
     with pytest.raises(ValueError, match="formation_room_ratio"):
         FleetParams(formation_room_ratio=0.9)
+
+
+def test_through_the_delta_the_route_keeps_to_water_with_room_for_the_triangle():
+    grid = delta_grid()
+    plan, lone = _plans(grid, DELTA_SPACING_M, ROOMY)
+    resolved = plan.parameters["resolved"]
+    spacing = float(resolved["spacing_m"])
+    # within 1.5 % and the plain turning: mean error 0.15 of the spacing, out 23 % of the time
+    assert plan.metrics.formation_error_mean_m <= 0.10 * spacing
+    assert resolved["out_of_formation_share_with_room"] == 0.0
+    assert plan.tracks[0].length_m <= ROOMY * lone.tracks[0].length_m
+    assert simulate_fleet(grid, plan).ok
+
+
+def test_out_of_formation_with_room_counts_only_where_the_water_is_wide_enough():
+    grid = sound_grid()
+    plan, _ = _plans(grid, SOUND_SPACING_M, None)
+    resolved = plan.parameters["resolved"]
+    share = resolved["out_of_formation_share_with_room"]
+    assert 0.0 < share < plan.metrics.out_of_formation_share  # the necks have no room
