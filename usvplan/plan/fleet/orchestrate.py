@@ -46,6 +46,7 @@ from usvplan.plan.formation import formation_to_dict
 from usvplan.plan.params import AcoParams, FleetParams
 from usvplan.plan.safety.simulate import simulate_fleet
 from usvplan.plan.track.clearance import room_mask
+from usvplan.plan.track.fleet_route import route_window
 from usvplan.stages import StageClock
 from usvplan.types import Cell, FleetMetrics, FleetPlan, Formation, Grid, IterationRecord
 
@@ -323,9 +324,12 @@ def _out_share_with_room(ctx: FleetContext, motion: FleetMotion) -> float:
     if err.size == 0 or not followers:
         return 0.0
     side = max(abs(s.distance * math.sin(s.angle_rad)) for s in followers)
-    roomy = room_mask(ctx.grid.occupancy, side * ctx.setup.spacing_m / ctx.setup.cell_m)
+    half_cells = side * ctx.setup.spacing_m / ctx.setup.cell_m
     lead = np.asarray(motion.cells_rc, dtype=np.int64)[:, 0]
-    has_room = roomy[lead[:, 0], lead[:, 1]]
+    # only the block round the voyage (issue 23); its cut edges lie beyond what the room sees
+    window = route_window(ctx.grid.occupancy.shape, lead, half_cells)
+    roomy = room_mask(ctx.grid.occupancy[window.slices], half_cells)
+    has_room = roomy[lead[:, 0] - window.r0, lead[:, 1] - window.c0]
     out = err.reshape(err.shape[0], -1) > ctx.setup.tolerance_m
     return float(np.mean(out & has_room[:, None]))
 
