@@ -20,6 +20,7 @@ from usvplan.export.missions.items import (
     MAV_CMD_NAV_WAYPOINT,
     mission_items,
     mission_legs,
+    switch_stations,
     thin_waypoints,
 )
 from usvplan.export.missions.waypoints import (
@@ -93,7 +94,11 @@ def test_speed_changes_only_where_the_speed_differs(tracks):
     # home, start, speed 1.0, wp, speed 1.25, wp
     assert commands == [16, 16, 178, 16, 178, 16]
     speeds = [i.params[1] for i in items if i.command == MAV_CMD_DO_CHANGE_SPEED]
-    assert speeds == [1.0, 1.25]
+    # the second speed runs from 2 m (the acceptance radius) before the middle waypoint, where
+    # the boat takes it as reached: those 2 m were planned at 1.0 m/s, the rest at 1.25
+    assert speeds[0] == 1.0
+    assert 1.0 < speeds[1] < 1.25
+    assert _sailed_s(items) == pytest.approx(tracks[1].waypoints[-1].t_s, rel=1e-3)
     for i in items:
         if i.command == MAV_CMD_DO_CHANGE_SPEED:
             assert i.params[0] == 1.0 and i.params[2] in (-1.0, 0.0)
@@ -101,20 +106,43 @@ def test_speed_changes_only_where_the_speed_differs(tracks):
     assert sum(i.command == MAV_CMD_DO_CHANGE_SPEED for i in leader) == 1
 
 
+def _leg_m(leg) -> float:
+    """A mission leg's length, metres (the chart's latitude: about 30.5 N)."""
+    return math.hypot((leg.end_deg[0] - leg.start_deg[0]) * 110_850.0,
+                      (leg.end_deg[1] - leg.start_deg[1]) * 111_320.0
+                      * math.cos(math.radians(30.5)))
+
+
+def _sailed_s(items, radius_m: float = 2.0) -> float:
+    """When a Rover that takes waypoints within ``radius_m`` as reached ends the mission, s."""
+    legs = mission_legs(items)
+    ends = switch_stations([_leg_m(leg) for leg in legs], radius_m)
+    return sum(leg.hold_s + (ends[g + 1] - ends[g]) / leg.speed_mps
+               for g, leg in enumerate(legs))
+
+
 def test_merged_legs_keep_the_clock(grid):
-    # 0.5 m steps at 1 m/s: every 4 merge into a 2 m leg that must still take 2 s
+    # 0.5 m steps at 1 m/s: every 4 merge into a 2 m leg (the first taken as reached at the
+    # start, within the 2 m radius), and the boat still arrives on the plan's clock
     pts = [(55.0 + 0.5 * k, 145.0) for k in range(9)]
     t = make_track(grid, "x", "leader", pts, [1.0, 1.0, 0.5, 0.5, 1.0, 1.0, 1.0, 1.0])
     items = mission_items(t)
+    assert _sailed_s(items) == pytest.approx(t.waypoints[-1].t_s, rel=1e-3)
+    # sailed waypoint to waypoint at these speeds (radius 0) it would arrive late
+    assert _sailed_s(items, 0.0) > t.waypoints[-1].t_s + 0.4
+
+
+def test_speed_after_a_crawl_starts_at_the_acceptance_radius(grid):
+    # 3 m at 0.1 m/s, then 20 m at 1 m/s: the fast speed runs from 2 m before the crawl's
+    # end (where a Rover takes the waypoint as reached), so the boat does not gain 2 m over a
+    # 0.1 m/s crawl (18 s ahead); it arrives when the plan does
+    t = _timed_track(grid, [(55.0, 145.0, 0.0), (58.0, 145.0, 30.0), (78.0, 145.0, 50.0)])
+    items = mission_items(t)
     legs = mission_legs(items)
-    total = sum(
-        math.hypot(
-            (leg.end_deg[0] - leg.start_deg[0]) / (1 / 110_850.0),
-            (leg.end_deg[1] - leg.start_deg[1]) * 111_320.0 * math.cos(math.radians(30.5)),
-        ) / leg.speed_mps
-        for leg in legs
-    )
-    assert total == pytest.approx(t.waypoints[-1].t_s, rel=1e-3)
+    assert legs[0].speed_mps == pytest.approx(0.1)
+    assert legs[1].speed_mps == pytest.approx(22.0 / (2.0 / 0.1 + 20.0 / 1.0))
+    assert _sailed_s(items) == pytest.approx(50.0, rel=1e-3)
+    assert legs[1].speed_mps < 1.0  # never above the faster planned speed
 
 
 def test_round_trip_through_mavwp(tmp_path, tracks):
@@ -251,9 +279,10 @@ def test_waits_become_whole_second_holds_and_keep_the_clock(grid):
     legs = mission_legs(items)
     assert legs[0].speed_mps == pytest.approx(2.0)
     assert legs[1].hold_s == 20.0
-    assert legs[1].speed_mps == pytest.approx(20.0 / 10.6)  # the 0.6 s left over slows the leg
-    # arrival at C on the planned clock: 10 + 20 + 20 / (20 / 10.6) = 40.6
-    assert 10.0 + legs[1].hold_s + 20.0 / legs[1].speed_mps == pytest.approx(40.6)
+    # the boat takes B as reached 2 m before it (at 9 s), holds 20 s, then sails the 22 m to C
+    # in the 11.6 s left: the 0.6 s over the whole-second hold slows the leg
+    assert legs[1].speed_mps == pytest.approx(22.0 / 11.6)
+    assert _sailed_s(items) == pytest.approx(40.6)
 
 
 def test_a_wait_at_the_start_is_a_hold_there(grid):

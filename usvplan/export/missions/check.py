@@ -39,7 +39,13 @@ from numpy.typing import NDArray
 from usvplan.chart.store import load_grid
 from usvplan.errors import InputFileError, SafetyError
 from usvplan.export.missions.fence import MAX_FENCE_ITEMS, fence_problem
-from usvplan.export.missions.items import MAV_CMD_NAV_WAYPOINT, MissionItem, mission_legs
+from usvplan.export.missions.items import (
+    MAV_CMD_NAV_WAYPOINT,
+    MissionItem,
+    mission_legs,
+    mission_timing,
+    switch_stations,
+)
 from usvplan.export.missions.qgc_plan import fence_from_document, items_from_document, read_plan
 from usvplan.export.missions.waypoints import item_mismatch, read_waypoints
 from usvplan.export.missions.write import PLAN_SUFFIX, WAYPOINTS_SUFFIX, vessel_stems
@@ -49,7 +55,7 @@ from usvplan.frames import GeoFrame, xy_m_to_grid_f
 from usvplan.plan.fleet.ground_speed import Flow, leg_water_speeds
 from usvplan.plan.moves import segment_clear_f
 from usvplan.plan.safety.checks import separation_along
-from usvplan.types import Grid
+from usvplan.types import Grid, LatLon, PlaneXY, Waypoint
 
 __all__ = ["CLOCK_TOLERANCE_S", "GRID_COPY", "CheckReport", "VesselCheck", "check_run"]
 
@@ -222,12 +228,23 @@ def _check_water(name: str, timed: _Timed, top: float, flow: Flow) -> None:
             )
 
 
+def _point_at(xy: NDArray[np.float64], stations: NDArray[np.float64], at_m: float
+              ) -> NDArray[np.float64]:
+    """The point ``at_m`` metres along the polyline ``xy`` (``stations``: its vertices')."""
+    return np.array([np.interp(at_m, stations, xy[:, 0]), np.interp(at_m, stations, xy[:, 1])])
+
+
 def _timed_from_mission(path: Path, items: list[MissionItem], vessel: dict[str, Any],
-                        frame: GeoFrame) -> tuple[_Timed, list[tuple[str, float]], list[_Stop]]:
+                        frame: GeoFrame
+                        ) -> tuple[_Timed, list[tuple[str, float]], list[_Stop], float]:
     """The motion the autopilot will drive, with each leg's label and speed and each stop.
 
-    Returns the timed breakpoints (holds included), ``(label, speed m/s)`` per
-    leg, and per NAV_WAYPOINT its arrival and departure on the common clock.
+    As a Rover sails it (:class:`~usvplan.export.missions.items.MissionTiming`):
+    each waypoint but the first and last is reached at its acceptance radius
+    (NAV_WAYPOINT param2) before it, held there, and the next leg's speed
+    runs from there. Returns the timed breakpoints (holds included),
+    ``(label, speed m/s)`` per leg, per NAV_WAYPOINT its arrival and
+    departure on the common clock, and the acceptance radius.
     """
     if not items or items[0].seq != 0:
         raise InputFileError(path, "mission has no home item")
@@ -237,6 +254,10 @@ def _timed_from_mission(path: Path, items: list[MissionItem], vessel: dict[str, 
         raise InputFileError(path, str(exc)) from None
     navs = [i for i in items[1:] if i.command == MAV_CMD_NAV_WAYPOINT]
     xy = frame.latlon_to_xy_m(np.array([[n.lat_deg, n.lon_deg] for n in navs]))
+    lengths = np.hypot(*np.diff(xy, axis=0).T) if len(navs) > 1 else np.zeros(0)
+    stations = np.concatenate([[0.0], np.cumsum(lengths)])
+    radius = float(navs[1].params[1]) if len(navs) > 1 else 0.0
+    ends = switch_stations(lengths.tolist(), radius)
     t_summary, _ = _summary_times(vessel)
     times = [float(t_summary[0])]
     points = [xy[0]]
@@ -245,48 +266,64 @@ def _timed_from_mission(path: Path, items: list[MissionItem], vessel: dict[str, 
     arrive = times[0]
     for k, nav in enumerate(navs):
         leave = arrive + float(nav.params[0])
+        here = _point_at(xy, stations, ends[k])
         if leave > arrive:
             times.append(leave)
-            points.append(xy[k])
+            points.append(here)
             labels.append(f"the hold at mission item {nav.seq}")
         stops.append(_Stop(nav.lat_deg, nav.lon_deg, arrive, leave,
                            "the start" if k == 0 else f"the end of leg {k}"))
         if k == len(legs):
             break
         leg = legs[k]
-        length = float(np.hypot(*(xy[k + 1] - xy[k])))
-        arrive = leave + length / leg.speed_mps
+        label = f"leg {leg.index} (mission items {leg.start_seq}-{leg.end_seq})"
+        if ends[k] < stations[k] < ends[k + 1]:  # the corner at this waypoint, on the way
+            times.append(leave + (stations[k] - ends[k]) / leg.speed_mps)
+            points.append(xy[k])
+            labels.append(label)
+        arrive = leave + (ends[k + 1] - ends[k]) / leg.speed_mps
         times.append(arrive)
-        points.append(xy[k + 1])
-        labels.append(f"leg {leg.index} (mission items {leg.start_seq}-{leg.end_seq})")
+        points.append(_point_at(xy, stations, ends[k + 1]))
+        labels.append(label)
     timed = _Timed(vessel["name"], np.array(times), np.array(points), tuple(labels))
     speeds = [(f"leg {leg.index} (mission items {leg.start_seq}-{leg.end_seq})", leg.speed_mps)
               for leg in legs]
-    return timed, speeds, stops
+    return timed, speeds, stops, radius
 
 
-def _check_clock(name: str, stops: list[_Stop], vessel: dict[str, Any]) -> None:
-    """Mission waypoints that are summary waypoints must be there at the summary's time.
+def _summary_waypoints(vessel: dict[str, Any]) -> list[Waypoint]:
+    """The summary's timed waypoints of ``vessel`` (plane metres, seconds, degrees)."""
+    return [Waypoint(PlaneXY(float(w["x_m"]), float(w["y_m"])), float(w["t_s"]), 0.0,
+                     LatLon(float(w["lat"]), float(w["lon"])))
+            for w in vessel["waypoints"]]
 
-    A summary waypoint's time must lie within the vessel's stay at the matching
-    mission waypoint (arrival to departure), give or take CLOCK_TOLERANCE_S.
+
+def _check_clock(name: str, stops: list[_Stop], vessel: dict[str, Any], radius_m: float) -> None:
+    """Every mission waypoint must be reached when the plan is at its switch station.
+
+    The plan's times come from the summary's waypoints, timed as the exporter
+    times a mission (:func:`~usvplan.export.missions.items.mission_timing`); a
+    summary time must lie within the vessel's stay there (arrival to
+    departure), give or take CLOCK_TOLERANCE_S. A mission whose waypoints are
+    not the plan's (edited by hand) has no plan times to meet.
     """
-    wps = vessel["waypoints"]
-    j = 0
-    for stop in stops:
-        while j < len(wps) and not (abs(wps[j]["lat"] - stop.lat_deg) <= _MATCH_DEG
-                                    and abs(wps[j]["lon"] - stop.lon_deg) <= _MATCH_DEG):
-            j += 1
-        if j == len(wps):
-            return  # an edited mission: only land, speed and separation can be checked
-        planned = float(wps[j]["t_s"])
-        if not stop.arrive_s - CLOCK_TOLERANCE_S <= planned <= stop.leave_s + CLOCK_TOLERANCE_S:
+    wps = _summary_waypoints(vessel)
+    try:
+        planned = mission_timing(wps, radius_m, name)
+    except ValueError:
+        return
+    if len(planned.kept) != len(stops) or any(
+            abs(wps[k].latlon.lat_deg - stop.lat_deg) > _MATCH_DEG  # type: ignore[union-attr]
+            or abs(wps[k].latlon.lon_deg - stop.lon_deg) > _MATCH_DEG  # type: ignore[union-attr]
+            for k, stop in zip(planned.kept, stops, strict=True)):
+        return  # an edited mission: only land, speed and separation can be checked
+    for stop, t_plan in zip(stops, planned.switch_t_s, strict=True):
+        if not stop.arrive_s - CLOCK_TOLERANCE_S <= t_plan <= stop.leave_s + CLOCK_TOLERANCE_S:
             raise SafetyError(
                 f"vessel {name!r}: {stop.label} is reached at {stop.arrive_s:.2f} s"
                 + (f" and left at {stop.leave_s:.2f} s" if stop.leave_s > stop.arrive_s else "")
-                + f", but the plan is there at {planned:.2f} s (off the common clock)"
+                + f", but the plan is there at {t_plan:.2f} s (off the common clock)"
             )
-        j += 1
 
 
 def _check_plan_matches(name: str, path: Path, doc: dict[str, Any],
@@ -409,9 +446,9 @@ def check_run(run_dir: str | os.PathLike[str], grid: Grid | None = None) -> Chec
             if any(w["lat"] is None for w in vessel["waypoints"]):
                 raise InputFileError(folder / SUMMARY_FILE,
                                      f"vessel {name!r} has no lat/lon on a geo-referenced grid")
-            timed, speeds, stops = _timed_from_mission(path, items, vessel, frame)
+            timed, speeds, stops, radius = _timed_from_mission(path, items, vessel, frame)
             source = path.name
-            _check_clock(name, stops, vessel)
+            _check_clock(name, stops, vessel, radius)
         else:
             timed = _timed_from_summary(vessel)
             spans = np.diff(timed.t_s)

@@ -17,9 +17,11 @@ before a leg's NAV_WAYPOINT sets that leg's speed (MISSION_FORMATS.md 3).
 Waypoints closer together than the acceptance radius are thinned (keeping the
 first and last): a vessel counts a waypoint as reached within that radius, so
 closer ones would be skipped or make it weave. Every leg gets the speed that
-keeps its arrival time on the common clock: its straight length over its
-planned duration less any hold (a leg that spans several planned legs is driven
-at their mean speed). The waypoints' own ``speed_mps`` is not used: it is the
+keeps the vessel on the common clock as the autopilot sails it: a Rover takes a
+waypoint as reached within the acceptance radius and starts the next leg's
+speed there, so each speed holds from one such switch station to the next
+(:class:`MissionTiming`); a leg that spans several planned legs is driven at
+their mean speed. The waypoints' own ``speed_mps`` is not used: it is the
 planner's speed along its track, while the vessel drives straight chords.
 """
 
@@ -42,8 +44,11 @@ __all__ = [
     "MAV_FRAME_GLOBAL_RELATIVE_ALT",
     "MissionItem",
     "MissionLeg",
+    "MissionTiming",
     "mission_items",
     "mission_legs",
+    "mission_timing",
+    "switch_stations",
     "thin_waypoints",
 ]
 
@@ -174,7 +179,7 @@ MAX_HOLD_S = 65535
 
 
 def _schedule(waypoints: Sequence[Waypoint], kept: Sequence[int], radius_m: float, name: str
-              ) -> tuple[list[float], list[float]]:
+              ) -> tuple[list[float], list[float], list[float]]:
     """Whole-second holds at each kept waypoint and the speed (m/s) of each leg after it.
 
     The planner makes a vessel wait by repeating a position (a zero-length
@@ -194,6 +199,8 @@ def _schedule(waypoints: Sequence[Waypoint], kept: Sequence[int], radius_m: floa
         Per kept waypoint, whole seconds to hold there after arriving.
     speeds_mps : list of float
         Per leg between consecutive kept waypoints.
+    arrive_s : list of float
+        Per kept waypoint, its planned arrival (before its hold) on the common clock.
     """
     def gap(i: int, j: int) -> float:
         a, b = waypoints[i].xy, waypoints[j].xy
@@ -218,6 +225,7 @@ def _schedule(waypoints: Sequence[Waypoint], kept: Sequence[int], radius_m: floa
     holds: list[float] = []
     speeds: list[float] = []
     clock = waypoints[kept[0]].t_s
+    arrivals = [clock]
     for g in range(count):
         leave_planned = waypoints[kept[g]].t_s - early[g] + wait_after[g]
         hold = float(math.floor(max(0.0, leave_planned - clock) + 1e-9))
@@ -238,7 +246,96 @@ def _schedule(waypoints: Sequence[Waypoint], kept: Sequence[int], radius_m: floa
             )
         speeds.append(speed)
         clock = arrive
-    return holds, speeds
+        arrivals.append(arrive)
+    return holds, speeds, arrivals
+
+
+@dataclass(frozen=True, slots=True)
+class MissionTiming:
+    """What a vessel's mission asks and when, as the autopilot sails it.
+
+    A Rover counts a waypoint reached within its acceptance radius R (WP_RADIUS)
+    and then starts the next leg, running the DO_CHANGE_SPEED before it. So
+    the speed of leg ``g`` (kept waypoint ``g`` to ``g + 1``) is sailed from
+    R before waypoint ``g`` to R before waypoint ``g + 1``, the switch
+    stations (the first leg from the start, the last to the goal, where the
+    boat stops). Each leg's speed is the one that brings the vessel from one
+    switch station to the next at the plan's times there: the length of the
+    stretch over the plan's time for it, less the hold. Speeds written at
+    waypoint ``g`` would otherwise take effect R early: after a crawl, a boat
+    would gain R over the crawl's speed (2 m at 0.12 m/s is 16 s ahead).
+    Every such speed is a time-weighted blend of two planned leg speeds, so
+    never above the faster of them.
+
+    Attributes
+    ----------
+    kept : list of int
+        Indices of the waypoints that become NAV_WAYPOINTs.
+    holds_s : list of float
+        Whole seconds held at each kept waypoint.
+    speeds_mps : list of float
+        The speed written for each leg.
+    switch_m : list of float
+        Per kept waypoint, the station (metres along the straight legs from the
+        start) where the autopilot takes it as reached.
+    switch_t_s : list of float
+        The plan's time at each switch station (before the hold there).
+    """
+
+    kept: list[int]
+    holds_s: list[float]
+    speeds_mps: list[float]
+    switch_m: list[float]
+    switch_t_s: list[float]
+
+
+def switch_stations(lengths_m: Sequence[float], radius_m: float) -> list[float]:
+    """Where the autopilot takes each waypoint as reached, metres along the legs from the start.
+
+    ``lengths_m`` are the straight legs between consecutive waypoints; the start
+    and the goal are at 0 and the total, every other waypoint ``radius_m``
+    before itself (never before the waypoint ahead of it).
+    """
+    stations = [0.0]
+    for length in lengths_m:
+        stations.append(stations[-1] + float(length))
+    ends = list(stations)
+    for j in range(1, len(stations) - 1):
+        ends[j] = max(stations[j] - radius_m, stations[j - 1])
+    return ends
+
+
+def mission_timing(waypoints: Sequence[Waypoint], radius_m: float, name: str) -> MissionTiming:
+    """The kept waypoints, holds and leg speeds of a mission (class :class:`MissionTiming`).
+
+    Raises
+    ------
+    ValueError
+        When a leg has no finite, positive speed, or a hold is too long.
+    """
+    kept = thin_waypoints(waypoints, radius_m)
+    holds, speeds, arrive = _schedule(waypoints, kept, radius_m, name)
+    xy = [waypoints[k].xy for k in kept]
+    lengths = [math.hypot(b.x_m - a.x_m, b.y_m - a.y_m)
+               for a, b in zip(xy[:-1], xy[1:], strict=True)]
+    ends = switch_stations(lengths, radius_m)
+    starts = switch_stations(lengths, 0.0)
+    last = len(kept) - 1
+
+    def planned_at(j: int) -> float:
+        """The plan's time at switch station ``j`` (on leg ``j - 1``, before waypoint j)."""
+        if j in (0, last) or ends[j] >= starts[j]:
+            return arrive[j]
+        depart = arrive[j - 1] + holds[j - 1]
+        return depart + (ends[j] - starts[j - 1]) / speeds[j - 1]
+
+    times = [planned_at(j) for j in range(len(kept))]
+    sailed: list[float] = []
+    for g, speed in enumerate(speeds):
+        stretch = ends[g + 1] - ends[g]
+        moving = times[g + 1] - times[g] - holds[g]
+        sailed.append(stretch / moving if stretch > 1e-9 and moving > 0 else speed)
+    return MissionTiming(kept, holds, sailed, ends, times)
 
 
 def mission_items(track: Track, *, acceptance_radius_m: float = 2.0) -> tuple[MissionItem, ...]:
@@ -275,8 +372,8 @@ def mission_items(track: Track, *, acceptance_radius_m: float = 2.0) -> tuple[Mi
             f"vessel {track.name!r}: waypoint {missing[0]} has no lat/lon; mission files "
             "need a geo-referenced chart (ingest it with a world file or --bounds)"
         )
-    kept = thin_waypoints(wps, acceptance_radius_m)
-    holds, speeds = _schedule(wps, kept, acceptance_radius_m, track.name)
+    timing = mission_timing(wps, acceptance_radius_m, track.name)
+    kept, holds, speeds = timing.kept, timing.holds_s, timing.speeds_mps
     home = wps[0].latlon
     assert home is not None
     items = [
