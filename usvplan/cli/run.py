@@ -52,11 +52,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
                    help="serve the voyage live over the Foxglove WebSocket protocol (the voyage "
                    "log's topics: Map and Plot panels), e.g. 8765 (host default 127.0.0.1; a "
                    "port in use: exit 2, nothing sent)")
-    p.add_argument("--tolerance-s", type=positive_float, default=5.0, metavar="S",
-                   help="lag tolerated before a speed correction, seconds (default 5)")
-    p.add_argument("--tolerance-m", type=positive_float, default=5.0, metavar="M",
+    p.add_argument("--tolerance-s", type=positive_float, default=2.0, metavar="S",
+                   help="lag tolerated before a speed correction, seconds (default 2)")
+    p.add_argument("--tolerance-m", type=positive_float, default=2.0, metavar="M",
                    help="along-track distance from the planned position tolerated, metres "
-                   "(default 5)")
+                   "(default 2: two vessels each that far off close by twice it, so keep it "
+                   "well under the plan's separation room)")
     p.add_argument("--horizon-s", type=positive_float, default=30.0, metavar="S",
                    help="plan seconds within which a correction regains the clock (default 30)")
     p.add_argument("--link-timeout", type=positive_float, default=5.0, metavar="S",

@@ -51,8 +51,8 @@ class SpeedLaw:
         A correction ends within ``release`` times the tolerances (0 < release <= 1).
     """
 
-    tolerance_s: float = 5.0
-    tolerance_m: float = 5.0
+    tolerance_s: float = 2.0
+    tolerance_m: float = 2.0
     horizon_s: float = 30.0
     min_factor: float = 0.25
     release: float = 0.5
