@@ -8,6 +8,8 @@ The truth is the coverage >= 0.5; overprint does not change it.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import cv2
 import numpy as np
 
@@ -134,3 +136,21 @@ def grey_chart(size: int = 400) -> tuple[np.ndarray, np.ndarray]:
 
 def iou(pred: np.ndarray, truth: np.ndarray) -> float:
     return float((pred & truth).sum() / (pred | truth).sum())
+
+
+def channel_with_island_grid(base: Path) -> Path:
+    """Issue 19's channel: 420 x 140 m, 76 m of water, a 12 m island; ingested at 4 m cells.
+
+    Geo-referenced (bounds near 30.5 N 114.3 E) so runs on it write missions.
+    """
+    from usvplan.cli.main import main
+
+    img = np.zeros((140, 420, 3), np.uint8)
+    img[:] = (60, 160, 60)  # land, BGR
+    img[32:108, :] = (230, 160, 90)  # 76 m of water
+    img[64:76, 200:212] = (60, 160, 60)  # the island
+    cv2.imwrite(str(base / "channel.png"), img)
+    grid = base / "channel.grid.npz"
+    assert main(["ingest", str(base / "channel.png"), "--cell-px", "4", "--bounds",
+                 "30.5,114.3,30.501258,114.304379", "-o", str(grid), "-q"]) == 0
+    return grid

@@ -149,6 +149,10 @@ def request_from_args(args: argparse.Namespace) -> tuple[RunRequest, ResolvedGri
     start, goal = resolve_endpoints(grid, args.start, args.start_cell, args.goal, args.goal_cell)
     if grid.current_mps is not None:
         _check_stemmable(grid, formation, start, goal)
+    if fleet.followers == "track":  # issue 19: the separation room a Rover's tracking needs
+        from usvplan.simboat.tracking import with_rover_tracking_error
+
+        fleet = with_rover_tracking_error(fleet, formation, grid.cell_size_m)
     from usvplan.export.run import RunRequest
 
     out_dir = args.out or default_run_dir(

@@ -58,8 +58,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
                    help="along-track distance from the planned position tolerated, metres "
                    "(default 2: two vessels each that far off close by twice it, so keep it "
                    "well under the plan's separation room)")
-    p.add_argument("--horizon-s", type=positive_float, default=30.0, metavar="S",
-                   help="plan seconds within which a correction regains the clock (default 30)")
+    p.add_argument("--horizon-s", type=positive_float, default=10.0, metavar="S",
+                   help="plan seconds within which a correction regains the clock; a vessel "
+                   "that cannot regain it so soon at top speed holds the others back to it "
+                   "(default 10)")
     p.add_argument("--link-timeout", type=positive_float, default=5.0, metavar="S",
                    help="hold the fleet after this many seconds without a vessel's heartbeat "
                    "(default 5)")

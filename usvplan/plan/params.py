@@ -231,6 +231,13 @@ class FleetParams:
         the schedule plans at the fleet's planned speed
         (:func:`usvplan.plan.fleet.margins.separation_allowance`). Never less
         than ``separation_margin_cells``.
+    tracking_error_m : float or None
+        The vessels' largest distance from their tracks at the planned speed,
+        metres (measure it on your boats, or let ``usvplan plan`` sail its
+        sim-boat, an ArduPilot Rover in AUTO with a 2 m WP_RADIUS, round the
+        plan's bends: :func:`usvplan.simboat.tracking.rover_tracking_error`);
+        the separation allowance is twice it. None (default, library calls):
+        the plan's own unicycle measures it.
     speed_margin : float
         In (0, 1]: plans use at most this share of each vessel's top speed
         through the water (track followers and the lone vessel), so a boat
@@ -269,6 +276,7 @@ class FleetParams:
     track_clearance_cells: float = 0.1
     followers: FollowerKind = "track"
     separation_allowance_m: float | None = None
+    tracking_error_m: float | None = None
     speed_margin: float = 0.9
     formation_room_ratio: float | None = None
 
@@ -279,12 +287,10 @@ class FleetParams:
             value = getattr(self, name)
             if value is not None and not (math.isfinite(value) and value > 0):
                 raise ParameterError(f"{name} {value!r} must be a positive number")
-        if self.separation_allowance_m is not None and not (
-            math.isfinite(self.separation_allowance_m) and self.separation_allowance_m >= 0
-        ):
-            raise ParameterError(
-                f"separation_allowance_m {self.separation_allowance_m!r} must be >= 0"
-            )
+        for name in ("separation_allowance_m", "tracking_error_m"):
+            value = getattr(self, name)
+            if value is not None and not (math.isfinite(value) and value >= 0):
+                raise ParameterError(f"{name} {value!r} must be >= 0")
         if self.min_separation_m is not None and not (
             math.isfinite(self.min_separation_m) and self.min_separation_m >= 0
         ):

@@ -53,7 +53,7 @@ class SpeedLaw:
 
     tolerance_s: float = 2.0
     tolerance_m: float = 2.0
-    horizon_s: float = 30.0
+    horizon_s: float = 10.0
     min_factor: float = 0.25
     release: float = 0.5
 

@@ -50,6 +50,7 @@ __all__ = [
     "mission_timing",
     "switch_stations",
     "thin_waypoints",
+    "waypoint_mission_items",
 ]
 
 MAV_FRAME_GLOBAL = 0
@@ -363,16 +364,22 @@ def mission_items(track: Track, *, acceptance_radius_m: float = 2.0) -> tuple[Mi
     ValueError
         When a leg has no finite, positive speed.
     """
-    wps = track.waypoints
+    return waypoint_mission_items(track.waypoints, track.name,
+                                  acceptance_radius_m=acceptance_radius_m)
+
+
+def waypoint_mission_items(wps: Sequence[Waypoint], name: str, *,
+                           acceptance_radius_m: float = 2.0) -> tuple[MissionItem, ...]:
+    """:func:`mission_items` of timed waypoints (every one with ``latlon``) of vessel ``name``."""
     if not wps:
-        raise ValueError(f"vessel {track.name!r} has no waypoints")
+        raise ValueError(f"vessel {name!r} has no waypoints")
     missing = [i for i, w in enumerate(wps) if w.latlon is None]
     if missing:
         raise ChartError(
-            f"vessel {track.name!r}: waypoint {missing[0]} has no lat/lon; mission files "
+            f"vessel {name!r}: waypoint {missing[0]} has no lat/lon; mission files "
             "need a geo-referenced chart (ingest it with a world file or --bounds)"
         )
-    timing = mission_timing(wps, acceptance_radius_m, track.name)
+    timing = mission_timing(wps, acceptance_radius_m, name)
     kept, holds, speeds = timing.kept, timing.holds_s, timing.speeds_mps
     home = wps[0].latlon
     assert home is not None

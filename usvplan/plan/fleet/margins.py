@@ -85,7 +85,7 @@ def _bend(turn_rad: float, radius_m: float, straight_m: float,
     return np.vstack([[0.0, 0.0], arc, out])
 
 
-def _distance_to_polyline(p: NDArray[np.float64], xy: NDArray[np.float64]) -> NDArray[np.float64]:
+def distance_to_polyline(p: NDArray[np.float64], xy: NDArray[np.float64]) -> NDArray[np.float64]:
     """Each point's distance to the polyline ``xy``, metres."""
     a, b = xy[:-1], xy[1:]
     d = b - a
@@ -111,6 +111,42 @@ def _sail(xy: NDArray[np.float64], t: NDArray[np.float64], speed_mps: float, rma
     return np.asarray(rec[:, 0, :2])
 
 
+@dataclass(frozen=True, slots=True)
+class Bend:
+    """One measured bend: a straight, an arc, a straight, timed as the plan's schedule times it.
+
+    ``xy_m`` the vertices (metres, the bend starts at the origin heading east),
+    ``t_s`` their times; ``turn_deg`` and ``radius_m`` say which bend it is.
+    """
+
+    turn_deg: float
+    radius_m: float
+    xy_m: NDArray[np.float64]
+    t_s: NDArray[np.float64]
+
+
+def lookahead_m(speed_mps: float, max_turn_rate_rad_s: float, cell_m: float,
+                top_speed_mps: float | None = None) -> float:  # fmt: skip
+    """The simulation's line-of-sight lookahead at a planned speed (at least half a cell)."""
+    top = speed_mps if top_speed_mps is None else top_speed_mps
+    return max(0.5 * cell_m, 2.0 * min(speed_mps, top) / max_turn_rate_rad_s)
+
+
+def measured_bends(speed_mps: float, max_turn_rate_rad_s: float, cell_m: float,
+                   top_speed_mps: float | None = None) -> list[Bend]:  # fmt: skip
+    """The bends a boat planned at ``speed_mps`` is measured round (module docstring)."""
+    look = lookahead_m(speed_mps, max_turn_rate_rad_s, cell_m, top_speed_mps)
+    tight = speed_mps / (TURN_RATE_SHARE * max_turn_rate_rad_s)
+    bends = []
+    for turn_deg in TURNS_DEG:
+        for k in RADII:
+            radius = max(k * tight, 0.1 * cell_m)
+            xy = _bend(math.radians(turn_deg), radius, RUN_IN_LOOKAHEADS * look, 0.5 * cell_m)
+            t = schedule_stations(xy[None], [speed_mps], max_turn_rate_rad_s)
+            bends.append(Bend(turn_deg, radius, xy, np.asarray(t, dtype=np.float64)))
+    return bends
+
+
 @lru_cache(maxsize=64)
 def tracking_error(speed_mps: float, max_turn_rate_rad_s: float, cell_m: float,
                    top_speed_mps: float | None = None) -> TrackingError:  # fmt: skip
@@ -129,19 +165,13 @@ def tracking_error(speed_mps: float, max_turn_rate_rad_s: float, cell_m: float,
         clock); default ``speed_mps``.
     """
     top = speed_mps if top_speed_mps is None else top_speed_mps
-    look = max(0.5 * cell_m, 2.0 * min(speed_mps, top) / max_turn_rate_rad_s)
-    tight = speed_mps / (TURN_RATE_SHARE * max_turn_rate_rad_s)
-    straight = RUN_IN_LOOKAHEADS * look
+    look = lookahead_m(speed_mps, max_turn_rate_rad_s, cell_m, top_speed_mps)
     worst = (0.0, 0.0, 0.0)
-    for turn_deg in TURNS_DEG:
-        for k in RADII:
-            radius = max(k * tight, 0.1 * cell_m)
-            xy = _bend(math.radians(turn_deg), radius, straight, 0.5 * cell_m)
-            t = schedule_stations(xy[None], [speed_mps], max_turn_rate_rad_s)
-            boat = _sail(xy, t, top, max_turn_rate_rad_s, look)
-            err = float(_distance_to_polyline(boat, xy).max())
-            if err > worst[0]:
-                worst = (err, turn_deg, radius)
+    for bend in measured_bends(speed_mps, max_turn_rate_rad_s, cell_m, top_speed_mps):
+        boat = _sail(bend.xy_m, bend.t_s, top, max_turn_rate_rad_s, look)
+        err = float(distance_to_polyline(boat, bend.xy_m).max())
+        if err > worst[0]:
+            worst = (err, bend.turn_deg, bend.radius_m)
     return TrackingError(worst[0], speed_mps, max_turn_rate_rad_s, look, worst[1], worst[2])
 
 
@@ -167,8 +197,12 @@ class SeparationAllowance:
     derived : str
         One sentence on how the allowance was found.
     relaxed : str or None
-        Why the plan keeps only the separation margin (the followers could not
-        be placed with the allowance), or None.
+        Why the plan keeps less (the followers could not be placed with the
+        allowance), or None.
+    fallback_m : float or None
+        What is kept first when the allowance cannot be: twice the plan's own
+        unicycle's error, when ``tracking_error_m`` was given (else None: the
+        separation margin).
     """
 
     allowance_m: float
@@ -181,6 +215,7 @@ class SeparationAllowance:
     worst_radius_m: float | None
     derived: str
     relaxed: str | None = None
+    fallback_m: float | None = None
 
     def as_dict(self) -> dict[str, object]:
         """The fields by name (for ``summary.json``)."""
@@ -189,12 +224,15 @@ class SeparationAllowance:
 
 def separation_allowance(planned_mps: list[float], top_mps: list[float],
                          max_turn_rate_rad_s: float, cell_m: float, margin_m: float,
-                         given_m: float | None) -> SeparationAllowance:  # fmt: skip
+                         given_m: float | None,
+                         tracking_error_m: float | None = None) -> SeparationAllowance:  # fmt: skip
     """The allowance the plan keeps beyond the minimum separation (module docstring).
 
-    ``e`` is measured at the fastest planned speed (the error grows with the
-    speed), with the boat free to reach its top speed to regain the clock;
-    ``margin_m`` (``separation_margin_cells`` in metres) is the least kept.
+    ``e`` is ``tracking_error_m`` when given (the boats', or the sim-boat's:
+    :mod:`usvplan.simboat.tracking`), else measured with the plan's unicycle
+    at the fastest planned speed (the error grows with the speed), the boat
+    free to reach its top speed to regain the clock; ``margin_m``
+    (``separation_margin_cells`` in metres) is the least kept.
     """
     if given_m is not None:
         kept = max(given_m, margin_m)
@@ -205,15 +243,24 @@ def separation_allowance(planned_mps: list[float], top_mps: list[float],
     e = tracking_error(float(planned_mps[v]), float(max_turn_rate_rad_s), float(cell_m),
                        float(top_mps[v]))  # fmt: skip
     turns = "/".join(f"{t:g}" for t in TURNS_DEG)
+    bends = (f"round bends of {turns} deg and radii down to a tenth of a cell timed by the "
+             "plan's schedule at the fastest planned speed")
+    if tracking_error_m is not None:
+        kept = max(2.0 * tracking_error_m, margin_m)
+        return SeparationAllowance(
+            kept, kept, tracking_error_m, e.speed_mps, e.turn_rate_rad_s, None, None, None,
+            "twice the vessels' tracking error given in tracking_error_m (usvplan plan "
+            "measures it by sailing its sim-boat, an ArduPilot Rover in AUTO with a 2 m "
+            f"WP_RADIUS, {bends}; the plan's unicycle measures {e.error_m:.2f} m, kept where "
+            "this cannot be); at least the separation margin", fallback_m=2.0 * e.error_m,
+        )  # fmt: skip
     kept = max(2.0 * e.error_m, margin_m)
     return SeparationAllowance(
         kept, kept, e.error_m, e.speed_mps, e.turn_rate_rad_s,
         e.lookahead_m, e.worst_turn_deg, e.worst_radius_m,
         "twice the largest distance of the simulated boat (usvplan.plan.safety.simulate: "
-        "unicycle, line-of-sight guidance) from its track, sailed alone round bends of "
-        f"{turns} deg and radii down to a tenth of a cell timed by the plan's schedule at "
-        "the fastest planned speed (two vessels may each be that far off towards each "
-        "other); at least the separation margin",
+        f"unicycle, line-of-sight guidance) from its track, sailed alone {bends} (two vessels "
+        "may each be that far off towards each other); at least the separation margin",
     )  # fmt: skip
 
 

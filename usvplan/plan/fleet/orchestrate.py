@@ -203,7 +203,8 @@ def _motion(ctx: FleetContext) -> FleetMotion:
     """The follower strategy's motion; where track followers cannot hold, the best candidate.
 
     Track followers in rigid slots on one clock first; where they cannot keep
-    the separation allowance, with the plain margin (issue 19); then each
+    the separation allowance, with the plan's unicycle's allowance (when the
+    sim-boat's was used) and then the plain margin (issue 19); then each
     follower a time gap behind (:mod:`usvplan.plan.fleet.time_gap`), which must
     pass the gate and fly clean. Only where that fails too are the candidates
     compared (:func:`_choose`): the whole fleet single file a time gap behind
@@ -215,8 +216,12 @@ def _motion(ctx: FleetContext) -> FleetMotion:
     try:
         return plan_track_followers(ctx, time_gap=False)
     except PlanningError as exc:
-        eased = ctx.setup.relaxed(ctx.fleet.separation_margin_cells, str(exc))
-        if eased is not None:  # track followers keeping the plain margin (issue 19)
+        allowance = ctx.setup.allowance
+        fallback = None if allowance is None else allowance.fallback_m
+        for to_m in (fallback, None):  # the unicycle's allowance, then the plain margin
+            eased = ctx.setup.relaxed(ctx.fleet.separation_margin_cells, str(exc), to_m)
+            if eased is None:
+                continue
             LOG.info("track followers cannot keep the separation allowance (%s)", exc)
             try:
                 return plan_track_followers(replace(ctx, setup=eased), time_gap=False)

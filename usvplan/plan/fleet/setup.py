@@ -37,16 +37,20 @@ class FleetSetup:
     allowance: SeparationAllowance | None = None
     """Track followers: what ``plan_sep_cells`` keeps beyond ``sep_cells`` (issue 19)."""
 
-    def relaxed(self, margin_cells: float, why: str) -> FleetSetup | None:
-        """The setup keeping only ``margin_cells`` beyond the minimum separation, or None.
+    def relaxed(self, margin_cells: float, why: str, allowance_m: float | None = None
+                ) -> FleetSetup | None:
+        """The setup keeping only ``allowance_m`` (default: ``margin_cells``) beyond the minimum.
 
-        None when the allowance is no more than that already.
+        Never less than ``margin_cells``; None when the allowance is no more than
+        that already.
         """
         got = self.allowance
-        if got is None or got.allowance_m <= margin_cells * self.cell_m + 1e-12:
+        least = margin_cells * self.cell_m
+        target = least if allowance_m is None else max(allowance_m, least)
+        if got is None or got.allowance_m <= target + 1e-12:
             return None
-        eased = replace(got, allowance_m=margin_cells * self.cell_m, relaxed=why)
-        return replace(self, plan_sep_cells=self.sep_cells + margin_cells, allowance=eased)
+        eased = replace(got, allowance_m=target, relaxed=why)
+        return replace(self, plan_sep_cells=self.sep_cells + target / self.cell_m, allowance=eased)
 
     @property
     def spacing_m(self) -> float:
@@ -182,7 +186,8 @@ def resolve_setup(grid: Grid, formation: Formation, start: Cell, goal: Cell,
     if formation.followers and fleet.followers == "track":  # the paper's followers: Tables 4-6
         allowance = separation_allowance(
             *planned_speeds(formation, fleet), fleet.max_turn_rate_rad_s, cell_m,
-            fleet.separation_margin_cells * cell_m, fleet.separation_allowance_m)  # fmt: skip
+            fleet.separation_margin_cells * cell_m, fleet.separation_allowance_m,
+            fleet.tracking_error_m)  # fmt: skip
         plan_sep = sep_cells + allowance.allowance_m / cell_m
     return FleetSetup(cell_m, spacing_cells, sep_cells, plan_sep, cruise, np.array(ratios, float),
                   heading, tol, allowance)  # fmt: skip
