@@ -48,6 +48,7 @@ from usvplan.plan.params import AcoParams, FleetParams
 from usvplan.plan.safety.simulate import simulate_fleet
 from usvplan.plan.track.fleet_route import ROOM_RATIO
 from usvplan.plan.track.smooth import heading_change_rad
+from usvplan.simboat.tracking import with_rover_tracking_error
 from usvplan.types import Cell, FleetPlan, Grid
 
 BUNDLED_CHART = "yangtze_wuhan.png"
@@ -153,6 +154,8 @@ def crew_task(case: CrewCase) -> CrewFigures:
     fleet = FleetParams(followers=case.followers, spacing_m=case.spacing_m,  # type: ignore[arg-type]
                         formation_room_ratio=case.room_ratio)  # fmt: skip
     tri = formation_by_name("triangle")
+    if case.followers == "track":  # as usvplan plan: the sim-boat's tracking error (issue 19)
+        fleet = with_rover_tracking_error(fleet, tri, grid.cell_size_m)
     try:
         plan = plan_fleet(grid, tri, start, goal, aco=aco, fleet=fleet, rng=case.seed)
         lone = plan_fleet(grid, formation_by_name("single"), start, goal, aco=aco, fleet=fleet,
