@@ -149,7 +149,7 @@ def request_from_args(args: argparse.Namespace) -> tuple[RunRequest, ResolvedGri
     start, goal = resolve_endpoints(grid, args.start, args.start_cell, args.goal, args.goal_cell)
     if grid.current_mps is not None:
         _check_stemmable(grid, formation, start, goal)
-    if fleet.followers == "track":  # issue 19: the separation room a Rover's tracking needs
+    if fleet.followers == "track" and formation.followers:  # issue 19: a Rover's tracking
         from usvplan.simboat.tracking import with_rover_tracking_error
 
         fleet = with_rover_tracking_error(fleet, formation, grid.cell_size_m)
