@@ -68,12 +68,25 @@ def test_summary_json_says_how_much_longer_and_where(s_bend):
         assert stretch["offset_max_m"] > 0
 
 
-def test_by_default_the_route_is_no_longer_than_before():
+def test_with_ratio_one_the_route_is_no_longer_than_before():
     grid = s_bend_grid()
-    plan, _ = _plans(grid, S_BEND_SPACING_M, None)
+    plan, _ = _plans(grid, S_BEND_SPACING_M, 1.0)
     resolved = plan.parameters["resolved"]
     assert resolved["leader_route"] == "taut, 50% of the formation width"
     assert resolved["leader_route_room"]["length_ratio"] <= 1.015
+
+
+def test_by_default_the_route_takes_the_room_the_arrival_budget_leaves():
+    # 1.15 x 0.9 = 1.035: the S-bend's roomy route is 3.0 % longer, the delta's 0.3 %
+    assert FleetParams().room_ratio() == pytest.approx(1.035)
+    assert FleetParams(speed_margin=1.0).room_ratio() == pytest.approx(ROOMY)
+    assert FleetParams(speed_margin=0.8).room_ratio() is None  # no budget left
+    assert FleetParams(formation_room_ratio=1.0).room_ratio() is None
+    grid = s_bend_grid()
+    plan, lone = _plans(grid, S_BEND_SPACING_M, None)
+    spacing = float(plan.parameters["resolved"]["spacing_m"])
+    assert plan.metrics.formation_error_mean_m <= 0.05 * spacing  # 0.10 within 1.5 %
+    assert plan.tracks[0].length_m <= 1.035 * lone.tracks[0].length_m
 
 
 def test_in_the_sound_the_room_on_the_reaches_keeps_the_fleet_in_formation_longer():

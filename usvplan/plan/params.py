@@ -169,6 +169,12 @@ def _check_real(name: str, value: object, *, lower: float, strict: bool = False)
         raise ParameterError(f"{name} {value!r} must be a finite number {bound} {lower}")
 
 
+FORMATION_ROOM_MAX = 1.05
+"""Issue 20's allowance: a formation leader's route may be this many times the plain one."""
+ARRIVAL_BUDGET = 1.15
+"""Issue 20's arrival budget: the fleet's arrival over the shortest route at top speed."""
+
+
 @dataclass(frozen=True, slots=True)
 class FleetParams:
     """Formation, separation, smoothing and speed settings of a fleet plan.
@@ -246,8 +252,11 @@ class FleetParams:
         At least 1: the formation leader's route may be up to this many times the
         plain route's length where that buys the formation room (issue 20,
         :func:`usvplan.plan.track.fleet_route.formation_route`; 1.05 the issue's
-        allowance); None (default): no longer than before (1.5 %), since every
-        per cent of length costs about as much arrival time.
+        allowance); 1: no longer than the plain route allows (1.5 %). None
+        (default): what the arrival budget leaves, at most 1.05: the fleet may
+        arrive 1.15 times later than the route at top speed, and the speed
+        margin takes 1/0.9 of that, so 1.15 x 0.9 = 1.035 at the default margin
+        (:meth:`room_ratio`).
     followers : {"track", "paper"}
         ``track`` (default): followers hold their heading-relative slot along
         the leader's smoothed track, fall in on its wake where the water is too
@@ -279,6 +288,16 @@ class FleetParams:
     tracking_error_m: float | None = None
     speed_margin: float = 0.9
     formation_room_ratio: float | None = None
+
+    def room_ratio(self) -> float | None:
+        """The longest formation route over the plain one (``formation_room_ratio``), or None.
+
+        None: no longer than the plain route allows.
+        """
+        ratio = self.formation_room_ratio
+        if ratio is None:
+            ratio = min(FORMATION_ROOM_MAX, ARRIVAL_BUDGET * self.speed_margin)
+        return ratio if ratio > 1.0 else None
 
     def __post_init__(self) -> None:
         positive = ("spacing_m", "spacing_cells", "cruise_speed_mps", "arc_spacing_m",

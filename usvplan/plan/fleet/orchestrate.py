@@ -128,7 +128,7 @@ def plan_fleet(
     assert result.cells is not None
     leader_rc = np.asarray(result.cells.cells_rc, dtype=np.int64)
     ctx = FleetContext(grid, formation, fleet, setup, labels, leader_rc, clock)
-    motion = _motion(ctx)
+    motion = _motion_plain_if_need_be(ctx)
     with clock.stage("checks"):
         safety = gate(grid, motion, setup)
         tracks = plan_tracks(grid, motion, ctx.names, ctx.speeds_mps)
@@ -197,6 +197,23 @@ def _colony(
             f"{hint}"
         )
     return result
+
+
+def _motion_plain_if_need_be(ctx: FleetContext) -> FleetMotion:
+    """:func:`_motion`; where no strategy holds on the default roomy route, on the plain one.
+
+    The route that buys the formation room (issue 20, ``FleetParams.room_ratio``)
+    may leave a strategy less water elsewhere (round a U-turn single file backed
+    into the leader on it); a ratio the user gave is kept, failure and all.
+    """
+    try:
+        return _motion(ctx)
+    except PlanningError as exc:
+        if ctx.fleet.formation_room_ratio is not None or ctx.fleet.room_ratio() is None:
+            raise
+        LOG.info("no follower strategy holds on the roomy route (%s); the plain route", exc)
+        plain = replace(ctx.fleet, formation_room_ratio=1.0)
+        return _motion(replace(ctx, fleet=plain))
 
 
 def _motion(ctx: FleetContext) -> FleetMotion:

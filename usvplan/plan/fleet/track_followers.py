@@ -726,7 +726,7 @@ def plan_track_followers(ctx: FleetContext, *, single_file: bool = False,
         if ctx.formation.followers:
             plain = route
             route = formation_route(ctx.grid, ctx.leader_rc, _lateral_m(ctx), ctx.fleet, route,
-                                    room_ratio=ctx.fleet.formation_room_ratio,
+                                    room_ratio=ctx.fleet.room_ratio(),
                                     water_speed_mps=water_mps) or route  # fmt: skip
             room = room_report(ctx.grid, plain, route, _lateral_m(ctx))  # issue 20: where
         step = STATION_CELLS * setup.cell_m

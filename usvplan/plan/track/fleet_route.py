@@ -60,7 +60,7 @@ from scipy.ndimage import distance_transform_edt
 from skimage.graph import MCP_Geometric
 
 from usvplan.frames import xy_m_to_grid_f
-from usvplan.plan.params import FleetParams
+from usvplan.plan.params import FORMATION_ROOM_MAX, FleetParams
 from usvplan.plan.safety.checks import min_clearance_m, point_clearances_cells
 from usvplan.plan.track.leader_route import LeaderRoute, leader_route, obstacle_grid
 from usvplan.plan.track.smooth import heading_change_rad
@@ -79,9 +79,9 @@ TURN_RATIO = 1.3
 TURN_ALLOWANCE_RAD = math.radians(10.0)
 """Heading change allowed beyond :data:`TURN_RATIO` (a nearly straight plain route may
 pass an island's corner that a formation must step round)."""
-ROOM_RATIO = 1.05
+ROOM_RATIO = FORMATION_ROOM_MAX
 """Issue 20's allowance: a route that buys the formation room may be this many times the
-plain one (``FleetParams.formation_room_ratio``; off by default, see the benchmarks)."""
+plain one (``FleetParams.room_ratio()``: by default what the arrival budget leaves)."""
 ROOM_TURN_RAD = math.radians(25.0)
 """Heading change a route that buys room may add beyond the plain budget (threading a
 delta's islands at the formation's width turns more than a lone vessel's straight line)."""
