@@ -200,20 +200,37 @@ def _colony(
 
 
 def _motion_plain_if_need_be(ctx: FleetContext) -> FleetMotion:
-    """:func:`_motion`; where no strategy holds on the default roomy route, on the plain one.
+    """:func:`_motion`; where the default roomy route does not hold, on the plain one.
 
     The route that buys the formation room (issue 20, ``FleetParams.room_ratio``)
-    may leave a strategy less water elsewhere (round a U-turn single file backed
-    into the leader on it); a ratio the user gave is kept, failure and all.
+    may leave a strategy less water elsewhere: round a U-turn single file backed
+    into the leader on it, and on a small random chart rigid slots on it flew
+    closer than the separation. Where no strategy holds, or the motion on a
+    route with more room than the plain one breaks a rule flown by unicycles,
+    the plain route is planned (and kept if it breaks no more). A ratio the
+    user gave is kept, failure and all.
     """
+    auto = ctx.fleet.formation_room_ratio is None and ctx.fleet.room_ratio() is not None
+    plain_ctx = replace(ctx, fleet=replace(ctx.fleet, formation_room_ratio=1.0))
     try:
-        return _motion(ctx)
+        motion = _motion(ctx)
     except PlanningError as exc:
-        if ctx.fleet.formation_room_ratio is not None or ctx.fleet.room_ratio() is None:
+        if not auto:
             raise
         LOG.info("no follower strategy holds on the roomy route (%s); the plain route", exc)
-        plain = replace(ctx.fleet, formation_room_ratio=1.0)
-        return _motion(replace(ctx, fleet=plain))
+        return _motion(plain_ctx)
+    room = motion.resolved.get("leader_route_room")
+    if not (auto and isinstance(room, dict) and room["room_share"] > room["room_share_plain"]):
+        return motion
+    broken = _simulated_violations(ctx, motion)
+    if broken == 0:
+        return motion
+    LOG.info("the roomy route breaks %d rule(s) flown by unicycles; the plain route", broken)
+    try:
+        plain = _motion(plain_ctx)
+    except PlanningError:
+        return motion
+    return plain if _simulated_violations(plain_ctx, plain) < broken else motion
 
 
 def _motion(ctx: FleetContext) -> FleetMotion:
