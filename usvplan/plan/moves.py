@@ -77,6 +77,59 @@ def move_allowed(
 
 
 @kernel
+def column_rows(
+    c0: float, r0: float, c1: float, r1: float, col: int
+) -> tuple[int, int]:
+    """Rows ``lo..hi`` of the cells of column ``col`` the segment touches (``lo > hi``: none).
+
+    The cells :func:`segment_clear_f` tests in that column, with its 1e-9 cell margin.
+    """
+    xmin = min(c0, c1) - _EPS
+    xmax = max(c0, c1) + _EPS
+    # the part of the segment whose x lies in this column's closed strip
+    xa = max(float(col), xmin)
+    xb = min(float(col + 1), xmax)
+    if xa > xb:
+        return 0, -1
+    dx = c1 - c0
+    if abs(dx) < 1e-15:
+        ya = min(r0, r1)
+        yb = max(r0, r1)
+    else:
+        ta = min(max((xa - c0) / dx, 0.0), 1.0)
+        tb = min(max((xb - c0) / dx, 0.0), 1.0)
+        y_at_a = r0 + ta * (r1 - r0)
+        y_at_b = r0 + tb * (r1 - r0)
+        ya = min(y_at_a, y_at_b)
+        yb = max(y_at_a, y_at_b)
+    return int(math.ceil(ya - _EPS)) - 1, int(math.floor(yb + _EPS))
+
+
+@kernel
+def segment_columns(c0: float, c1: float) -> tuple[int, int]:
+    """First and last column a segment from ``c0`` to ``c1`` (col_f) may touch."""
+    return int(math.ceil(min(c0, c1) - _EPS)) - 1, int(math.floor(max(c0, c1) + _EPS))
+
+
+@kernel
+def segment_blocker_f(
+    occupancy: NDArray[np.bool_], c0: float, r0: float, c1: float, r1: float
+) -> tuple[bool, int, int]:
+    """The first obstacle cell :func:`segment_clear_f` meets: ``(True, row, col)``.
+
+    ``(False, 0, 0)`` when the segment is clear. Columns west to east, rows in each;
+    off-grid cells are obstacles.
+    """
+    col_lo, col_hi = segment_columns(c0, c1)
+    for col in range(col_lo, col_hi + 1):
+        row_lo, row_hi = column_rows(c0, r0, c1, r1, col)
+        for row in range(row_lo, row_hi + 1):
+            if is_obstacle(occupancy, row, col):
+                return True, row, col
+    return False, 0, 0
+
+
+@kernel
 def segment_clear_f(
     occupancy: NDArray[np.bool_], c0: float, r0: float, c1: float, r1: float
 ) -> bool:
@@ -86,33 +139,43 @@ def segment_clear_f(
     ``[c, c + 1] x [r, r + 1]``. The test is exact up to a 1e-9 cell margin that
     errs on the side of safety.
     """
-    xmin = min(c0, c1) - _EPS
-    xmax = max(c0, c1) + _EPS
-    col_lo = int(math.ceil(xmin)) - 1
-    col_hi = int(math.floor(xmax))
-    dx = c1 - c0
-    for col in range(col_lo, col_hi + 1):
-        # the part of the segment whose x lies in this column's closed strip
-        xa = max(float(col), xmin)
-        xb = min(float(col + 1), xmax)
-        if xa > xb:
-            continue
-        if abs(dx) < 1e-15:
-            ya = min(r0, r1)
-            yb = max(r0, r1)
-        else:
-            ta = min(max((xa - c0) / dx, 0.0), 1.0)
-            tb = min(max((xb - c0) / dx, 0.0), 1.0)
-            y_at_a = r0 + ta * (r1 - r0)
-            y_at_b = r0 + tb * (r1 - r0)
-            ya = min(y_at_a, y_at_b)
-            yb = max(y_at_a, y_at_b)
-        row_lo = int(math.ceil(ya - _EPS)) - 1
-        row_hi = int(math.floor(yb + _EPS))
-        for row in range(row_lo, row_hi + 1):
-            if is_obstacle(occupancy, row, col):
-                return False
-    return True
+    return not segment_blocker_f(occupancy, c0, r0, c1, r1)[0]
+
+
+@kernel
+def segment_touches(c0: float, r0: float, c1: float, r1: float, row: int, col: int) -> bool:
+    """Whether cell ``(row, col)`` is among the cells :func:`segment_clear_f` tests: O(1)."""
+    col_lo, col_hi = segment_columns(c0, c1)
+    if col < col_lo or col > col_hi:
+        return False
+    row_lo, row_hi = column_rows(c0, r0, c1, r1, col)
+    return row_lo <= row <= row_hi
+
+
+@kernel
+def band_offset(c0: float, r0: float, c1: float, r1: float, half: float) -> tuple[float, float]:
+    """The shift ``(d_col, d_row)`` of :func:`band_clear`'s side copies; ``(0, 0)``: none."""
+    dc = c1 - c0
+    dr = r1 - r0
+    length = math.sqrt(dc * dc + dr * dr)
+    if length == 0.0 or half == 0.0:
+        return 0.0, 0.0
+    return -dr / length * half, dc / length * half
+
+
+@kernel
+def band_blocker(
+    occupancy: NDArray[np.bool_], c0: float, r0: float, c1: float, r1: float, half: float
+) -> tuple[bool, int, int]:
+    """:func:`band_clear` with the obstacle cell that blocks it: ``(blocked, row, col)``."""
+    hit = segment_blocker_f(occupancy, c0, r0, c1, r1)
+    nc, nr = band_offset(c0, r0, c1, r1, half)
+    if hit[0] or (nc == 0.0 and nr == 0.0):
+        return hit
+    hit = segment_blocker_f(occupancy, c0 + nc, r0 + nr, c1 + nc, r1 + nr)
+    if hit[0]:
+        return hit
+    return segment_blocker_f(occupancy, c0 - nc, r0 - nr, c1 - nc, r1 - nr)
 
 
 @kernel
@@ -124,18 +187,31 @@ def band_clear(
     ``half = 0`` is the paper's G(Ta, Tb) (eq. 20); between cell centres and below ``sqrt(2)/4``
     cell this is the same as the whole band being free (:mod:`usvplan.plan.track.clearance`).
     """
-    if not segment_clear_f(occupancy, c0, r0, c1, r1):
-        return False
-    dc = c1 - c0
-    dr = r1 - r0
-    length = math.sqrt(dc * dc + dr * dr)
-    if length == 0.0 or half == 0.0:
-        return True
-    nc = -dr / length * half
-    nr = dc / length * half
-    if not segment_clear_f(occupancy, c0 + nc, r0 + nr, c1 + nc, r1 + nr):
-        return False
-    return segment_clear_f(occupancy, c0 - nc, r0 - nr, c1 - nc, r1 - nr)
+    return not band_blocker(occupancy, c0, r0, c1, r1, half)[0]
+
+
+@kernel
+def band_clear_memo(
+    occupancy: NDArray[np.bool_], c0: float, r0: float, c1: float, r1: float, half: float,
+    memo: NDArray[np.int64],
+) -> bool:  # fmt: skip
+    """:func:`band_clear`, the same answer, remembering in ``memo`` an obstacle cell it met.
+
+    ``memo`` is ``(known, row, col)``: a band that touches that cell (O(1) to tell,
+    :func:`segment_touches`) is blocked without a walk along it, so the legs out of sight
+    of one point past one bank cost a walk or two between them, not one each.
+    """
+    if memo[0] == 1:
+        nc, nr = band_offset(c0, r0, c1, r1, half)
+        row, col = memo[1], memo[2]
+        if segment_touches(c0, r0, c1, r1, row, col) or ((nc != 0.0 or nr != 0.0) and (
+                segment_touches(c0 + nc, r0 + nr, c1 + nc, r1 + nr, row, col)
+                or segment_touches(c0 - nc, r0 - nr, c1 - nc, r1 - nr, row, col))):  # fmt: skip
+            return False
+    blocked, row, col = band_blocker(occupancy, c0, r0, c1, r1, half)
+    if blocked:
+        memo[0], memo[1], memo[2] = 1, row, col
+    return not blocked
 
 
 @kernel

@@ -38,7 +38,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from usvplan.plan.current import Water, chord_cost
 from usvplan.plan.jit import kernel
-from usvplan.plan.moves import band_clear, segment_clear_f
+from usvplan.plan.moves import band_clear_memo, segment_clear_f
 
 _NO_CURRENT = np.zeros((1, 1, 2), dtype=np.float64)  # still water: same kernel types
 # The kernels below compile chord_cost in (bilinear current since issue 19's time descent);
@@ -93,13 +93,14 @@ def _tpoa_kernel(
     kept[0] = 0
     count = 1
     a = 0
+    memo = np.zeros(3, dtype=np.int64)  # an obstacle cell met (band_clear_memo)
     while a < n - 1:
         b = limit[a]
         while b > a + 1:
             work[0] += 1
-            if band_clear(
+            if band_clear_memo(
                 occupancy, points_cr[a, 0], points_cr[a, 1], points_cr[b, 0], points_cr[b, 1],
-                half,
+                half, memo,
             ):  # fmt: skip
                 if not use_water:
                     break
@@ -113,6 +114,58 @@ def _tpoa_kernel(
         count += 1
         a = b
     return kept[:count].copy()
+
+
+@kernel
+def _through(
+    dist_a: float, current: NDArray[np.float64], speed: float, use_water: bool, ca: float,
+    ra: float, cb: float, rb: float,
+) -> float:  # fmt: skip
+    """The way to ``b`` through ``a``: its length, or in a current its time index."""
+    if not use_water:
+        return dist_a + math.hypot(cb - ca, rb - ra)
+    # ties (to rounding) go to the longer leg: no collinear vertex
+    through = dist_a + chord_cost(current, speed, ca, ra, cb, rb)
+    return through + _TIME_TOL * (1.0 + through)
+
+
+@kernel
+def _in_sight(
+    occupancy: NDArray[np.bool_], points_cr: NDArray[np.float64], a: int, b: int, half: float,
+    memo: NDArray[np.int64], tested: NDArray[np.int64], work: NDArray[np.int64],
+) -> bool:  # fmt: skip
+    """Leg ``a -> b`` in sight (eq. 20 with the band), counted; ``tested[b] = a``."""
+    work[0] += 1
+    tested[b] = a
+    return band_clear_memo(occupancy, points_cr[a, 0], points_cr[a, 1], points_cr[b, 0],
+                           points_cr[b, 1], half, memo)  # fmt: skip
+
+
+@kernel
+def _scan_reaches(
+    occupancy: NDArray[np.bool_], points_cr: NDArray[np.float64], a: int, h: int, b: int,
+    max_misses: int, half: float, memo: NDArray[np.int64], tested: NDArray[np.int64],
+    work: NDArray[np.int64],
+) -> int:  # fmt: skip
+    """Whether the scan from ``a`` gets to ``b``: a point ``>= h`` in sight it reaches, or -1.
+
+    ``h`` is a point the scan from ``a`` reaches in sight, and every later point tested
+    for ``a`` (``tested[q] == a``) is out of sight. The scan ends before ``b`` only if
+    ``max_misses`` points in a row within ``h + 1 .. b - 1`` are out of sight, and the
+    first such run not holding ``h`` is ``h + 1 .. h + max_misses``: it is tested from
+    its far end until a point is in sight (the new ``h``); -1 when none is.
+    """
+    while b - 1 - h >= max_misses:
+        found = -1
+        for q in range(h + max_misses, h, -1):
+            if tested[q] != a and _in_sight(occupancy, points_cr, a, q, half, memo, tested,
+                                            work):  # fmt: skip
+                found = q
+                break
+        if found < 0:
+            return -1
+        h = found
+    return h
 
 
 @kernel
@@ -137,11 +190,20 @@ def _shortest_kernel(
     greedy pruning ``greedy`` are always in the graph. ``work[0]`` counts the
     sight tests made. With ``use_water`` a leg's length is its time index in the
     current (:func:`usvplan.plan.current.chord_cost`): the fastest subsequence.
+
+    The same graph's shortest path, with the same ties, from fewer sight tests: a leg
+    is tested only when it would shorten the way to ``b`` (``dist[a] + |ab| < dist[b]``;
+    a leg to a point not reached yet always would), and the scan's end (``max_misses``
+    in a row out of sight) is looked for only where such a leg lies past it
+    (:func:`_scan_reaches`). Along a reach in sight of ``a`` that earlier points already
+    reached straight, that is one test in ``max_misses`` points, not one a point.
     """
     n = points_cr.shape[0]
     dist = np.full(n, np.inf)
     pred = np.full(n, -1, dtype=np.int64)
     dist[0] = 0.0
+    tested = np.full(n, -1, dtype=np.int64)  # tested[b] == a: a -> b was tested
+    memo = np.zeros(3, dtype=np.int64)  # an obstacle cell met (band_clear_memo)
     g = 0  # position in greedy of the next greedy leg start
     for a in range(n - 1):
         if not np.isfinite(dist[a]):
@@ -151,26 +213,29 @@ def _shortest_kernel(
         stop = limit[a]
         if window > 0 and a + window < stop:
             stop = a + window
-        misses = 0
+        h = a + 1  # the last point known to be reached in sight
         for b in range(a + 1, stop + 1):
             cb = points_cr[b, 0]
             rb = points_cr[b, 1]
+            through = np.inf  # timed only when it matters (a current samples the leg)
+            if np.isfinite(dist[b]):
+                through = _through(dist[a], current, speed, use_water, ca, ra, cb, rb)
+                if not through < dist[b]:
+                    continue  # in sight or not, this leg changes nothing
             if b > a + 1:
-                work[0] += 1
-            if b == a + 1 or band_clear(occupancy, ca, ra, cb, rb, half):
-                misses = 0
-                if use_water:  # ties (to rounding) go to the longer leg: no collinear vertex
-                    through = dist[a] + chord_cost(current, speed, ca, ra, cb, rb)
-                    through += _TIME_TOL * (1.0 + through)
-                else:
-                    through = dist[a] + math.hypot(cb - ca, rb - ra)
-                if through < dist[b]:
-                    dist[b] = through
-                    pred[b] = a
-            else:
-                misses += 1
-                if max_misses > 0 and misses >= max_misses:
-                    break
+                if max_misses > 0:
+                    h = _scan_reaches(occupancy, points_cr, a, h, b, max_misses, half, memo,
+                                      tested, work)  # fmt: skip
+                    if h < 0:
+                        break
+                if not _in_sight(occupancy, points_cr, a, b, half, memo, tested, work):
+                    continue
+                h = b
+            if not np.isfinite(through):
+                through = _through(dist[a], current, speed, use_water, ca, ra, cb, rb)
+            if through < dist[b]:
+                dist[b] = through
+                pred[b] = a
         while g < greedy.shape[0] - 1 and greedy[g] < a:
             g += 1
         if g < greedy.shape[0] - 1 and greedy[g] == a:
