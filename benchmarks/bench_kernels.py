@@ -6,7 +6,7 @@ script times the same cases, each against a baseline measured in the same run:
 
 - ``tpoa_prune`` and ``shortest_prune`` on a 3000-step walk on a 483x483 grid with
   a wall (the size of the bundled chart at 1 px cells), against the unbounded
-  shortest scan (``max_misses=None``: every leg tried, O(n^2) sight tests);
+  shortest scan (``max_misses=None``: every later point tried);
 - ``min_clearance_m`` of a 200-vertex track on a 483x483 chart with 2 % specks of
   land, against the brute force over every land square.
 

@@ -222,20 +222,64 @@ def test_shortest_pruning_properties(seed, density, steps, wait_p, max_misses, w
         assert length == pytest.approx(optimum, abs=1e-9)  # the unbounded scan is exact
 
 
-def test_shortest_scan_bounds_count_on_a_long_path():
-    # every leg tried: greedy + (n-1)(n-2)/2 tests; a window W: greedy + the sum of
-    # min(W, n-1-a) - 1; the timing of the 3000-step case is in benchmarks/bench_kernels.py
+def test_shortest_tests_only_legs_that_could_shorten_the_way():
+    # in open water point 0 sees every later point and reaches it straight, so no later
+    # leg can shorten a way: 0's n - 2 legs are tested, and a few more where rounding
+    # makes a collinear way a hair shorter; a window W leaves more to test (from each
+    # point the points W ahead are reached first by it) but never every leg in it; the
+    # timing of the 3000-step case is in benchmarks/bench_kernels.py
     occ, path = _long_walk()
     path = path[:801]
     n = len(path)
     _, greedy = _sight_tests(tpoa_prune, occ, path)
-    _, full = _sight_tests(shortest_prune, occ, path, max_misses=None)
-    assert full == greedy + (n - 1) * (n - 2) // 2
+    kept, full = _sight_tests(shortest_prune, occ, path, max_misses=None)
+    assert kept.tolist() == [0, n - 1]
+    assert n - 2 <= full - greedy < 1.05 * n  # every leg tried would be (n-1)(n-2)/2
     window = 50
-    _, windowed = _sight_tests(shortest_prune, occ, path, max_misses=None, window=window)
-    assert windowed == greedy + sum(min(n - 1, a + window) - a - 1 for a in range(n - 1))
-    # in open water every later point stays in sight: the miss bound never ends a scan
-    assert _sight_tests(shortest_prune, occ, path)[1] == full
+    kept, windowed = _sight_tests(shortest_prune, occ, path, max_misses=None, window=window)
+    assert windowed - greedy < 0.2 * sum(min(n - 1, a + window) - a - 1 for a in range(n - 1))
+    assert kept.tolist() == [0, n - 1]  # the greedy leg 0 -> n - 1 is in the graph
+    # in open water every later point stays in sight: the miss bound ends no scan
+    assert shortest_prune(occ, path).tolist() == [0, n - 1]
+
+
+def _channel_route(length, shape):
+    """A channel three cells wide running east, and a route along it: straight or zigzag."""
+    occ = np.ones((5, length), bool)
+    occ[1:4] = False
+    zigzag = [2 + (0, -1, 0, 1)[c % 4] for c in range(length)]
+    rows = [2] * length if shape == "straight" else zigzag
+    return occ, np.array([(r, c) for c, r in enumerate(rows)])
+
+
+def _dogleg_route(length):
+    """A channel three cells wide east ``length`` cells, north, east again; its middle."""
+    occ = np.ones((length + 9, 2 * length + 9), bool)
+    r0 = length + 5
+    cells = [(r0, c) for c in range(2, length + 2)]
+    cells += [(r, length + 1) for r in range(r0 - 1, r0 - length - 1, -1)]
+    cells += [(r0 - length, c) for c in range(length + 2, 2 * length + 2)]
+    for r, c in cells:
+        occ[r - 1:r + 2, c - 1:c + 2] = False
+    return occ, np.array(cells)
+
+
+@pytest.mark.parametrize("route", ["straight", "zigzag", "dogleg"])
+def test_shortest_sight_tests_grow_linearly_with_the_route(route):
+    # issue 23: every leg in sight tried grows as n^2 where the route stays in sight
+    # (these routes, a long reach of river); the tests counted (the greedy pass's too)
+    # on a route four times longer are at most 4.5 times as many (16 times on main)
+    def tests(n):
+        occ, path = _dogleg_route(n) if route == "dogleg" else _channel_route(n, route)
+        counts = []
+        for half in (0.0, 0.105):  # the paper's sight, and the lone vessel's band
+            kept, count = _sight_tests(shortest_prune, occ, path, clearance_cells=half)
+            assert path_length_cells(path[kept]) == pytest.approx(
+                _brute_force_shortest(occ, path, None), abs=1e-9) or half > 0
+            counts.append(count)
+        return np.array(counts)
+
+    assert np.all(tests(400) <= 4.5 * tests(100))
 
 
 def test_shortest_miss_bound_ends_scans_behind_a_wall():

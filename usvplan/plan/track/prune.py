@@ -407,9 +407,12 @@ def shortest_prune(
     included). Among all subsequences from the first to the last point whose
     legs are in sight and that skip no ``must_keep`` point, a dynamic programme
     over the path order returns the shortest. The legs tried from each point
-    are bounded (``max_misses``, ``window``) to keep the cost near linear on
-    long paths; the greedy pruning's legs (:func:`tpoa_prune`) are always
-    tried, so the result is never longer than the greedy one.
+    are bounded (``max_misses``, ``window``); the greedy pruning's legs
+    (:func:`tpoa_prune`) are always tried, so the result is never longer than the
+    greedy one. Only legs that would shorten the way to their end are tested for
+    sight (:func:`_shortest_kernel`): where later points are in sight of earlier ones
+    and reached straight (a long reach of river) the tests grow with the path's
+    length, not with the number of legs in sight.
 
     Parameters
     ----------
@@ -422,7 +425,7 @@ def shortest_prune(
     max_misses : int, optional
         From a point ``a``, later points are tried in path order until this
         many in a row are out of sight of ``a``. None: no such bound (every
-        later point is tried, O(n^2) sight tests).
+        later point is tried).
     window : int, optional
         Try at most this many points after each point. None: no bound.
     clearance_cells : float
