@@ -29,6 +29,7 @@ from usvplan.sail.command_socket import send_command
 from usvplan.sail.link import MODE_AUTO, MODE_LOITER
 from usvplan.sail.run_folder import load_voyage_plan
 from usvplan.sail.supervisor import ResumePolicy
+from usvplan.simboat import vehicle
 from usvplan.simboat.launch import run_current_grid, start_fleet_sims
 
 
@@ -99,10 +100,14 @@ def test_position_below_2_hz_refuses_the_start_nothing_armed(run_dir, capsys):
 
 # --- a boat that reboots mid-voyage --------------------------------------------------------------
 
-def test_reboot_mid_voyage_holds_rechecks_and_resumes_on_the_same_clock(run_dir):
+def test_reboot_mid_voyage_holds_rechecks_and_resumes_on_the_same_clock(run_dir, monkeypatch):
     plan = load_voyage_plan(run_dir, list(NAMES))
     per_boat = [{}, {"reboot_after_s": 60.0}, {}]  # follower1 reboots 60 s into the voyage
-    with sim_boats(per_boat, time_scale=10.0, run_dir=run_dir) as (connections, boats, _):
+    # the 455 s voyage at x20 (~25 s); the reboot's silence kept at 10 s of simulated time
+    # (1 s wall at x10): silent longer, the rebooted boat falls behind onto its neighbour
+    scale = 20.0
+    monkeypatch.setattr(vehicle, "REBOOT_SILENT_S", 10.0 / scale)
+    with sim_boats(per_boat, time_scale=scale, run_dir=run_dir) as (connections, boats, _):
         links = dict(zip(NAMES, connections, strict=True))
         thread, result = in_thread(plan, links, opts(ResumePolicy("auto-after", 1.0)))
         thread.join(timeout=150)
@@ -128,8 +133,9 @@ def test_reboot_mid_voyage_holds_rechecks_and_resumes_on_the_same_clock(run_dir)
     times = [p for _, p in sched]
     steps = [b - a for a, b in zip(times, times[1:], strict=False)]
     # never back to the new boot clock's 0 (a sample's worth of jitter at a hold), and
-    # over the reboot about the time it was silent (1 s wall at x10)
-    assert min(steps) > -1.5 and max(steps) < 20.0, (min(steps), max(steps))
+    # over the reboot about the time it was silent (twice its silence at most)
+    assert min(steps) > -1.5 and max(steps) < 2 * vehicle.REBOOT_SILENT_S * scale, (min(steps),
+                                                                            max(steps))
     before = max(p for t, p in sched if t <= held_ns)
     after = min(p for t, p in sched if t > resumed_ns)
     assert before > 50.0 and abs(after - before) < 3.0, (before, after)
