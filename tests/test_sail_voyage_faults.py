@@ -209,7 +209,9 @@ def jump_positions(sysid, north_m, count):
 @pytest.mark.parametrize("count, held", [(1, False), (40, True)])
 def test_gps_jump_of_100_m(run_dir, count, held):
     plan = load_voyage_plan(run_dir, list(NAMES))
-    with sim_boats([{}, {}, {}], time_scale=20.0) as (connections, boats, _), \
+    # x40: the whole voyage in ~12 s; 4 s of plan between samples, so the gate's limit (15 m
+    # and the top speed times that) stays far below the 100 m jump
+    with sim_boats([{}, {}, {}], time_scale=40.0) as (connections, boats, _), \
             relayed(connections) as relays:
         mangle, left = jump_positions(2, 100.0, count)
         relays[1].mangle = mangle
