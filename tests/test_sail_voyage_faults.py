@@ -153,13 +153,13 @@ def test_link_lost_10_s_holds_then_resumes_on_the_same_clock(run_dir):
         links = dict(zip(NAMES, [r.connection for r in relays], strict=True))
         thread, result = in_thread(plan, links, opts(ResumePolicy("auto-after", 1.0)))
         wait_for(lambda: boats[0].view().mode == MODE_AUTO)
-        time.sleep(2.0)
+        time.sleep(1.0)  # sailing: 4 s of plan, 20 schedule samples before the hold
         relays[0].dropping.set()  # the leader's link goes: both ways, 10 s
         time.sleep(10.0)
         relays[0].dropping.clear()
         # back: held until the rule holds again, then resumed by itself (AUTO to all)
         wait_for(lambda: [b.view().mode for b in boats] == [MODE_AUTO] * 3, 20.0)
-        time.sleep(2.0)
+        time.sleep(0.5)  # 10 schedule samples after the resume
         assert send_command(run_dir, "end").startswith("ok")
         thread.join(timeout=30)
         modes = [b.view().mode for b in boats]
@@ -266,14 +266,15 @@ def fuzzer(seed, rate):
 
 def test_fuzzed_links_never_crash_run_and_leave_the_fleet_in_loiter(run_dir):
     plan = load_voyage_plan(run_dir, list(NAMES))
-    with sim_boats([{}, {}, {}], time_scale=20.0) as (connections, boats, _), \
+    with sim_boats([{}, {}, {}], time_scale=40.0) as (connections, boats, _), \
             relayed(connections) as relays:
         links = dict(zip(NAMES, [r.connection for r in relays], strict=True))
         thread, result = in_thread(plan, links, opts(ResumePolicy("auto-after", 0.5)))
         wait_for(lambda: [b.view().mode for b in boats] == [MODE_AUTO] * 3)
         for k, relay in enumerate(relays):  # sailing: from now on every link is mangled
             relay.mangle = fuzzer(k, 0.1)
-        thread.join(timeout=8.0)  # fuzz for a bounded time, then end it from elsewhere
+        # fuzz for a bounded time (200 s of the voyage at x40), then end it from elsewhere
+        thread.join(timeout=5.0)
         if thread.is_alive():
             assert send_command(run_dir, "end").startswith("ok")
         thread.join(timeout=60)
