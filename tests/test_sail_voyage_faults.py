@@ -209,8 +209,8 @@ def jump_positions(sysid, north_m, count):
 @pytest.mark.parametrize("count, held", [(1, False), (40, True)])
 def test_gps_jump_of_100_m(run_dir, count, held):
     plan = load_voyage_plan(run_dir, list(NAMES))
-    # x40: the whole voyage in ~12 s; 4 s of plan between samples, so the gate's limit (15 m
-    # and the top speed times that) stays far below the 100 m jump
+    # x40: 4 s of plan between samples, so the gate's limit (15 m and the top speed times
+    # that) stays far below the 100 m jump
     with sim_boats([{}, {}, {}], time_scale=40.0) as (connections, boats, _), \
             relayed(connections) as relays:
         mangle, left = jump_positions(2, 100.0, count)
@@ -220,6 +220,10 @@ def test_gps_jump_of_100_m(run_dir, count, held):
         wait_for(lambda: boats[1].view().mode == MODE_AUTO)
         time.sleep(1.0)
         left["armed"] = True
+        if not held:  # a lone jump: 80 s of the voyage past it unheld, then ended from elsewhere
+            wait_for(lambda: left["n"] <= 0, 10.0)  # (test_sail_run sails one to completion)
+            thread.join(timeout=2.0)
+            assert send_command(run_dir, "end").startswith("ok")
         thread.join(timeout=90)
         modes = [b.view().mode for b in boats]
     assert "error" not in result, result
@@ -233,7 +237,7 @@ def test_gps_jump_of_100_m(run_dir, count, held):
             outcome.holds[0].detail, outcome.holds
         assert any("follower1: GPS position 100 m from its last good fix" in m for m in logs)
     else:
-        assert outcome.status == "complete" and not outcome.holds, outcome.holds
+        assert outcome.status == "ended" and not outcome.holds, outcome.holds
     assert modes == [MODE_LOITER] * 3
 
 
