@@ -7,7 +7,6 @@ message frames (opcode 1, subscription id u32, log time u64, then the JSON messa
 
 from __future__ import annotations
 
-import io
 import json
 import socket
 import struct
@@ -16,15 +15,12 @@ import time
 
 import pytest
 from conftest import assert_one_line_error
-from sail_runs import NAMES, sim_boats, tiny_triangle_run
+from sail_runs import tiny_triangle_run
 from websockets.sync.client import connect
 
 from usvplan.errors import ParameterError
 from usvplan.export.log import foxglove_messages as fm
-from usvplan.sail.control import SpeedLaw
 from usvplan.sail.live_view import LiveView, parse_live_address
-from usvplan.sail.run_folder import load_voyage_plan
-from usvplan.sail.supervisor import ResumePolicy, RunOptions, run_voyage
 from usvplan.sail.voyage_log import voyage_schema_data
 
 SUBPROTOCOLS = ["foxglove.sdk.v1", "foxglove.websocket.v1"]
@@ -127,41 +123,7 @@ def _connects(first: str) -> list[str]:
             "--connect", "follower2=udpout:127.0.0.1:9"]
 
 
-def test_signed_voyage_seen_live(tmp_path, run_dir):
-    """A whole voyage on signing sim-boats, signed, and a Foxglove client following it."""
-    key_file = tmp_path / "fleet.key"
-    key_file.write_text(KEY.hex() + "\n")
-    plan = load_voyage_plan(run_dir, list(NAMES))
-    with LiveView("127.0.0.1", 0) as live:
-        options = RunOptions(law=SpeedLaw(tolerance_s=3.0, tolerance_m=3.0, horizon_s=30.0),
-                             upload=True, resume=ResumePolicy("end"), link_timeout_s=3.0,
-                             message_rate_hz=20.0, control_hz=20.0, signing_key=KEY, tap=live)
-        fixes = FoxgloveClient(live.url, "/voyage/leader/fix", want=5)
-        lags = FoxgloveClient(live.url, "/voyage/follower1/schedule", want=5)
-        for client in (fixes, lags):
-            client.start()
-            assert client.connected.wait(10)
-        with sim_boats([{}, {}, {}], time_scale=40.0, signing_key=key_file) as (
-                connections, boats, _):
-            out = io.StringIO()
-            outcome = run_voyage(plan, dict(zip(NAMES, connections, strict=True)), options,
-                                 out=out)
-            boat_counts = [b.signing.counts() for b in boats]
-        for client in (fixes, lags):
-            client.join(timeout=10)
-    text = out.getvalue()
-    assert outcome.status == "complete", text
-    for name in NAMES:
-        assert f"{name}: signed link:" in text
-    assert all(c.signed > 0 and c.unsigned_ignored == 0 and c.bad_signature == 0
-               for c in boat_counts), boat_counts
-    assert fixes.error is None and lags.error is None, (fixes.error, lags.error)
-    assert len(fixes.messages) == 5 and len(lags.messages) == 5
-    first = plan.files["leader"].mission[1]  # the leader's first waypoint; the chart is 200 m
-    lat0, lon0 = first.lat_deg, first.lon_deg
-    for _, msg in fixes.messages:
-        assert abs(msg["latitude"] - lat0) < 0.01 and abs(msg["longitude"] - lon0) < 0.01
-    assert all(m["vessel"] == "follower1" and "lag_s" in m for _, m in lags.messages)
+# A whole signed voyage seen live: test_sail_run.py's voyage (one voyage for both).
 
 
 # --- bad input ------------------------------------------------------------------------------

@@ -1,7 +1,8 @@
 """``usvplan run`` against sim-boats on localhost: a whole voyage, its log, and the figures.
 
 One voyage (module fixture) of the tiny triangle at time scale 40 with a cross
-current on every boat and follower1 10 % slow; the tests inspect what it did.
+current on every boat and follower1 10 % slow, every link signed and the voyage served
+live to two Foxglove clients (``test_sail_live``'s); the tests inspect what it did.
 """
 
 from __future__ import annotations
@@ -13,9 +14,11 @@ import numpy as np
 import pytest
 from mcap.reader import make_reader
 from sail_runs import NAMES, sim_boats, tiny_triangle_run
+from test_sail_live import KEY, FoxgloveClient
 
 from usvplan.sail.control import SpeedLaw
 from usvplan.sail.link import MODE_LOITER
+from usvplan.sail.live_view import LiveView
 from usvplan.sail.plan_clock import scheduled_formation_errors_m
 from usvplan.sail.run_folder import load_voyage_plan
 from usvplan.sail.supervisor import ResumePolicy, RunOptions, run_voyage
@@ -40,18 +43,55 @@ def read_log(path):
 
 
 @pytest.fixture(scope="module")
-def voyage(run_dir):
+def signed_live_voyage(run_dir, tmp_path_factory):
+    """The voyage on signing sim-boats, signed, with Foxglove clients following it live."""
+    key_file = tmp_path_factory.mktemp("key") / "fleet.key"
+    key_file.write_text(KEY.hex() + "\n")
     plan = load_voyage_plan(run_dir, list(NAMES))
-    options = RunOptions(law=SpeedLaw(tolerance_s=TOL_S, tolerance_m=TOL_M, horizon_s=30.0),
-                         upload=True, resume=ResumePolicy("end"), link_timeout_s=3.0,
-                         message_rate_hz=RATE_HZ, control_hz=20.0)
-    configs = [{}, {"speed_bias": 0.9}, {}]
-    with sim_boats(configs, time_scale=SCALE, current_mps=0.1, current_deg=90.0) as (
-            connections, boats, _):
-        out = io.StringIO()
-        outcome = run_voyage(plan, dict(zip(NAMES, connections, strict=True)), options, out=out)
-        views = [b.view() for b in boats]
-    return plan, outcome, out.getvalue(), views
+    with LiveView("127.0.0.1", 0) as live:
+        options = RunOptions(law=SpeedLaw(tolerance_s=TOL_S, tolerance_m=TOL_M, horizon_s=30.0),
+                             upload=True, resume=ResumePolicy("end"), link_timeout_s=3.0,
+                             message_rate_hz=RATE_HZ, control_hz=20.0, signing_key=KEY,
+                             tap=live)
+        clients = (FoxgloveClient(live.url, "/voyage/leader/fix", want=5),
+                   FoxgloveClient(live.url, "/voyage/follower1/schedule", want=5))
+        for client in clients:
+            client.start()
+            assert client.connected.wait(10)
+        configs = [{}, {"speed_bias": 0.9}, {}]
+        with sim_boats(configs, time_scale=SCALE, current_mps=0.1, current_deg=90.0,
+                       signing_key=key_file) as (connections, boats, _):
+            out = io.StringIO()
+            outcome = run_voyage(plan, dict(zip(NAMES, connections, strict=True)), options,
+                                 out=out)
+            views = [b.view() for b in boats]
+            boat_counts = [b.signing.counts() for b in boats]
+        for client in clients:
+            client.join(timeout=10)
+    return (plan, outcome, out.getvalue(), views), boat_counts, clients
+
+
+@pytest.fixture(scope="module")
+def voyage(signed_live_voyage):
+    """The plan, the outcome, what ``run`` printed, and the boats at the end."""
+    return signed_live_voyage[0]
+
+
+def test_signed_voyage_seen_live(signed_live_voyage):
+    """A whole voyage on signing sim-boats, signed, and a Foxglove client following it."""
+    (plan, outcome, text, _), boat_counts, (fixes, lags) = signed_live_voyage
+    assert outcome.status == "complete", text
+    for name in NAMES:
+        assert f"{name}: signed link:" in text
+    assert all(c.signed > 0 and c.unsigned_ignored == 0 and c.bad_signature == 0
+               for c in boat_counts), boat_counts
+    assert fixes.error is None and lags.error is None, (fixes.error, lags.error)
+    assert len(fixes.messages) == 5 and len(lags.messages) == 5
+    first = plan.files["leader"].mission[1]  # the leader's first waypoint; the chart is 200 m
+    lat0, lon0 = first.lat_deg, first.lon_deg
+    for _, msg in fixes.messages:
+        assert abs(msg["latitude"] - lat0) < 0.01 and abs(msg["longitude"] - lon0) < 0.01
+    assert all(m["vessel"] == "follower1" and "lag_s" in m for _, m in lags.messages)
 
 
 def test_voyage_completes_in_formation(voyage):
