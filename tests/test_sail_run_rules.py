@@ -61,10 +61,11 @@ def test_silent_boat_holds_the_fleet(run_dir):
 def test_boats_steered_together_hold_on_separation(run_dir):
     # follower1 sails west of the leader; a strong current sets it east onto the leader
     plan, opts = voyage(run_dir, None, off_track_m=1000.0)
-    # (time scale 10: a boat in a current drifts while the fleet is armed and started, and
-    # at 40 a loaded machine let it drift past the leader and out of its fence before the start)
+    # (time scale 20: a boat in a current drifts while the fleet is armed and started, and
+    # at 40 a loaded machine let it drift past the leader and out of its fence before the start;
+    # at 20 it held on separation with both cores busy beside it)
     configs = [{}, {"current_mps": 1.5, "current_deg": 90.0}, {}]
-    with sim_boats(configs, time_scale=10.0) as (connections, boats, _):
+    with sim_boats(configs, time_scale=20.0) as (connections, boats, _):
         outcome = run_voyage(plan, dict(zip(NAMES, connections, strict=True)), opts,
                              out=io.StringIO())
         modes = [b.view().mode for b in boats]
