@@ -133,12 +133,14 @@ def test_reboot_mid_voyage_holds_rechecks_and_resumes_on_the_same_clock(run_dir,
     times = [p for _, p in sched]
     steps = [b - a for a, b in zip(times, times[1:], strict=False)]
     # never back to the new boot clock's 0 (a sample's worth of jitter at a hold), and
-    # over the reboot about the time it was silent (twice its silence at most)
-    assert min(steps) > -1.5 and max(steps) < 2 * vehicle.REBOOT_SILENT_S * scale, (min(steps),
-                                                                            max(steps))
+    # over the reboot about the time it was silent (twice its silence at most); in plan
+    # seconds, a sample (10 Hz) is scale / 10 s of plan: the bounds of x10 (-1.5 s, 3 s)
+    sample_s = scale / opts(None).message_rate_hz
+    assert min(steps) > -1.5 * sample_s and max(steps) < 2 * vehicle.REBOOT_SILENT_S * scale, (
+        min(steps), max(steps))
     before = max(p for t, p in sched if t <= held_ns)
     after = min(p for t, p in sched if t > resumed_ns)
-    assert before > 50.0 and abs(after - before) < 3.0, (before, after)
+    assert before > 50.0 and abs(after - before) < 3.0 * sample_s, (before, after)
 
 
 # --- sim-boats in the run's current ------------------------------------------------------------
