@@ -138,13 +138,19 @@ def test_bad_input_exits_2_and_sends_nothing(run_dir, run_cli, tmp_path):
     assert not list(run_dir.glob("voyage-*.mcap.*"))  # no half-written log
 
 
+def _ctrl_c_default() -> None:
+    """In the child before exec: SIGINT as at a terminal (Python raises KeyboardInterrupt)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def test_ctrl_c_holds_every_vessel_and_finishes_the_log(run_dir):
     with sim_boats([{}, {}, {}], time_scale=5.0) as (connections, boats, _):
         before = set(run_dir.glob("voyage-*.mcap"))
         proc = subprocess.Popen(
             [sys.executable, "-m", "usvplan.cli.main", "run", str(run_dir), "--upload",
              *connect_args(connections)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-            stdin=subprocess.DEVNULL, text=True, env=os.environ | {"PYTHONUNBUFFERED": "1"})
+            stdin=subprocess.DEVNULL, text=True, env=os.environ | {"PYTHONUNBUFFERED": "1"},
+            preexec_fn=_ctrl_c_default)  # a shell's background job inherits SIGINT ignored
         try:
             deadline = time.monotonic() + 60
             while time.monotonic() < deadline:
@@ -199,9 +205,14 @@ def test_operator_resume_then_ctrl_c(run_dir):
 
         boats[0]._set_mode = recording
         threading.Thread(target=operator, args=(modes_set,), daemon=True).start()
-        with pytest.raises(KeyboardInterrupt):
-            run_voyage(plan, dict(zip(NAMES, connections, strict=True)), opts,
-                       out=io.StringIO(), stdin=stdin)
+        # interrupt_main does nothing where SIGINT is ignored (pytest as a shell's background job)
+        previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+        try:
+            with pytest.raises(KeyboardInterrupt):
+                run_voyage(plan, dict(zip(NAMES, connections, strict=True)), opts,
+                           out=io.StringIO(), stdin=stdin)
+        finally:
+            signal.signal(signal.SIGINT, previous)
         modes = [b.view().mode for b in boats]
     os.close(write_fd)  # EOF ends the reader thread, then the file can close
     time.sleep(0.2)
