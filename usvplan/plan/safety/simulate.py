@@ -44,6 +44,7 @@ import math
 import os
 from collections.abc import Callable
 from concurrent.futures import Future, ThreadPoolExecutor
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
@@ -152,8 +153,31 @@ point's cell comes from a division that may round across an edge by far less."""
 
 
 @kernel
+def _nearest_holds(r: int, c: int, lr: int, lc: int, r0: int, c0: int, h: int, w: int,
+                   rows: int, cols: int) -> bool:  # fmt: skip
+    """Whether land (lr, lc), nearest to (r, c) in a window, is nearer than all outside it.
+
+    The window is ``[r0, r0 + h) x [c0, c0 + w)`` of a ``rows x cols`` chart. Every cell
+    outside it lies past one of its sides that is not the chart's edge, so at least that
+    side's axis gap away: the nearest land found at a distance below the least such gap
+    is the chart's nearest, and scipy's feature transform picks the same one among ties
+    (:func:`simulate_fleet`). No side inside the chart: always.
+    """
+    e = rows + cols  # beyond any distance on the chart
+    if r0 > 0:
+        e = min(e, r - r0 + 1)
+    if r0 + h < rows:
+        e = min(e, r0 + h - r)
+    if c0 > 0:
+        e = min(e, c - c0 + 1)
+    if c0 + w < cols:
+        e = min(e, c0 + w - c)
+    return (r - lr) * (r - lr) + (c - lc) * (c - lc) < e * e
+
+
+@kernel
 def _land_candidates(
-    near: NDArray[np.int64], cell: float,
+    near: NDArray[np.int64], cell: float, r0: int, c0: int, rows: int, cols: int,
 ) -> tuple[NDArray[np.int32], NDArray[np.int32], NDArray[np.float64]]:  # fmt: skip
     """Per cell, the distinct nearest land cells of it and its 8 neighbours, their count, a floor.
 
@@ -164,20 +188,34 @@ def _land_candidates(
     them (whole-cell gaps per axis, each cut by :data:`_FLOOR_CUT_CELLS`): a
     step whose floor is at least the vessel's least clearance so far cannot
     lower it, so its candidates need not be measured (the same minimum).
+
+    ``near`` covers the window of the ``rows x cols`` chart whose top-left cell is
+    ``(r0, c0)`` and holds chart cells; so do the lists. A cell whose list may differ
+    from the whole chart's (a neighbour, clamped to the chart, outside the window, or
+    one whose nearest land fails :func:`_nearest_holds`) gets count -1. On the whole
+    chart (``r0 = c0 = 0``, the chart's shape) no cell does.
     """
-    rows, cols = near.shape[0], near.shape[1]
-    lands = np.zeros((rows, cols, 9, 2), dtype=np.int32)
-    count = np.zeros((rows, cols), dtype=np.int32)
-    floor2 = np.zeros((rows, cols))
-    for r in range(rows):
-        for c in range(cols):
+    h, w = near.shape[0], near.shape[1]
+    lands = np.zeros((h, w, 9, 2), dtype=np.int32)
+    count = np.zeros((h, w), dtype=np.int32)
+    floor2 = np.zeros((h, w))
+    for r in range(h):
+        for c in range(w):
+            gr, gc = r0 + r, c0 + c
             m = 0
             least = np.inf
+            ok = True
             for dr in range(-1, 2):
                 for dc in range(-1, 2):
-                    rr = min(max(r + dr, 0), rows - 1)
-                    cc = min(max(c + dc, 0), cols - 1)
-                    lr, lc = near[rr, cc, 0], near[rr, cc, 1]
+                    rr = min(max(gr + dr, 0), rows - 1)
+                    cc = min(max(gc + dc, 0), cols - 1)
+                    if not (ok and r0 <= rr < r0 + h and c0 <= cc < c0 + w):
+                        ok = False
+                        continue
+                    lr, lc = near[rr - r0, cc - c0, 0], near[rr - r0, cc - c0, 1]
+                    if not _nearest_holds(rr, cc, lr, lc, r0, c0, h, w, rows, cols):
+                        ok = False
+                        continue
                     seen = False
                     for k in range(m):
                         if lands[r, c, k, 0] == lr and lands[r, c, k, 1] == lc:
@@ -186,10 +224,10 @@ def _land_candidates(
                         lands[r, c, m, 0] = lr
                         lands[r, c, m, 1] = lc
                         m += 1
-                        gr = max(abs(r - lr) - 1 - _FLOOR_CUT_CELLS, 0.0) * cell
-                        gc = max(abs(c - lc) - 1 - _FLOOR_CUT_CELLS, 0.0) * cell
-                        least = min(least, gr * gr + gc * gc)
-            count[r, c] = m
+                        gap_r = max(abs(gr - lr) - 1 - _FLOOR_CUT_CELLS, 0.0) * cell
+                        gap_c = max(abs(gc - lc) - 1 - _FLOOR_CUT_CELLS, 0.0) * cell
+                        least = min(least, gap_r * gap_r + gap_c * gap_c)
+            count[r, c] = m if ok else -1
             floor2[r, c] = least
     return lands, count, floor2
 
@@ -337,7 +375,7 @@ def _move_block(
 def _check_block(
     pos: NDArray[np.float64], first: int, count: int, steps: int, dt: float,
     occ: NDArray[np.bool_], cell: float, lands: NDArray[np.int32], n_lands: NDArray[np.int32],
-    floor2: NDArray[np.float64],
+    floor2: NDArray[np.float64], r0: int, c0: int,
     has_land: bool, sep: float, every: int, rec: NDArray[np.float64],
     rec_t: NDArray[np.float64], rec_sep: NDArray[np.float64], ground: NDArray[np.float64],
     clear2: NDArray[np.float64], breach: NDArray[np.float64], best: NDArray[np.float64],
@@ -348,10 +386,14 @@ def _check_block(
     Grounding, clearance to land, separation at every instant, as the single
     loop did; squared minima, one root where a minimum can change (sqrt is
     monotone and correctly rounded: ``sqrt(min(a, b)) == min(sqrt(a), sqrt(b))``).
-    ``scalars`` carries ``[k_rec, best2]`` (samples recorded, squared ``best[0]``).
+    ``scalars`` carries ``[k_rec, best2, left]`` (samples recorded, squared ``best[0]``,
+    1 once a vessel is in a chart cell whose land list the window lacks: the check stops
+    there, the run is to be made on the whole chart). ``lands``, ``n_lands`` and
+    ``floor2`` cover the window whose top-left chart cell is ``(r0, c0)``.
     """
     nv = pos.shape[0]
     rows, cols = occ.shape
+    h, w = n_lands.shape
     k_rec = int(scalars[0])
     best2 = scalars[1]
     for k in range(count):
@@ -365,10 +407,15 @@ def _check_block(
             off = row < 0 or col < 0 or row >= rows or col >= cols
             if (off or occ[row, col]) and np.isnan(ground[a, 0]):
                 ground[a, 0], ground[a, 1], ground[a, 2] = t, xa, ya
-            if has_land and not off and floor2[row, col] < clear2[a]:
-                for j in range(n_lands[row, col]):
-                    lr, lc = lands[row, col, j, 0], lands[row, col, j, 1]
-                    clear2[a] = min(clear2[a], _square_dist2(xa, ya, lr, lc, rows, cell))
+            if has_land and not off:
+                wr, wc = row - r0, col - c0
+                if wr < 0 or wc < 0 or wr >= h or wc >= w or n_lands[wr, wc] < 0:
+                    scalars[0], scalars[1], scalars[2] = k_rec, best2, 1.0
+                    return
+                if floor2[wr, wc] < clear2[a]:
+                    for j in range(n_lands[wr, wc]):
+                        lr, lc = lands[wr, wc, j, 0], lands[wr, wc, j, 1]
+                        clear2[a] = min(clear2[a], _square_dist2(xa, ya, lr, lc, rows, cell))
             for b in range(a + 1, nv):
                 d2 = (xa - pos[b, k, 0]) ** 2 + (ya - pos[b, k, 1]) ** 2
                 min_here2 = min(min_here2, d2)
@@ -399,6 +446,7 @@ def _simulate(
     wn: NDArray[np.int64], vmax: NDArray[np.float64], rmax: float, dt: float, look: float,
     t_end: float, occ: NDArray[np.bool_], cell: float, near: NDArray[np.int64], has_land: bool,
     sep: float, every: int, cur: NDArray[np.float64] | None = None,
+    origin: tuple[int, int] = (0, 0),
 ) -> tuple[
     NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64],
     NDArray[np.float64], NDArray[np.float64],
@@ -412,6 +460,11 @@ def _simulate(
     separation; per vessel the first grounding ``(t, x, y)`` (nan if none) and
     the least clearance; and ``info``: the first separation breach
     ``(t, a, b, d, ax, ay, bx, by)`` then the least separation ``(d, t, a, b)``.
+
+    ``near`` (chart cells) covers the window of the chart whose top-left cell is
+    ``origin`` (default: the whole chart, ``occ``'s shape); :class:`LeftWindow` is
+    raised, at the step it happens, once a vessel is in a chart cell whose land
+    candidates it does not hold exactly (:func:`_land_candidates`).
     """
     nv = wxy.shape[0]
     steps = int(math.ceil(t_end / dt))
@@ -423,9 +476,10 @@ def _simulate(
     clear2 = np.full(nv, np.inf)  # squared least clearance per vessel
     breach = np.full(8, np.nan)
     best = np.array([np.inf, np.nan, -1.0, -1.0])
-    scalars = np.array([0.0, np.inf])  # samples recorded, squared best[0]
+    scalars = np.array([0.0, np.inf, 0.0])  # samples recorded, squared best[0], left
     legs = _leg_table(wxy, wn, vmax, rmax)
-    lands, n_lands, floor2 = _land_candidates(near, cell)
+    r0, c0 = origin
+    lands, n_lands, floor2 = _land_candidates(near, cell, r0, c0, occ.shape[0], occ.shape[1])
     fstate, istate = _start_state(wxy, wn, legs)
     has_cur = cur is not None
     water = np.zeros((1, 1, 2)) if cur is None else cur
@@ -435,11 +489,15 @@ def _simulate(
         _move_block(v, wxy, wt, ws, wn, legs, float(vmax[v]), rmax, dt, look, fstate, istate,
                     first, first + count, out[v], water, has_cur, cell)  # fmt: skip
 
-    def check(first: int, count: int, pos: NDArray[np.float64]) -> None:
-        _check_block(pos, first, count, steps, dt, occ, cell, lands, n_lands, floor2, has_land, sep,
-                     every, rec, rec_t, rec_sep, ground, clear2, breach, best, scalars)  # fmt: skip
+    def check(first: int, count: int, pos: NDArray[np.float64]) -> bool:
+        _check_block(pos, first, count, steps, dt, occ, cell, lands, n_lands, floor2, r0, c0,
+                     has_land, sep, every, rec, rec_t, rec_sep, ground, clear2, breach, best,
+                     scalars)  # fmt: skip
+        return scalars[2] == 0.0
 
     _pipeline(steps + 1, buffers, move, check)
+    if scalars[2] != 0.0:
+        raise LeftWindow
     k_rec = int(scalars[0])
     info = np.concatenate((breach, best))
     return rec[:k_rec], rec_t[:k_rec], rec_sep[:k_rec], ground, np.sqrt(clear2), info
@@ -449,9 +507,11 @@ def _pipeline(
     total: int,
     buffers: list[NDArray[np.float64]],
     move: Callable[[int, int, int, NDArray[np.float64]], None],
-    check: Callable[[int, int, NDArray[np.float64]], None],
+    check: Callable[[int, int, NDArray[np.float64]], bool],
 ) -> None:
     """Move every vessel through block ``b + 1`` while block ``b`` is checked here.
+
+    ``check`` returns False to stop (no block after it is checked).
 
     A task a vessel, on as many threads as cores (at most one a vessel); each
     vessel's blocks run in order, so its state carries over from one to the next.
@@ -471,7 +531,53 @@ def _pipeline(
                 task.result()
             if b + 1 < len(blocks):
                 pending = submit(b + 1)
-            check(first, count, buffers[b % 2])
+            if not check(first, count, buffers[b % 2]):
+                break
+
+
+class LeftWindow(Exception):
+    """A simulated vessel reached a cell whose land candidates the window does not hold."""
+
+
+@dataclass
+class SimulationWork:
+    """What :func:`simulate_fleet` made: cells of nearest-land maps, whole-chart reruns."""
+
+    land_cells: int = 0
+    fallbacks: int = 0
+
+
+TRACK_CELLS = 4
+"""Cells a simulated vessel is allowed off its waypoints' bounding box (beyond the lookahead)."""
+LAND_PAD_CELLS = 32
+"""Cells of chart round the vessels' reach in which their nearest land is looked for."""
+
+
+def _land_window(
+    grid: Grid, wxy: NDArray[np.float64], look_m: float
+) -> tuple[int, int, int, int]:  # fmt: skip
+    """Rows ``r0:r1`` and columns ``c0:c1`` of the chart to map the nearest land on.
+
+    The waypoints' cells' bounding box grown by :data:`TRACK_CELLS` plus the lookahead
+    (where the vessels sail) and :data:`LAND_PAD_CELLS` (where their nearest land is looked
+    for), within the chart.
+    """
+    cell = float(grid.cell_size_m)
+    xy = wxy.reshape(-1, 2)
+    cols = np.floor(xy[:, 0] / cell)
+    rows = np.floor(grid.rows - xy[:, 1] / cell)
+    grow = TRACK_CELLS + int(math.ceil(look_m / cell)) + LAND_PAD_CELLS
+    r0 = int(np.clip(rows.min() - grow, 0, grid.rows))
+    r1 = int(np.clip(rows.max() + grow + 1, 0, grid.rows))
+    c0 = int(np.clip(cols.min() - grow, 0, grid.cols))
+    c1 = int(np.clip(cols.max() + grow + 1, 0, grid.cols))
+    return r0, r1, c0, c1
+
+
+def _nearest_land(land: NDArray[np.bool_], r0: int, c0: int) -> NDArray[np.int64]:
+    """Each cell's nearest land cell (chart row, column) within ``land``, a window at (r0, c0)."""
+    _, idx = ndimage.distance_transform_edt(~land, return_indices=True)
+    return np.ascontiguousarray(np.stack([idx[0] + r0, idx[1] + c0], axis=-1).astype(np.int64))
 
 
 def _heading_at(plan: FleetPlan, t: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -511,6 +617,7 @@ def simulate_fleet(
     min_separation_m: float | None = None,
     settle_s: float = 20.0,
     max_samples: int = 20000,
+    work: SimulationWork | None = None,
 ) -> SimulationResult:
     """Fly the plan's vessels as unicycles and check grounding and separation (paper 6.5).
 
@@ -535,6 +642,8 @@ def simulate_fleet(
         Seconds simulated after the last waypoint time.
     max_samples : int
         At most this many instants are kept in the traces (every step is checked).
+    work : SimulationWork, optional
+        Counts the nearest-land cells allocated and the whole-chart reruns.
 
     Returns
     -------
@@ -574,24 +683,38 @@ def simulate_fleet(
     cell = float(grid.cell_size_m)
     if lookahead_m is None:
         lookahead_m = max(0.5 * cell, 2.0 * min(cruise, max_speed_mps) / max_turn_rate_rad_s)
+    work = SimulationWork() if work is None else work
     occ = np.ascontiguousarray(grid.occupancy, dtype=np.bool_)
-    land = np.asarray(grid.land_fraction >= np.float32(grid.expansion_rate), dtype=bool)
-    has_land = bool(land.any())
-    if has_land:
-        _, idx = ndimage.distance_transform_edt(~land, return_indices=True)
-        near = np.ascontiguousarray(np.stack([idx[0], idx[1]], axis=-1).astype(np.int64))
-    else:
-        near = np.zeros((*land.shape, 2), dtype=np.int64)
+    threshold = np.float32(grid.expansion_rate)
+    r0, r1, c0, c1 = _land_window(grid, wxy, float(lookahead_m))
+    part = (r1 - r0, c1 - c0) != occ.shape  # a window, not the whole chart
+    land = np.asarray(grid.land_fraction[r0:r1, c0:c1] >= threshold, dtype=bool)
+    windowed = part and bool(land.any())
+    has_land = bool(land.any()) or (part and bool((grid.land_fraction >= threshold).any()))
     sep = _min_separation_m(plan) if min_separation_m is None else float(min_separation_m)
     t_end = t_last + settle_s
     steps = int(math.ceil(t_end / dt_s))
     every = max(1, int(math.ceil(steps / max_samples)))
     cur = grid_current(grid)
-    rec, rec_t, rec_sep, ground, clear, info = _simulate(
-        wxy, wt, ws, wn, vmax, float(max_turn_rate_rad_s), float(dt_s), float(lookahead_m),
-        float(t_end), occ, cell, near, has_land, sep if nv > 1 else -1.0, every,
-        *(() if cur is None else (cur,)),
-    )  # fmt: skip
+    args = (wxy, wt, ws, wn, vmax, float(max_turn_rate_rad_s), float(dt_s), float(lookahead_m),
+            float(t_end), occ, cell)  # fmt: skip
+    tail = (sep if nv > 1 else -1.0, every, *(() if cur is None else (cur,)))
+    out = None
+    if windowed:  # the nearest land round the vessels' reach; exact where it can be
+        work.land_cells += land.size
+        try:
+            out = _simulate(*args, _nearest_land(land, r0, c0), True, *tail, origin=(r0, c0))
+        except LeftWindow:
+            work.fallbacks += 1
+    if out is None:  # the whole chart, as before windows (a chart of no land needs no map)
+        near = np.zeros((1, 1, 2), dtype=np.int64)
+        if has_land:
+            if part:
+                land = np.asarray(grid.land_fraction >= threshold, dtype=bool)
+            work.land_cells += land.size
+            near = _nearest_land(land, 0, 0)
+        out = _simulate(*args, near, has_land, *tail)
+    rec, rec_t, rec_sep, ground, clear, info = out
     names = [tr.name for tr in tracks]
     traces = tuple(
         VesselTrace(
