@@ -33,7 +33,9 @@ verdicts: ``tests/test_plan_simulate_equivalence.py``).
 Checked at every step, in the compiled loop: position inside an obstacle cell
 or off the grid (a grounding), distance between every two vessels against the
 plan's minimum separation, and clearance to land (to the nearest raw land cell,
-exact for the candidate cells of the current and neighbouring cells). The
+exact for the candidate cells of the current and neighbouring cells; the nearest land
+is mapped round the vessels' reach only, with the whole chart's results: see
+:func:`simulate_fleet`). The
 formation error is each follower's distance from its ideal eq. 19 point next to
 the *simulated* leader, with the plan's heading at that time.
 """
@@ -650,6 +652,29 @@ def simulate_fleet(
     SimulationResult
         Traces, formation error and separation over time, the minima, and one
         violation sentence per grounding or first separation breach.
+
+    Notes
+    -----
+    The nearest-land map and the land candidates (a feature transform and some 90
+    bytes a cell) are made on a window of the chart, :func:`_land_window`, not on the
+    whole of it (issue 23); the results are the whole chart's, to the bit:
+
+    - a cell's nearest land found in the window at distance ``d`` is the chart's if
+      ``d`` is below the cell's least axis gap to a window side inside the chart
+      (:func:`_nearest_holds`): every cell outside is at least that far. Among land
+      cells at the same distance scipy's transform (Maurer's: a pass down each column,
+      then along each row) keeps the first in the row of the first in the column; the
+      cells at distance ``d`` are the same in both (all inside), the column winners
+      farther than ``d`` cannot be picked, so the same one is kept;
+    - a cell's candidates (its 3x3 cells', clamped to the chart) are the chart's when
+      every one of those cells is in the window and holds; others are marked, and the
+      run is stopped at the first step a vessel enters one (or leaves the window while
+      on the chart) and made again on the whole chart, as before (``work.fallbacks``);
+    - the kernel's positions, cells and distances are in the chart's frame (the window
+      only offsets its arrays), the occupancy is the whole chart's (groundings and
+      "off the chart" as before), so the same operations give the same bits.
+
+    ``tests/test_simulate_window.py`` checks it.
     """
     if max_speed_mps is None:
         max_speed_mps = math.inf
@@ -687,10 +712,9 @@ def simulate_fleet(
     occ = np.ascontiguousarray(grid.occupancy, dtype=np.bool_)
     threshold = np.float32(grid.expansion_rate)
     r0, r1, c0, c1 = _land_window(grid, wxy, float(lookahead_m))
-    part = (r1 - r0, c1 - c0) != occ.shape  # a window, not the whole chart
     land = np.asarray(grid.land_fraction[r0:r1, c0:c1] >= threshold, dtype=bool)
-    windowed = part and bool(land.any())
-    has_land = bool(land.any()) or (part and bool((grid.land_fraction >= threshold).any()))
+    whole = land.shape == occ.shape
+    has_land = bool(land.any())
     sep = _min_separation_m(plan) if min_separation_m is None else float(min_separation_m)
     t_end = t_last + settle_s
     steps = int(math.ceil(t_end / dt_s))
@@ -700,17 +724,19 @@ def simulate_fleet(
             float(t_end), occ, cell)  # fmt: skip
     tail = (sep if nv > 1 else -1.0, every, *(() if cur is None else (cur,)))
     out = None
-    if windowed:  # the nearest land round the vessels' reach; exact where it can be
+    if has_land and not whole:  # the nearest land round the vessels' reach
         work.land_cells += land.size
         try:
             out = _simulate(*args, _nearest_land(land, r0, c0), True, *tail, origin=(r0, c0))
         except LeftWindow:
-            work.fallbacks += 1
+            pass
     if out is None:  # the whole chart, as before windows (a chart of no land needs no map)
+        if not whole:  # the window had no land, or a vessel left where it is exact
+            land = np.asarray(grid.land_fraction >= threshold, dtype=bool)
+            has_land = bool(land.any())
+            work.fallbacks += has_land
         near = np.zeros((1, 1, 2), dtype=np.int64)
         if has_land:
-            if part:
-                land = np.asarray(grid.land_fraction >= threshold, dtype=bool)
             work.land_cells += land.size
             near = _nearest_land(land, 0, 0)
         out = _simulate(*args, near, has_land, *tail)
