@@ -50,6 +50,7 @@ def test_window_nearest_land_is_the_whole_charts_where_it_holds(seed):
         land = rng.random((rows, cols)) < rng.uniform(0.005, 0.1)
         land[0, 0] = True
     whole = simulate._nearest_land(land, 0, 0)
+    lists = simulate._land_candidates(whole, 0.7, 0, 0, rows, cols)
     held = 0
     for _ in range(20):
         r0, c0 = int(rng.integers(0, rows - 2)), int(rng.integers(0, cols - 2))
@@ -65,6 +66,11 @@ def test_window_nearest_land_is_the_whole_charts_where_it_holds(seed):
                                            rows, cols):  # fmt: skip
                     held += 1
                     assert (lr, lc) == tuple(whole[r0 + r, c0 + c])
+        # a cell's land candidates where they are marked exact: the whole chart's
+        part_lists = simulate._land_candidates(near, 0.7, r0, c0, rows, cols)
+        exact = part_lists[1] >= 0
+        for mine, chart in zip(part_lists, lists, strict=True):
+            np.testing.assert_array_equal(mine[exact], chart[r0:r1, c0:c1][exact])
     assert held > 0
 
 
