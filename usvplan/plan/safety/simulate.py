@@ -47,6 +47,7 @@ import os
 from collections.abc import Callable
 from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -495,7 +496,7 @@ def _simulate(
         _check_block(pos, first, count, steps, dt, occ, cell, lands, n_lands, floor2, r0, c0,
                      has_land, sep, every, rec, rec_t, rec_sep, ground, clear2, breach, best,
                      scalars)  # fmt: skip
-        return scalars[2] == 0.0
+        return bool(scalars[2] == 0.0)
 
     _pipeline(steps + 1, buffers, move, check)
     if scalars[2] != 0.0:
@@ -722,12 +723,14 @@ def simulate_fleet(
     cur = grid_current(grid)
     args = (wxy, wt, ws, wn, vmax, float(max_turn_rate_rad_s), float(dt_s), float(lookahead_m),
             float(t_end), occ, cell)  # fmt: skip
-    tail = (sep if nv > 1 else -1.0, every, *(() if cur is None else (cur,)))
+    tail: tuple[float, int] = (sep if nv > 1 else -1.0, every)
+    flow: dict[str, Any] = {} if cur is None else {"cur": cur}  # a test reference takes none
     out = None
     if has_land and not whole:  # the nearest land round the vessels' reach
         work.land_cells += land.size
         try:
-            out = _simulate(*args, _nearest_land(land, r0, c0), True, *tail, origin=(r0, c0))
+            out = _simulate(*args, _nearest_land(land, r0, c0), True, *tail, **flow,
+                            origin=(r0, c0))  # fmt: skip
         except LeftWindow:
             pass
     if out is None:  # the whole chart, as before windows (a chart of no land needs no map)
@@ -739,7 +742,7 @@ def simulate_fleet(
         if has_land:
             work.land_cells += land.size
             near = _nearest_land(land, 0, 0)
-        out = _simulate(*args, near, has_land, *tail)
+        out = _simulate(*args, near, has_land, *tail, **flow)
     rec, rec_t, rec_sep, ground, clear, info = out
     names = [tr.name for tr in tracks]
     traces = tuple(
