@@ -11,6 +11,15 @@ import pytest
 from usvplan.cli.main import main
 
 SHARED = Path(__file__).resolve().parents[2] / "shared"
+REALTIME_MODULES = ("test_sail_", "test_export_upload", "test_cli_upload", "test_batch")
+"""Modules whose tests sail boats in scaled wall time or start Dask clusters: ``realtime``."""
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """Mark the wall-clock tests ``realtime`` (.ci/run keeps them off a busy machine)."""
+    for item in items:
+        if item.module is not None and item.module.__name__.startswith(REALTIME_MODULES):
+            item.add_marker(pytest.mark.realtime)
 
 
 @dataclass
