@@ -44,9 +44,9 @@ def tiny_triangle_run(base: Path) -> Path:
     separation (the default is half the 20 m spacing): the sim-boats' turns on this 10-cell
     map (2 m acceptance radius, a cross current, one boat 10 % slow) bring the two followers
     to 9.7-9.9 m at times, within 0.3 m of a 10 m rule, so about one voyage in three was held.
-    The run tests test the supervisor on a plan with room to correct; that the planner's
-    separation allowance (a unicycle's tracking error) is smaller than these boats' is noted
-    on issue 19.
+    The paper's followers keep no separation allowance (they reproduce Tables 4-6; the track
+    followers keep twice the sim-boat's tracking error, issue 19), so the run tests test the
+    supervisor on a plan with room to correct.
     """
     chart = draw_chart(ROOT / "charts" / "paper_10x10.txt", base / "p10.png")
     grid = base / "p10.grid.npz"
