@@ -8,7 +8,12 @@ near 30.5 N, so ``usvplan plan`` writes real missions and fences for it.
 from __future__ import annotations
 
 import contextlib
+import os
+import signal
+import subprocess
+import sys
 import threading
+import time
 from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any
@@ -93,3 +98,29 @@ def connect_args(connections: Sequence[str], names: Sequence[str] = NAMES) -> li
     for name, connection in zip(names, connections, strict=True):
         out += ["--connect", f"{name}={connection}"]
     return out
+
+
+def _ctrl_c_default() -> None:
+    """In the child before exec: SIGINT as at a terminal (Python raises KeyboardInterrupt)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
+def started_run_process(run_dir: Path, connections: Sequence[str], *args: str
+                        ) -> subprocess.Popen[str]:
+    """``usvplan run RUN --upload ARGS`` as a process, returned once it says the fleet started.
+
+    Its SIGINT is as at a terminal even where pytest runs as a shell's background job (which
+    inherits SIGINT ignored), so a test can stop it as Ctrl-C would.
+    """
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "usvplan.cli.main", "run", str(run_dir), "--upload", *args,
+         *connect_args(connections)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+        stdin=subprocess.DEVNULL, text=True, env=os.environ | {"PYTHONUNBUFFERED": "1"},
+        preexec_fn=_ctrl_c_default)  # fmt: skip
+    deadline = time.monotonic() + 60
+    assert proc.stdout is not None
+    while time.monotonic() < deadline:
+        line = proc.stdout.readline()
+        if "fleet started" in line or not line:
+            break
+    return proc

@@ -6,15 +6,13 @@ import io
 import json
 import os
 import signal
-import subprocess
-import sys
 import threading
 import time
 
 import pytest
 from conftest import assert_one_line_error
 from mcap.reader import make_reader
-from sail_runs import NAMES, connect_args, sim_boats, tiny_triangle_run
+from sail_runs import NAMES, connect_args, sim_boats, started_run_process, tiny_triangle_run
 
 from usvplan.errors import SafetyError
 from usvplan.sail.link import MODE_AUTO, MODE_LOITER
@@ -138,25 +136,11 @@ def test_bad_input_exits_2_and_sends_nothing(run_dir, run_cli, tmp_path):
     assert not list(run_dir.glob("voyage-*.mcap.*"))  # no half-written log
 
 
-def _ctrl_c_default() -> None:
-    """In the child before exec: SIGINT as at a terminal (Python raises KeyboardInterrupt)."""
-    signal.signal(signal.SIGINT, signal.SIG_DFL)
-
-
 def test_ctrl_c_holds_every_vessel_and_finishes_the_log(run_dir):
     with sim_boats([{}, {}, {}], time_scale=5.0) as (connections, boats, _):
         before = set(run_dir.glob("voyage-*.mcap"))
-        proc = subprocess.Popen(
-            [sys.executable, "-m", "usvplan.cli.main", "run", str(run_dir), "--upload",
-             *connect_args(connections)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-            stdin=subprocess.DEVNULL, text=True, env=os.environ | {"PYTHONUNBUFFERED": "1"},
-            preexec_fn=_ctrl_c_default)  # a shell's background job inherits SIGINT ignored
+        proc = started_run_process(run_dir, connections)
         try:
-            deadline = time.monotonic() + 60
-            while time.monotonic() < deadline:
-                line = proc.stdout.readline()
-                if "fleet started" in line or not line:
-                    break
             time.sleep(0.5)
             assert [b.view().mode for b in boats] == [MODE_AUTO] * 3
             proc.send_signal(signal.SIGINT)

@@ -18,7 +18,7 @@ import time
 import pytest
 from conftest import assert_one_line_error
 from mcap.reader import make_reader
-from sail_runs import NAMES, connect_args, sim_boats, tiny_triangle_run
+from sail_runs import NAMES, connect_args, sim_boats, started_run_process, tiny_triangle_run
 
 from usvplan.sail.command_socket import SOCKET_NAME, CommandBox, send_command
 from usvplan.sail.link import MODE_AUTO, MODE_LOITER
@@ -187,17 +187,8 @@ def test_sigterm_is_ctrl_c_every_vessel_in_loiter(run_dir):
 
     with sim_boats([{}, {}, {}], time_scale=5.0) as (connections, boats, _):
         before = set(run_dir.glob("voyage-*.mcap"))
-        proc = subprocess.Popen(
-            [sys.executable, "-m", "usvplan.cli.main", "run", str(run_dir), "--upload",
-             "--resume", "command", *connect_args(connections)], stdout=subprocess.PIPE,
-            stderr=subprocess.PIPE, stdin=subprocess.DEVNULL, text=True,
-            env=os.environ | {"PYTHONUNBUFFERED": "1"})
+        proc = started_run_process(run_dir, connections, "--resume", "command")
         try:
-            deadline = time.monotonic() + 60
-            while time.monotonic() < deadline:
-                line = proc.stdout.readline()
-                if "fleet started" in line or not line:
-                    break
             time.sleep(0.5)
             assert [b.view().mode for b in boats] == [MODE_AUTO] * 3
             proc.send_signal(signal.SIGTERM)  # a service stopped

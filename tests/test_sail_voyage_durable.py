@@ -2,16 +2,13 @@
 
 from __future__ import annotations
 
-import os
 import signal
-import subprocess
-import sys
 import time
 
 import pytest
 from mcap.records import Message
 from mcap.stream_reader import StreamReader
-from sail_runs import NAMES, connect_args, sim_boats, tiny_triangle_run
+from sail_runs import NAMES, sim_boats, started_run_process, tiny_triangle_run
 
 from usvplan.sail.link import MODE_AUTO
 from usvplan.sail.voyage_log import FLUSH_S, VoyageLog
@@ -65,17 +62,8 @@ def run_dir(tmp_path_factory):
 def test_sigkill_mid_voyage_leaves_a_log_read_to_its_last_second(run_dir, run_cli):
     with sim_boats([{}, {}, {}], time_scale=5.0) as (connections, boats, _):
         before = set(run_dir.iterdir())
-        proc = subprocess.Popen(
-            [sys.executable, "-m", "usvplan.cli.main", "run", str(run_dir), "--upload",
-             "--resume", "end", *connect_args(connections)], stdout=subprocess.PIPE,
-            stderr=subprocess.PIPE, stdin=subprocess.DEVNULL, text=True,
-            env=os.environ | {"PYTHONUNBUFFERED": "1"})
+        proc = started_run_process(run_dir, connections, "--resume", "end")
         try:
-            deadline = time.monotonic() + 60
-            while time.monotonic() < deadline:
-                line = proc.stdout.readline()
-                if "fleet started" in line or not line:
-                    break
             time.sleep(3.0)
             assert [b.view().mode for b in boats] == [MODE_AUTO] * 3  # sailing
             killed_ns = time.time_ns()
