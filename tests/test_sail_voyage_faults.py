@@ -289,3 +289,41 @@ def test_fuzzed_links_never_crash_run_and_leave_the_fleet_in_loiter(run_dir):
     assert "error" not in result, repr(result.get("error"))
     assert result["outcome"].status in ("complete", "held", "ended")
     assert [v.mode for v in views] == [MODE_LOITER] * 3
+
+
+def drop_loiter_commands(count):
+    """A mangle that drops the first ``count`` DO_SET_MODE LOITER commands sent to its boat."""
+    parser = mavlink2.MAVLink(None)
+    left = {"n": count}
+
+    def mangle(data, up):
+        if not up or left["n"] <= 0:
+            return [data]
+        msgs = parser.parse_buffer(data) or []
+        if any(m.get_type() == "COMMAND_LONG" and m.command == mavlink2.MAV_CMD_DO_SET_MODE
+               and int(m.param2) == MODE_LOITER for m in msgs):
+            left["n"] -= 1
+            return []
+        return [data]
+
+    return mangle, left
+
+
+def test_an_unanswered_loiter_at_the_end_is_sent_again_until_the_boat_loiters(run_dir):
+    plan = load_voyage_plan(run_dir, list(NAMES))
+    with sim_boats([{}, {}, {}], time_scale=40.0) as (connections, boats, _), \
+            relayed(connections) as relays:
+        links = dict(zip(NAMES, [r.connection for r in relays], strict=True))
+        thread, result = in_thread(plan, links, opts(ResumePolicy("end")))
+        wait_for(lambda: [b.view().mode for b in boats] == [MODE_AUTO] * 3)
+        # more LOITERs lost than one command's re-sends (4 tries)
+        relays[1].mangle, left = drop_loiter_commands(6)
+        wait_for(lambda: send_command(run_dir, "end").startswith("ok"), 10.0)
+        thread.join(timeout=60)
+        modes = [b.view().mode for b in boats]
+    assert "error" not in result, repr(result.get("error"))
+    assert left["n"] == 0
+    assert modes == [MODE_LOITER] * 3
+    logs = [d["message"] for topic, _, d in read_log(result["outcome"].log_path)
+            if topic == "/log"]
+    assert any("every vessel in LOITER (confirmed after re-sending)" in m for m in logs), logs

@@ -53,7 +53,7 @@ import queue
 import sys
 import threading
 import time
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TextIO
@@ -71,6 +71,7 @@ from usvplan.sail.link import (
     MAV_CMD_MISSION_START,
     MODE_AUTO,
     MODE_LOITER,
+    CommandResult,
     VesselState,
 )
 from usvplan.sail.live_table import LiveTable
@@ -82,6 +83,9 @@ from usvplan.sail.voyage_log import Tap, VoyageLog, voyage_file_name
 from usvplan.sail.voyage_state import VoyageTracker
 
 LOG = logging.getLogger(__name__)
+
+#: Wall seconds a voyage's end keeps re-sending LOITER to a vessel that did not answer it.
+LEAVE_LOITERING_S = 15.0
 
 __all__ = ["ResumePolicy", "RunOptions", "VoyageOutcome", "run_voyage"]
 
@@ -239,6 +243,7 @@ class _Voyage:
                             {t.name: t.top_speed_mps for t in plan.tracks})
         self.reheld: dict[str, float] = {}
         self.held_at = math.inf
+        self.unconfirmed: set[str] = set()  # vessels whose last LOITER was not acknowledged
         limits = RuleLimits(
             link_timeout_s=options.link_timeout_s, min_separation_m=plan.min_separation_m,
             off_track_m=options.off_track_m if options.off_track_m else plan.off_track_m,
@@ -414,13 +419,43 @@ class _Voyage:
             self.reheld.update(dict.fromkeys(strays, now))
             modes = ", ".join(f"{n} in {states[n].mode_name}" for n in strays)
             self.say("warning", f"{modes} while the fleet is held: LOITER again")
-            self.fleet.set_mode_all(MODE_LOITER, names=strays)
+            self._loiter(strays)
+
+    def _loiter(self, names: Sequence[str] | None = None) -> dict[str, CommandResult]:
+        """LOITER to ``names`` (every vessel); who did not acknowledge it is kept."""
+        results = self.fleet.set_mode_all(MODE_LOITER, names=names)
+        for name, r in results.items():
+            (self.unconfirmed.discard if r.ok else self.unconfirmed.add)(name)
+        return results
+
+    def leave_loitering(self, within_s: float = LEAVE_LOITERING_S) -> None:
+        """At the voyage's end: LOITER again to every vessel whose LOITER went unanswered.
+
+        Each is confirmed by an acknowledgement or by a heartbeat in LOITER sent after the
+        first one went out; after ``within_s`` wall seconds the rest are named in a warning.
+        """
+        if not self.moving or not self.unconfirmed:
+            return
+        since = time.monotonic()
+        while self.unconfirmed and time.monotonic() - since < within_s:
+            states = self._states()
+            self.unconfirmed -= {n for n in self.unconfirmed
+                                 if (st := states[n]).heartbeat_s is not None
+                                 and st.heartbeat_s > since + 0.5
+                                 and st.custom_mode == MODE_LOITER}
+            if self.unconfirmed:
+                self._loiter(sorted(self.unconfirmed))
+        if self.unconfirmed:
+            self.say("warning", f"{', '.join(sorted(self.unconfirmed))} not seen in LOITER "
+                                f"{within_s:g} s after the voyage ended: check them")
+        else:
+            self.say("info", "every vessel in LOITER (confirmed after re-sending)")
 
     def hold_all(self, why: str, detail: str) -> None:
         """LOITER to every vessel (acknowledged or reported)."""
         if not self.moving:
             return
-        results = self.fleet.set_mode_all(MODE_LOITER)
+        results = self._loiter()
         failed = [r.line() for r in results.values() if not r.ok]
         self.say("warning" if failed else "info",
                  f"{why}: fleet in LOITER ({detail})" +
@@ -483,6 +518,7 @@ def run_voyage(plan: VoyagePlan, connections: Mapping[str, str], options: RunOpt
                 voyage.hold_all("stopped", f"{type(exc).__name__}: {exc}")
                 raise
             finally:
+                voyage.leave_loitering()
                 for line in fleet.signing_lines():  # what signing let in and kept out
                     voyage.say("info", line)
             log.set_status(status, "; ".join(
