@@ -328,7 +328,7 @@ def _wait_for(voyages: dict[int, Voyage], lead: Voyage, order: list[int], room_m
     s_m = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(lead.xy_m, axis=0).T))])
     for f in order:
         got = voyages[f + 1]
-        lag = got.arrive_s - lead.arrive_s
+        lag = got.arrive_s - lead.depart_s  # behind the formation moving on (after a wait)
         if lag[-1] <= LAG_TOL_S:
             continue
         on_time = np.flatnonzero(lag <= LAG_TOL_S)

@@ -422,9 +422,11 @@ def _mark_conflicts(ctx: FleetContext, pos: _F, share: _F, room: _F,
     """Lower the room where legs graze land, back up, or bring two vessels too close.
 
     With ``timed_apart`` (the followers then sail a time gap behind,
-    :mod:`usvplan.plan.fleet.time_gap`) a leg on which every follower involved
-    is single file already is no conflict for backing up or separation: there
-    the follower waits or slows on its track instead.
+    :mod:`usvplan.plan.fleet.time_gap`) a leg on which a follower is single file
+    already is no conflict for backing up, nor for separation from any vessel:
+    there its clock keeps the separation (it waits or slows on its track, or
+    the follower behind it waits on its own path), so the other follower of
+    the pair keeps its slot instead of giving way into the file too.
 
     Returns
     -------
@@ -447,8 +449,8 @@ def _mark_conflicts(ctx: FleetContext, pos: _F, share: _F, room: _F,
     for a in range(nf + 1):
         for b in range(a + 1, nf + 1):
             bad = _close_pairs(pos[a], pos[b], sep_m)
-            if timed_apart:
-                bad &= ~(on_file[b - 1] & (on_file[a - 1] if a else True))
+            if timed_apart:  # a follower single file there keeps its distance by its clock
+                bad &= ~(on_file[b - 1] | (on_file[a - 1] if a else False))
             if not bad.any():
                 continue
             conflicts += int(bad.sum())
