@@ -17,6 +17,7 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
+from numpy.typing import NDArray
 
 from usvplan.frames import GeoFrame
 from usvplan.plan.fleet.ground_speed import Flow, check_water_speeds
@@ -97,9 +98,46 @@ def clearance_m(grid: Grid, land_m: float, timed: Sequence[TimedTrack]) -> float
     return best
 
 
+def tick_weights_s(t_s: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The stretch of the voyage each tick stands for: half the gap to each neighbour, seconds.
+
+    The ends stand for a whole gap (as if the ticks went on at the same step),
+    so evenly spaced ticks weigh the same and a time-weighted mean is the plain
+    mean; where the ticks crowd (the union of several vessels' own clocks, a
+    time gap apart) each counts for the time it covers, not once.
+
+    Examples
+    --------
+    >>> tick_weights_s(np.array([0.0, 1.0, 2.0])).tolist()
+    [1.0, 1.0, 1.0]
+    >>> tick_weights_s(np.array([0.0, 1.0, 1.1, 2.1])).tolist()
+    [1.0, 0.55, 0.55, 1.0]
+    """
+    t = np.asarray(t_s, dtype=np.float64)
+    if t.shape[0] < 2:
+        return np.ones(t.shape[0])
+    gaps = np.diff(t)
+    ext = np.concatenate([gaps[:1], gaps, gaps[-1:]])
+    return np.asarray(0.5 * (ext[:-1] + ext[1:]), dtype=np.float64)
+
+
+def time_mean(values: NDArray[np.generic], t_s: NDArray[np.float64]) -> float:
+    """Mean over the voyage's time and its followers of ``values`` (ticks x followers).
+
+    Of a boolean mask: the share of the time it holds.
+    """
+    m = np.asarray(values, dtype=np.float64).reshape(np.shape(t_s)[0], -1)
+    w = tick_weights_s(t_s)
+    return float((w @ m).sum() / (w.sum() * m.shape[1]))
+
+
 def formation_figures(motion: FleetMotion, tolerance_m: float) -> tuple[float, float, float]:
-    """Formation error mean and max (metres) and the share of ticks out of formation."""
+    """Formation error mean (over time) and max, metres, and the share of time out of formation.
+
+    Each tick counts for the time it covers (:func:`tick_weights_s`).
+    """
     err = motion.formation_error_m
     if err.size == 0:
         return 0.0, 0.0, 0.0
-    return float(err.mean()), float(err.max()), float(np.mean(err > tolerance_m))
+    t = motion.tick_times_s
+    return time_mean(err, t), float(err.max()), time_mean(err > tolerance_m, t)

@@ -34,7 +34,7 @@ from numpy.typing import NDArray
 from usvplan.errors import ParameterError, PlanningError, SafetyError
 from usvplan.plan.colony.lfaco import AcoResult, plan_leader
 from usvplan.plan.current import fleet_water_speed_mps, water_of
-from usvplan.plan.fleet.checks import clearance_m, formation_figures, gate, plan_tracks
+from usvplan.plan.fleet.checks import clearance_m, formation_figures, gate, plan_tracks, time_mean
 from usvplan.plan.fleet.followers import follower_index_of
 from usvplan.plan.fleet.grid_fleet import followers_for, plan_grid_followers
 from usvplan.plan.fleet.ground_speed import Flow
@@ -353,8 +353,8 @@ def _resolved(setup: FleetSetup, motion: FleetMotion) -> dict[str, object]:
 def _out_share_with_room(ctx: FleetContext, motion: FleetMotion) -> float:
     """Share of the voyage out of formation where the water had room for it (issue 20).
 
-    As ``out_of_formation_share`` (follower ticks off their slot by more than the
-    tolerance, over all follower ticks), counting only the ticks where the
+    As ``out_of_formation_share`` (the time followers are off their slot by more
+    than the tolerance, over the voyage's time), counting only the ticks where the
     leader's cell has room for the formation's width
     (:func:`usvplan.plan.track.clearance.room_mask`). 0 is what a crew expects.
     """
@@ -370,7 +370,7 @@ def _out_share_with_room(ctx: FleetContext, motion: FleetMotion) -> float:
     roomy = room_mask(ctx.grid.occupancy[window.slices], half_cells)
     has_room = roomy[lead[:, 0] - window.r0, lead[:, 1] - window.c0]
     out = err.reshape(err.shape[0], -1) > ctx.setup.tolerance_m
-    return float(np.mean(out & has_room[:, None]))
+    return time_mean(out & has_room[:, None], motion.tick_times_s)
 
 
 def _seed_of(rng: np.random.Generator) -> int:
