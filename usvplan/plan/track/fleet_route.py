@@ -57,6 +57,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from numpy.typing import NDArray
 from scipy.ndimage import distance_transform_edt
+from scipy.spatial import cKDTree
 from skimage.graph import MCP_Geometric
 
 from usvplan.frames import xy_m_to_grid_f
@@ -421,10 +422,8 @@ def room_report(grid: Grid, plain: LeaderRoute, route: LeaderRoute,
     """
     s, pts = _along(route.xy_m, ROOM_STEP_CELLS * grid.cell_size_m)
     ref = _along(plain.xy_m, 0.25 * ROOM_STEP_CELLS * grid.cell_size_m)[1]
-    off = np.empty(pts.shape[0])
-    for i in range(0, pts.shape[0], 256):  # nearest point of the dense plain route, in blocks
-        d = pts[i:i + 256, None, :] - ref[None, :, :]
-        off[i:i + 256] = np.sqrt((d * d).sum(axis=2).min(axis=1))
+    # the nearest point of the dense plain route (a k-d tree: the route's length, not its square)
+    off = np.asarray(cKDTree(ref).query(pts)[0], dtype=np.float64)
     away = off > 0.25 * half_width_m
     stretches = []
     edges = np.flatnonzero(np.diff(np.concatenate([[0], away.astype(np.int8), [0]])))
