@@ -44,7 +44,7 @@ import logging
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -59,6 +59,7 @@ from usvplan.plan.colony.heuristic import (
     time_to_go,
     unreachable_cells,
 )
+from usvplan.plan.colony.window import ColonyWindow, colony_window
 from usvplan.plan.current import Water
 from usvplan.plan.jit import kernel
 from usvplan.plan.moves import DIRECTIONS_RC, STEP_LENGTH
@@ -103,6 +104,9 @@ class AcoResult:
         Its travel time at the planned speed through the water, in the current if any.
     move_time_s : (n - 1,) float64 or None
         The time of each of its moves, seconds (summing to ``time_s``).
+    colony_cells : int
+        Cells the colony's per-cell state covered: the start's water and a rim
+        (:mod:`usvplan.plan.colony.window`), not the whole chart.
     """
 
     cells: CellPath | None
@@ -118,6 +122,7 @@ class AcoResult:
     length_m: float | None = None
     time_s: float | None = None
     move_time_s: NDArray[np.float64] | None = None
+    colony_cells: int = 0
 
 
 @dataclass(frozen=True, slots=True)
@@ -323,13 +328,26 @@ def run_colony(
     """
     t0 = time.perf_counter()
     occ, coord = _check_inputs(occupancy, coordination, start, goal)
-    costs = move_costs(water, occ) if water is not None and water.flowing else None
+    free_all = int((~occ).sum())
+    win = colony_window(occ, (start.row, start.col), (goal.row, goal.col))
+    if win is None:
+        raise PlanningError(
+            f"goal cell ({goal.row}, {goal.col}) cannot be reached from start cell "
+            f"({start.row}, {start.col}) through water; pick both in the same water region"
+        )
+    # every per-cell array below covers the window only (the results are the chart's)
+    flowing = water is not None and water.flowing
+    occ, coord = win.crop(occ), win.crop(coord)
+    if water is not None:
+        water = replace(water, current_mps=win.crop(water.current_mps))
+    costs = move_costs(water, occ) if water is not None and flowing else None
     rng = np.random.default_rng(rng)
-    start_rc = (start.row, start.col)
-    goal_rc = (goal.row, goal.col)
+    start_rc = win.to_window((start.row, start.col))
+    goal_rc = win.to_window((goal.row, goal.col))
+    outside = free_all - int((~occ).sum())  # free cells outside: water the start cannot reach
 
     # d(j, E) and reachability; the geodesic field is needed either way for the check
-    first = rule if isinstance(rule, ColonyRule) else rule(int((~occ).sum()))
+    first = rule if isinstance(rule, ColonyRule) else rule(free_all)
     use_coord = first.walk.use_coordination
     geo = heuristic_field("geodesic", occ, coord, goal_rc, use_coordination=use_coord)
     if not math.isfinite(geo[start_rc]):
@@ -360,12 +378,14 @@ def run_colony(
             occ, coord, start_rc, goal_rc, use_coordination=use_coord,
             closed=unreachable_cells(reach, occ),
         )  # fmt: skip
+        n_closed = int(closed.sum()) + outside
     else:
         closed = np.zeros_like(occ)
-    n_closed = int(closed.sum())
-    open_cells = int((~occ).sum()) - n_closed
+        n_closed = 0
+    open_cells = free_all - n_closed
     rule = rule if isinstance(rule, ColonyRule) else rule(open_cells)
-    logger.debug("colony: %d open cells, %d closed as dead ends", open_cells, n_closed)
+    logger.debug("colony: %d open cells, %d closed as dead ends; state on %d of the chart's "
+                 "%d cells", open_cells, n_closed, win.cells, np.size(occupancy))
 
     # pheromone bounds and initial value (eq. 17)
     a, b = rule.weight_length, rule.weight_turns
@@ -403,7 +423,7 @@ def run_colony(
             walk = walk_colony(occ, coord, closed, dist, tau, start_rc, goal_rc, seeds,
                                rule.walk, stamp=stamp, mark0=1 + (it - 1) * ants,
                                move_cost=costs)  # fmt: skip
-            record, it_best, it_worst, s_all = _score(walk, a, b, it)
+            record, it_best, it_worst, s_all = _score(walk, a, b, it, win)
             deposit = np.zeros(ants, dtype=np.float64)
             best_extra = 0.0
             worst_take = 0.0
@@ -412,13 +432,13 @@ def run_colony(
                 s_b = float(s_all[it_best])
                 if best_s is None or s_b < best_s - _INDEX_TOL:
                     best_s = s_b
-                    best_cells = walk.path(it_best).astype(np.int64)
+                    best_cells = win.to_chart(walk.path(it_best))
                     best_len = float(walk.length_cells[it_best])
                     best_turns = int(walk.turns[it_best])
                     best_iter = it
                     tmin, tmax = bounds(best_s, best_cells.shape[0])
                 if follower_index is not None:
-                    f_k = follower_index(walk.path(it_best).astype(np.int64))
+                    f_k = follower_index(win.to_chart(walk.path(it_best)))
                     if f_k is not None and f_k > 0 and math.isfinite(f_k):
                         best_extra += q_dep / f_k  # eq. 12, 14
                 s_w = float(s_all[it_worst])
@@ -445,7 +465,9 @@ def run_colony(
         logger.warning(
             "colony interrupted after %d iterations; keeping the best path", len(history)
         )
-    length_m, time_s, move_time_s = _timing(best_cells, water, costs)
+    length_m, time_s, move_time_s = _timing(
+        None if best_cells is None else best_cells - np.array([win.r0, win.c0]), water, costs
+    )
     return AcoResult(
         cells=None if best_cells is None else CellPath(best_cells),
         best_index=best_s,
@@ -460,6 +482,7 @@ def run_colony(
         length_m=length_m,
         time_s=time_s,
         move_time_s=move_time_s,
+        colony_cells=win.cells,
     )
 
 
@@ -481,11 +504,12 @@ def _timing(
 
 
 def _score(
-    walk: ColonyWalk, a: float, b: float, iteration: int
+    walk: ColonyWalk, a: float, b: float, iteration: int, win: ColonyWindow
 ) -> tuple[IterationRecord, int, int, NDArray[np.float64]]:
     """Index S_k of every ant (eq. 13), the iteration's best and worst, and its record.
 
-    In a current the length L_k is the walk's time index (still-water cells).
+    In a current the length L_k is the walk's time index (still-water cells). The
+    record's cells are in the chart's frame (the walk's in the window's).
     """
     span = walk.length_cells if walk.cost_cells is None else walk.cost_cells
     s_all = a * span + b * walk.turns.astype(np.float64)
@@ -506,7 +530,7 @@ def _score(
         arrived=n_arr,
         dead=walk.ants - n_arr,
         ants=walk.ants,
-        best_cells_rc=walk.path(k_best).astype(np.int64),
+        best_cells_rc=win.to_chart(walk.path(k_best)),
     )
     return record, k_best, k_worst, s_all
 
