@@ -469,16 +469,18 @@ def _chart_rgb(grid: Grid) -> NDArray[np.uint8]:
     """``(rows, cols, 4)`` RGBA bytes of the chart: water, T^h cells, obstacles.
 
     Bytes, as matplotlib turns float colours into (``int(255 * c)``), so the
-    image resamples in bytes, without a float copy at the output's size.
+    image resamples in bytes, without a float copy at the output's size; each
+    cell's colour is looked up in a palette of those bytes by its kind.
     """
-    image = np.empty((grid.rows, grid.cols, 3), dtype=float)
-    image[:] = WATER_RGB
-    image[grid.coordination & ~grid.occupancy] = COORDINATION_RGB
-    image[grid.occupancy] = LAND_RGB
+    kind = np.zeros((grid.rows, grid.cols), dtype=np.uint8)  # 0 water
+    kind[grid.coordination & ~grid.occupancy] = 1
+    kind[grid.occupancy] = 2
     if grid.shallow is not None:
-        image[grid.shallow] = SHALLOW_RGB  # water, but too shallow for the fleet's draft
-    rgba = np.full((grid.rows, grid.cols, 4), 255, dtype=np.uint8)
-    rgba[:, :, :3] = (image * 255).astype(np.uint8)
+        kind[grid.shallow] = 3  # water, but too shallow for the fleet's draft
+    colours = np.array([WATER_RGB, COORDINATION_RGB, LAND_RGB, SHALLOW_RGB], dtype=float)
+    palette = np.full((4, 4), 255, dtype=np.uint8)
+    palette[:, :3] = (colours * 255).astype(np.uint8)
+    rgba: NDArray[np.uint8] = palette[kind]
     return rgba
 
 
