@@ -13,7 +13,7 @@ from __future__ import annotations
 import base64
 import json
 import math
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from importlib import resources
 from typing import Any
 
@@ -203,7 +203,20 @@ def scene_update(
     return {"deletions": deletions, "entities": list(entities)}
 
 
-def grid_message(grid: Grid, t_ns: int) -> Json:
+_GRID_CELL = np.dtype(
+    [
+        ("land_fraction", "<f4"),
+        ("occupancy", "u1"),
+        ("coordination", "u1"),
+        ("red", "u1"),
+        ("green", "u1"),
+        ("blue", "u1"),
+        ("alpha", "u1"),
+    ]
+)
+
+
+def grid_message(grid: Grid, t_ns: int, *, with_data: bool = True) -> Json:
     """The chart as a ``foxglove.Grid`` in frame ``chart``.
 
     The grid's corner (pose origin) is the plane frame's origin, the bottom-left
@@ -214,33 +227,10 @@ def grid_message(grid: Grid, t_ns: int) -> Json:
     of land before the expansion rate), ``occupancy`` uint8 (1 = obstacle),
     ``coordination`` uint8 (1 = T^h cell), and ``red``/``green``/``blue``/
     ``alpha`` uint8 chart colours (water, obstacle, T^h) for the 3D panel's
-    RGBA colour mode.
+    RGBA colour mode. ``with_data=False`` leaves ``data`` empty
+    (:func:`grid_message_json` adds it as bytes).
     """
-    dtype = np.dtype(
-        [
-            ("land_fraction", "<f4"),
-            ("occupancy", "u1"),
-            ("coordination", "u1"),
-            ("red", "u1"),
-            ("green", "u1"),
-            ("blue", "u1"),
-            ("alpha", "u1"),
-        ]
-    )
-    occ = grid.occupancy[::-1]
-    coord = grid.coordination[::-1] & ~occ
-    land = np.nan_to_num(grid.land_fraction[::-1], nan=0.0, posinf=1.0, neginf=0.0)
-    cells = np.zeros(occ.shape, dtype=dtype)
-    cells["land_fraction"] = land
-    cells["occupancy"] = occ
-    cells["coordination"] = coord
-    for channel, k in (("red", 0), ("green", 1), ("blue", 2)):
-        value = np.full(occ.shape, round(WATER_RGB[k] * 255), dtype=np.uint8)
-        value[coord] = round(COORDINATION_RGB[k] * 255)
-        value[occ] = round(LAND_RGB[k] * 255)
-        cells[channel] = value
-    cells["alpha"] = 255
-    layout = dtype.fields
+    layout = _GRID_CELL.fields
     assert layout is not None
     fields = [
         {
@@ -248,7 +238,7 @@ def grid_message(grid: Grid, t_ns: int) -> Json:
             "offset": int(layout[name][1]),
             "type": FLOAT32 if name == "land_fraction" else UINT8,
         }
-        for name in dtype.names or ()
+        for name in _GRID_CELL.names or ()
     ]
     s = float(grid.cell_size_m)
     return {
@@ -257,11 +247,48 @@ def grid_message(grid: Grid, t_ns: int) -> Json:
         "pose": identity_pose(),
         "column_count": grid.cols,
         "cell_size": {"x": s, "y": s},
-        "row_stride": grid.cols * dtype.itemsize,
-        "cell_stride": dtype.itemsize,
+        "row_stride": grid.cols * _GRID_CELL.itemsize,
+        "cell_stride": _GRID_CELL.itemsize,
         "fields": fields,
-        "data": base64.b64encode(cells.tobytes()).decode("ascii"),
+        "data": base64.b64encode(_grid_cells(grid)).decode("ascii") if with_data else "",
     }
+
+
+def grid_message_json(grid: Grid, t_ns: int, encode: Callable[[Json], str]) -> bytes:
+    """:func:`grid_message` as JSON text ``encode`` writes it, as UTF-8 bytes.
+
+    The base64 data (no character of which JSON escapes) goes in as bytes, not
+    through the encoder: on a chart of ten million cells it is a 130 MB string.
+    """
+    text = encode(grid_message(grid, t_ns, with_data=False))
+    tail = '"data":""}'
+    if not text.endswith(tail):
+        raise ValueError(f"grid message ends {text[-20:]!r}, not with its data")  # a bug here
+    data = base64.b64encode(_grid_cells(grid))
+    return b"".join([text[:-2].encode("utf-8"), data, b'"}'])
+
+
+def _grid_cells(grid: Grid) -> bytes:
+    """The cells of :func:`grid_message`, bottom row first, as bytes."""
+    occ = grid.occupancy[::-1]
+    coord = grid.coordination[::-1] & ~occ
+    land = np.nan_to_num(grid.land_fraction[::-1], nan=0.0, posinf=1.0, neginf=0.0)
+    kind = occ.astype(np.uint8) * 2  # 0 water, 1 T^h cell, 2 obstacle
+    kind[coord] = 1
+    # occupancy, coordination, red, green, blue, alpha of each kind
+    palette = np.array(
+        [[0, 0, *_bytes(WATER_RGB), 255], [0, 1, *_bytes(COORDINATION_RGB), 255],
+         [1, 0, *_bytes(LAND_RGB), 255]], dtype=np.uint8,
+    )  # fmt: skip
+    cells = np.empty((*occ.shape, _GRID_CELL.itemsize), dtype=np.uint8)
+    cells[..., :4] = np.ascontiguousarray(land, dtype="<f4").view(np.uint8).reshape(*occ.shape, 4)
+    cells[..., 4:] = palette[kind]
+    return cells.tobytes()
+
+
+def _bytes(rgb: RGB) -> list[int]:
+    """A colour's channels as the bytes the chart is drawn in."""
+    return [round(c * 255) for c in rgb]
 
 
 def path_xy_m(cells_rc: ArrayLike, grid: Grid) -> NDArray[np.float64]:

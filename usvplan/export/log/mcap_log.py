@@ -246,7 +246,8 @@ class RunLog:
         """Write the header, the chart, the metadata and the attachments."""
         grid = self._grid
         self._writer.start(profile="", library=f"usvplan {__version__}")
-        self._write(TOPIC_GRID, "foxglove.Grid", self._t0_ns, fm.grid_message(grid, self._t0_ns))
+        self._write_bytes(TOPIC_GRID, "foxglove.Grid", self._t0_ns,
+                          fm.grid_message_json(grid, self._t0_ns, _ENCODER.encode))  # fmt: skip
         self.log(
             "info",
             f"chart {grid.source_name}: {grid.rows} x {grid.cols} cells of "
