@@ -13,8 +13,12 @@ regridded output):
   nearest step); any other dimension besides the two spatial ones must have one step;
 - the spatial axes are 1-D, evenly spaced coordinates: latitude/longitude (``degrees_north``,
   ``degrees_east``: EPSG:4326) or projection x/y whose CRS the ``grid_mapping`` variable gives
-  (``crs_wkt``, ``spatial_ref`` or ``epsg_code``), else ``--current-crs``. Unstructured meshes are
-  refused: export them on a regular grid first.
+  (``crs_wkt``, ``spatial_ref``, ``epsg_code`` or Delft3D FM's ``epsg``), else
+  ``--current-crs``;
+- or UGRID: u and v on the faces of a 2-D mesh (Delft3D FM's ``mesh2d_ucx`` / ``mesh2d_ucy``),
+  the mesh's nodes and face-node table read here and the faces averaged onto the cells by
+  :mod:`usvplan.chart.current.ugrid`. Values on a mesh's nodes or edges and curvilinear grids
+  are refused: export them onto faces or a regular grid first.
 
 Fill values (``_FillValue``, ``missing_value``) are no data; the values are resampled onto the
 grid's cells by area in :mod:`usvplan.chart.current.resample`.
@@ -28,7 +32,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from usvplan.chart.current import resample, units
+from usvplan.chart.current import resample, ugrid, units
 from usvplan.chart.current.spec import CurrentSpec
 from usvplan.chart.gis.cellframe import checked_crs, crs_name
 from usvplan.errors import InputFileError, ParameterError
@@ -80,6 +84,8 @@ def read_netcdf(path: Path, spec: CurrentSpec, grid: Grid) -> NDArray[np.float64
                                    f"{exc})") from None
     with ds:
         u_var, v_var = _variables(path, ds, spec.bands)
+        if u_var.attrs.get("mesh") is not None and "location" in u_var.attrs:
+            return _read_mesh(path, ds, u_var, v_var, spec, grid)
         u_one, v_one = (_one_step(path, var, spec.time) for var in (u_var, v_var))
         if u_one.dims != v_one.dims:
             raise InputFileError(path, f"{u_var.name} and {v_var.name} lie on different grids")
@@ -140,14 +146,62 @@ def _scale(path: Path, var: Any) -> float:
     return scale
 
 
-def _one_step(path: Path, var: Any, time: str | None) -> Any:
-    """``var`` at one time step, reduced to its two spatial dimensions."""
+def _read_mesh(path: Path, ds: Any, u_var: Any, v_var: Any, spec: CurrentSpec,
+               grid: Grid) -> NDArray[np.float64]:  # fmt: skip
+    """The current on the faces of a UGRID mesh (Delft3D FM map files), on the grid's cells."""
+    for var in (u_var, v_var):
+        if var.attrs.get("location") != "face" or var.attrs.get("mesh") != u_var.attrs["mesh"]:
+            raise InputFileError(path, f"variable {var.name} lies on the mesh's "
+                                       f"{var.attrs.get('location')}s; give u and v on its "
+                                       "faces (e.g. Delft3D FM's mesh2d_ucx, mesh2d_ucy)")
+    name = str(u_var.attrs["mesh"])
+    if name not in ds.variables:
+        raise InputFileError(path, f"variable {u_var.name} names mesh {name!r}, which the file "
+                                   "does not hold")
+    topology = ds[name]
+    node_names = str(topology.attrs.get("node_coordinates", "")).split()
+    connectivity = topology.attrs.get("face_node_connectivity") or next(
+        (str(n) for n in ds.variables if ds[n].attrs.get("cf_role") == "face_node_connectivity"
+         and ds[n].attrs.get("mesh") == name), None)  # fmt: skip
+    if len(node_names) != 2 or connectivity is None or connectivity not in ds.variables or any(
+            n not in ds.variables for n in node_names):
+        raise InputFileError(path, f"mesh {name!r} has no node coordinates and face-node "
+                                   "connectivity (UGRID 2-D mesh topology)")
+    planes = []
+    for var in (u_var, v_var):
+        one = _at_time(path, var, spec.time)
+        for dim in one.dims[:-1]:
+            if one.sizes[dim] != 1:
+                raise InputFileError(path, f"variable {var.name} has {one.sizes[dim]} steps "
+                                           f"along {dim!r}; give one layer (depth-averaged)")
+            one = one.isel({dim: 0})
+        planes.append(np.asarray(one.values, dtype=np.float64) * _scale(path, var))
+    conn = ds[connectivity]
+    face_dim = str(u_var.dims[-1])
+    table = np.asarray(conn.transpose(face_dim, ...).values, dtype=np.float64)
+    start = int(conn.attrs.get("start_index", 0))
+    faces = np.where(np.isfinite(table) & (table >= start), table - start, -1).astype(np.int64)
+    x_name, y_name = node_names
+    node_xy = np.stack([np.asarray(ds[x_name].values, dtype=np.float64),
+                        np.asarray(ds[y_name].values, dtype=np.float64)], axis=1)  # fmt: skip
+    crs = _crs(path, ds, u_var, x_name, y_name, spec.crs)
+    return ugrid.faces_to_cells(np.stack(planes), node_xy, faces, crs, grid, what=str(path))
+
+
+def _at_time(path: Path, var: Any, time: str | None) -> Any:
+    """``var`` at the chosen time step (the first without one), if it has a time dimension."""
     time_dim = next((d for d in var.dims if _is_time(var, d)), None)
     if time_dim is not None:
-        var = var.isel({time_dim: _time_index(path, var[time_dim], time)})
-    elif time is not None:
+        return var.isel({time_dim: _time_index(path, var[time_dim], time)})
+    if time is not None:
         raise InputFileError(path, f"--current-time {time}: variable {var.name} has no time "
                                    "dimension")
+    return var
+
+
+def _one_step(path: Path, var: Any, time: str | None) -> Any:
+    """``var`` at one time step, reduced to its two spatial dimensions."""
+    var = _at_time(path, var, time)
     if var.ndim < 2:
         raise InputFileError(path, f"variable {var.name} lies on {tuple(var.dims)}: an "
                                    "unstructured mesh or a series; export the current on a "
@@ -231,11 +285,13 @@ def _crs(path: Path, ds: Any, var: Any, x_dim: str, y_dim: str, option: str | No
     mapping = var.attrs.get("grid_mapping") or var.encoding.get("grid_mapping")
     if mapping is not None and str(mapping) in ds.variables:
         attrs = ds[str(mapping)].attrs
-        for key in ("crs_wkt", "spatial_ref", "proj4", "proj4text", "epsg_code"):
-            if attrs.get(key):
-                text = str(attrs[key])
-                if key == "epsg_code" and not text.upper().startswith("EPSG:"):
-                    text = f"EPSG:{text}"
+        for key in ("crs_wkt", "spatial_ref", "proj4", "proj4text", "epsg_code", "EPSG_code",
+                    "epsg"):
+            text = str(attrs.get(key) or "").strip()
+            if key.lower().startswith("epsg"):  # Delft3D FM writes epsg = 0 when it has none
+                text = text.upper().removeprefix("EPSG:")
+                text = f"EPSG:{text}" if text.isdigit() and int(text) > 0 else ""
+            if text:
                 return crs_name(checked_crs(text, f"{path}: grid_mapping {mapping}"))
     if option is not None:
         return crs_name(checked_crs(option, "--current-crs"))
