@@ -125,3 +125,10 @@ def test_packages_stay_small() -> None:
     crowded = {str(p.relative_to(PACKAGE)): n for p, n in counts.items()
                if n > 16 and p.name != "cli"}
     assert crowded == {}
+
+
+def test_at_most_two_modules_run_long() -> None:
+    # issue 22: modules of one job; the two over 700 lines say why in docs/architecture.md
+    long = sorted(str(p.relative_to(PACKAGE)) for p in PACKAGE.rglob("*.py")
+                  if len(p.read_text().splitlines()) > 700)  # fmt: skip
+    assert len(long) <= 2, long

@@ -26,7 +26,7 @@ def both(grid, plan, monkeypatch, **kw) -> tuple[SimulationResult, SimulationRes
     new = simulate.simulate_fleet(grid, plan, **kw)
     with monkeypatch.context() as m:
         m.setattr(simulate, "_simulate", reference_simulate)  # on the whole chart, as it was
-        m.setattr(simulate, "_land_window", lambda grid, *_: (0, grid.rows, 0, grid.cols))
+        m.setattr(simulate, "land_window", lambda grid, *_: (0, grid.rows, 0, grid.cols))
         old = simulate.simulate_fleet(grid, plan, **kw)
     return new, old
 

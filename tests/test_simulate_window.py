@@ -1,9 +1,10 @@
 """The fleet simulation maps the nearest land round the vessels' reach, not the chart (issue 23).
 
 A run on the window must give the whole chart's results to the bit: its nearest land
-where it holds (:func:`simulate._nearest_holds`, against scipy's transform of the whole
-chart, ties included), every result of the test cases with windows cut down to a few
-cells, and a rerun on the whole chart when a vessel's nearest land lies beyond the window.
+where it holds (:func:`usvplan.plan.safety.land_window.nearest_holds`, against scipy's
+transform of the whole chart, ties included), every result of the test cases with windows
+cut down to a few cells, and a rerun on the whole chart when a vessel's nearest land lies
+beyond the window.
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ from test_corridor import _reach
 from test_plan_simulate import grid_of, plan_of, track
 
 from usvplan.plan.formation import formation_by_name
+from usvplan.plan.safety import land_window as lw
 from usvplan.plan.safety import simulate
 from usvplan.plan.safety.simulate import SimulationWork, simulate_fleet
 from usvplan.types import SimulationResult
@@ -22,7 +24,7 @@ from usvplan.types import SimulationResult
 
 def _whole(grid, plan, monkeypatch, **kw) -> SimulationResult:
     with monkeypatch.context() as m:
-        m.setattr(simulate, "_land_window", lambda grid, *_: (0, grid.rows, 0, grid.cols))
+        m.setattr(simulate, "land_window", lambda grid, *_: (0, grid.rows, 0, grid.cols))
         return simulate_fleet(grid, plan, **kw)
 
 
@@ -49,8 +51,8 @@ def test_window_nearest_land_is_the_whole_charts_where_it_holds(seed):
     else:
         land = rng.random((rows, cols)) < rng.uniform(0.005, 0.1)
         land[0, 0] = True
-    whole = simulate._nearest_land(land, 0, 0)
-    lists = simulate._land_candidates(whole, 0.7, 0, 0, rows, cols)
+    whole = lw.nearest_land(land, 0, 0)
+    lists = lw.land_candidates(whole, 0.7, 0, 0, rows, cols)
     held = 0
     for _ in range(20):
         r0, c0 = int(rng.integers(0, rows - 2)), int(rng.integers(0, cols - 2))
@@ -58,16 +60,16 @@ def test_window_nearest_land_is_the_whole_charts_where_it_holds(seed):
         part = land[r0:r1, c0:c1]
         if not part.any():
             continue
-        near = simulate._nearest_land(part, r0, c0)
+        near = lw.nearest_land(part, r0, c0)
         for r in range(r1 - r0):
             for c in range(c1 - c0):
                 lr, lc = near[r, c]
-                if simulate._nearest_holds(r0 + r, c0 + c, lr, lc, r0, c0, r1 - r0, c1 - c0,
+                if lw.nearest_holds(r0 + r, c0 + c, lr, lc, r0, c0, r1 - r0, c1 - c0,
                                            rows, cols):  # fmt: skip
                     held += 1
                     assert (lr, lc) == tuple(whole[r0 + r, c0 + c])
         # a cell's land candidates where they are marked exact: the whole chart's
-        part_lists = simulate._land_candidates(near, 0.7, r0, c0, rows, cols)
+        part_lists = lw.land_candidates(near, 0.7, r0, c0, rows, cols)
         exact = part_lists[1] >= 0
         for mine, chart in zip(part_lists, lists, strict=True):
             np.testing.assert_array_equal(mine[exact], chart[r0:r1, c0:c1][exact])
@@ -102,8 +104,8 @@ def _corner_plan(rows: int = 30, cols: int = 40):
 @pytest.mark.parametrize("case", ["corner", *range(6)])
 def test_small_windows_give_the_whole_charts_results(monkeypatch, case, pad):
     grid, plan = _corner_plan() if case == "corner" else _random_plan(int(case))
-    monkeypatch.setattr(simulate, "LAND_PAD_CELLS", pad)
-    monkeypatch.setattr(simulate, "TRACK_CELLS", 1)
+    monkeypatch.setattr(lw, "LAND_PAD_CELLS", pad)
+    monkeypatch.setattr(lw, "TRACK_CELLS", 1)
     work = SimulationWork()
     assert_identical(simulate_fleet(grid, plan, work=work), _whole(grid, plan, monkeypatch))
     assert work.land_cells < 2 * grid.rows * grid.cols  # a window, then maybe the chart
@@ -111,7 +113,7 @@ def test_small_windows_give_the_whole_charts_results(monkeypatch, case, pad):
 
 def test_small_windows_are_used_without_a_rerun(monkeypatch):
     grid, plan = _corner_plan(60, 90)
-    monkeypatch.setattr(simulate, "LAND_PAD_CELLS", 8)
+    monkeypatch.setattr(lw, "LAND_PAD_CELLS", 8)
     work = SimulationWork()
     assert_identical(simulate_fleet(grid, plan, work=work), _whole(grid, plan, monkeypatch))
     assert work.fallbacks == 0 and 0 < work.land_cells < grid.rows * grid.cols

@@ -51,11 +51,16 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy import ndimage
 
 from usvplan.plan.formation import slot_offsets
 from usvplan.plan.jit import kernel
 from usvplan.plan.safety.flow_field import current_at, grid_current
+from usvplan.plan.safety.land_window import (
+    land_candidates,
+    land_window,
+    nearest_land,
+    square_dist2,
+)
 from usvplan.types import FleetPlan, Grid, SimulationResult, VesselTrace
 
 _K_HEADING = 3.0  # 1/s, heading-error gain
@@ -131,108 +136,6 @@ def _clock_s(
     if span <= 0.0:
         return float(ws[lo + 1]), lo
     return float(ws[lo] + (t - wt[lo]) / span * (ws[lo + 1] - ws[lo])), lo
-
-
-@kernel
-def _square_dist2(x: float, y: float, r: int, c: int, rows: int, cell: float) -> float:
-    """Squared distance (m²) from plane point (x, y) to the square of cell (r, c).
-
-    The loop keeps squared minima and takes one square root at the end: the
-    square root is monotone and correctly rounded, so ``sqrt(min(a, b))`` is
-    ``min(sqrt(a), sqrt(b))`` to the bit.
-    """
-    x0 = c * cell
-    x1 = x0 + cell
-    y1 = (rows - r) * cell
-    y0 = y1 - cell
-    dx = max(x0 - x, 0.0, x - x1)
-    dy = max(y0 - y, 0.0, y - y1)
-    return dx * dx + dy * dy
-
-
-_FLOOR_CUT_CELLS = 1e-6
-"""Each axis gap of :func:`_land_candidates`'s floor is cut by this much (cells): a
-point's cell comes from a division that may round across an edge by far less."""
-
-
-@kernel
-def _nearest_holds(r: int, c: int, lr: int, lc: int, r0: int, c0: int, h: int, w: int,
-                   rows: int, cols: int) -> bool:  # fmt: skip
-    """Whether land (lr, lc), nearest to (r, c) in a window, is nearer than all outside it.
-
-    The window is ``[r0, r0 + h) x [c0, c0 + w)`` of a ``rows x cols`` chart. Every cell
-    outside it lies past one of its sides that is not the chart's edge, so at least that
-    side's axis gap away: the nearest land found at a distance below the least such gap
-    is the chart's nearest, and scipy's feature transform picks the same one among ties
-    (:func:`simulate_fleet`). No side inside the chart: always.
-    """
-    e = rows + cols  # beyond any distance on the chart
-    if r0 > 0:
-        e = min(e, r - r0 + 1)
-    if r0 + h < rows:
-        e = min(e, r0 + h - r)
-    if c0 > 0:
-        e = min(e, c - c0 + 1)
-    if c0 + w < cols:
-        e = min(e, c0 + w - c)
-    return (r - lr) * (r - lr) + (c - lc) * (c - lc) < e * e
-
-
-@kernel
-def _land_candidates(
-    near: NDArray[np.int64], cell: float, r0: int, c0: int, rows: int, cols: int,
-) -> tuple[NDArray[np.int32], NDArray[np.int32], NDArray[np.float64]]:  # fmt: skip
-    """Per cell, the distinct nearest land cells of it and its 8 neighbours, their count, a floor.
-
-    The clearance of a point is measured to these squares (the 3x3 cells around
-    it and each one's nearest raw land cell); neighbours mostly share their
-    nearest land, so the list holds two or three cells, not nine. The floor
-    (m²) is below the squared distance from any point of the cell to any of
-    them (whole-cell gaps per axis, each cut by :data:`_FLOOR_CUT_CELLS`): a
-    step whose floor is at least the vessel's least clearance so far cannot
-    lower it, so its candidates need not be measured (the same minimum).
-
-    ``near`` covers the window of the ``rows x cols`` chart whose top-left cell is
-    ``(r0, c0)`` and holds chart cells; so do the lists. A cell whose list may differ
-    from the whole chart's (a neighbour, clamped to the chart, outside the window, or
-    one whose nearest land fails :func:`_nearest_holds`) gets count -1. On the whole
-    chart (``r0 = c0 = 0``, the chart's shape) no cell does.
-    """
-    h, w = near.shape[0], near.shape[1]
-    lands = np.zeros((h, w, 9, 2), dtype=np.int32)
-    count = np.zeros((h, w), dtype=np.int32)
-    floor2 = np.zeros((h, w))
-    for r in range(h):
-        for c in range(w):
-            gr, gc = r0 + r, c0 + c
-            m = 0
-            least = np.inf
-            ok = True
-            for dr in range(-1, 2):
-                for dc in range(-1, 2):
-                    rr = min(max(gr + dr, 0), rows - 1)
-                    cc = min(max(gc + dc, 0), cols - 1)
-                    if not (ok and r0 <= rr < r0 + h and c0 <= cc < c0 + w):
-                        ok = False
-                        continue
-                    lr, lc = near[rr - r0, cc - c0, 0], near[rr - r0, cc - c0, 1]
-                    if not _nearest_holds(rr, cc, lr, lc, r0, c0, h, w, rows, cols):
-                        ok = False
-                        continue
-                    seen = False
-                    for k in range(m):
-                        if lands[r, c, k, 0] == lr and lands[r, c, k, 1] == lc:
-                            seen = True
-                    if not seen:
-                        lands[r, c, m, 0] = lr
-                        lands[r, c, m, 1] = lc
-                        m += 1
-                        gap_r = max(abs(gr - lr) - 1 - _FLOOR_CUT_CELLS, 0.0) * cell
-                        gap_c = max(abs(gc - lc) - 1 - _FLOOR_CUT_CELLS, 0.0) * cell
-                        least = min(least, gap_r * gap_r + gap_c * gap_c)
-            count[r, c] = m if ok else -1
-            floor2[r, c] = least
-    return lands, count, floor2
 
 
 @kernel
@@ -418,7 +321,7 @@ def _check_block(
                 if floor2[wr, wc] < clear2[a]:
                     for j in range(n_lands[wr, wc]):
                         lr, lc = lands[wr, wc, j, 0], lands[wr, wc, j, 1]
-                        clear2[a] = min(clear2[a], _square_dist2(xa, ya, lr, lc, rows, cell))
+                        clear2[a] = min(clear2[a], square_dist2(xa, ya, lr, lc, rows, cell))
             for b in range(a + 1, nv):
                 d2 = (xa - pos[b, k, 0]) ** 2 + (ya - pos[b, k, 1]) ** 2
                 min_here2 = min(min_here2, d2)
@@ -467,7 +370,7 @@ def _simulate(
     ``near`` (chart cells) covers the window of the chart whose top-left cell is
     ``origin`` (default: the whole chart, ``occ``'s shape); :class:`LeftWindow` is
     raised, at the step it happens, once a vessel is in a chart cell whose land
-    candidates it does not hold exactly (:func:`_land_candidates`).
+    candidates it does not hold exactly (:func:`~usvplan.plan.safety.land_window.land_candidates`).
     """
     nv = wxy.shape[0]
     steps = int(math.ceil(t_end / dt))
@@ -482,7 +385,7 @@ def _simulate(
     scalars = np.array([0.0, np.inf, 0.0])  # samples recorded, squared best[0], left
     legs = _leg_table(wxy, wn, vmax, rmax)
     r0, c0 = origin
-    lands, n_lands, floor2 = _land_candidates(near, cell, r0, c0, occ.shape[0], occ.shape[1])
+    lands, n_lands, floor2 = land_candidates(near, cell, r0, c0, occ.shape[0], occ.shape[1])
     fstate, istate = _start_state(wxy, wn, legs)
     has_cur = cur is not None
     water = np.zeros((1, 1, 2)) if cur is None else cur
@@ -548,39 +451,6 @@ class SimulationWork:
 
     land_cells: int = 0
     fallbacks: int = 0
-
-
-TRACK_CELLS = 4
-"""Cells a simulated vessel is allowed off its waypoints' bounding box (beyond the lookahead)."""
-LAND_PAD_CELLS = 32
-"""Cells of chart round the vessels' reach in which their nearest land is looked for."""
-
-
-def _land_window(
-    grid: Grid, wxy: NDArray[np.float64], look_m: float
-) -> tuple[int, int, int, int]:  # fmt: skip
-    """Rows ``r0:r1`` and columns ``c0:c1`` of the chart to map the nearest land on.
-
-    The waypoints' cells' bounding box grown by :data:`TRACK_CELLS` plus the lookahead
-    (where the vessels sail) and :data:`LAND_PAD_CELLS` (where their nearest land is looked
-    for), within the chart.
-    """
-    cell = float(grid.cell_size_m)
-    xy = wxy.reshape(-1, 2)
-    cols = np.floor(xy[:, 0] / cell)
-    rows = np.floor(grid.rows - xy[:, 1] / cell)
-    grow = TRACK_CELLS + int(math.ceil(look_m / cell)) + LAND_PAD_CELLS
-    r0 = int(np.clip(rows.min() - grow, 0, grid.rows))
-    r1 = int(np.clip(rows.max() + grow + 1, 0, grid.rows))
-    c0 = int(np.clip(cols.min() - grow, 0, grid.cols))
-    c1 = int(np.clip(cols.max() + grow + 1, 0, grid.cols))
-    return r0, r1, c0, c1
-
-
-def _nearest_land(land: NDArray[np.bool_], r0: int, c0: int) -> NDArray[np.int64]:
-    """Each cell's nearest land cell (chart row, column) within ``land``, a window at (r0, c0)."""
-    _, idx = ndimage.distance_transform_edt(~land, return_indices=True)
-    return np.ascontiguousarray(np.stack([idx[0] + r0, idx[1] + c0], axis=-1).astype(np.int64))
 
 
 def _heading_at(plan: FleetPlan, t: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -657,16 +527,18 @@ def simulate_fleet(
     Notes
     -----
     The nearest-land map and the land candidates (a feature transform and some 90
-    bytes a cell) are made on a window of the chart, :func:`_land_window`, not on the
-    whole of it (issue 23); the results are the whole chart's, to the bit:
+    bytes a cell) are made on a window of the chart
+    (:func:`~usvplan.plan.safety.land_window.land_window`), not on the whole of it
+    (issue 23); the results are the whole chart's, to the bit:
 
     - a cell's nearest land found in the window at distance ``d`` is the chart's if
       ``d`` is below the cell's least axis gap to a window side inside the chart
-      (:func:`_nearest_holds`): every cell outside is at least that far. Among land
-      cells at the same distance scipy's transform (Maurer's: a pass down each column,
-      then along each row) keeps the first in the row of the first in the column; the
-      cells at distance ``d`` are the same in both (all inside), the column winners
-      farther than ``d`` cannot be picked, so the same one is kept;
+      (:func:`~usvplan.plan.safety.land_window.nearest_holds`): every cell outside is at
+      least that far. Among land cells at the same distance scipy's transform (Maurer's:
+      a pass down each column, then along each row) keeps the first in the row of the
+      first in the column; the cells at distance ``d`` are the same in both (all
+      inside), the column winners farther than ``d`` cannot be picked, so the same one
+      is kept;
     - a cell's candidates (its 3x3 cells', clamped to the chart) are the chart's when
       every one of those cells is in the window and holds; others are marked, and the
       run is stopped at the first step a vessel enters one (or leaves the window while
@@ -712,7 +584,7 @@ def simulate_fleet(
     work = SimulationWork() if work is None else work
     occ = np.ascontiguousarray(grid.occupancy, dtype=np.bool_)
     threshold = np.float32(grid.expansion_rate)
-    r0, r1, c0, c1 = _land_window(grid, wxy, float(lookahead_m))
+    r0, r1, c0, c1 = land_window(grid, wxy, float(lookahead_m))
     land = np.asarray(grid.land_fraction[r0:r1, c0:c1] >= threshold, dtype=bool)
     whole = land.shape == occ.shape
     has_land = bool(land.any())
@@ -729,7 +601,7 @@ def simulate_fleet(
     if has_land and not whole:  # the nearest land round the vessels' reach
         work.land_cells += land.size
         try:
-            out = _simulate(*args, _nearest_land(land, r0, c0), True, *tail, **flow,
+            out = _simulate(*args, nearest_land(land, r0, c0), True, *tail, **flow,
                             origin=(r0, c0))  # fmt: skip
         except LeftWindow:
             pass
@@ -741,7 +613,7 @@ def simulate_fleet(
         near = np.zeros((1, 1, 2), dtype=np.int64)
         if has_land:
             work.land_cells += land.size
-            near = _nearest_land(land, 0, 0)
+            near = nearest_land(land, 0, 0)
         out = _simulate(*args, near, has_land, *tail, **flow)
     rec, rec_t, rec_sep, ground, clear, info = out
     names = [tr.name for tr in tracks]
