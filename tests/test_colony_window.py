@@ -16,8 +16,11 @@ from usvplan.chart.grid import coordination_cells
 from usvplan.errors import PlanningError
 from usvplan.plan.colony.lfaco import AcoResult, plan_leader
 from usvplan.plan.current import Water
-from usvplan.plan.params import AcoParams
-from usvplan.types import Cell
+from usvplan.plan.fleet.grid_fleet import FollowerWindow, followers_for
+from usvplan.plan.fleet.setup import resolve_setup, validate_endpoints
+from usvplan.plan.formation import formation_by_name
+from usvplan.plan.params import AcoParams, FleetParams
+from usvplan.types import Cell, Grid
 
 PAD = 40  # rows and columns of chart round the 42x42 map on each side
 
@@ -95,3 +98,36 @@ def test_a_goal_in_other_water_is_refused_as_before():
     with pytest.raises(PlanningError, match="cannot be reached from start cell"):
         plan_leader(_padded(occ), None, _moved(start), Cell(10, 10),
                     AcoParams(ants=4, iterations=2), rng=0)
+
+
+def test_the_followers_of_the_colonys_feedback_move_on_the_block_as_on_the_chart():
+    # F_k (eq. 12, 14): the grid followers behind each iteration's best leader, on the
+    # block round the leader's water instead of the whole chart, give the same run
+    occ, start, goal = _map()
+    big = _padded(occ)
+    grid = Grid(big, big.astype(np.float32), coordination_cells(big), 10.0, None, 0.05, 0.0,
+                None, "padded", "0" * 64)
+    s, g = _moved(start), _moved(goal)
+    formation, fleet = formation_by_name("triangle"), FleetParams()
+    labels = validate_endpoints(grid, s, g)
+    setup = resolve_setup(grid, formation, s, g, fleet)
+    block = FollowerWindow.of(grid, s, g)
+    assert block is not None and block.occupancy.size < big.size / 4
+    colony = plan_leader(big, coordination_cells(big), s, g, AcoParams(ants=20, iterations=8),
+                         rng=5)  # fmt: skip
+    compared = 0
+    for record in colony.history:
+        if record.best_cells_rc is None:
+            continue
+        whole = followers_for(grid, formation, setup, fleet, labels, record.best_cells_rc)
+        inside = followers_for(grid, formation, setup, fleet, labels, record.best_cells_rc,
+                               block)  # fmt: skip
+        assert (whole is None) == (inside is None)
+        if whole is None or inside is None:
+            continue
+        np.testing.assert_array_equal(whole[0].cells_rc, inside[0].cells_rc)
+        np.testing.assert_array_equal(whole[0].leader_index, inside[0].leader_index)
+        np.testing.assert_array_equal(whole[0].budget_cells, inside[0].budget_cells)
+        assert whole[0].status == inside[0].status
+        compared += 1
+    assert compared >= 3

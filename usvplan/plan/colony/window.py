@@ -36,6 +36,11 @@ class ColonyWindow:
         """Cells in the window."""
         return (self.r1 - self.r0) * (self.c1 - self.c0)
 
+    def grown(self, cells: int, rows: int, cols: int) -> ColonyWindow:
+        """The window with ``cells`` more on every side, within a ``rows x cols`` chart."""
+        return ColonyWindow(max(self.r0 - cells, 0), min(self.r1 + cells, rows),
+                            max(self.c0 - cells, 0), min(self.c1 + cells, cols))
+
     def crop(self, a: NDArray[_T]) -> NDArray[_T]:
         """The window of a per-cell array (its first two axes), C-contiguous."""
         return np.ascontiguousarray(a[self.r0:self.r1, self.c0:self.c1])

@@ -42,6 +42,7 @@ from scipy import ndimage
 
 from usvplan.errors import ParameterError, PlanningError
 from usvplan.frames import cells_to_xy_m
+from usvplan.plan.colony.window import ColonyWindow, colony_window
 from usvplan.plan.fleet.followers import FollowerRun, min_tick_separation, run_followers
 from usvplan.plan.fleet.setup import FleetSetup
 from usvplan.plan.fleet.stage import FleetContext, FleetMotion
@@ -53,7 +54,7 @@ from usvplan.plan.safety.checks import min_clearance_m, position_at
 from usvplan.plan.track.clearance import MAX_CLEARANCE_CELLS, prune_with_clearance
 from usvplan.plan.track.prune import timing_keep_mask
 from usvplan.plan.track.smooth import SmoothedTrack, smooth_cells, smooth_track
-from usvplan.types import Formation, Grid
+from usvplan.types import Cell, Formation, Grid
 
 LOG = logging.getLogger(__name__)
 
@@ -130,11 +131,45 @@ def end_cells(occ: NDArray[np.bool_], labels: NDArray[np.int32], leader_cell: ND
     return None
 
 
+FOLLOWER_RIM_CELLS = 4
+"""Cells round the leader's water's window (itself one cell beyond it): the follower box's
+three cells of margin and one to spare."""
+
+
+@dataclass(frozen=True)
+class FollowerWindow:
+    """The block of the chart the grid followers can use, and its obstacles.
+
+    The leader's water (:func:`usvplan.plan.colony.window.colony_window`) grown by
+    :data:`FOLLOWER_RIM_CELLS`: the followers stay in that water, look at most two
+    cells round them for a move and three round them and their slot for the way to
+    it, so on the block they move as on the whole chart; their trail field is the
+    block's, not the chart's (issue 23).
+    """
+
+    window: ColonyWindow
+    occupancy: NDArray[np.bool_]
+
+    @staticmethod
+    def of(grid: Grid, start: Cell, goal: Cell) -> FollowerWindow | None:
+        """The block round the leader's water, or None when start and goal are apart."""
+        occ = np.asarray(grid.occupancy, dtype=bool)
+        win = colony_window(occ, (start.row, start.col), (goal.row, goal.col))
+        if win is None:
+            return None
+        win = win.grown(FOLLOWER_RIM_CELLS, grid.rows, grid.cols)
+        return FollowerWindow(win, win.crop(occ))
+
+
 def followers_for(
     grid: Grid, formation: Formation, setup: FleetSetup, fleet: FleetParams,
     labels: NDArray[np.int32], leader_rc: NDArray[np.int64],
+    block: FollowerWindow | None = None,
 ) -> tuple[FollowerRun, NDArray[np.float64]] | None:  # fmt: skip
-    """The followers' tick run behind ``leader_rc`` and the headings, or None if impossible."""
+    """The followers' tick run behind ``leader_rc`` and the headings, or None if impossible.
+
+    With ``block`` the run is made on that block of the chart (the same run, moved).
+    """
     occ = np.asarray(grid.occupancy, dtype=bool)
     headings = leader_headings(
         leader_rc, frame=fleet.frame, window=fleet.heading_window,
@@ -148,11 +183,18 @@ def followers_for(
                   leader_rc[-k - 1 : -1])  # fmt: skip
     if starts is None or goals is None:
         return None
+    if block is None:
+        run = run_followers(
+            occ, leader_rc, slots, starts, goals, speed_ratio=setup.ratios,
+            min_separation_cells=setup.plan_sep_cells,
+        )  # fmt: skip
+        return run, headings
+    corner = np.array([block.window.r0, block.window.c0], dtype=np.int64)
     run = run_followers(
-        occ, leader_rc, slots, starts, goals, speed_ratio=setup.ratios,
-        min_separation_cells=setup.plan_sep_cells,
+        block.occupancy, leader_rc - corner, slots, starts - corner, goals - corner,
+        speed_ratio=setup.ratios, min_separation_cells=setup.plan_sep_cells,
     )  # fmt: skip
-    return run, headings
+    return replace(run, cells_rc=run.cells_rc + corner), headings
 
 
 # --- timing and smoothing ----------------------------------------------------------------------

@@ -36,7 +36,7 @@ from usvplan.plan.colony.lfaco import AcoResult, plan_leader
 from usvplan.plan.current import fleet_water_speed_mps, water_of
 from usvplan.plan.fleet.checks import clearance_m, formation_figures, gate, plan_tracks, time_mean
 from usvplan.plan.fleet.followers import follower_index_of
-from usvplan.plan.fleet.grid_fleet import followers_for, plan_grid_followers
+from usvplan.plan.fleet.grid_fleet import FollowerWindow, followers_for, plan_grid_followers
 from usvplan.plan.fleet.ground_speed import Flow
 from usvplan.plan.fleet.margins import with_tracking_clearance
 from usvplan.plan.fleet.setup import FleetSetup, resolve_setup, validate_endpoints
@@ -177,9 +177,10 @@ def _colony(
     """LF-ACO for the leader, with the followers' F_k hook (eq. 12, 14) when asked."""
     hook = None
     if formation.followers and fleet.follower_feedback:
+        block = FollowerWindow.of(grid, start, goal)  # the leader's water, not the chart
 
         def hook(leader_rc: NDArray[np.int64]) -> float | None:
-            got = followers_for(grid, formation, setup, fleet, labels, leader_rc)
+            got = followers_for(grid, formation, setup, fleet, labels, leader_rc, block)
             if got is None or not got[0].ok:
                 return None
             return follower_index_of(got[0])
