@@ -242,3 +242,21 @@ def test_formation_figure_labels_fit(tmp_path: Path) -> None:
     out = figures.formation_figure(tmp_path / "formation.png", sim)
     assert png_size(out) == (1050, 690)
     assert_inside(figures.formation_canvas(sim))
+
+
+def test_a_chart_of_millions_of_cells_is_drawn_at_two_cells_a_pixel_over_its_whole_extent():
+    # the chart's axes are about 1000 px wide: 4800 columns are drawn every second cell
+    from log_fakes import make_track, straight_cells
+
+    grid = make_grid(rows=1000, cols=4800, cell_m=2.0)
+    plan = make_plan(make_grid())
+    plan = type(plan)(plan.formation, (make_track("leader", "leader", straight_cells(5, 1, 20),
+                                                  grid),), plan.metrics, plan.convergence, {}, 1)
+    fig = figures.route_canvas(grid, plan)
+    ax = fig.axes[0]
+    step = figures._chart_step(grid, ax)
+    assert step == 2
+    image = ax.get_images()[0]
+    assert image.get_array().shape[:2] == (500, 2400)
+    assert image.get_extent() == [0.0, 4800 * 2.0, 0.0, 1000 * 2.0]
+    assert figures._chart_step(make_grid(), ax) == 1  # the usual charts: drawn whole

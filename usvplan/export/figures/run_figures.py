@@ -82,7 +82,8 @@ def route_canvas(grid: Grid, plan: FleetPlan, *, sim: SimulationResult | None = 
     snapshots = _snapshots(grid, plan, sim)
     fig, ax, boxes = _route_frame(grid, _legend_handles(grid, plan, snapshots, sim))
     chart = _chart_rgb(grid)
-    _draw_fleet(ax, grid, chart, plan, [p for _, p in snapshots], marker_size=3.5)
+    _draw_fleet(ax, grid, chart, plan, [p for _, p in snapshots], marker_size=3.5,
+                step=_chart_step(grid, ax))  # fmt: skip
     if grid.current_mps is not None:  # under the tracks (zorder); not in the close-up
         _draw_current(ax, grid)
     ax.set_aspect("equal")
@@ -95,6 +96,17 @@ def route_canvas(grid: Grid, plan: FleetPlan, *, sim: SimulationResult | None = 
         zoom = fig.add_axes(boxes.zoom.rect(boxes.fig_w_in, boxes.fig_h_in))
         _zoom(zoom, ax, grid, chart, plan, snapshots)
     return fig
+
+
+def _chart_step(grid: Grid, ax: Axes) -> int:
+    """Cells a drawn chart pixel may stand for: 1 unless the chart has over 2 cells a pixel.
+
+    A chart of millions of cells is drawn at every ``step``-th cell, at least two a
+    pixel of its axes still (matplotlib resamples the whole image at every draw: a
+    12 M-cell chart took a second); charts up to twice the axes' pixels are drawn whole.
+    """
+    width_px, height_px = float(ax.bbox.width), float(ax.bbox.height)
+    return max(1, min(int(grid.cols / (2.0 * width_px)), int(grid.rows / (2.0 * height_px))))
 
 
 def _route_frame(grid: Grid, handles: list[Line2D | Patch]) -> tuple[Figure, Axes, RouteBoxes]:
@@ -153,11 +165,19 @@ def _draw_fleet(
     snapshots: list[NDArray[np.float64]],
     *,
     marker_size: float,
+    step: int = 1,
 ) -> None:
-    """Chart, raw and smoothed tracks, formation snapshots, start and goal on ``ax``."""
+    """Chart, raw and smoothed tracks, formation snapshots, start and goal on ``ax``.
+
+    ``step`` > 1 draws every ``step``-th cell of the chart each way, each standing
+    for a block of ``step`` x ``step`` cells (:func:`_chart_step`).
+    """
+    top_m = grid.rows * grid.cell_size_m
+    block_m = step * grid.cell_size_m
     ax.imshow(
-        chart,
-        extent=(0.0, grid.cols * grid.cell_size_m, 0.0, grid.rows * grid.cell_size_m),
+        chart[::step, ::step],
+        extent=(0.0, -(-grid.cols // step) * block_m, top_m - -(-grid.rows // step) * block_m,
+                top_m),
         origin="upper",
         interpolation="nearest",
         zorder=0,
