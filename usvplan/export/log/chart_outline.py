@@ -65,7 +65,7 @@ def obstacle_outlines(mask: NDArray[np.bool_]) -> list[OutlinePolygon]:
     _, labels = cv2.connectedComponents(occ.astype(np.uint8), connectivity=4)
     cols, rows = _obstacle_cells(pts, offsets)
     regions = labels[rows, cols].tolist()
-    outer = (_signed_areas(pts, offsets) > 0).tolist()
+    outer = (signed_areas(pts, offsets) > 0).tolist()
     polygons: dict[int, NDArray[np.float64]] = {}
     holes: dict[int, list[NDArray[np.float64]]] = {}
     for k, ring in enumerate(np.split(pts, offsets[1:-1])):
@@ -179,7 +179,7 @@ def _simplify(pts: NDArray[np.float64], offsets: NDArray[np.int64]
     return pts[keep], kept_before[offsets]
 
 
-def _signed_areas(pts: NDArray[np.float64], offsets: NDArray[np.int64]) -> NDArray[np.float64]:
+def signed_areas(pts: NDArray[np.float64], offsets: NDArray[np.int64]) -> NDArray[np.float64]:
     """Shoelace area of each ring (positive = counter-clockwise in the ring's own axes).
 
     Vertices are cell corners (integers), so every sum is exact.

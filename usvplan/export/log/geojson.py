@@ -12,7 +12,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from usvplan.export.log import foxglove_messages as fm
-from usvplan.export.log.chart_outline import obstacle_outlines
+from usvplan.export.log.chart_outline import obstacle_outlines, signed_areas
 from usvplan.export.palette import LAND_RGB, WATER_RGB
 from usvplan.frames import GeoFrame, cells_to_xy_m
 from usvplan.types import Grid
@@ -46,11 +46,13 @@ def chart_features(grid: Grid, geo: GeoFrame) -> list[fm.Json]:
             },
         )
     ]
-    polygons = [
-        [ring_lonlat(geo, p.exterior, exterior=True)]
-        + [ring_lonlat(geo, h, exterior=False) for h in p.holes]
-        for p in obstacle_outlines(grid.occupancy)
-    ]
+    outlines = obstacle_outlines(grid.occupancy)
+    rings = rings_lonlat(geo, [r for p in outlines for r in (p.exterior, *p.holes)],
+                         [k == 0 for p in outlines for k in range(1 + len(p.holes))])
+    polygons = []
+    for p in outlines:  # each polygon's exterior, then its holes
+        polygons.append(rings[: 1 + len(p.holes)])
+        rings = rings[1 + len(p.holes):]
     if polygons:
         features.append(
             feature(
@@ -87,6 +89,24 @@ def ring_lonlat(
         pts = pts[::-1]
     coords = pts.tolist()
     return [*coords, coords[0]]
+
+def rings_lonlat(geo: GeoFrame, rings_cr: list[NDArray[np.float64]],
+                 exterior: list[bool]) -> list[list[list[float]]]:  # fmt: skip
+    """:func:`ring_lonlat` of many rings at once (one projection call for all their vertices)."""
+    if not rings_cr:
+        return []
+    offsets = np.concatenate([[0], np.cumsum([len(r) for r in rings_cr])]).astype(np.int64)
+    allc = np.concatenate(rings_cr)
+    lat, lon = geo.grid_f_to_latlon(allc[:, 0], allc[:, 1])
+    pts = np.round(np.stack([lon, lat], axis=1), 8)
+    flip = ((signed_areas(pts, offsets) < 0) == np.asarray(exterior)).tolist()
+    coords = pts.tolist()
+    out = []
+    for k, (a, b) in enumerate(zip(offsets[:-1].tolist(), offsets[1:].tolist(), strict=True)):
+        ring = coords[a:b][::-1] if flip[k] else coords[a:b]  # exterior counter-clockwise
+        out.append([*ring, ring[0]])
+    return out
+
 
 def lonlat(geo: GeoFrame, xy_m: NDArray[np.float64]) -> list[list[float]]:
     """``[[lon, lat], ...]`` of plane points (metres)."""
