@@ -246,13 +246,8 @@ def test_formation_figure_labels_fit(tmp_path: Path) -> None:
 
 def test_a_chart_of_millions_of_cells_is_drawn_at_two_cells_a_pixel_over_its_whole_extent():
     # the chart's axes are about 1000 px wide: 4800 columns are drawn every second cell
-    from log_fakes import make_track, straight_cells
-
     grid = make_grid(rows=1000, cols=4800, cell_m=2.0)
-    plan = make_plan(make_grid())
-    plan = type(plan)(plan.formation, (make_track("leader", "leader", straight_cells(5, 1, 20),
-                                                  grid),), plan.metrics, plan.convergence, {}, 1)
-    fig = figures.route_canvas(grid, plan)
+    fig = figures.route_canvas(grid, make_plan(grid))  # three vessels: with a close-up
     ax = fig.axes[0]
     step = figures._chart_step(grid, ax)
     assert step == 2
@@ -260,3 +255,6 @@ def test_a_chart_of_millions_of_cells_is_drawn_at_two_cells_a_pixel_over_its_who
     assert image.get_array().shape[:2] == (500, 2400)
     assert image.get_extent() == [0.0, 4800 * 2.0, 0.0, 1000 * 2.0]
     assert figures._chart_step(make_grid(), ax) == 1  # the usual charts: drawn whole
+    close_ups = [a.get_images()[0] for a in fig.axes[1:] if a.get_images()]
+    assert close_ups and all(im.get_array().shape[0] * im.get_array().shape[1] < 10_000
+                             for im in close_ups)  # only the close-up's part of the chart

@@ -166,18 +166,22 @@ def _draw_fleet(
     *,
     marker_size: float,
     step: int = 1,
+    cells: tuple[int, int, int, int] | None = None,
 ) -> None:
     """Chart, raw and smoothed tracks, formation snapshots, start and goal on ``ax``.
 
     ``step`` > 1 draws every ``step``-th cell of the chart each way, each standing
-    for a block of ``step`` x ``step`` cells (:func:`_chart_step`).
+    for a block of ``step`` x ``step`` cells (:func:`_chart_step`); ``cells``, rows
+    ``r0:r1`` and columns ``c0:c1``, draws only that part of the chart.
     """
-    top_m = grid.rows * grid.cell_size_m
-    block_m = step * grid.cell_size_m
+    r0, r1, c0, c1 = (0, grid.rows, 0, grid.cols) if cells is None else cells
+    s = grid.cell_size_m
+    top_m = grid.rows * s - r0 * s
+    block_m = step * s
     ax.imshow(
-        chart[::step, ::step],
-        extent=(0.0, -(-grid.cols // step) * block_m, top_m - -(-grid.rows // step) * block_m,
-                top_m),
+        chart[r0:r1:step, c0:c1:step],
+        extent=(c0 * s, c0 * s + -(-(c1 - c0) // step) * block_m,
+                top_m - -(-(r1 - r0) // step) * block_m, top_m),
         origin="upper",
         interpolation="nearest",
         zorder=0,
@@ -287,9 +291,14 @@ def _zoom(
     centre = points.mean(axis=0)
     s = grid.cell_size_m
     half = max(1.6 * float(np.max(np.abs(points - centre))), 3.0 * s)
-    _draw_fleet(zoom, grid, chart, plan, [p for _, p in snapshots], marker_size=6.0)
     x0, x1 = centre[0] - half, centre[0] + half
     y0, y1 = centre[1] - half, centre[1] + half
+    cells = None
+    if _chart_step(grid, main) > 1:  # a chart of millions of cells: the close-up's part only
+        cells = (max(int((grid.rows * s - y1) / s) - 1, 0), min(int((grid.rows * s - y0) / s) + 2,
+                 grid.rows), max(int(x0 / s) - 1, 0), min(int(x1 / s) + 2, grid.cols))
+    _draw_fleet(zoom, grid, chart, plan, [p for _, p in snapshots], marker_size=6.0,
+                cells=cells)  # fmt: skip
     if 2 * half / s <= 60:  # cell edges, as in the paper's grid figures
         xs = np.arange(math.ceil(x0 / s), math.floor(x1 / s) + 1) * s
         ys = np.arange(math.ceil(y0 / s), math.floor(y1 / s) + 1) * s
