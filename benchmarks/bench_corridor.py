@@ -5,7 +5,10 @@ is planned with ``usvplan -v plan`` for one vessel and a triangle, in two series
 
 - **route**: the reach at several lengths in a chart with a thin margin (area ~ length);
 - **area**: the shortest reach in charts padded with more and more land and far lakes
-  (same route, area grows).
+  (same route, area grows);
+- **river** (``--river``): a 100 km reach in a thin chart and in a chart of 12.4 M cells,
+  at the colony's default iterations, against the issue's target for the whole command
+  (at most twice the colony + 10 s).
 
 Each run is a child process (``python -m usvplan.cli.main``, ``PYTHONPATH`` = the source
 tree); its wall, its stage table (``-v``) and its peak resident memory (``ru_maxrss`` of
@@ -48,6 +51,7 @@ CELL_M = 25.0
 WIDTH_CELLS = 8.0
 ROUTE_SERIES = ((600, 40), (1200, 40), (2400, 40))
 AREA_SERIES = ((600, 300), (600, 600))
+RIVER_SERIES = ((4000, 40), (4000, 1000))  # 100 km: a thin chart, and 12.4 M cells
 NOTES = "<!-- notes: kept when the tables are written again -->"
 POST_COLONY = ("smoothing", "followers", "schedule", "checks", "fence", "missions",
                "simulate", "check")  # fmt: skip
@@ -88,11 +92,11 @@ def _chart(folder: Path, length: int, pad: int) -> Chart:
     return Chart(length, pad, path, grid.rows, grid.cols)
 
 
-def _run(tree: Path, chart: Chart, fleet: str, iterations: int, work: Path) -> Run:
+def _run(tree: Path, chart: Chart, fleet: str, iterations: int | None, work: Path) -> Run:
     out = work / "out"
     cmd = [sys.executable, "-m", "usvplan.cli.main", "-v", "plan", str(chart.path),
-           "--fleet", fleet, "--seed", "1", "--iterations", str(iterations),
-           "--out", str(out), "--force", "--quiet"]  # fmt: skip
+           "--fleet", fleet, "--seed", "1", "--out", str(out), "--force", "--quiet",
+           *([] if iterations is None else ["--iterations", str(iterations)])]  # fmt: skip
     env = {**os.environ, "PYTHONPATH": str(tree)}
     log = work / "stdout.txt"
     t0 = time.perf_counter()
@@ -131,6 +135,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--iterations", type=int, default=10)
     ap.add_argument("--baseline-src", type=Path, default=None)
     ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--river", action="store_true", help="the 100 km reach too")
     ap.add_argument("--fleets", default="single,triangle")
     ap.add_argument("--out", type=Path, default=REPO / "docs" / "bench-corridor.md")
     args = ap.parse_args(argv)
@@ -144,19 +149,23 @@ def main(argv: list[str] | None = None) -> int:
     with tempfile.TemporaryDirectory(prefix="bench-corridor-") as tmp:
         folder = Path(tmp)
         charts = [_chart(folder, n, p) for n, p in (*route, *area)]
+        rivers = [_chart(folder, n, p) for n, p in RIVER_SERIES] if args.river else []
         for fleet in fleets:
-            for chart in charts:
+            for chart in charts + rivers:
+                iterations = None if chart in rivers else args.iterations
                 for name, tree in trees.items():
                     runs = []
                     for k in range(args.runs):
                         work = folder / f"{name}-{fleet}-{chart.length}-{chart.pad}-{k}"
                         work.mkdir()
-                        runs.append(_run(tree, chart, fleet, args.iterations, work))
+                        runs.append(_run(tree, chart, fleet, iterations, work))
                     got = results[(name, fleet, chart.length, chart.pad)] = _median(runs)
                     print(f"{fleet:8s} {chart.label:22s} {name:6s} wall {got.wall_s:6.1f} s  "
                           f"colony {got.stages.get('colony', 0):5.1f} s  post-colony "
                           f"{_post(got):5.1f} s  peak {got.peak_mb:6.0f} MB", flush=True)
     lines = _report(results, charts, fleets, list(trees), args)
+    if rivers:
+        lines += _river_report(results, rivers, fleets, list(trees))
     notes = ""  # a hand-written part below the marker is kept
     if args.out.exists() and NOTES in args.out.read_text():
         notes = args.out.read_text().split(NOTES, 1)[1]
@@ -209,6 +218,25 @@ def _report(results: Results, charts: list[Chart], fleets: list[str], trees: lis
             s_route = _slope([c.length for c in route], post(route))
             s_area = _slope([c.cells for c in area], post(area))
             lines.append(f"| {fleet} | {tree} | {s_route:.2f} | {s_area:.2f} |")
+    return lines
+
+
+def _river_report(results: Results, rivers: list[Chart], fleets: list[str],
+                  trees: list[str]) -> list[str]:  # fmt: skip
+    lines = ["", "River scale: a 100 km reach at the colony's default iterations (50); target:"
+             " the whole command at most 2 x colony + 10 s.", "",
+             "| fleet | reach | cells | tree | wall s | colony s | 2 x colony + 10 s | met |"
+             " post-colony s | peak MB |", "|---|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
+    for fleet in fleets:
+        for chart in rivers:
+            for tree in trees:
+                r = results[(tree, fleet, chart.length, chart.pad)]
+                target = 2 * r.stages.get("colony", 0.0) + 10.0
+                lines.append(
+                    f"| {fleet} | {chart.label} | {chart.cells / 1e6:.2f} M | {tree} |"
+                    f" {r.wall_s:.1f} | {r.stages.get('colony', 0):.1f} | {target:.1f} |"
+                    f" {'yes' if r.wall_s <= target else 'no'} | {_post(r):.2f} |"
+                    f" {r.peak_mb:.0f} |")
     return lines
 
 
