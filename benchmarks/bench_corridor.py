@@ -184,12 +184,13 @@ def _report(results: Results, charts: list[Chart], fleets: list[str], trees: lis
         "",
         "`python benchmarks/bench_corridor.py"
         + (f" --baseline-src {args.baseline_src}" if args.baseline_src else "")
-        + f" --runs {args.runs} --iterations {args.iterations}`"
+        + f" --runs {args.runs} --iterations {args.iterations}"
+        + (" --river`" if args.river else "`")
         + f" on {os.cpu_count()} cores (shared). A drawn reach 200 m wide, cells of 25 m,"
         " `usvplan -v plan GRID --fleet F --seed 1`; medians of"
         f" {args.runs} run(s). *post-colony* = {', '.join(POST_COLONY)}; *peak* = the"
-        " command's ru_maxrss (figure subprocess aside). *before* = main, *after* = this"
-        " branch.",
+        " command's ru_maxrss (figure subprocess aside). *before* = the `--baseline-src` tree,"
+        " *after* = this tree.",
         "",
         "| fleet | reach | cells | tree | wall s | colony s | smoothing s | fence s |"
         " post-colony s | peak MB | MB per M cells |",
