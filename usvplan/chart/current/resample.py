@@ -17,10 +17,26 @@ from numpy.typing import NDArray
 
 from usvplan.chart.gis.vector import gis_module
 from usvplan.errors import ParameterError
-from usvplan.types import Affine6, Grid
+from usvplan.types import Affine6, GeoRef, Grid
 
 #: The value that marks "no data" for GDAL (a NaN nodata is averaged in, spoiling a cell).
 _NODATA = -3.0e38
+
+
+def require_georef(grid: Grid, what: str) -> GeoRef:
+    """The grid's geo-reference; a current file (``what``) needs one.
+
+    Raises
+    ------
+    ParameterError
+        When the grid has none (a text grid or a chart without a world file).
+    """
+    if grid.georef is None:
+        raise ParameterError(
+            f"{what}: a current file needs a geo-referenced grid; {grid.source_name} has none "
+            "(use --current-mps S --current-toward DEG or --flow-mps V)"
+        )
+    return grid.georef
 
 
 def to_cells(
@@ -51,11 +67,7 @@ def to_cells(
     ParameterError
         When the grid has no geo-reference (a text grid or a chart without a world file).
     """
-    if grid.georef is None:
-        raise ParameterError(
-            f"{what}: a current file needs a geo-referenced grid; {grid.source_name} has none "
-            "(use --current-mps S --current-toward DEG or --flow-mps V)"
-        )
+    georef = require_georef(grid, what)
     rasterio = gis_module("rasterio")
     affine = gis_module("rasterio.transform").Affine
     warp = gis_module("rasterio.warp")
@@ -70,8 +82,8 @@ def to_cells(
             src_transform=affine.from_gdal(*transform),
             src_crs=crs,
             src_nodata=_NODATA,
-            dst_transform=affine.from_gdal(*grid.georef.transform),
-            dst_crs=grid.georef.crs,
+            dst_transform=affine.from_gdal(*georef.transform),
+            dst_crs=georef.crs,
             dst_nodata=_NODATA,
             resampling=warp.Resampling.average,
         )

@@ -16,8 +16,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from usvplan.chart.current.resample import require_georef
 from usvplan.chart.gis.vector import gis_module
-from usvplan.errors import ParameterError
 from usvplan.types import Grid
 
 SAMPLES = 4
@@ -57,17 +57,13 @@ def faces_to_cells(
     ParameterError
         When the grid has no geo-reference.
     """
-    if grid.georef is None:
-        raise ParameterError(
-            f"{what}: a current file needs a geo-referenced grid; {grid.source_name} has none "
-            "(use --current-mps S --current-toward DEG or --flow-mps V)"
-        )
+    georef = require_georef(grid, what)
     features = gis_module("rasterio.features")
     affine = gis_module("rasterio.transform").Affine
-    transformer = gis_module("pyproj").Transformer.from_crs(crs, grid.georef.crs, always_xy=True)
+    transformer = gis_module("pyproj").Transformer.from_crs(crs, georef.crs, always_xy=True)
     gx, gy = transformer.transform(node_xy[:, 0], node_xy[:, 1])
     nodes = np.stack([np.asarray(gx, dtype=np.float64), np.asarray(gy, dtype=np.float64)], 1)
-    cells = affine.from_gdal(*grid.georef.transform)
+    cells = affine.from_gdal(*georef.transform)
     uv = np.asarray(uv_faces, dtype=np.float64)
     faces = np.asarray(face_nodes, dtype=np.int64)
     keep = np.flatnonzero(np.isfinite(uv).all(axis=0) & ((faces >= 0).sum(axis=1) >= 3))
