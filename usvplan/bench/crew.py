@@ -4,7 +4,9 @@ Every case plans a triangle and, on the same grid, start, goal and seed, a
 lone vessel (``--fleet single``), then measures
 
 - arrival ÷ route: the fleet's arrival time over the shortest water route
-  (Theta*, :func:`usvplan.bench.baselines.theta_star`) at the slowest top speed;
+  (Theta*, :func:`usvplan.bench.baselines.theta_star`) at the slowest top speed,
+  and at the slowest planned speed (the speed the boats can hold, issue 19's
+  margin: issue 20's budget of 1.15 is over this one);
 - leader ÷ lone: the leader's track length over the lone vessel's;
 - turning ratio: the leader's total heading change over the lone vessel's
   (``-`` where the lone vessel's route is straight), and both in degrees: on a
@@ -15,8 +17,10 @@ lone vessel (``--fleet single``), then measures
   included, ``formation_error_max_off_single_file_m``; track followers only),
   the share of the voyage out of formation, the share out of formation where
   the water had room for the formation's width (issue 20,
-  ``out_of_formation_share_with_room``: 0 is what a crew expects) and the
-  single-file stretches (where: the leader's x range);
+  ``out_of_formation_share_with_room``: 0 is what a crew expects), the
+  formation error's mean and max over the time the water had room
+  (``formation_error_mean_with_room_m``, ``..._max_...``) and the single-file
+  stretches (where: the leader's x range);
 - the simulated violations (:func:`usvplan.plan.safety.simulate.simulate_fleet`),
   which must stay 0, and the planner's post-colony seconds.
 
@@ -46,7 +50,6 @@ from usvplan.plan.fleet.orchestrate import plan_fleet
 from usvplan.plan.formation import formation_by_name
 from usvplan.plan.params import AcoParams, FleetParams
 from usvplan.plan.safety.simulate import simulate_fleet
-from usvplan.plan.track.fleet_route import ROOM_RATIO
 from usvplan.plan.track.smooth import heading_change_rad
 from usvplan.simboat.tracking import with_rover_tracking_error
 from usvplan.types import Cell, FleetPlan, Grid
@@ -69,13 +72,15 @@ class CrewCase:
     ends: tuple[Cell, Cell] | None = None
     spacing_m: float | None = None
     room_ratio: float | None = None
-    """``FleetParams.formation_room_ratio`` (issue 20): None, the route within 1.5 %."""
+    """``FleetParams.formation_room_ratio`` (issue 20): None, the default (up to 1.05x the
+    plain route); 1, the plain route (within 1.5 %)."""
 
     @property
     def label(self) -> str:
         """A short name for the table."""
         if self.room_ratio is not None:
-            return f"{replace(self, room_ratio=None).label}, route up to {self.room_ratio:g}x"
+            more = "plain route" if self.room_ratio == 1.0 else f"route up to {self.room_ratio:g}x"
+            return f"{replace(self, room_ratio=None).label}, {more}"
         where = "" if self.ends is None else " upper arm"
         if self.chart in NARROWS_CHARTS:
             return NARROWS_CHARTS[self.chart][0]
@@ -93,6 +98,7 @@ class CrewFigures:
     case: CrewCase
     error: str | None = None
     arrival_ratio: float | None = None
+    arrival_planned_ratio: float | None = None
     leader_ratio: float | None = None
     turning_ratio: float | None = None
     error_mean: float | None = None
@@ -103,6 +109,8 @@ class CrewFigures:
     lone_turn_deg: float | None = None
     out_share: float | None = None
     out_share_room: float | None = None
+    error_mean_room: float | None = None
+    error_max_room: float | None = None
     single_file: str = ""
     sim_violations: int = 0
     separation_ratio: float | None = None
@@ -126,6 +134,20 @@ def _resolved(plan: FleetPlan) -> dict[str, Any]:
     """The plan's resolved settings and figures (``parameters["resolved"]``)."""
     got = plan.parameters.get("resolved", {})
     return got if isinstance(got, dict) else {}
+
+
+def resolved_planned_mps(plan: FleetPlan) -> float:
+    """The slowest vessel's planned speed through the water (issue 19's margin), m/s."""
+    got = _resolved(plan).get("planned_speed_mps")
+    if isinstance(got, dict) and got:
+        return float(min(got.values()))
+    margin = float(_resolved(plan).get("speed_margin", 1.0))
+    return margin * min(t.max_speed_mps for t in plan.tracks)
+
+
+def _over(value: object, spacing_m: float) -> float | None:
+    """``value`` (metres) over the spacing, or None."""
+    return None if value is None else float(value) / spacing_m  # type: ignore[arg-type]
 
 
 def _stretches(plan: FleetPlan) -> str:
@@ -166,6 +188,7 @@ def crew_task(case: CrewCase) -> CrewFigures:
     slowest = min(t.max_speed_mps for t in plan.tracks)
     arrival = max(t.waypoints[-1].t_s for t in plan.tracks)
     route_s = None if route is None else route.length_cells * grid.cell_size_m / slowest
+    planned = resolved_planned_mps(plan)
     lone_turn = heading_change_rad(lone.tracks[0].track_xy_m)
     resolved = _resolved(plan)
     spacing = float(resolved["spacing_m"])
@@ -177,6 +200,7 @@ def crew_task(case: CrewCase) -> CrewFigures:
     return CrewFigures(
         case,
         arrival_ratio=None if not route_s else arrival / route_s,
+        arrival_planned_ratio=None if not route_s else arrival / route_s * planned / slowest,
         leader_ratio=plan.tracks[0].length_m / lone.tracks[0].length_m,
         turning_ratio=lead_turn / lone_turn if lone_turn > 1e-6 else None,
         leader_turn_deg=math.degrees(lead_turn),
@@ -191,6 +215,8 @@ def crew_task(case: CrewCase) -> CrewFigures:
         error_max_off_single=None if off is None else float(off) / spacing,
         out_share=m.out_of_formation_share,
         out_share_room=resolved.get("out_of_formation_share_with_room"),
+        error_mean_room=_over(resolved.get("formation_error_mean_with_room_m"), spacing),
+        error_max_room=_over(resolved.get("formation_error_max_with_room_m"), spacing),
         single_file="; ".join(filter(None, [str(resolved.get("follower_strategy", "")),
                                             _stretches(plan)])),  # issue 20: which strategy
         sim_violations=len(sim.violations),
@@ -224,13 +250,14 @@ def narrows_cases(seeds: Sequence[int]) -> list[Task]:
     """Issue 20's cases: sound, S-bend, delta and estuary (:mod:`usvplan.bench.narrows`).
 
     Both strategies, each chart at the triangle spacing it is drawn for; the track
-    followers also with the leader's route allowed :data:`ROOM_RATIO` for room
-    (``formation_room_ratio``), and so the winding channel of :func:`crew_cases`.
+    followers also on the plain route (``formation_room_ratio`` 1: what the
+    default's room for the formation costs and buys), and so the winding channel
+    of :func:`crew_cases`.
     """
     cases = [CrewCase(chart, followers, seed, spacing_m=NARROWS_CHARTS[chart][2], room_ratio=room)
-             for followers, room in (("track", None), ("track", ROOM_RATIO), ("paper", None))
+             for followers, room in (("track", None), ("track", 1.0), ("paper", None))
              for chart in NARROWS_CHARTS for seed in seeds]  # fmt: skip
-    cases += [CrewCase("winding", "track", seed, spacing_m=20.0, room_ratio=ROOM_RATIO)
+    cases += [CrewCase("winding", "track", seed, spacing_m=20.0, room_ratio=1.0)
               for seed in seeds]  # fmt: skip
     return [(crew_task, (c,)) for c in cases]
 
@@ -266,14 +293,16 @@ def _med_deg(figures: Sequence[CrewFigures]) -> str:
 def crew_table(figures: Sequence[CrewFigures]) -> list[str]:
     """The crew table (medians over seeds), one row per problem and follower strategy."""
     lines = [
-        "| problem | followers | planned | arrival ÷ route at top speed | leader ÷ lone | "
+        "| problem | followers | planned | arrival ÷ route at top speed | "
+        "arrival ÷ route at planned speed | leader ÷ lone | "
         "turning ratio | heading change leader / lone, deg | follower ÷ leader turning | "
         "formation error mean ÷ spacing | "
         "max ÷ spacing | max ÷ spacing off single file | share out of formation | "
         "out of formation where the water had room | "
+        "error mean / max ÷ spacing where the water had room | "
         "sim violations | separation ÷ min | sim separation m | post-colony s | "
         "single file (first seed) |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "|" + "---|" * 20,
     ]
     keys: list[tuple[str, str]] = []
     for f in figures:
@@ -284,12 +313,14 @@ def crew_table(figures: Sequence[CrewFigures]) -> list[str]:
         ok = [f for f in rows if f.error is None]
         lines.append(
             f"| {label} | {followers} | {len(ok)}/{len(rows)} | "
-            f"{_med(f.arrival_ratio for f in ok)} | {_med(f.leader_ratio for f in ok)} | "
+            f"{_med(f.arrival_ratio for f in ok)} | {_med(f.arrival_planned_ratio for f in ok)} | "
+            f"{_med(f.leader_ratio for f in ok)} | "
             f"{_med(f.turning_ratio for f in ok)} | {_med_deg(ok)} | "
             f"{_med(f.follower_turning for f in ok)} | "
             f"{_med(f.error_mean for f in ok)} | {_med(f.error_max for f in ok)} | "
             f"{_med(f.error_max_off_single for f in ok)} | {_med(f.out_share for f in ok)} | "
             f"{_med(f.out_share_room for f in ok)} | "
+            f"{_med(f.error_mean_room for f in ok)} / {_med(f.error_max_room for f in ok)} | "
             f"{sum(f.sim_violations for f in ok)} | {_min(f.separation_ratio for f in ok)} | "
             f"{_min(f.sim_separation_m for f in ok)} | {_med(f.post_colony_s for f in ok)} | "
             f"{(ok[0].single_file or 'none') if ok else '-'} |"

@@ -32,18 +32,31 @@ import numpy as np
 from numpy.typing import NDArray
 
 from usvplan.errors import ParameterError, PlanningError, SafetyError
+from usvplan.frames import xy_m_to_grid_f
 from usvplan.plan.colony.lfaco import AcoResult, plan_leader
 from usvplan.plan.current import fleet_water_speed_mps, water_of
-from usvplan.plan.fleet.checks import clearance_m, formation_figures, gate, plan_tracks, time_mean
+from usvplan.plan.fleet.checks import (
+    clearance_m,
+    formation_figures,
+    gate,
+    plan_tracks,
+    tick_weights_s,
+    time_mean,
+)
 from usvplan.plan.fleet.followers import follower_index_of
 from usvplan.plan.fleet.grid_fleet import FollowerWindow, followers_for, plan_grid_followers
 from usvplan.plan.fleet.ground_speed import Flow
 from usvplan.plan.fleet.margins import with_tracking_clearance
 from usvplan.plan.fleet.setup import FleetSetup, resolve_setup, validate_endpoints
 from usvplan.plan.fleet.stage import FleetContext, FleetMotion, FollowerStage
-from usvplan.plan.fleet.track_followers import plan_file_followers, plan_track_followers
-from usvplan.plan.formation import formation_to_dict
+from usvplan.plan.fleet.track_followers import (
+    CLEARANCE_MARGIN_CELLS,
+    plan_file_followers,
+    plan_track_followers,
+)
+from usvplan.plan.formation import formation_to_dict, slot_offsets
 from usvplan.plan.params import AcoParams, FleetParams
+from usvplan.plan.safety.checks import point_clearances_cells
 from usvplan.plan.safety.simulate import simulate_fleet
 from usvplan.plan.track.clearance import room_mask
 from usvplan.plan.track.fleet_route import route_window
@@ -152,8 +165,7 @@ def plan_fleet(
         "goal_cell": [goal.row, goal.col],
         "aco": aco.as_dict(),
         "fleet_params": asdict(asked),
-        "resolved": {**_resolved(setup, motion),
-                     "out_of_formation_share_with_room": _out_share_with_room(ctx, motion),
+        "resolved": {**_resolved(setup, motion), **_room_figures(ctx, motion),
                      "track_clearance_cells": fleet.track_clearance_cells,
                      "speed_margin": fleet.speed_margin},
     }
@@ -351,27 +363,63 @@ def _resolved(setup: FleetSetup, motion: FleetMotion) -> dict[str, object]:
     }
 
 
-def _out_share_with_room(ctx: FleetContext, motion: FleetMotion) -> float:
-    """Share of the voyage out of formation where the water had room for it (issue 20).
+def _room_ticks(ctx: FleetContext, motion: FleetMotion) -> NDArray[np.bool_]:
+    """(ticks, followers): the water had room there for the formation (issue 20).
 
-    As ``out_of_formation_share`` (the time followers are off their slot by more
-    than the tolerance, over the voyage's time), counting only the ticks where the
-    leader's cell has room for the formation's width
-    (:func:`usvplan.plan.track.clearance.room_mask`). 0 is what a crew expects.
+    The leader's cell has room for the formation's width
+    (:func:`usvplan.plan.track.clearance.room_mask`) and the follower's slot
+    (eq. 19) keeps the clearance the followers' slots are held to: not, say, a
+    follower still in a narrows behind a leader already out of it. Elsewhere
+    the water is narrower than the formation and single file is the plan.
     """
-    err = motion.formation_error_m
     followers = ctx.formation.followers
-    if err.size == 0 or not followers:
-        return 0.0
     side = max(abs(s.distance * math.sin(s.angle_rad)) for s in followers)
-    half_cells = side * ctx.setup.spacing_m / ctx.setup.cell_m
+    cell_m = ctx.setup.cell_m
+    half_cells = side * ctx.setup.spacing_m / cell_m
     lead = np.asarray(motion.cells_rc, dtype=np.int64)[:, 0]
     # only the block round the voyage (issue 23); its cut edges lie beyond what the room sees
     window = route_window(ctx.grid.occupancy.shape, lead, half_cells)
     roomy = room_mask(ctx.grid.occupancy[window.slices], half_cells)
     has_room = roomy[lead[:, 0] - window.r0, lead[:, 1] - window.c0]
-    out = err.reshape(err.shape[0], -1) > ctx.setup.tolerance_m
-    return time_mean(out & has_room[:, None], motion.tick_times_s)
+    track = motion.timed[0]
+    t = motion.tick_times_s
+    lead_xy = np.stack([np.interp(t, track.t_s, track.xy_m[:, k]) for k in (0, 1)], axis=-1)
+    slots = lead_xy[:, None, :] + ctx.setup.spacing_m * slot_offsets(
+        ctx.formation, motion.headings_rad)  # fmt: skip
+    occ = np.asarray(ctx.grid.occupancy, dtype=bool)
+    need = ctx.fleet.track_clearance_cells + CLEARANCE_MARGIN_CELLS  # as the slots are held
+    g = xy_m_to_grid_f(slots.reshape(-1, 2), ctx.grid.rows, cell_m)
+    clear = point_clearances_cells(occ, g, reach_cells=need + 0.5) >= need
+    on_water = clear.reshape(slots.shape[:-1])
+    return np.asarray(has_room[:, None] & on_water, dtype=bool)
+
+
+def _room_figures(ctx: FleetContext, motion: FleetMotion) -> dict[str, float | None]:
+    """The formation's figures where the water had room for it (:func:`_room_ticks`).
+
+    Of the voyage's time: ``room_time_share``, the share with room, and
+    ``out_of_formation_share_with_room``, the share followers are off their slot
+    by more than the tolerance with room (0 is what a crew expects). Over the
+    time with room only: ``formation_error_mean_with_room_m`` and
+    ``formation_error_max_with_room_m`` (None when the water never had room).
+    """
+    err = motion.formation_error_m
+    if err.size == 0 or not ctx.formation.followers:
+        return {"room_time_share": 1.0, "out_of_formation_share_with_room": 0.0,
+                "formation_error_mean_with_room_m": 0.0,
+                "formation_error_max_with_room_m": 0.0}  # fmt: skip
+    err = err.reshape(err.shape[0], -1)
+    room = _room_ticks(ctx, motion)
+    t = motion.tick_times_s
+    w = tick_weights_s(t)[:, None] * room
+    return {
+        "room_time_share": time_mean(room, t),
+        "out_of_formation_share_with_room": time_mean((err > ctx.setup.tolerance_m) & room, t),
+        "formation_error_mean_with_room_m": (
+            float((w * err).sum() / w.sum()) if room.any() else None
+        ),  # fmt: skip
+        "formation_error_max_with_room_m": float(err[room].max()) if room.any() else None,
+    }
 
 
 def _seed_of(rng: np.random.Generator) -> int:
