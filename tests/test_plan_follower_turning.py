@@ -60,9 +60,9 @@ def test_through_a_narrows_a_follower_turns_only_to_fall_in_and_back_out(narrows
     grid, plan = narrows_plan
     lead, *followers = _turning(plan)
     assert lead < 5.0  # the leader's route is straight
-    # in and out of the file: four gentle bends (each about 10 degrees), not a zig-zag
-    # at every tenth of the slot (128-133 degrees each)
-    assert max(followers) <= 60.0
+    # in and out of the file: four gentle bends (each about 15 degrees, the share of the slot
+    # changing by 1 over 4 spacings), not a zig-zag at every tenth of the slot (128-133 degrees)
+    assert max(followers) <= 75.0
     single = plan.parameters["resolved"]["single_file_s"]
     assert all(single[t.name] for t in plan.tracks[1:])
     assert len(simulate_fleet(grid, plan).violations) == 0

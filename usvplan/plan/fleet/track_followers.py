@@ -104,7 +104,7 @@ WAKE_GAP = 1.05
 """Single-file gap between consecutive vessels, in planned separations."""
 SMOOTH_BLENDS = 0.2
 """Half-window of each of the two averages that smooth a follower's share, in blends."""
-RAMP_BLENDS = 3.0
+RAMP_BLENDS = 2.0
 """A follower's share of its slot changes by at most 1 per this many blends of leader travel."""
 ROOM_STEPS = 40
 """The room a follower has beside the bank is found to ``1 / ROOM_STEPS`` of its slot."""
