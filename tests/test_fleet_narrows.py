@@ -6,6 +6,11 @@ leader round the sharp bends. Before issue 20 the plan then fell back to the
 paper's grid followers and arrived more than twice as late as the route at top
 speed; now the followers sail their paths a time gap behind, waiting or slowing
 on the track where they must.
+
+The arrival budget, 1.15 times the route, is over the route at the planned
+speed: the speed the boats can hold, issue 19's margin (0.9 of top speed) below
+their top speed. Where the water has room the fleet keeps its triangle
+(``formation_error_mean_with_room_m``); at the necks it is single file.
 """
 
 from __future__ import annotations
@@ -43,9 +48,9 @@ def sound_plan(sound):
     return _plan(sound)
 
 
-def _route_at_top_speed_s(grid, plan) -> float:
+def _route_at_planned_speed_s(grid, plan) -> float:
     route = theta_star(grid.occupancy, grid.default_start, grid.default_goal)
-    slowest = min(t.max_speed_mps for t in plan.tracks)
+    slowest = min(plan.parameters["resolved"]["planned_speed_mps"].values())
     return route.length_cells * grid.cell_size_m / slowest
 
 
@@ -61,15 +66,26 @@ def test_the_sound_is_planned_without_the_paper_followers(sound_plan):
     assert "even single file" in resolved["rigid_slots_failed"]
 
 
-def test_the_sound_arrives_within_15_percent_of_the_route_at_top_speed(sound, sound_plan):
-    assert _arrival_s(sound_plan) <= 1.15 * _route_at_top_speed_s(sound, sound_plan)
+def test_the_sound_arrives_within_15_percent_of_the_route_at_the_planned_speed(sound, sound_plan):
+    assert _arrival_s(sound_plan) <= 1.15 * _route_at_planned_speed_s(sound, sound_plan)
+
+
+def test_where_the_water_has_room_the_sound_keeps_its_triangle(sound_plan):
+    # with the route within 1.5 % and the slower blends before: 0.104 of the spacing
+    resolved = sound_plan.parameters["resolved"]
+    spacing = resolved["spacing_m"]
+    assert 0.5 < resolved["room_time_share"] < 0.95  # the necks and bends have none
+    assert resolved["formation_error_mean_with_room_m"] <= 0.10 * spacing
+    assert resolved["formation_error_max_with_room_m"] <= 1.0 * spacing
+    assert resolved["out_of_formation_share_with_room"] == 0.0
+    assert sound_plan.metrics.formation_error_mean_m > resolved["formation_error_mean_with_room_m"]
 
 
 @pytest.mark.parametrize("seed", [2, 3])
 def test_other_seeds_arrive_as_soon_too(sound, seed):
     plan = _plan(sound, seed)
     assert plan.parameters["resolved"]["followers"] == "track"
-    assert _arrival_s(plan) <= 1.15 * _route_at_top_speed_s(sound, plan)
+    assert _arrival_s(plan) <= 1.15 * _route_at_planned_speed_s(sound, plan)
     assert simulate_fleet(sound, plan).ok
 
 
@@ -193,7 +209,7 @@ def test_round_a_u_turn_the_first_to_arrive_of_the_candidates_is_taken(u_turn):
     assert resolved["follower_strategy"] == "single file"
     held = [v["arrival_s"] for v in cands.values() if "arrival_s" in v]
     assert cands["single file"]["arrival_s"] == min(held)
-    assert _arrival_s(plan) <= 1.15 * _route_at_top_speed_s(u_turn, plan)
+    assert _arrival_s(plan) <= 1.15 * _route_at_planned_speed_s(u_turn, plan)
     assert simulate_fleet(u_turn, plan).ok
 
 

@@ -76,17 +76,17 @@ def test_with_ratio_one_the_route_is_no_longer_than_before():
     assert resolved["leader_route_room"]["length_ratio"] <= 1.015
 
 
-def test_by_default_the_route_takes_the_room_the_arrival_budget_leaves():
-    # 1.15 x 0.9 = 1.035: the S-bend's roomy route is 3.0 % longer, the delta's 0.3 %
-    assert FleetParams().room_ratio() == pytest.approx(1.035)
-    assert FleetParams(speed_margin=1.0).room_ratio() == pytest.approx(ROOMY)
-    assert FleetParams(speed_margin=0.8).room_ratio() is None  # no budget left
+def test_by_default_the_route_takes_the_issues_allowance_whatever_the_speed_margin():
+    # the arrival budget is over the route at the planned speed: the margin does not eat it
+    # (it was 1.15 x 0.9 = 1.035, and the sound kept its plain route)
+    assert FleetParams().room_ratio() == pytest.approx(ROOMY)
+    assert FleetParams(speed_margin=0.8).room_ratio() == pytest.approx(ROOMY)
     assert FleetParams(formation_room_ratio=1.0).room_ratio() is None
     grid = s_bend_grid()
     plan, lone = _plans(grid, S_BEND_SPACING_M, None)
     spacing = float(plan.parameters["resolved"]["spacing_m"])
     assert plan.metrics.formation_error_mean_m <= 0.05 * spacing  # 0.10 within 1.5 %
-    assert plan.tracks[0].length_m <= 1.035 * lone.tracks[0].length_m
+    assert plan.tracks[0].length_m <= ROOMY * lone.tracks[0].length_m
 
 
 def test_in_the_sound_the_room_on_the_reaches_keeps_the_fleet_in_formation_longer():
@@ -116,7 +116,7 @@ def test_through_the_delta_the_route_keeps_to_water_with_room_for_the_triangle()
 
 def test_out_of_formation_with_room_counts_only_where_the_water_is_wide_enough():
     grid = sound_grid()
-    plan, _ = _plans(grid, SOUND_SPACING_M, None)
+    plan, _ = _plans(grid, SOUND_SPACING_M, 1.0)  # the plain route: off the slots with room too
     resolved = plan.parameters["resolved"]
     share = resolved["out_of_formation_share_with_room"]
     assert 0.0 < share < plan.metrics.out_of_formation_share  # the necks have no room

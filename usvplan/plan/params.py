@@ -171,8 +171,6 @@ def _check_real(name: str, value: object, *, lower: float, strict: bool = False)
 
 FORMATION_ROOM_MAX = 1.05
 """Issue 20's allowance: a formation leader's route may be this many times the plain one."""
-ARRIVAL_BUDGET = 1.15
-"""Issue 20's arrival budget: the fleet's arrival over the shortest route at top speed."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -253,10 +251,9 @@ class FleetParams:
         plain route's length where that buys the formation room (issue 20,
         :func:`usvplan.plan.track.fleet_route.formation_route`; 1.05 the issue's
         allowance); 1: no longer than the plain route allows (1.5 %). None
-        (default): what the arrival budget leaves, at most 1.05: the fleet may
-        arrive 1.15 times later than the route at top speed, and the speed
-        margin takes 1/0.9 of that, so 1.15 x 0.9 = 1.035 at the default margin
-        (:meth:`room_ratio`).
+        (default): the issue's 1.05 (:meth:`room_ratio`). The fleet's arrival
+        budget, 1.15 times the route, is over the route at the planned speed
+        (the speed the boats can hold), so the speed margin does not eat it.
     followers : {"track", "paper"}
         ``track`` (default): followers hold their heading-relative slot along
         the leader's smoothed track, fall in on its wake where the water is too
@@ -295,8 +292,7 @@ class FleetParams:
         None: no longer than the plain route allows.
         """
         ratio = self.formation_room_ratio
-        if ratio is None:
-            ratio = min(FORMATION_ROOM_MAX, ARRIVAL_BUDGET * self.speed_margin)
+        ratio = FORMATION_ROOM_MAX if ratio is None else ratio
         return ratio if ratio > 1.0 else None
 
     def __post_init__(self) -> None:

@@ -82,7 +82,7 @@ TURN_ALLOWANCE_RAD = math.radians(10.0)
 pass an island's corner that a formation must step round)."""
 ROOM_RATIO = FORMATION_ROOM_MAX
 """Issue 20's allowance: a route that buys the formation room may be this many times the
-plain one (``FleetParams.room_ratio()``: by default what the arrival budget leaves)."""
+plain one (``FleetParams.room_ratio()``, by default)."""
 ROOM_TURN_RAD = math.radians(25.0)
 """Heading change a route that buys room may add beyond the plain budget (threading a
 delta's islands at the formation's width turns more than a lone vessel's straight line)."""
