@@ -14,9 +14,11 @@ import pytest
 
 from usvplan.bench.narrows import (
     DELTA_SPACING_M,
+    ESTUARY_SPACING_M,
     S_BEND_SPACING_M,
     SOUND_SPACING_M,
     delta_grid,
+    estuary_grid,
     s_bend_grid,
     sound_grid,
 )
@@ -25,6 +27,7 @@ from usvplan.plan.fleet.orchestrate import plan_fleet
 from usvplan.plan.formation import formation_by_name
 from usvplan.plan.params import AcoParams, FleetParams
 from usvplan.plan.safety.simulate import simulate_fleet
+from usvplan.plan.track.smooth import heading_change_rad
 
 ROOMY = 1.05
 """The issue's allowance over a lone vessel's route."""
@@ -120,3 +123,24 @@ def test_out_of_formation_with_room_counts_only_where_the_water_is_wide_enough()
     resolved = plan.parameters["resolved"]
     share = resolved["out_of_formation_share_with_room"]
     assert 0.0 < share < plan.metrics.out_of_formation_share  # the necks have no room
+
+
+def test_in_the_estuary_the_leader_turns_a_little_to_keep_the_triangle_round_the_islands():
+    # the lone vessel's route is all but straight (3 degrees), so a ratio of turning says
+    # little: the leader turns some 30 degrees more in all over 7.7 km to give the triangle
+    # room round the islands; on the plain route the followers were pressed off their slots
+    # (error mean 0.056, max 0.29 of the spacing)
+    import math
+
+    grid = estuary_grid()
+    plan, lone = _plans(grid, ESTUARY_SPACING_M, None)
+    resolved = plan.parameters["resolved"]
+    spacing = float(resolved["spacing_m"])
+    assert plan.metrics.formation_error_mean_m <= 0.02 * spacing
+    assert plan.metrics.formation_error_max_m <= 0.1 * spacing
+    assert resolved["out_of_formation_share_with_room"] == 0.0
+    extra_deg = math.degrees(heading_change_rad(plan.tracks[0].track_xy_m)
+                             - heading_change_rad(lone.tracks[0].track_xy_m))  # fmt: skip
+    assert extra_deg <= 45.0
+    assert plan.tracks[0].length_m <= ROOMY * lone.tracks[0].length_m
+    assert simulate_fleet(grid, plan).ok
