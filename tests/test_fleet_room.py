@@ -144,3 +144,14 @@ def test_in_the_estuary_the_leader_turns_a_little_to_keep_the_triangle_round_the
     assert extra_deg <= 45.0
     assert plan.tracks[0].length_m <= ROOMY * lone.tracks[0].length_m
     assert simulate_fleet(grid, plan).ok
+
+
+def test_the_room_is_the_waters_not_where_the_leaders_line_put_the_slots():
+    # on the plain route the delta's leader hugs the islands and presses a follower onto the
+    # wake where the channel is wide enough for the triangle: that counts as out of formation
+    # with room (with the default route the share is 0, as above)
+    grid = delta_grid()
+    plan, _ = _plans(grid, DELTA_SPACING_M, 1.0)
+    resolved = plan.parameters["resolved"]
+    assert resolved["out_of_formation_share_with_room"] > 0.02
+    assert resolved["formation_error_mean_with_room_m"] > 0.05 * DELTA_SPACING_M

@@ -32,7 +32,6 @@ import numpy as np
 from numpy.typing import NDArray
 
 from usvplan.errors import ParameterError, PlanningError, SafetyError
-from usvplan.frames import xy_m_to_grid_f
 from usvplan.plan.colony.lfaco import AcoResult, plan_leader
 from usvplan.plan.current import fleet_water_speed_mps, water_of
 from usvplan.plan.fleet.checks import (
@@ -54,9 +53,8 @@ from usvplan.plan.fleet.track_followers import (
     plan_file_followers,
     plan_track_followers,
 )
-from usvplan.plan.formation import formation_to_dict, slot_offsets
+from usvplan.plan.formation import formation_to_dict
 from usvplan.plan.params import AcoParams, FleetParams
-from usvplan.plan.safety.checks import point_clearances_cells
 from usvplan.plan.safety.simulate import simulate_fleet
 from usvplan.plan.track.clearance import room_mask
 from usvplan.plan.track.fleet_route import route_window
@@ -366,32 +364,32 @@ def _resolved(setup: FleetSetup, motion: FleetMotion) -> dict[str, object]:
 def _room_ticks(ctx: FleetContext, motion: FleetMotion) -> NDArray[np.bool_]:
     """(ticks, followers): the water had room there for the formation (issue 20).
 
-    The leader's cell has room for the formation's width
-    (:func:`usvplan.plan.track.clearance.room_mask`) and the follower's slot
-    (eq. 19) keeps the clearance the followers' slots are held to: not, say, a
-    follower still in a narrows behind a leader already out of it. Elsewhere
-    the water is narrower than the formation and single file is the plan.
+    The leader's cell has room for the formation's width and the clearance its
+    followers keep (:func:`usvplan.plan.track.clearance.room_mask`), and so had its cell where
+    the leader was the follower's depth behind (eq. 19's slot, along the
+    leader's track): not, say, a follower still in a narrows behind a leader
+    already out of it. It is the water's width, not where the leader's line put
+    the slot. Elsewhere the water is narrower than the formation and single
+    file is the plan.
     """
     followers = ctx.formation.followers
     side = max(abs(s.distance * math.sin(s.angle_rad)) for s in followers)
-    cell_m = ctx.setup.cell_m
-    half_cells = side * ctx.setup.spacing_m / cell_m
+    # the formation's width and the clearance its followers' slots are held to
+    half_cells = (side * ctx.setup.spacing_m / ctx.setup.cell_m
+                  + ctx.fleet.track_clearance_cells + CLEARANCE_MARGIN_CELLS)  # fmt: skip
     lead = np.asarray(motion.cells_rc, dtype=np.int64)[:, 0]
     # only the block round the voyage (issue 23); its cut edges lie beyond what the room sees
     window = route_window(ctx.grid.occupancy.shape, lead, half_cells)
     roomy = room_mask(ctx.grid.occupancy[window.slices], half_cells)
-    has_room = roomy[lead[:, 0] - window.r0, lead[:, 1] - window.c0]
+    has_room = roomy[lead[:, 0] - window.r0, lead[:, 1] - window.c0].astype(np.float64)
     track = motion.timed[0]
     t = motion.tick_times_s
-    lead_xy = np.stack([np.interp(t, track.t_s, track.xy_m[:, k]) for k in (0, 1)], axis=-1)
-    slots = lead_xy[:, None, :] + ctx.setup.spacing_m * slot_offsets(
-        ctx.formation, motion.headings_rad)  # fmt: skip
-    occ = np.asarray(ctx.grid.occupancy, dtype=bool)
-    need = ctx.fleet.track_clearance_cells + CLEARANCE_MARGIN_CELLS  # as the slots are held
-    g = xy_m_to_grid_f(slots.reshape(-1, 2), ctx.grid.rows, cell_m)
-    clear = point_clearances_cells(occ, g, reach_cells=need + 0.5) >= need
-    on_water = clear.reshape(slots.shape[:-1])
-    return np.asarray(has_room[:, None] & on_water, dtype=bool)
+    xy = np.stack([np.interp(t, track.t_s, track.xy_m[:, k]) for k in (0, 1)], axis=-1)
+    s_m = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(xy, axis=0).T))])
+    depth_m = [max(0.0, f.distance * math.cos(f.angle_rad)) * ctx.setup.spacing_m
+               for f in followers]  # fmt: skip
+    behind = np.stack([np.interp(s_m - d, s_m, has_room) for d in depth_m], axis=1)
+    return np.asarray((has_room[:, None] == 1.0) & (behind == 1.0), dtype=bool)
 
 
 def _room_figures(ctx: FleetContext, motion: FleetMotion) -> dict[str, float | None]:
