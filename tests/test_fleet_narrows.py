@@ -147,6 +147,16 @@ def test_the_plan_table_says_which_strategy_and_where(sound_plan):
     assert strategy_lines({"followers": "track"}) == []
 
 
+def test_the_plan_table_gives_the_formation_where_the_water_had_room(sound_plan):
+    from usvplan.cli.tables import room_lines
+
+    resolved = sound_plan.parameters["resolved"]
+    (line,) = room_lines(resolved)
+    assert line.startswith("where the water had room for the formation (")
+    assert f"mean {resolved['formation_error_mean_with_room_m']:.2f} m" in line
+    assert room_lines({**resolved, "room_time_share": 1.0}) == []  # then the plan's own figures
+
+
 # --- the time-gap clock on its own ---------------------------------------------------------
 
 

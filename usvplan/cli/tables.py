@@ -42,6 +42,19 @@ def strategy_lines(resolved: dict[str, object]) -> list[str]:
     return lines
 
 
+def room_lines(resolved: dict[str, object]) -> list[str]:
+    """The formation's figures where the water had room for it, when it lacked room somewhere."""
+    share = resolved.get("room_time_share")
+    mean = resolved.get("formation_error_mean_with_room_m")
+    top = resolved.get("formation_error_max_with_room_m")
+    out = resolved.get("out_of_formation_share_with_room")
+    if not isinstance(share, float) or share >= 1.0 or mean is None or top is None:
+        return []
+    return [f"where the water had room for the formation ({share:.0%} of the voyage): "
+            f"formation error mean {mean:.2f} m / max {top:.2f} m, "
+            f"out of formation {out:.0%}"]  # fmt: skip
+
+
 def plan_table(outcome: RunOutcome) -> str:
     """Per-vessel lengths and turns (paper Table 4 columns), then the fleet's metrics."""
     plan = outcome.plan
@@ -77,6 +90,7 @@ def plan_table(outcome: RunOutcome) -> str:
         f"{m.formation_error_max_m:.2f} m, out of formation {m.out_of_formation_share:.0%}",
     ]
     resolved = plan.parameters.get("resolved")
+    lines += room_lines(resolved if isinstance(resolved, dict) else {})
     lines += strategy_lines(resolved if isinstance(resolved, dict) else {})
     if outcome.simulation is not None:
         s = outcome.simulation
