@@ -5,7 +5,8 @@
 :mod:`.track_followers` (slots along the leader's smoothed track) and :mod:`.grid_fleet` with
 :mod:`.followers` (the paper's tick-by-tick grid followers, eq. 18-19) are the two strategies;
 :mod:`.timing` and :mod:`.schedule` put every vessel on one clock; :mod:`.checks` gates the
-result on the exact safety checks.
+result on the exact safety checks; :mod:`.room` gives the formation's figures where the water
+had room for it.
 
 Imports every other planning stage; nothing in :mod:`usvplan.plan` imports it.
 """
