@@ -136,7 +136,7 @@ def _resolved(plan: FleetPlan) -> dict[str, Any]:
     return got if isinstance(got, dict) else {}
 
 
-def resolved_planned_mps(plan: FleetPlan) -> float:
+def _planned_mps(plan: FleetPlan) -> float:
     """The slowest vessel's planned speed through the water (issue 19's margin), m/s."""
     got = _resolved(plan).get("planned_speed_mps")
     if isinstance(got, dict) and got:
@@ -188,7 +188,7 @@ def crew_task(case: CrewCase) -> CrewFigures:
     slowest = min(t.max_speed_mps for t in plan.tracks)
     arrival = max(t.waypoints[-1].t_s for t in plan.tracks)
     route_s = None if route is None else route.length_cells * grid.cell_size_m / slowest
-    planned = resolved_planned_mps(plan)
+    planned = _planned_mps(plan)
     lone_turn = heading_change_rad(lone.tracks[0].track_xy_m)
     resolved = _resolved(plan)
     spacing = float(resolved["spacing_m"])
@@ -200,7 +200,7 @@ def crew_task(case: CrewCase) -> CrewFigures:
     return CrewFigures(
         case,
         arrival_ratio=None if not route_s else arrival / route_s,
-        arrival_planned_ratio=None if not route_s else arrival / route_s * planned / slowest,
+        arrival_planned_ratio=None if not route_s else arrival * planned / (route_s * slowest),
         leader_ratio=plan.tracks[0].length_m / lone.tracks[0].length_m,
         turning_ratio=lead_turn / lone_turn if lone_turn > 1e-6 else None,
         leader_turn_deg=math.degrees(lead_turn),
